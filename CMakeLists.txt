@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(keel VERSION 0.1.0 DESCRIPTION "Non-fragile controller synthesis" LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(KEEL_WERROR "Treat warnings in keel's own code as errors" ON)
+option(KEEL_BUILD_TESTS "Build the test suite" ON)
+option(KEEL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+
+# Warning flags for keel's own targets only (third-party headers come in as SYSTEM).
+add_library(keel_warnings INTERFACE)
+target_compile_options(keel_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${KEEL_WERROR}>:-Werror>)
+
+# Dependencies: all from Debian packages (scripts/install-deps.sh).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(LAPACK REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Every source folder is one library; arrows as in docs/design.md:
+#   cli -> benchmarks -> {problems, solvers}; problems -> synthesis; models -> synthesis.
+add_subdirectory(synthesis)
+add_subdirectory(models)
+add_subdirectory(problems)
+add_subdirectory(solvers)
+add_subdirectory(benchmarks)
+add_subdirectory(cli)
+
+if(KEEL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,1 @@
+# keel_benchmarks: populated as the layers land (see docs/design.md).

@@ -1,0 +1,1 @@
+# keel_cli: populated as the layers land (see docs/design.md).

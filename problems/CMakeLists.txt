@@ -1,0 +1,1 @@
+# keel_problems: populated as the layers land (see docs/design.md).

@@ -1,0 +1,1 @@
+# keel_solvers: populated as the layers land (see docs/design.md).

@@ -1,0 +1,68 @@
+#include "synthesis/closed_loop.hpp"
+
+#include <string>
+
+#include "synthesis/error.hpp"
+
+namespace keel {
+
+using Eigen::MatrixXd;
+
+MatrixXd ClosedLoop::A_cl() const {
+  return M0 + M1 * X * M2;
+}
+
+MatrixXd ClosedLoop::A_cl(const Eigen::Ref<const MatrixXd>& X_other) const {
+  if (X_other.rows() != X.rows() || X_other.cols() != X.cols()) {
+    throw InvalidArgument("ClosedLoop::A_cl: X is " + std::to_string(X_other.rows()) + "x" +
+                          std::to_string(X_other.cols()) + ", expected " +
+                          std::to_string(X.rows()) + "x" + std::to_string(X.cols()));
+  }
+  return M0 + M1 * X_other * M2;
+}
+
+MatrixXd controller_matrix(const StateSpace& c) {
+  const Eigen::Index nc = c.order(), p = c.inputs(), m = c.outputs();
+  MatrixXd X(m + nc, p + nc);
+  X << c.D(), c.C(), c.B(), c.A();
+  return X;
+}
+
+ClosedLoop form_closed_loop(const StateSpace& plant, const StateSpace& controller) {
+  if (!plant.D().isZero(0.0)) {
+    throw InvalidArgument("form_closed_loop: plant D must be zero (strictly proper plant)");
+  }
+  if (controller.inputs() != plant.outputs()) {
+    throw InvalidArgument("form_closed_loop: controller has " +
+                          std::to_string(controller.inputs()) + " inputs, expected " +
+                          std::to_string(plant.outputs()) + " (plant outputs)");
+  }
+  if (controller.outputs() != plant.inputs()) {
+    throw InvalidArgument("form_closed_loop: controller has " +
+                          std::to_string(controller.outputs()) + " outputs, expected " +
+                          std::to_string(plant.inputs()) + " (plant inputs)");
+  }
+  if (controller.sample_time() != plant.sample_time()) {
+    throw InvalidArgument("form_closed_loop: controller sample_time " +
+                          std::to_string(controller.sample_time()) + " differs from plant's " +
+                          std::to_string(plant.sample_time()));
+  }
+  const Eigen::Index np = plant.order(), nc = controller.order();
+  const Eigen::Index m = plant.inputs(), p = plant.outputs();
+  ClosedLoop cl;
+  cl.plant_order = np;
+  cl.controller_order = nc;
+  cl.sample_time = plant.sample_time();
+  cl.M0 = MatrixXd::Zero(np + nc, np + nc);
+  cl.M0.topLeftCorner(np, np) = plant.A();
+  cl.M1 = MatrixXd::Zero(np + nc, m + nc);
+  cl.M1.topLeftCorner(np, m) = plant.B();
+  cl.M1.bottomRightCorner(nc, nc).setIdentity();
+  cl.M2 = MatrixXd::Zero(p + nc, np + nc);
+  cl.M2.topLeftCorner(p, np) = plant.C();
+  cl.M2.bottomRightCorner(nc, nc).setIdentity();
+  cl.X = controller_matrix(controller);
+  return cl;
+}
+
+}  // namespace keel

@@ -1,0 +1,66 @@
+// Algebraic Riccati equations (CARE, DARE) by the ordered Schur method, and LQR/DLQR.
+//
+// CARE: A^T P + P A - (P B + S) R^-1 (B^T P + S^T) + Q = 0,
+//       stabilizing P: A - B K stable with K = R^-1 (B^T P + S^T).
+// DARE: A^T P A - P - (A^T P B + S) (R + B^T P B)^-1 (B^T P A + S^T) + Q = 0,
+//       stabilizing P: A - B K stable (|z| < 1) with K = (R + B^T P B)^-1 (B^T P A + S^T).
+// Q (n x n) symmetric, R (m x m) symmetric positive definite, S (n x m) the cross term
+// (pass an empty matrix for S = 0). Cost: integral/sum of x^T Q x + 2 x^T S u + u^T R u.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include "synthesis/state_space.hpp"
+
+namespace keel {
+
+struct RiccatiOptions {
+  /// Largest accepted relative residual ||Res||_F / (sum of the Frobenius norms of the terms).
+  /// A solution whose residual exceeds this is refused with NumericalError. Loosen only for
+  /// knowingly ill-conditioned problems.
+  double max_relative_residual = 1e-8;
+  /// Eigenvalues within this relative distance (times the norm of the Hamiltonian/pencil) of
+  /// the stability boundary count as on it: no stabilizing solution exists.
+  double boundary_tolerance = 1e-10;
+};
+
+struct RiccatiSolution {
+  Eigen::MatrixXd P;                         ///< stabilizing solution, symmetric
+  Eigen::MatrixXd K;                         ///< the associated optimal gain (u = -K x)
+  Eigen::VectorXcd closed_loop_eigenvalues;  ///< eigenvalues of A - B K
+  double relative_residual = 0.0;            ///< as defined in RiccatiOptions
+  double condition_u11 = 0.0;                ///< 2-norm condition number of the U11 block
+};
+
+/// Stabilizing solution of the CARE. Throws InvalidArgument on bad dimensions / non-symmetric
+/// Q or R / R not positive definite, NumericalError when no stabilizing solution exists
+/// (Hamiltonian eigenvalues on the imaginary axis, singular U11) or the residual check fails.
+RiccatiSolution solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                           const Eigen::Ref<const Eigen::MatrixXd>& B,
+                           const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                           const Eigen::Ref<const Eigen::MatrixXd>& R,
+                           const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
+                           const RiccatiOptions& options = {});
+
+/// Stabilizing solution of the DARE (ordered QZ on the extended symplectic pencil, so A may be
+/// singular). Errors as solve_care (eigenvalues on the unit circle instead of the axis).
+RiccatiSolution solve_dare(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                           const Eigen::Ref<const Eigen::MatrixXd>& B,
+                           const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                           const Eigen::Ref<const Eigen::MatrixXd>& R,
+                           const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
+                           const RiccatiOptions& options = {});
+
+/// Continuous LQR for x' = A x + B u: returns K, P and eig(A - B K) (solve_care).
+RiccatiSolution lqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                    const Eigen::Ref<const Eigen::MatrixXd>& R,
+                    const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
+                    const RiccatiOptions& options = {});
+
+/// Discrete LQR for x[k+1] = A x[k] + B u[k] (solve_dare). `sys` must be discrete.
+RiccatiSolution dlqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q,
+                     const Eigen::Ref<const Eigen::MatrixXd>& R,
+                     const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
+                     const RiccatiOptions& options = {});
+
+}  // namespace keel

@@ -1,0 +1,23 @@
+# One GoogleTest executable per source folder (tests/ mirrors the source layout).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(keel_add_test_folder folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  set(target keel_${folder}_tests)
+  add_executable(${target} ${sources})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${target} PRIVATE ${ARGN} nlohmann_json::nlohmann_json GTest::gtest_main
+                                          keel_warnings)
+  target_compile_definitions(${target} PRIVATE
+    KEEL_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+keel_add_test_folder(synthesis keel_synthesis)
+keel_add_test_folder(models keel_models)
+keel_add_test_folder(problems keel_problems)
+keel_add_test_folder(cli keel_synthesis)

@@ -1,0 +1,85 @@
+// Shared helpers for keel's tests: seeded random matrices and systems.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "synthesis/state_space.hpp"
+
+namespace keel::test {
+
+/// Deterministic normal(0,1) matrix.
+inline Eigen::MatrixXd random_matrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  Eigen::MatrixXd M(rows, cols);
+  for (Eigen::Index j = 0; j < cols; ++j)
+    for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = nd(rng);
+  return M;
+}
+
+/// A random well-conditioned nonsingular matrix: I + 0.3 * normal entries / sqrt(n), times a
+/// random scale in [0.5, 2] per column.
+inline Eigen::MatrixXd random_transform(std::mt19937& rng, Eigen::Index n) {
+  std::uniform_real_distribution<double> ud(0.5, 2.0);
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(n, n) +
+                      0.3 / std::sqrt(static_cast<double>(n)) * random_matrix(rng, n, n);
+  for (Eigen::Index j = 0; j < n; ++j) T.col(j) *= ud(rng);
+  return T;
+}
+
+/// A random continuous system whose poles are -spectral_shift + (eigenvalues of a random
+/// matrix scaled to spectral radius < spectral_shift), hence stable when stable == true.
+inline StateSpace random_system(std::mt19937& rng, Eigen::Index n, Eigen::Index m, Eigen::Index p,
+                                bool stable = true, bool with_d = false) {
+  Eigen::MatrixXd A = random_matrix(rng, n, n);
+  if (stable) {
+    const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
+    A = A / (rho + 1e-3) - 1.1 * Eigen::MatrixXd::Identity(n, n);
+  }
+  Eigen::MatrixXd D = with_d ? random_matrix(rng, p, m) : Eigen::MatrixXd::Zero(p, m);
+  return StateSpace(A, random_matrix(rng, n, m), random_matrix(rng, p, n), D);
+}
+
+/// Relative difference ||a - b|| / max(||b||, tiny).
+template <class M1, class M2>
+double rel_diff(const M1& a, const M2& b) {
+  const double nb = b.norm();
+  return (a - b).norm() / (nb > 0 ? nb : 1e-300);
+}
+
+/// Sorts complex numbers by (real, imag) for comparisons of spectra.
+inline Eigen::VectorXcd sorted(Eigen::VectorXcd v) {
+  std::sort(v.data(), v.data() + v.size(), [](std::complex<double> a, std::complex<double> b) {
+    if (std::abs(a.real() - b.real()) > 1e-9 * (1.0 + std::abs(a.real())))
+      return a.real() < b.real();
+    return a.imag() < b.imag();
+  });
+  return v;
+}
+
+/// Max over pairs of the distance between two spectra matched greedily (multisets).
+inline double spectrum_distance(const Eigen::VectorXcd& a, const Eigen::VectorXcd& b) {
+  if (a.size() != b.size()) return std::numeric_limits<double>::infinity();
+  std::vector<bool> used(b.size(), false);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Index bj = -1;
+    for (Eigen::Index j = 0; j < b.size(); ++j) {
+      if (used[j]) continue;
+      const double d = std::abs(a[i] - b[j]);
+      if (d < best) best = d, bj = j;
+    }
+    used[bj] = true;
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
+}  // namespace keel::test
