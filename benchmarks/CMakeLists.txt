@@ -1,1 +1,8 @@
-# keel_benchmarks: populated as the layers land (see docs/design.md).
+# Benchmarks. micro/: Google Benchmark timings of kernel operations (keel_bench_kernel).
+# The suite runner and reports (keel_benchmarks library) land here with the benchmark issue.
+if(KEEL_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(keel_bench_kernel micro/bench_kernel.cpp)
+  target_link_libraries(keel_bench_kernel PRIVATE keel_synthesis keel_models benchmark::benchmark
+                                                  keel_warnings)
+endif()

@@ -1,1 +1,7 @@
-# keel_cli: populated as the layers land (see docs/design.md).
+# keel_cli: report builders used by the `keel` command; the executable itself is main.cpp.
+add_library(keel_cli report.cpp)
+target_link_libraries(keel_cli PUBLIC keel_models nlohmann_json::nlohmann_json
+                               PRIVATE keel_synthesis keel_warnings)
+
+add_executable(keel main.cpp)
+target_link_libraries(keel PRIVATE keel_cli CLI11::CLI11 keel_warnings)

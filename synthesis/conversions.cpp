@@ -31,7 +31,7 @@ StateSpace controllable_companion(const TransferFunction& tf) {
   Eigen::MatrixXd D(1, 1);
   D(0, 0) = b[0];
   for (int j = 0; j < n; ++j) {
-    A(0, j) = -a[j + 1];
+    A(0, j) = 0.0 - a[j + 1];  // 0.0 - x avoids printing -0 for zero coefficients
     C(0, j) = b[j + 1] - b[0] * a[j + 1];
   }
   for (int i = 1; i < n; ++i) A(i, i - 1) = 1.0;

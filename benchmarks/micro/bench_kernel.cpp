@@ -1,0 +1,74 @@
+// Kernel micro-benchmarks: CARE by the ordered Schur method at n = 10, 50, 200, and closed-loop
+// formation (A_cl = M0 + M1 X M2). Run:
+//   build/benchmarks/keel_bench_kernel --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "models/uh60.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/riccati.hpp"
+
+namespace {
+
+using Eigen::MatrixXd;
+
+MatrixXd random_matrix(std::mt19937& rng, Eigen::Index r, Eigen::Index c) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  MatrixXd M(r, c);
+  for (Eigen::Index j = 0; j < c; ++j)
+    for (Eigen::Index i = 0; i < r; ++i) M(i, j) = nd(rng);
+  return M;
+}
+
+// Random CARE data: A with entries N(0, 1/n) (spectral radius about 1, some unstable modes),
+// B n x m with m = n/5 + 1, Q = I, R = I: stabilizable and detectable with probability one.
+void BM_Care(benchmark::State& state) {
+  const Eigen::Index n = state.range(0), m = n / 5 + 1;
+  std::mt19937 rng(42);
+  const MatrixXd A = random_matrix(rng, n, n) / std::sqrt(static_cast<double>(n));
+  const MatrixXd B = random_matrix(rng, n, m);
+  const MatrixXd Q = MatrixXd::Identity(n, n), R = MatrixXd::Identity(m, m);
+  double residual = 0.0;
+  for (auto _ : state) {
+    const keel::RiccatiSolution s = keel::solve_care(A, B, Q, R);
+    residual = s.relative_residual;
+    benchmark::DoNotOptimize(s.P.data());
+  }
+  state.counters["relative_residual"] = residual;
+}
+BENCHMARK(BM_Care)->Arg(10)->Arg(50)->Arg(200)->Unit(benchmark::kMicrosecond);
+
+// Closed loop of the UH-60 plant and the TF-form pitch-hold controller (3 + 3 states).
+void BM_ClosedLoopUh60(benchmark::State& state) {
+  const keel::StateSpace plant = keel::models::uh60_plant();
+  const keel::StateSpace ctrl = keel::controllable_companion(keel::models::uh60_pitch_controller());
+  for (auto _ : state) {
+    const keel::ClosedLoop cl = keel::form_closed_loop(plant, ctrl);
+    const MatrixXd A = cl.A_cl();
+    benchmark::DoNotOptimize(A.data());
+  }
+}
+BENCHMARK(BM_ClosedLoopUh60)->Unit(benchmark::kNanosecond);
+
+// Closed loop of a random plant of order n (2 inputs, 2 outputs) and an order-n/5 controller.
+void BM_ClosedLoopRandom(benchmark::State& state) {
+  const Eigen::Index np = state.range(0), nc = np / 5 + 1;
+  std::mt19937 rng(7);
+  const keel::StateSpace plant(random_matrix(rng, np, np), random_matrix(rng, np, 2),
+                               random_matrix(rng, 2, np), MatrixXd::Zero(2, 2));
+  const keel::StateSpace ctrl(random_matrix(rng, nc, nc), random_matrix(rng, nc, 2),
+                              random_matrix(rng, 2, nc), random_matrix(rng, 2, 2));
+  for (auto _ : state) {
+    const keel::ClosedLoop cl = keel::form_closed_loop(plant, ctrl);
+    const MatrixXd A = cl.A_cl();
+    benchmark::DoNotOptimize(A.data());
+  }
+}
+BENCHMARK(BM_ClosedLoopRandom)->Arg(10)->Arg(50)->Arg(200)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

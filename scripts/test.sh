@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Installs dependencies, configures, builds and runs every test with ctest.
+# Exits non-zero on any failure. Usage: scripts/test.sh [extra cmake args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+scripts/install-deps.sh
+BUILD_DIR=${KEEL_BUILD_DIR:-build}
+JOBS=${KEEL_JOBS:-$(nproc)}
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@"
+cmake --build "$BUILD_DIR" -j "$JOBS"
+ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# End-to-end check of the keel command: the default run writes a report; bad input exits 2
+# with a one-line error naming the option and writes nothing.
+set -euo pipefail
+keel=$1
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+"$keel" --out "$tmp/good" > "$tmp/stdout.txt"
+grep -q "closed-loop poles" "$tmp/stdout.txt"
+test -s "$tmp/good/uh60/report.md"
+test -s "$tmp/good/uh60/report.json"
+grep -q '"closed_loop_poles"' "$tmp/good/uh60/report.json"
+
+set +e
+"$keel" --out "$tmp/bad" uh60 --variant bogus 2> "$tmp/stderr.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "expected exit 2, got $rc"; exit 1; }
+grep -q -- "--variant: unknown case 'bogus'" "$tmp/stderr.txt"
+test "$(wc -l < "$tmp/stderr.txt")" -eq 1
+test ! -e "$tmp/bad"
+echo "cli smoke: ok"
