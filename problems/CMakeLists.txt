@@ -1,1 +1,4 @@
-# keel_problems: populated as the layers land (see docs/design.md).
+# keel_problems: NLP problem definitions on top of the synthesis kernel.
+file(GLOB KEEL_PROBLEMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(keel_problems ${KEEL_PROBLEMS_SOURCES})
+target_link_libraries(keel_problems PUBLIC keel_synthesis PRIVATE keel_warnings)

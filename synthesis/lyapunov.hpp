@@ -1,13 +1,19 @@
 // Sylvester and Lyapunov equations, continuous and discrete, by Schur (Bartels-Stewart) methods
-// on LAPACK real Schur factors (dgees + dtrsyl for the continuous case).
+// on LAPACK real Schur factors (dgees + dtrsyl for the continuous case; for the discrete case a
+// block back substitution on the two quasi-triangular factors, O(n^3)).
+//
+// All four throw InvalidArgument for a non-square A or B, a right-hand side of the wrong size,
+// a non-finite entry or (Lyapunov) a Q that is not symmetric to 1e-10 relative, and
+// NumericalError when the equation is singular or numerically so.
 #pragma once
 
 #include <Eigen/Dense>
 
 namespace keel {
 
-/// Solves A X + X B = C for X (A n x n, B m x m, C n x m). Unique when no eigenvalue of A is
-/// the negative of an eigenvalue of B; otherwise NumericalError.
+/// Solves A X + X B = C for X (A n x n, B m x m, C n x m; n != m allowed). Unique when no
+/// eigenvalue of A is the negative of an eigenvalue of B; otherwise NumericalError (LAPACK dtrsyl
+/// reports that it had to perturb the equation).
 Eigen::MatrixXd solve_sylvester(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                 const Eigen::Ref<const Eigen::MatrixXd>& B,
                                 const Eigen::Ref<const Eigen::MatrixXd>& C);

@@ -6,6 +6,11 @@
 //       stabilizing P: A - B K stable (|z| < 1) with K = (R + B^T P B)^-1 (B^T P A + S^T).
 // Q (n x n) symmetric, R (m x m) symmetric positive definite, S (n x m) the cross term
 // (pass an empty matrix for S = 0). Cost: integral/sum of x^T Q x + 2 x^T S u + u^T R u.
+//
+// Method: ordered real Schur of the scaled (and dgebal-balanced) Hamiltonian (CARE), ordered QZ
+// of the compressed extended symplectic pencil (DARE, dggbal-balanced); if the balanced residual
+// exceeds 1e-14 the unbalanced variant is also tried and the better kept; then at most
+// RiccatiOptions::refinement_steps Newton corrections refine P (iterative refinement).
 #pragma once
 
 #include <Eigen/Dense>
@@ -21,7 +26,12 @@ struct RiccatiOptions {
   double max_relative_residual = 1e-8;
   /// Eigenvalues within this relative distance (times the norm of the Hamiltonian/pencil) of
   /// the stability boundary count as on it: no stabilizing solution exists.
-  double boundary_tolerance = 1e-10;
+  double boundary_tolerance = 1e-12;
+  /// Iterative refinement after the Schur/QZ solution: at most this many Newton corrections,
+  /// each one Lyapunov (CARE) or Stein (DARE) solve by the Schur method, applied only while the
+  /// residual exceeds 1e-14 and kept only when it lowers the residual. 0 = the plain Schur
+  /// method. Ill-conditioned problems (SLICOT CAREX 2.x) need it to reach residuals ~1e-15.
+  int refinement_steps = 3;
 };
 
 struct RiccatiSolution {
@@ -29,12 +39,18 @@ struct RiccatiSolution {
   Eigen::MatrixXd K;                         ///< the associated optimal gain (u = -K x)
   Eigen::VectorXcd closed_loop_eigenvalues;  ///< eigenvalues of A - B K
   double relative_residual = 0.0;            ///< as defined in RiccatiOptions
-  double condition_u11 = 0.0;                ///< 2-norm condition number of the U11 block
+  /// 2-norm condition number of the U11 block of the (scaled) stable subspace basis
+  /// [U11; U21], P = U21 U11^-1; large values flag a nearly unstabilizable/undetectable problem.
+  double condition_u11 = 0.0;
+  int refinement_steps_taken = 0;  ///< Newton corrections that were kept
 };
 
-/// Stabilizing solution of the CARE. Throws InvalidArgument on bad dimensions / non-symmetric
-/// Q or R / R not positive definite, NumericalError when no stabilizing solution exists
-/// (Hamiltonian eigenvalues on the imaginary axis, singular U11) or the residual check fails.
+/// Stabilizing solution of the CARE by the ordered real Schur form of the Hamiltonian
+/// [A - B R^-1 S^T, -B R^-1 B^T; -(Q - S R^-1 S^T), -(A - B R^-1 S^T)^T], with its off-diagonal
+/// blocks balanced by a scalar scaling of P. Throws InvalidArgument on bad dimensions /
+/// non-finite entries / non-symmetric Q or R / R not positive definite, NumericalError when no
+/// stabilizing solution exists (Hamiltonian eigenvalues on the imaginary axis, singular U11) or
+/// the residual check fails.
 RiccatiSolution solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
                            const Eigen::Ref<const Eigen::MatrixXd>& B,
                            const Eigen::Ref<const Eigen::MatrixXd>& Q,
@@ -42,8 +58,11 @@ RiccatiSolution solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
                            const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
                            const RiccatiOptions& options = {});
 
-/// Stabilizing solution of the DARE (ordered QZ on the extended symplectic pencil, so A may be
-/// singular). Errors as solve_care (eigenvalues on the unit circle instead of the axis).
+/// Stabilizing solution of the DARE by ordered QZ on the extended symplectic pencil
+/// L - z M, L = [A 0 B; -Q I -S; S^T 0 R], M = [I 0 0; 0 A^T 0; 0 -B^T 0] (size 2n + m), with
+/// the u columns compressed by a QR factorization of [B; -S; R] to a 2n x 2n pencil; so A may be
+/// singular and neither A nor R is inverted. Errors as solve_care (eigenvalues on the unit
+/// circle instead of the axis).
 RiccatiSolution solve_dare(const Eigen::Ref<const Eigen::MatrixXd>& A,
                            const Eigen::Ref<const Eigen::MatrixXd>& B,
                            const Eigen::Ref<const Eigen::MatrixXd>& Q,
@@ -51,13 +70,15 @@ RiccatiSolution solve_dare(const Eigen::Ref<const Eigen::MatrixXd>& A,
                            const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
                            const RiccatiOptions& options = {});
 
-/// Continuous LQR for x' = A x + B u: returns K, P and eig(A - B K) (solve_care).
+/// Continuous LQR for x' = A x + B u: returns K, P and eig(A - B K) (solve_care). `sys` must be
+/// continuous (InvalidArgument otherwise); only its A and B are used.
 RiccatiSolution lqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q,
                     const Eigen::Ref<const Eigen::MatrixXd>& R,
                     const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),
                     const RiccatiOptions& options = {});
 
-/// Discrete LQR for x[k+1] = A x[k] + B u[k] (solve_dare). `sys` must be discrete.
+/// Discrete LQR for x[k+1] = A x[k] + B u[k] (solve_dare). `sys` must be discrete
+/// (InvalidArgument otherwise); only its A and B are used.
 RiccatiSolution dlqr(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& Q,
                      const Eigen::Ref<const Eigen::MatrixXd>& R,
                      const Eigen::Ref<const Eigen::MatrixXd>& S = Eigen::MatrixXd(),

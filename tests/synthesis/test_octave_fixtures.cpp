@@ -258,30 +258,40 @@ INSTANTIATE_TEST_SUITE_P(Fixtures, OctaveC2d, ::testing::Range(0, case_count("c2
 // ---------------------------------------------------------------------------------------------
 // care / dare
 
+// Residuals are evaluated in extended precision (long double): in double, cancellation in the
+// quadratic term of an ill-conditioned example (CAREX 2.2, cond(R) = 4e8) makes the computed
+// residual itself uncertain at the 1e-10 level.
+using MatrixXl = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
+
 struct RiccatiTerms {
   MatrixXd residual;
   double term_norms = 0.0;
 };
 
-RiccatiTerms care_terms(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
-                        const MatrixXd& S, const MatrixXd& P) {
-  const MatrixXd PBS = P * B + S;
-  const MatrixXd F = PBS * R.ldlt().solve(PBS.transpose());
+RiccatiTerms care_terms(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& Q0,
+                        const MatrixXd& R0, const MatrixXd& S0, const MatrixXd& P0) {
+  const MatrixXl A = A0.cast<long double>(), B = B0.cast<long double>(), Q = Q0.cast<long double>(),
+                 R = R0.cast<long double>(), S = S0.cast<long double>(), P = P0.cast<long double>();
+  const MatrixXl PBS = P * B + S;
+  const MatrixXl F = PBS * R.ldlt().solve(PBS.transpose());
   RiccatiTerms t;
-  t.residual = A.transpose() * P + P * A - F + Q;
-  t.term_norms = (A.transpose() * P).norm() + (P * A).norm() + F.norm() + Q.norm();
+  t.residual = (A.transpose() * P + P * A - F + Q).cast<double>();
+  t.term_norms =
+      static_cast<double>((A.transpose() * P).norm() + (P * A).norm() + F.norm() + Q.norm());
   return t;
 }
 
-RiccatiTerms dare_terms(const MatrixXd& A, const MatrixXd& B, const MatrixXd& Q, const MatrixXd& R,
-                        const MatrixXd& S, const MatrixXd& P) {
-  const MatrixXd G = A.transpose() * P * B + S;
-  const MatrixXd W = R + B.transpose() * P * B;
-  const MatrixXd F = G * W.ldlt().solve(G.transpose());
-  const MatrixXd APA = A.transpose() * P * A;
+RiccatiTerms dare_terms(const MatrixXd& A0, const MatrixXd& B0, const MatrixXd& Q0,
+                        const MatrixXd& R0, const MatrixXd& S0, const MatrixXd& P0) {
+  const MatrixXl A = A0.cast<long double>(), B = B0.cast<long double>(), Q = Q0.cast<long double>(),
+                 R = R0.cast<long double>(), S = S0.cast<long double>(), P = P0.cast<long double>();
+  const MatrixXl G = A.transpose() * P * B + S;
+  const MatrixXl W = R + B.transpose() * P * B;
+  const MatrixXl F = G * W.ldlt().solve(G.transpose());
+  const MatrixXl APA = A.transpose() * P * A;
   RiccatiTerms t;
-  t.residual = APA - P - F + Q;
-  t.term_norms = APA.norm() + P.norm() + F.norm() + Q.norm();
+  t.residual = (APA - P - F + Q).cast<double>();
+  t.term_norms = static_cast<double>(APA.norm() + P.norm() + F.norm() + Q.norm());
   return t;
 }
 
