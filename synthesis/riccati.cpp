@@ -20,9 +20,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using MatrixXl = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 
-// Residuals below this need no second Schur attempt and no refinement.
-constexpr double kGoodResidual = 1e-14;
-
 std::string dims(const Eigen::Ref<const MatrixXd>& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
@@ -130,6 +127,54 @@ void check_residual(const RiccatiSolution& sol, const RiccatiOptions& options,
   }
 }
 
+// A candidate solution with its gain, residual matrix and relative residual.
+struct Candidate {
+  MatrixXd P, K, res;
+  double rel = 0.0, cond = 0.0;
+  int steps = 0;
+};
+
+// Shared driver: Schur/QZ solution on the balanced problem, iterative refinement by Newton
+// corrections while the residual exceeds 10 n eps, and the unbalanced problem as a fallback when
+// the residual is still above 1e-12 (balancing can hurt as well as help).
+//   solve(balance, cond) -> P;  evaluate(P, K, res) -> relative residual;
+//   correction(K, res) -> dP solving the linearized equation (throws NumericalError if singular).
+template <class Solve, class Evaluate, class Correction>
+Candidate solve_and_refine(Index n, const RiccatiOptions& options, Solve solve, Evaluate evaluate,
+                           Correction correction) {
+  const double good = 10.0 * static_cast<double>(n) * std::numeric_limits<double>::epsilon();
+  auto run = [&](bool balance) {
+    Candidate c;
+    c.P = solve(balance, c.cond);
+    c.rel = evaluate(c.P, c.K, c.res);
+    for (int step = 0; step < options.refinement_steps && c.rel > good; ++step) {
+      MatrixXd dP;
+      try {
+        dP = correction(c.K, c.res);
+      } catch (const NumericalError&) {
+        break;
+      }
+      MatrixXd Pn = c.P + dP, Kn, resn;
+      Pn = (0.5 * (Pn + Pn.transpose())).eval();
+      const double rn = evaluate(Pn, Kn, resn);
+      if (!(rn < c.rel)) break;
+      c.P = std::move(Pn), c.K = std::move(Kn), c.res = std::move(resn), c.rel = rn;
+      ++c.steps;
+    }
+    return c;
+  };
+  Candidate best = run(true);
+  if (best.rel > 1e-12) {
+    try {
+      Candidate alt = run(false);
+      if (alt.rel < best.rel) best = std::move(alt);
+    } catch (const NumericalError&) {
+      // keep the balanced solution
+    }
+  }
+  return best;
+}
+
 }  // namespace
 
 RiccatiSolution solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
@@ -224,37 +269,14 @@ RiccatiSolution solve_care(const Eigen::Ref<const Eigen::MatrixXd>& A,
     return terms > 0.0L ? static_cast<double>(r.norm() / terms) : 0.0;
   };
 
-  MatrixXd res;
-  sol.P = schur_solution(true, sol.condition_u11);
-  sol.relative_residual = evaluate(sol.P, sol.K, res);
-  if (sol.relative_residual > kGoodResidual) {
-    // dgebal can hurt as well as help; keep whichever Schur solution has the smaller residual.
-    double cond = 0.0;
-    MatrixXd K2, res2;
-    const MatrixXd P2 = schur_solution(false, cond);
-    const double r2 = evaluate(P2, K2, res2);
-    if (r2 < sol.relative_residual) {
-      sol.P = P2, sol.K = K2, res = res2, sol.relative_residual = r2, sol.condition_u11 = cond;
-    }
-  }
-  // Iterative refinement: Newton corrections (A - B K)^T dP + dP (A - B K) + Res(P) = 0, each one
-  // Lyapunov solve; a step is kept only if it lowers the residual.
-  for (int step = 0; step < options.refinement_steps && sol.relative_residual > kGoodResidual;
-       ++step) {
-    const MatrixXd Acl = A - B * sol.K;
-    MatrixXd dP;
-    try {
-      dP = solve_lyapunov(Acl.transpose(), res);
-    } catch (const NumericalError&) {
-      break;
-    }
-    MatrixXd Pn = sol.P + dP, Kn, resn;
-    Pn = (0.5 * (Pn + Pn.transpose())).eval();
-    const double rn = evaluate(Pn, Kn, resn);
-    if (!(rn < sol.relative_residual)) break;
-    sol.P = Pn, sol.K = Kn, res = resn, sol.relative_residual = rn;
-    ++sol.refinement_steps_taken;
-  }
+  // Newton correction: (A - B K)^T dP + dP (A - B K) + Res(P) = 0, one Lyapunov solve.
+  const Candidate c = solve_and_refine(n, options, schur_solution, evaluate,
+                                       [&](const MatrixXd& K, const MatrixXd& res) {
+                                         const MatrixXd Acl = A - B * K;
+                                         return solve_lyapunov(Acl.transpose(), res);
+                                       });
+  sol.P = c.P, sol.K = c.K, sol.relative_residual = c.rel, sol.condition_u11 = c.cond;
+  sol.refinement_steps_taken = c.steps;
   check_closed_loop(sol, A, B, false, who);
   check_residual(sol, options, who);
   return sol;
@@ -368,41 +390,14 @@ RiccatiSolution solve_dare(const Eigen::Ref<const Eigen::MatrixXd>& A,
     return terms > 0.0L ? static_cast<double>(r.norm() / terms) : 0.0;
   };
 
-  MatrixXd res;
-  sol.P = qz_solution(true, sol.condition_u11);
-  sol.relative_residual = evaluate(sol.P, sol.K, res);
-  if (sol.relative_residual > kGoodResidual) {
-    // dggbal can hurt as well as help; keep whichever QZ solution has the smaller residual.
-    double cond = 0.0;
-    MatrixXd K2, res2;
-    try {
-      const MatrixXd P2 = qz_solution(false, cond);
-      const double r2 = evaluate(P2, K2, res2);
-      if (r2 < sol.relative_residual) {
-        sol.P = P2, sol.K = K2, res = res2, sol.relative_residual = r2, sol.condition_u11 = cond;
-      }
-    } catch (const NumericalError&) {
-      // keep the balanced solution
-    }
-  }
-  // Iterative refinement: Newton corrections (A - B K)^T dP (A - B K) - dP + Res(P) = 0, each one
-  // Stein solve; a step is kept only if it lowers the residual.
-  for (int step = 0; step < options.refinement_steps && sol.relative_residual > kGoodResidual;
-       ++step) {
-    const MatrixXd Acl = A - B * sol.K;
-    MatrixXd dP;
-    try {
-      dP = solve_discrete_lyapunov(Acl.transpose(), res);
-    } catch (const NumericalError&) {
-      break;
-    }
-    MatrixXd Pn = sol.P + dP, Kn, resn;
-    Pn = (0.5 * (Pn + Pn.transpose())).eval();
-    const double rn = evaluate(Pn, Kn, resn);
-    if (!(rn < sol.relative_residual)) break;
-    sol.P = Pn, sol.K = Kn, res = resn, sol.relative_residual = rn;
-    ++sol.refinement_steps_taken;
-  }
+  // Newton correction: (A - B K)^T dP (A - B K) - dP + Res(P) = 0, one Stein solve.
+  const Candidate c = solve_and_refine(n, options, qz_solution, evaluate,
+                                       [&](const MatrixXd& K, const MatrixXd& res) {
+                                         const MatrixXd Acl = A - B * K;
+                                         return solve_discrete_lyapunov(Acl.transpose(), res);
+                                       });
+  sol.P = c.P, sol.K = c.K, sol.relative_residual = c.rel, sol.condition_u11 = c.cond;
+  sol.refinement_steps_taken = c.steps;
   check_closed_loop(sol, A, B, true, who);
   check_residual(sol, options, who);
   return sol;

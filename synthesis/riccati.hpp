@@ -8,9 +8,11 @@
 // (pass an empty matrix for S = 0). Cost: integral/sum of x^T Q x + 2 x^T S u + u^T R u.
 //
 // Method: ordered real Schur of the scaled (and dgebal-balanced) Hamiltonian (CARE), ordered QZ
-// of the compressed extended symplectic pencil (DARE, dggbal-balanced); if the balanced residual
-// exceeds 1e-14 the unbalanced variant is also tried and the better kept; then at most
-// RiccatiOptions::refinement_steps Newton corrections refine P (iterative refinement).
+// of the compressed extended symplectic pencil (DARE, dggbal-balanced); while the relative
+// residual (evaluated in long double) exceeds 10 n eps, at most RiccatiOptions::refinement_steps
+// Newton corrections refine P (iterative refinement, each one Lyapunov/Stein solve); if the
+// residual is still above 1e-12, the unbalanced problem is solved the same way and the better
+// solution kept.
 #pragma once
 
 #include <Eigen/Dense>
@@ -29,8 +31,8 @@ struct RiccatiOptions {
   double boundary_tolerance = 1e-12;
   /// Iterative refinement after the Schur/QZ solution: at most this many Newton corrections,
   /// each one Lyapunov (CARE) or Stein (DARE) solve by the Schur method, applied only while the
-  /// residual exceeds 1e-14 and kept only when it lowers the residual. 0 = the plain Schur
-  /// method. Ill-conditioned problems (SLICOT CAREX 2.x) need it to reach residuals ~1e-15.
+  /// relative residual exceeds 10 n eps and kept only when it lowers the residual. 0 = the plain
+  /// Schur method. Ill-conditioned problems (SLICOT CAREX 2.x) need it to reach 1e-12.
   int refinement_steps = 3;
 };
 
