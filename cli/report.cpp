@@ -219,8 +219,13 @@ void write_files_atomically(const std::filesystem::path& dir,
   fs::create_directories(parent, ec);
   if (ec) throw std::runtime_error(parent.string() + ": cannot create directory: " + ec.message());
   const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
-  const fs::path tmp =
-      parent / ("." + target.filename().string() + ".tmp-" + std::to_string(stamp));
+  // Hidden sibling names; built with append (GCC 12 -O3 warns falsely on "." + string).
+  auto sibling = [&](const char* kind) {
+    std::string name(".");
+    name.append(target.filename().string()).append(kind).append(std::to_string(stamp));
+    return parent / name;
+  };
+  const fs::path tmp = sibling(".tmp-");
   fs::create_directory(tmp, ec);
   if (ec) throw std::runtime_error(tmp.string() + ": cannot create directory: " + ec.message());
   try {
@@ -230,10 +235,15 @@ void write_files_atomically(const std::filesystem::path& dir,
       f.close();
       if (!f) throw std::runtime_error((tmp / name).string() + ": write failed");
     }
-    const fs::path old =
-        parent / ("." + target.filename().string() + ".old-" + std::to_string(stamp));
-    if (fs::exists(target)) fs::rename(target, old);
-    fs::rename(tmp, target);
+    const fs::path old = sibling(".old-");
+    const bool had_old = fs::exists(target);
+    if (had_old) fs::rename(target, old);
+    try {
+      fs::rename(tmp, target);
+    } catch (...) {
+      if (had_old) fs::rename(old, target, ec);  // put the previous report back
+      throw;
+    }
     fs::remove_all(old, ec);
   } catch (...) {
     fs::remove_all(tmp, ec);
