@@ -9,19 +9,16 @@
 #include <gtest/gtest.h>
 
 #include "synthesis/error.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
 
 using Eigen::MatrixXd;
 
-/// Deterministic Gaussian random matrix.
+/// Deterministic Gaussian random matrix (tests/test_util.hpp, argument order of this file).
 MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937& rng) {
-  std::normal_distribution<double> dist(0.0, 1.0);
-  MatrixXd M(rows, cols);
-  for (Eigen::Index j = 0; j < cols; ++j)
-    for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = dist(rng);
-  return M;
+  return test::random_matrix(rng, rows, cols);
 }
 
 /// V D V^-1 with D block diagonal: 2x2 rotation-scaling blocks [a b; -b a] (eigenvalues

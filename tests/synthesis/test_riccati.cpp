@@ -13,19 +13,16 @@
 #include "synthesis/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/state_space.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
 
 using Eigen::MatrixXd;
 
-/// Deterministic Gaussian random matrix.
+/// Deterministic Gaussian random matrix (tests/test_util.hpp, argument order of this file).
 MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937& rng) {
-  std::normal_distribution<double> dist(0.0, 1.0);
-  MatrixXd M(rows, cols);
-  for (Eigen::Index j = 0; j < cols; ++j)
-    for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = dist(rng);
-  return M;
+  return test::random_matrix(rng, rows, cols);
 }
 
 /// Random symmetric positive definite matrix (eigenvalues >= shift).
