@@ -1,5 +1,6 @@
-// Kernel micro-benchmarks: CARE by the ordered Schur method at n = 10, 50, 200, and closed-loop
-// formation (A_cl = M0 + M1 X M2). Run:
+// Kernel micro-benchmarks: CARE by the ordered Schur method at n = 10, 50, 200, closed-loop
+// formation (A_cl = M0 + M1 X M2), and Psi_total(T) with its analytic gradient vs central
+// differences. Run:
 //   build/benchmarks/keel_bench_kernel --benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -9,6 +10,7 @@
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
+#include "synthesis/fragility.hpp"
 #include "synthesis/riccati.hpp"
 
 namespace {
@@ -68,6 +70,50 @@ void BM_ClosedLoopRandom(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ClosedLoopRandom)->Arg(10)->Arg(50)->Arg(200)->Unit(benchmark::kMicrosecond);
+
+// Psi_total(T) and its analytic gradient for the UH-60 loop (TF-form controller, n_c = 3, N = 6),
+// from the one eigen-decomposition at T = I.
+void BM_PsiGradientUh60(benchmark::State& state) {
+  const keel::ClosedLoop cl =
+      keel::form_closed_loop(keel::models::uh60_plant(),
+                             keel::controllable_companion(keel::models::uh60_pitch_controller()));
+  const keel::PsiOfTransform psi(cl);
+  MatrixXd T = MatrixXd::Identity(3, 3);
+  T(0, 1) = 0.3;
+  T(2, 0) = -0.2;
+  MatrixXd g;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(psi.value_and_gradient(T, g));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_PsiGradientUh60)->Unit(benchmark::kNanosecond);
+
+// The same gradient by central differences (2 n_c^2 = 18 evaluations of Psi(T)).
+void BM_PsiCentralDifferenceUh60(benchmark::State& state) {
+  const keel::ClosedLoop cl =
+      keel::form_closed_loop(keel::models::uh60_plant(),
+                             keel::controllable_companion(keel::models::uh60_pitch_controller()));
+  const keel::PsiOfTransform psi(cl);
+  MatrixXd T = MatrixXd::Identity(3, 3);
+  T(0, 1) = 0.3;
+  T(2, 0) = -0.2;
+  MatrixXd g(3, 3);
+  for (auto _ : state) {
+    for (Eigen::Index i = 0; i < 3; ++i) {
+      for (Eigen::Index j = 0; j < 3; ++j) {
+        const double h = 1e-6 * std::max(1.0, std::abs(T(i, j)));
+        MatrixXd Tp = T, Tm = T;
+        Tp(i, j) += h;
+        Tm(i, j) -= h;
+        g(i, j) = (psi.value(Tp) - psi.value(Tm)) / (2 * h);
+      }
+    }
+    benchmark::DoNotOptimize(g.data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_PsiCentralDifferenceUh60)->Unit(benchmark::kNanosecond);
 
 }  // namespace
 

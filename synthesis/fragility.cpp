@@ -1,0 +1,213 @@
+#include "synthesis/fragility.hpp"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "synthesis/error.hpp"
+
+namespace keel {
+
+namespace {
+
+using cd = std::complex<double>;
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using Eigen::VectorXcd;
+using Eigen::VectorXd;
+
+// W: 1 everywhere, or 0 where X is exactly 0 or +-1.
+MatrixXd parameter_weights(const MatrixXd& X, ParameterWeighting weighting) {
+  MatrixXd W = MatrixXd::Ones(X.rows(), X.cols());
+  if (weighting == ParameterWeighting::SkipTrivial) {
+    for (Index j = 0; j < X.cols(); ++j)
+      for (Index i = 0; i < X.rows(); ++i)
+        if (X(i, j) == 0.0 || std::abs(X(i, j)) == 1.0) W(i, j) = 0.0;
+  }
+  return W;
+}
+
+}  // namespace
+
+EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
+                                                 const FragilityOptions& options) {
+  const MatrixXd A = loop.A_cl();
+  const Index N = A.rows();
+  EigenSensitivities s;
+  if (N == 0) {
+    s.well_defined = true;
+    s.eigenvector_condition = 1.0;
+    return s;
+  }
+  const Eigen::EigenSolver<MatrixXd> es(A, true);
+  if (es.info() != Eigen::Success) {
+    throw NumericalError(
+        "closed_loop_eigen_sensitivity: the eigenvalue iteration did not converge");
+  }
+  s.eigenvalues = es.eigenvalues();
+  MatrixXcd V = es.eigenvectors();
+  for (Index k = 0; k < N; ++k) V.col(k).normalize();
+  const Eigen::JacobiSVD<MatrixXcd> svd(V);
+  const double smin = svd.singularValues()(N - 1);
+  s.eigenvector_condition =
+      smin > 0.0 ? svd.singularValues()(0) / smin : std::numeric_limits<double>::infinity();
+  s.well_defined = s.eigenvector_condition <= options.max_eigenvector_condition;
+  if (!s.well_defined) return s;
+  // Rows of V^-1 are the left eigenvectors y_k^H with y_k^H x_k = 1, so conj(y_k) = (row k)^T.
+  const MatrixXcd Vinv = V.partialPivLu().inverse();
+  s.a = loop.M1.transpose().cast<cd>() * Vinv.transpose();
+  s.b = loop.M2.cast<cd>() * V;
+  return s;
+}
+
+VectorXd eigenvalue_weights(const VectorXcd& ev, double sample_time,
+                            const FragilityOptions& options) {
+  const Index N = ev.size();
+  switch (options.eigenvalue_weighting) {
+    case EigenvalueWeighting::Unit:
+      return VectorXd::Ones(N);
+    case EigenvalueWeighting::StabilityMargin: {
+      VectorXd w(N);
+      for (Index k = 0; k < N; ++k) {
+        const double margin = sample_time > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
+        if (!(margin > 0.0)) {
+          throw InvalidArgument(
+              "eigenvalue_weights: stability-margin weights need a stable closed loop "
+              "(eigenvalue " +
+              std::to_string(ev[k].real()) + (ev[k].imag() < 0 ? "" : "+") +
+              std::to_string(ev[k].imag()) + "j is not)");
+        }
+        w[k] = 1.0 / (margin * margin);
+      }
+      return w;
+    }
+    case EigenvalueWeighting::User: {
+      if (options.user_weights.size() != N) {
+        throw InvalidArgument("FragilityOptions.user_weights has " +
+                              std::to_string(options.user_weights.size()) + " entries, expected " +
+                              std::to_string(N) + " (closed-loop eigenvalues)");
+      }
+      for (Index k = 0; k < N; ++k) {
+        if (!(options.user_weights[k] >= 0.0) || !std::isfinite(options.user_weights[k])) {
+          throw InvalidArgument("FragilityOptions.user_weights[" + std::to_string(k) +
+                                "] must be finite and >= 0");
+        }
+      }
+      return options.user_weights;
+    }
+  }
+  return VectorXd::Ones(N);
+}
+
+double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
+  if (!s.well_defined) return std::numeric_limits<double>::infinity();
+  const VectorXd w = eigenvalue_weights(s.eigenvalues, loop.sample_time, options);
+  MatrixXd G = parameter_weights(loop.X, options.parameter_weighting);
+  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs2());
+  double total = 0.0;
+  for (Index k = 0; k < s.eigenvalues.size(); ++k) {
+    total += w[k] * s.derivative(k).cwiseAbs2().cwiseProduct(G).sum();
+  }
+  return total;
+}
+
+PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& options)
+    : m_(loop.M1.cols() - loop.controller_order),
+      p_(loop.M2.rows() - loop.controller_order),
+      nc_(loop.controller_order),
+      perturbation_(options.perturbation),
+      W_(parameter_weights(loop.X, options.parameter_weighting)),
+      X0_(loop.X),
+      s_(closed_loop_eigen_sensitivity(loop, options)) {
+  if (!s_.well_defined) {
+    throw NumericalError(
+        "PsiOfTransform: eigenvalue sensitivities are undefined at T = I "
+        "(eigenvector condition " +
+        std::to_string(s_.eigenvector_condition) +
+        "; repeated or defective closed-loop eigenvalues)");
+  }
+  w_ = eigenvalue_weights(s_.eigenvalues, loop.sample_time, options);
+  pa_head_ = s_.a.topRows(m_).cwiseAbs2();
+  qb_head_ = s_.b.topRows(p_).cwiseAbs2();
+  ac_re_ = s_.a.bottomRows(nc_).real();
+  ac_im_ = s_.a.bottomRows(nc_).imag();
+  bc_re_ = s_.b.bottomRows(nc_).real();
+  bc_im_ = s_.b.bottomRows(nc_).imag();
+}
+
+double PsiOfTransform::value(const Eigen::Ref<const MatrixXd>& T) const {
+  return evaluate(T, nullptr);
+}
+
+double PsiOfTransform::value_and_gradient(const Eigen::Ref<const MatrixXd>& T,
+                                          MatrixXd& gradient) const {
+  return evaluate(T, &gradient);
+}
+
+double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* grad) const {
+  if (T.rows() != nc_ || T.cols() != nc_) {
+    throw InvalidArgument("PsiOfTransform: T is " + std::to_string(T.rows()) + "x" +
+                          std::to_string(T.cols()) + ", expected " + std::to_string(nc_) + "x" +
+                          std::to_string(nc_) + " (controller order)");
+  }
+  const Index m = m_, p = p_, nc = nc_, N = s_.eigenvalues.size();
+  MatrixXd Tinv = MatrixXd::Identity(nc, nc);
+  if (nc > 0) {
+    const Eigen::PartialPivLU<MatrixXd> lu(T);
+    // Cheap singularity test (this is the hot path): ratio of the extreme LU pivots.
+    const auto piv = lu.matrixLU().diagonal().cwiseAbs();
+    const double ratio = piv.minCoeff() / piv.maxCoeff();
+    if (!(ratio >= 1e-14)) {
+      throw NumericalError("PsiOfTransform: T is singular to working precision (LU pivot ratio " +
+                           std::to_string(ratio) + ")");
+    }
+    Tinv = lu.inverse();
+  }
+  // Entry weights at T: W, or W .* X(T).^2 for multiplicative perturbations.
+  MatrixXd G = W_;
+  MatrixXd XT;
+  if (perturbation_ == Perturbation::Multiplicative) {
+    XT = X0_;
+    XT.topRightCorner(m, nc) = X0_.topRightCorner(m, nc) * T;
+    XT.bottomLeftCorner(nc, p) = Tinv * X0_.bottomLeftCorner(nc, p);
+    XT.bottomRightCorner(nc, nc) = Tinv * X0_.bottomRightCorner(nc, nc) * T;
+    G = G.cwiseProduct(XT.cwiseAbs2());
+  }
+  // All eigenvalues at once (columns k): a_k(T) = [a_p; T^T a_c], b_k(T) = [b_p; T^-1 b_c]
+  // (REFERENCES.md section 3), in real and imaginary parts; PA, QB hold |a_k(T)|^2, |b_k(T)|^2.
+  const MatrixXd ar = T.transpose() * ac_re_, ai = T.transpose() * ac_im_;
+  const MatrixXd br = Tinv * bc_re_, bi = Tinv * bc_im_;
+  MatrixXd PA(m + nc, N), QB(p + nc, N);
+  PA.topRows(m) = pa_head_;
+  PA.bottomRows(nc) = ar.cwiseAbs2() + ai.cwiseAbs2();
+  QB.topRows(p) = qb_head_;
+  QB.bottomRows(nc) = br.cwiseAbs2() + bi.cwiseAbs2();
+  const MatrixXd GQ = G * QB;
+  const double total = (PA.cwiseProduct(GQ).colwise().sum().transpose().array() * w_.array()).sum();
+  if (!grad) return total;
+  // d/dT of sum_k w_k p_k^T G q_k through alpha_c = T^T gamma and beta_c = T^-1 delta:
+  //   2 Re(gamma h^T) with h = (G q)_c .* conj(alpha_c), and
+  //  -2 T^-T Re(e beta_c^T) with e = (G^T p)_c .* conj(beta_c), weighted by w_k.
+  const MatrixXd gq = GQ.bottomRows(nc) * w_.asDiagonal();
+  const MatrixXd gp = (G.transpose() * PA).bottomRows(nc) * w_.asDiagonal();
+  *grad =
+      2.0 * (ac_re_ * ar.cwiseProduct(gq).transpose() + ac_im_ * ai.cwiseProduct(gq).transpose() -
+             Tinv.transpose() *
+                 (gp.cwiseProduct(br) * br.transpose() + gp.cwiseProduct(bi) * bi.transpose()));
+  MatrixXd Ptot;  // sum_k w_k |a_k|^2 |b_k|^2^T, for the multiplicative gradient
+  if (perturbation_ == Perturbation::Multiplicative) Ptot = PA * w_.asDiagonal() * QB.transpose();
+  if (Ptot.size() > 0 && nc > 0) {
+    // d/dT of sum_ij W_ij X_ij(T)^2 P_ij with X12 = C_c T, X21 = T^-1 B_c, X22 = T^-1 A_c T.
+    const MatrixXd Z = 2.0 * W_.cwiseProduct(XT).cwiseProduct(Ptot);
+    const MatrixXd TinvT = Tinv.transpose();
+    *grad += X0_.topRightCorner(m, nc).transpose() * Z.topRightCorner(m, nc) -
+             TinvT * (Z.bottomLeftCorner(nc, p) * XT.bottomLeftCorner(nc, p).transpose() +
+                      Z.bottomRightCorner(nc, nc) * XT.bottomRightCorner(nc, nc).transpose()) +
+             X0_.bottomRightCorner(nc, nc).transpose() * TinvT * Z.bottomRightCorner(nc, nc);
+  }
+  return total;
+}
+
+}  // namespace keel

@@ -1,0 +1,97 @@
+// Fragility measures of a closed loop with respect to its controller parameters
+// X = [D_c C_c; B_c A_c] (shared/REFERENCES.md section 3; seed eqs. 13-14): closed-loop
+// eigenvalue sensitivities and the weighted sensitivity Psi_total, also as a function of a
+// similarity transform T of the controller, with its analytic gradient.
+#pragma once
+
+#include <Eigen/Dense>
+
+#include "synthesis/closed_loop.hpp"
+
+namespace keel {
+
+/// How a controller parameter x_i is perturbed.
+enum class Perturbation {
+  Additive,        ///< x_i -> x_i + delta:  uses d lambda / d x_i
+  Multiplicative,  ///< x_i -> x_i (1 + delta), the floating-point model: x_i d lambda / d x_i
+};
+
+/// Weighting W of the entries of X.
+enum class ParameterWeighting {
+  All,          ///< every entry weighted 1
+  SkipTrivial,  ///< entries exactly 0 or +-1 weighted 0 (they cost nothing in finite precision)
+};
+
+/// Weights w_k of the closed-loop eigenvalues.
+enum class EigenvalueWeighting {
+  Unit,             ///< w_k = 1
+  StabilityMargin,  ///< 1/(Re lambda_k)^2 (continuous) or 1/(1 - |lambda_k|)^2 (discrete)
+  User,             ///< FragilityOptions::user_weights
+};
+
+struct FragilityOptions {
+  Perturbation perturbation = Perturbation::Additive;
+  ParameterWeighting parameter_weighting = ParameterWeighting::All;
+  EigenvalueWeighting eigenvalue_weighting = EigenvalueWeighting::Unit;
+  /// One non-negative weight per closed-loop eigenvalue, in the order of
+  /// EigenSensitivities::eigenvalues; used with EigenvalueWeighting::User.
+  Eigen::VectorXd user_weights;
+  /// The measure is undefined (Psi = +inf, EigenSensitivities::well_defined = false) when the
+  /// 2-norm condition number of the unit-column eigenvector matrix exceeds this (repeated or
+  /// defective closed-loop eigenvalues).
+  double max_eigenvector_condition = 1e10;
+};
+
+/// d lambda_k / dX = a_k b_k^T for every closed-loop eigenvalue (rank one), with
+/// a_k = M1^T conj(y_k), b_k = M2 x_k and left/right eigenvectors scaled so y_k^H x_k = 1.
+struct EigenSensitivities {
+  Eigen::VectorXcd eigenvalues;        ///< lambda_k of A_cl (rad/s, or z for discrete loops)
+  Eigen::MatrixXcd a;                  ///< column k: a_k, size (m + n_c)
+  Eigen::MatrixXcd b;                  ///< column k: b_k, size (p + n_c)
+  double eigenvector_condition = 0.0;  ///< cond_2 of the eigenvector matrix, unit columns
+  bool well_defined = false;           ///< eigenvector_condition <= max_eigenvector_condition
+  /// The full (m + n_c) x (p + n_c) sensitivity matrix of eigenvalue k.
+  Eigen::MatrixXcd derivative(Eigen::Index k) const { return a.col(k) * b.col(k).transpose(); }
+};
+
+/// Eigen-decomposition of A_cl and the sensitivity factors (one eigensolver call).
+EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
+                                                 const FragilityOptions& options = {});
+
+/// Eigenvalue weights w_k for the options (validates the user vector's size and signs).
+Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double sample_time,
+                                   const FragilityOptions& options);
+
+/// Psi_total = sum_k w_k || (d lambda_k / dX) .* W (.* X if multiplicative) ||_F^2 for the
+/// controller as it is in `loop`. +inf when the sensitivities are not well defined.
+double psi_total(const ClosedLoop& loop, const FragilityOptions& options = {});
+
+/// Psi_total as a function of a similarity T of the controller (A_c -> T^-1 A_c T,
+/// B_c -> T^-1 B_c, C_c -> C_c T), from one eigen-decomposition at T = I: each evaluation costs
+/// O(N (m + p + n_c) n_c) plus one n_c x n_c LU, no eigensolver. The parameter weighting W is
+/// fixed from the realization at T = I. Throws NumericalError if the measure is undefined there.
+class PsiOfTransform {
+ public:
+  PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& options = {});
+
+  Eigen::Index controller_order() const { return nc_; }
+  /// Psi_total(T). Throws InvalidArgument for a wrong size, NumericalError for a singular T.
+  double value(const Eigen::Ref<const Eigen::MatrixXd>& T) const;
+  /// Psi_total(T) and d Psi_total / d T_ij in `gradient` (n_c x n_c, resized).
+  double value_and_gradient(const Eigen::Ref<const Eigen::MatrixXd>& T,
+                            Eigen::MatrixXd& gradient) const;
+
+ private:
+  double evaluate(const Eigen::Ref<const Eigen::MatrixXd>& T, Eigen::MatrixXd* gradient) const;
+
+  Eigen::Index m_ = 0, p_ = 0, nc_ = 0;
+  Perturbation perturbation_;
+  Eigen::MatrixXd W_;                  // parameter weights (m + nc) x (p + nc), entries 0 or 1
+  Eigen::MatrixXd X0_;                 // controller parameters at T = I
+  Eigen::VectorXd w_;                  // eigenvalue weights
+  Eigen::MatrixXd pa_head_, qb_head_;  // |plant parts of a_k|^2, |b_k|^2 (T-independent)
+  Eigen::MatrixXd ac_re_, ac_im_, bc_re_, bc_im_;  // controller parts of a_k, b_k at T = I
+  EigenSensitivities s_;
+};
+
+}  // namespace keel
