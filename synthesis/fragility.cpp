@@ -28,6 +28,22 @@ MatrixXd parameter_weights(const MatrixXd& X, ParameterWeighting weighting) {
   return W;
 }
 
+// u_k with d q_k = Re(u_k d lambda_k): 1 for Re lambda (continuous), conj(lambda)/|lambda| for
+// |lambda| (discrete).
+Eigen::VectorXcd distance_factors(const VectorXcd& ev, double sample_time) {
+  VectorXcd u = VectorXcd::Ones(ev.size());
+  if (sample_time > 0.0) {
+    for (Index k = 0; k < ev.size(); ++k) {
+      const double r = std::abs(ev[k]);
+      if (r == 0.0) {
+        throw InvalidArgument("psi: |lambda| is not differentiable at a closed-loop eigenvalue 0");
+      }
+      u[k] = std::conj(ev[k]) / r;
+    }
+  }
+  return u;
+}
+
 }  // namespace
 
 EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
@@ -106,9 +122,14 @@ double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
   const VectorXd w = eigenvalue_weights(s.eigenvalues, loop.sample_time, options);
   MatrixXd G = parameter_weights(loop.X, options.parameter_weighting);
   if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs2());
+  const bool distance = options.sensitivity_of == SensitivityOf::StabilityDistance;
+  const VectorXcd u = distance ? distance_factors(s.eigenvalues, loop.sample_time)
+                               : VectorXcd::Ones(s.eigenvalues.size());
   double total = 0.0;
   for (Index k = 0; k < s.eigenvalues.size(); ++k) {
-    total += w[k] * s.derivative(k).cwiseAbs2().cwiseProduct(G).sum();
+    const MatrixXd D2 = distance ? MatrixXd((u[k] * s.derivative(k)).real().cwiseAbs2())
+                                 : MatrixXd(s.derivative(k).cwiseAbs2());
+    total += w[k] * D2.cwiseProduct(G).sum();
   }
   return total;
 }
@@ -131,6 +152,12 @@ PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& o
   w_ = eigenvalue_weights(s_.eigenvalues, loop.sample_time, options);
   pa_head_ = s_.a.topRows(m_).cwiseAbs2();
   qb_head_ = s_.b.topRows(p_).cwiseAbs2();
+  stability_distance_ = options.sensitivity_of == SensitivityOf::StabilityDistance;
+  if (stability_distance_) {
+    ua_ = s_.a * distance_factors(s_.eigenvalues, loop.sample_time).asDiagonal();
+    uac_re_ = ua_.bottomRows(nc_).real();
+    uac_im_ = ua_.bottomRows(nc_).imag();
+  }
   ac_re_ = s_.a.bottomRows(nc_).real();
   ac_im_ = s_.a.bottomRows(nc_).imag();
   bc_re_ = s_.b.bottomRows(nc_).real();
@@ -175,6 +202,7 @@ double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* g
     XT.bottomRightCorner(nc, nc) = Tinv * X0_.bottomRightCorner(nc, nc) * T;
     G = G.cwiseProduct(XT.cwiseAbs2());
   }
+  if (stability_distance_) return evaluate_distance(T, Tinv, G, XT, grad);
   // All eigenvalues at once (columns k): a_k(T) = [a_p; T^T a_c], b_k(T) = [b_p; T^-1 b_c]
   // (REFERENCES.md section 3), in real and imaginary parts; PA, QB hold |a_k(T)|^2, |b_k(T)|^2.
   const MatrixXd ar = T.transpose() * ac_re_, ai = T.transpose() * ac_im_;
@@ -196,18 +224,61 @@ double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* g
       2.0 * (ac_re_ * ar.cwiseProduct(gq).transpose() + ac_im_ * ai.cwiseProduct(gq).transpose() -
              Tinv.transpose() *
                  (gp.cwiseProduct(br) * br.transpose() + gp.cwiseProduct(bi) * bi.transpose()));
-  MatrixXd Ptot;  // sum_k w_k |a_k|^2 |b_k|^2^T, for the multiplicative gradient
-  if (perturbation_ == Perturbation::Multiplicative) Ptot = PA * w_.asDiagonal() * QB.transpose();
-  if (Ptot.size() > 0 && nc > 0) {
-    // d/dT of sum_ij W_ij X_ij(T)^2 P_ij with X12 = C_c T, X21 = T^-1 B_c, X22 = T^-1 A_c T.
-    const MatrixXd Z = 2.0 * W_.cwiseProduct(XT).cwiseProduct(Ptot);
-    const MatrixXd TinvT = Tinv.transpose();
-    *grad += X0_.topRightCorner(m, nc).transpose() * Z.topRightCorner(m, nc) -
-             TinvT * (Z.bottomLeftCorner(nc, p) * XT.bottomLeftCorner(nc, p).transpose() +
-                      Z.bottomRightCorner(nc, nc) * XT.bottomRightCorner(nc, nc).transpose()) +
-             X0_.bottomRightCorner(nc, nc).transpose() * TinvT * Z.bottomRightCorner(nc, nc);
+  if (perturbation_ == Perturbation::Multiplicative) {
+    add_multiplicative_gradient(Tinv, XT, PA * w_.asDiagonal() * QB.transpose(), *grad);
   }
   return total;
+}
+
+double PsiOfTransform::evaluate_distance(const Eigen::Ref<const MatrixXd>& T, const MatrixXd& Tinv,
+                                         const MatrixXd& G, const MatrixXd& XT,
+                                         MatrixXd* grad) const {
+  // d q_k / dX = Re(u_k a_k(T) b_k(T)^T) = ur br^T - ui bi^T with u_k a_k(T) = [u a_p; T^T u a_c].
+  const Index m = m_, p = p_, nc = nc_, N = s_.eigenvalues.size();
+  const MatrixXd urc = T.transpose() * uac_re_, uic = T.transpose() * uac_im_;
+  const MatrixXd brc = Tinv * bc_re_, bic = Tinv * bc_im_;
+  if (grad) grad->setZero(nc, nc);
+  MatrixXd Ptot;
+  if (grad && perturbation_ == Perturbation::Multiplicative) Ptot.setZero(m + nc, p + nc);
+  Eigen::VectorXd ur(m + nc), ui(m + nc), br(p + nc), bi(p + nc);
+  double total = 0.0;
+  for (Index k = 0; k < N; ++k) {
+    ur.head(m) = ua_.col(k).head(m).real();
+    ui.head(m) = ua_.col(k).head(m).imag();
+    ur.tail(nc) = urc.col(k);
+    ui.tail(nc) = uic.col(k);
+    br.head(p) = s_.b.col(k).head(p).real();
+    bi.head(p) = s_.b.col(k).head(p).imag();
+    br.tail(nc) = brc.col(k);
+    bi.tail(nc) = bic.col(k);
+    const MatrixXd M = ur * br.transpose() - ui * bi.transpose();
+    total += w_[k] * M.cwiseAbs2().cwiseProduct(G).sum();
+    if (!grad) continue;
+    // <Y, dM> with Y = 2 w_k G .* M; d(u a)_c = dT^T (u gamma), d b_c = -T^-1 dT b_c.
+    const MatrixXd Y = 2.0 * w_[k] * G.cwiseProduct(M);
+    const Eigen::VectorXd Ybr = (Y * br).tail(nc), Ybi = (Y * bi).tail(nc);
+    const Eigen::VectorXd Ytur = (Y.transpose() * ur).tail(nc),
+                          Ytui = (Y.transpose() * ui).tail(nc);
+    *grad += uac_re_.col(k) * Ybr.transpose() - uac_im_.col(k) * Ybi.transpose() -
+             Tinv.transpose() * (Ytur * br.tail(nc).transpose() - Ytui * bi.tail(nc).transpose());
+    if (Ptot.size() > 0) Ptot += w_[k] * M.cwiseAbs2();
+  }
+  if (Ptot.size() > 0) add_multiplicative_gradient(Tinv, XT, Ptot, *grad);
+  return total;
+}
+
+void PsiOfTransform::add_multiplicative_gradient(const MatrixXd& Tinv, const MatrixXd& XT,
+                                                 const MatrixXd& Ptot, MatrixXd& grad) const {
+  // d/dT of sum_ij W_ij X_ij(T)^2 Ptot_ij with X12 = C_c T, X21 = T^-1 B_c, X22 = T^-1 A_c T
+  // (Ptot = sum_k w_k |d q_k / dX|^2 entrywise, held fixed).
+  const Index m = m_, p = p_, nc = nc_;
+  if (nc == 0) return;
+  const MatrixXd Z = 2.0 * W_.cwiseProduct(XT).cwiseProduct(Ptot);
+  const MatrixXd TinvT = Tinv.transpose();
+  grad += X0_.topRightCorner(m, nc).transpose() * Z.topRightCorner(m, nc) -
+          TinvT * (Z.bottomLeftCorner(nc, p) * XT.bottomLeftCorner(nc, p).transpose() +
+                   Z.bottomRightCorner(nc, nc) * XT.bottomRightCorner(nc, nc).transpose()) +
+          X0_.bottomRightCorner(nc, nc).transpose() * TinvT * Z.bottomRightCorner(nc, nc);
 }
 
 }  // namespace keel

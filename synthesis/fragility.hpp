@@ -29,8 +29,17 @@ enum class EigenvalueWeighting {
   User,             ///< FragilityOptions::user_weights
 };
 
+/// Which function of lambda_k is differentiated.
+enum class SensitivityOf {
+  Eigenvalue,  ///< lambda_k itself (complex): || d lambda_k / dX ||
+  /// The distance that decides stability: Re lambda_k for continuous loops, |lambda_k| for
+  /// discrete loops (d|lambda|/dX = Re(conj(lambda)/|lambda| d lambda/dX)).
+  StabilityDistance,
+};
+
 struct FragilityOptions {
   Perturbation perturbation = Perturbation::Additive;
+  SensitivityOf sensitivity_of = SensitivityOf::Eigenvalue;
   ParameterWeighting parameter_weighting = ParameterWeighting::All;
   EigenvalueWeighting eigenvalue_weighting = EigenvalueWeighting::Unit;
   /// One non-negative weight per closed-loop eigenvalue, in the order of
@@ -62,8 +71,9 @@ EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
 Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double sample_time,
                                    const FragilityOptions& options);
 
-/// Psi_total = sum_k w_k || (d lambda_k / dX) .* W (.* X if multiplicative) ||_F^2 for the
-/// controller as it is in `loop`. +inf when the sensitivities are not well defined.
+/// Psi_total = sum_k w_k || (d q_k / dX) .* W (.* X if multiplicative) ||_F^2 for the
+/// controller as it is in `loop`, q_k = lambda_k or its stability distance (SensitivityOf).
+/// +inf when the sensitivities are not well defined.
 double psi_total(const ClosedLoop& loop, const FragilityOptions& options = {});
 
 /// Psi_total as a function of a similarity T of the controller (A_c -> T^-1 A_c T,
@@ -83,9 +93,17 @@ class PsiOfTransform {
 
  private:
   double evaluate(const Eigen::Ref<const Eigen::MatrixXd>& T, Eigen::MatrixXd* gradient) const;
+  double evaluate_distance(const Eigen::Ref<const Eigen::MatrixXd>& T, const Eigen::MatrixXd& Tinv,
+                           const Eigen::MatrixXd& G, const Eigen::MatrixXd& XT,
+                           Eigen::MatrixXd* gradient) const;
+  void add_multiplicative_gradient(const Eigen::MatrixXd& Tinv, const Eigen::MatrixXd& XT,
+                                   const Eigen::MatrixXd& Ptot, Eigen::MatrixXd& gradient) const;
 
   Eigen::Index m_ = 0, p_ = 0, nc_ = 0;
   Perturbation perturbation_;
+  bool stability_distance_ = false;
+  Eigen::MatrixXd uac_re_, uac_im_;    // controller parts of u_k a_k (stability distance)
+  Eigen::MatrixXcd ua_;                // u_k a_k, all rows
   Eigen::MatrixXd W_;                  // parameter weights (m + nc) x (p + nc), entries 0 or 1
   Eigen::MatrixXd X0_;                 // controller parameters at T = I
   Eigen::VectorXd w_;                  // eigenvalue weights

@@ -79,6 +79,43 @@ TEST(EigenSensitivity, MatchesFiniteDifferencesOfRecomputedEigenvalues) {
   }
 }
 
+TEST(EigenSensitivity, StabilityDistanceMatchesFiniteDifferences) {
+  // d|lambda|/dX (discrete) and d Re(lambda)/dX (continuous) against recomputed eigenvalues:
+  // Psi with SensitivityOf::StabilityDistance and one-hot user weights is sum_ij (dq_k/dX_ij)^2.
+  for (double h : {0.0, 0.05}) {
+    std::mt19937 rng(h > 0 ? 43 : 42);
+    const Pair pr = random_pair(rng, 2, 1, 1, 2, h);
+    const ClosedLoop cl = form_closed_loop(pr.plant, pr.controller);
+    const EigenSensitivities s = closed_loop_eigen_sensitivity(cl);
+    const Index N = s.eigenvalues.size();
+    for (Index k = 0; k < N; ++k) {
+      auto q = [&](const MatrixXd& X) {
+        const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(cl.A_cl(X)).eigenvalues();
+        Index best = 0;
+        for (Index i = 1; i < ev.size(); ++i)
+          if (std::abs(ev[i] - s.eigenvalues[k]) < std::abs(ev[best] - s.eigenvalues[k])) best = i;
+        return h > 0 ? std::abs(ev[best]) : ev[best].real();
+      };
+      double fd_sum = 0.0;
+      for (Index i = 0; i < cl.X.rows(); ++i) {
+        for (Index j = 0; j < cl.X.cols(); ++j) {
+          MatrixXd Xp = cl.X, Xm = cl.X;
+          Xp(i, j) += 1e-6;
+          Xm(i, j) -= 1e-6;
+          fd_sum += std::pow((q(Xp) - q(Xm)) / 2e-6, 2);
+        }
+      }
+      FragilityOptions o;
+      o.sensitivity_of = SensitivityOf::StabilityDistance;
+      o.eigenvalue_weighting = EigenvalueWeighting::User;
+      o.user_weights = Eigen::VectorXd::Zero(N);
+      o.user_weights[k] = 1.0;
+      EXPECT_NEAR(psi_total(cl, o), fd_sum, 1e-6 * std::max(1.0, fd_sum))
+          << "h " << h << " k " << k;
+    }
+  }
+}
+
 TEST(PsiTotal, ScalarLoopClosedForms) {
   // Plant 1/(s + a), static controller u = k y: A_cl = k - a, d lambda / d k = 1.
   const double a = 2.0, k = -0.5;
@@ -129,7 +166,8 @@ TEST(PsiTotal, RejectsBadWeights) {
       InvalidArgument);
 }
 
-using Combo = std::tuple<Perturbation, ParameterWeighting, EigenvalueWeighting, bool>;
+using Combo =
+    std::tuple<Perturbation, ParameterWeighting, EigenvalueWeighting, SensitivityOf, bool>;
 
 class PsiOfTransformCombos : public ::testing::TestWithParam<Combo> {};
 
@@ -137,13 +175,15 @@ class PsiOfTransformCombos : public ::testing::TestWithParam<Combo> {};
 // T = I equals Psi of the explicitly transformed loop (recomputed eigenvectors), and its analytic
 // gradient matches central differences on 20+ random plant/controller/T triples.
 TEST_P(PsiOfTransformCombos, ValueInvariantAndGradientMatchesCentralDifferences) {
-  const auto [pert, pw, ew, discrete] = GetParam();
+  const auto [pert, pw, ew, sof, discrete] = GetParam();
   FragilityOptions o;
   o.perturbation = pert;
   o.parameter_weighting = pw;
   o.eigenvalue_weighting = ew;
+  o.sensitivity_of = sof;
   std::mt19937 rng(500 + static_cast<unsigned>(pert) * 7 + static_cast<unsigned>(pw) * 3 +
-                   static_cast<unsigned>(ew) + (discrete ? 100 : 0));
+                   static_cast<unsigned>(ew) + static_cast<unsigned>(sof) * 13 +
+                   (discrete ? 100 : 0));
   double worst = 0.0;
   for (int trial = 0; trial < 21; ++trial) {
     const Index np = 2 + trial % 3, nc = 1 + trial % 4, m = 1 + trial % 2, p = 1 + (trial / 2) % 2;
@@ -185,11 +225,12 @@ TEST_P(PsiOfTransformCombos, ValueInvariantAndGradientMatchesCentralDifferences)
 
 INSTANTIATE_TEST_SUITE_P(
     AllOptions, PsiOfTransformCombos,
-    ::testing::Combine(::testing::Values(Perturbation::Additive, Perturbation::Multiplicative),
-                       ::testing::Values(ParameterWeighting::All, ParameterWeighting::SkipTrivial),
-                       ::testing::Values(EigenvalueWeighting::Unit,
-                                         EigenvalueWeighting::StabilityMargin),
-                       ::testing::Bool()));
+    ::testing::Combine(
+        ::testing::Values(Perturbation::Additive, Perturbation::Multiplicative),
+        ::testing::Values(ParameterWeighting::All, ParameterWeighting::SkipTrivial),
+        ::testing::Values(EigenvalueWeighting::Unit, EigenvalueWeighting::StabilityMargin),
+        ::testing::Values(SensitivityOf::Eigenvalue, SensitivityOf::StabilityDistance),
+        ::testing::Bool()));
 
 }  // namespace
 }  // namespace keel
