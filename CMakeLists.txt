@@ -24,6 +24,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # header-only parts: Boost.Math (Brent minimization)
 
 # Every source folder is one library; arrows as in docs/design.md:
 #   cli -> benchmarks -> {problems, solvers}; problems -> synthesis; models -> synthesis.

@@ -1,0 +1,147 @@
+// Real stability radius: the destabilizing perturbation certifies the radius from above, random
+// perturbations inside the radius never destabilize, and SISO cases match a brute-force search.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "synthesis/discretize.hpp"
+#include "synthesis/stability_radius.hpp"
+#include "test_util.hpp"
+
+namespace keel {
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+
+double boundary_distance(const MatrixXd& A, double h) {
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A).eigenvalues();
+  double d = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < ev.size(); ++k)
+    d = std::min(d, h > 0 ? std::abs(std::abs(ev[k]) - 1.0) : std::abs(ev[k].real()));
+  return d;
+}
+
+bool stable(const MatrixXd& A, double h) {
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A).eigenvalues();
+  for (Index k = 0; k < ev.size(); ++k)
+    if (!is_stable_eigenvalue(ev[k], h)) return false;
+  return true;
+}
+
+ClosedLoop random_loop(std::mt19937& rng, Index np, Index m, Index p, Index nc, double h) {
+  for (int attempt = 0; attempt < 200; ++attempt) {
+    StateSpace plant = test::random_system(rng, np, m, p, true, false);
+    const StateSpace c0 = test::random_system(rng, nc, p, m, true, true);
+    StateSpace ctrl(c0.A(), 0.3 * c0.B(), 0.3 * c0.C(), 0.3 * c0.D());
+    if (h > 0) {
+      plant = discretize(plant, h);
+      ctrl = discretize(ctrl, h, Discretization::Tustin);
+    }
+    const ClosedLoop cl = form_closed_loop(plant, ctrl);
+    if (stable(cl.A_cl(), h)) return cl;
+  }
+  throw std::runtime_error("no stable loop");
+}
+
+TEST(RealStabilityRadius, DestabilizingPerturbationHasNormRadiusAndHitsBoundary) {
+  std::mt19937 rng(60);
+  for (int trial = 0; trial < 12; ++trial) {
+    const double h = trial % 2 ? 0.1 : 0.0;
+    const ClosedLoop cl =
+        random_loop(rng, 2 + trial % 3, 1 + trial % 2, 1 + (trial / 2) % 2, 1 + trial % 3, h);
+    const RealStabilityRadius r = real_stability_radius(cl);
+    ASSERT_TRUE(std::isfinite(r.radius) && r.radius > 0) << trial;
+    const MatrixXd& D = r.destabilizing_perturbation;
+    const double norm = Eigen::JacobiSVD<MatrixXd>(D).singularValues()(0);
+    EXPECT_NEAR(norm, r.radius, 1e-8 * r.radius) << "trial " << trial;
+    const MatrixXd Ap = cl.A_cl() + cl.M1 * D * cl.M2;
+    EXPECT_LT(boundary_distance(Ap, h), 1e-8 * std::max(1.0, cl.A_cl().norm()))
+        << "trial " << trial;
+  }
+}
+
+TEST(RealStabilityRadius, RandomPerturbationsInsideTheRadiusNeverDestabilize) {
+  std::mt19937 rng(61);
+  for (double h : {0.0, 0.1}) {
+    const ClosedLoop cl = random_loop(rng, 3, 2, 2, 2, h);
+    const double r = real_stability_radius(cl).radius;
+    const MatrixXd A = cl.A_cl();
+    int unstable = 0;
+    for (int i = 0; i < 5000; ++i) {
+      MatrixXd D = test::random_matrix(rng, cl.X.rows(), cl.X.cols());
+      // Half of the samples rank one (the worst directions of the real radius are low rank).
+      if (i % 2) D = D.col(0) * D.row(0);
+      D *= 0.999 * r / Eigen::JacobiSVD<MatrixXd>(D).singularValues()(0);
+      if (!stable(A + cl.M1 * D * cl.M2, h)) ++unstable;
+    }
+    EXPECT_EQ(unstable, 0) << "h = " << h;
+  }
+}
+
+// Brute force: two-stage grids in w and in gamma (no Brent, no refinement of the library).
+double brute_force_radius(const ClosedLoop& cl, double w_lo, double w_hi) {
+  auto mu = [&](double w) {
+    const Eigen::MatrixXcd G = loop_frequency_response(cl, w);
+    const MatrixXd R = G.real(), I = G.imag();
+    auto s2 = [&](double t) {
+      const double g = std::exp(t);
+      MatrixXd M(2 * R.rows(), 2 * R.cols());
+      M << R, -g * I, I / g, R;
+      return Eigen::JacobiSVD<MatrixXd>(M).singularValues()(1);
+    };
+    const double t0 = std::log(1e-8);
+    double best = 1e300, bt = 0.0;
+    for (int i = 0; i <= 200; ++i) {
+      const double t = t0 * i / 200.0, v = s2(t);
+      if (v < best) best = v, bt = t;
+    }
+    const double step = -t0 / 200.0;
+    for (int i = -100; i <= 100; ++i) {
+      const double t = std::min(0.0, std::max(t0, bt + step * i / 100.0));
+      best = std::min(best, s2(t));
+    }
+    return best;
+  };
+  double best = 0.0, bw = 0.0;
+  const int n = 600;
+  for (int i = 0; i <= n; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / n);
+    const double v = mu(w);
+    if (v > best) best = v, bw = w;
+  }
+  const double ratio = std::pow(w_hi / w_lo, 1.0 / n);
+  for (int i = -300; i <= 300; ++i) best = std::max(best, mu(bw * std::pow(ratio, i / 300.0)));
+  best = std::max(best, mu(0.0));
+  return 1.0 / best;
+}
+
+TEST(RealStabilityRadius, SisoAgreesWithBruteForce) {
+  std::mt19937 rng(62);
+  for (int trial = 0; trial < 3; ++trial) {
+    const ClosedLoop cl = random_loop(rng, 2 + trial, 1, 1, 1 + trial % 2, 0.0);
+    const double r = real_stability_radius(cl).radius;
+    const double rb = brute_force_radius(cl, 1e-3, 1e3);
+    EXPECT_NEAR(r, rb, 1e-4 * rb) << "trial " << trial;
+    EXPECT_LE(r, rb * (1 + 1e-9));  // grid searches can only overestimate the radius
+  }
+}
+
+TEST(RealStabilityRadius, UnstableLoopHasRadiusZeroAndRealMuOfRealMatrix) {
+  const StateSpace plant(MatrixXd::Constant(1, 1, 1.0), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                         MatrixXd::Zero(1, 1));
+  EXPECT_EQ(
+      real_stability_radius(form_closed_loop(plant, StateSpace::gain(MatrixXd::Zero(1, 1)))).radius,
+      0.0);
+  // Real M: mu_R = sigma_1; scalar loop 1/(s + a) with u = k y: r_R = a - k (eigenvalue k - a).
+  const StateSpace p2(MatrixXd::Constant(1, 1, -2.0), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                      MatrixXd::Zero(1, 1));
+  const RealStabilityRadius r =
+      real_stability_radius(form_closed_loop(p2, StateSpace::gain(MatrixXd::Constant(1, 1, 0.5))));
+  EXPECT_NEAR(r.radius, 1.5, 1e-12);
+  EXPECT_EQ(r.frequency, 0.0);
+}
+
+}  // namespace
+}  // namespace keel
