@@ -71,16 +71,25 @@ void BM_ClosedLoopRandom(benchmark::State& state) {
 }
 BENCHMARK(BM_ClosedLoopRandom)->Arg(10)->Arg(50)->Arg(200)->Unit(benchmark::kMicrosecond);
 
-// Psi_total(T) and its analytic gradient for the UH-60 loop (TF-form controller, n_c = 3, N = 6),
-// from the one eigen-decomposition at T = I.
-void BM_PsiGradientUh60(benchmark::State& state) {
-  const keel::ClosedLoop cl =
-      keel::form_closed_loop(keel::models::uh60_plant(),
-                             keel::controllable_companion(keel::models::uh60_pitch_controller()));
-  const keel::PsiOfTransform psi(cl);
+// The UH-60 loop with the TF-form controller, and a fixed non-trivial T for Psi(T).
+keel::ClosedLoop uh60_tf_loop() {
+  return keel::form_closed_loop(
+      keel::models::uh60_plant(),
+      keel::controllable_companion(keel::models::uh60_pitch_controller()));
+}
+
+MatrixXd sample_transform() {
   MatrixXd T = MatrixXd::Identity(3, 3);
   T(0, 1) = 0.3;
   T(2, 0) = -0.2;
+  return T;
+}
+
+// Psi_total(T) and its analytic gradient for the UH-60 loop (TF-form controller, n_c = 3, N = 6),
+// from the one eigen-decomposition at T = I.
+void BM_PsiGradientUh60(benchmark::State& state) {
+  const keel::PsiOfTransform psi(uh60_tf_loop());
+  const MatrixXd T = sample_transform();
   MatrixXd g;
   for (auto _ : state) {
     benchmark::DoNotOptimize(psi.value_and_gradient(T, g));
@@ -91,13 +100,8 @@ BENCHMARK(BM_PsiGradientUh60)->Unit(benchmark::kNanosecond);
 
 // The same gradient by central differences (2 n_c^2 = 18 evaluations of Psi(T)).
 void BM_PsiCentralDifferenceUh60(benchmark::State& state) {
-  const keel::ClosedLoop cl =
-      keel::form_closed_loop(keel::models::uh60_plant(),
-                             keel::controllable_companion(keel::models::uh60_pitch_controller()));
-  const keel::PsiOfTransform psi(cl);
-  MatrixXd T = MatrixXd::Identity(3, 3);
-  T(0, 1) = 0.3;
-  T(2, 0) = -0.2;
+  const keel::PsiOfTransform psi(uh60_tf_loop());
+  const MatrixXd T = sample_transform();
   MatrixXd g(3, 3);
   for (auto _ : state) {
     for (Eigen::Index i = 0; i < 3; ++i) {

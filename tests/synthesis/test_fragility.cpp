@@ -7,11 +7,11 @@
 #include <random>
 #include <tuple>
 
+#include "loop_util.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
-#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -20,33 +20,10 @@ using cd = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXd;
 
-bool stable_loop(const ClosedLoop& cl) {
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(cl.A_cl()).eigenvalues();
-  for (Index k = 0; k < ev.size(); ++k) {
-    const double margin = cl.sample_time > 0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
-    if (margin < 1e-3) return false;
-  }
-  return true;
-}
-
-// A random plant (n_p states, m inputs, p outputs) and controller (n_c states) with a stable
-// closed loop; discrete when h > 0 (plant by ZOH, controller by Tustin).
-struct Pair {
-  StateSpace plant, controller;
-};
+using Pair = test::PlantController;
 
 Pair random_pair(std::mt19937& rng, Index np, Index m, Index p, Index nc, double h) {
-  for (int attempt = 0; attempt < 200; ++attempt) {
-    StateSpace plant = test::random_system(rng, np, m, p, true, false);
-    const StateSpace c0 = test::random_system(rng, nc, p, m, true, true);
-    StateSpace ctrl(c0.A(), 0.3 * c0.B(), 0.3 * c0.C(), 0.3 * c0.D());
-    if (h > 0) {
-      plant = discretize(plant, h);
-      ctrl = discretize(ctrl, h, Discretization::Tustin);
-    }
-    if (stable_loop(form_closed_loop(plant, ctrl))) return {plant, ctrl};
-  }
-  throw std::runtime_error("no stable random pair found");
+  return test::random_stable_pair(rng, np, m, p, nc, h);
 }
 
 TEST(EigenSensitivity, MatchesFiniteDifferencesOfRecomputedEigenvalues) {

@@ -5,9 +5,9 @@
 #include <cmath>
 #include <random>
 
+#include "loop_util.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/stability_radius.hpp"
-#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -31,18 +31,8 @@ bool stable(const MatrixXd& A, double h) {
 }
 
 ClosedLoop random_loop(std::mt19937& rng, Index np, Index m, Index p, Index nc, double h) {
-  for (int attempt = 0; attempt < 200; ++attempt) {
-    StateSpace plant = test::random_system(rng, np, m, p, true, false);
-    const StateSpace c0 = test::random_system(rng, nc, p, m, true, true);
-    StateSpace ctrl(c0.A(), 0.3 * c0.B(), 0.3 * c0.C(), 0.3 * c0.D());
-    if (h > 0) {
-      plant = discretize(plant, h);
-      ctrl = discretize(ctrl, h, Discretization::Tustin);
-    }
-    const ClosedLoop cl = form_closed_loop(plant, ctrl);
-    if (stable(cl.A_cl(), h)) return cl;
-  }
-  throw std::runtime_error("no stable loop");
+  const test::PlantController pc = test::random_stable_pair(rng, np, m, p, nc, h);
+  return form_closed_loop(pc.plant, pc.controller);
 }
 
 TEST(RealStabilityRadius, DestabilizingPerturbationHasNormRadiusAndHitsBoundary) {
