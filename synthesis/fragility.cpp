@@ -134,6 +134,33 @@ double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
   return total;
 }
 
+FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOptions& options) {
+  FwlStability out;
+  out.bits = -1;
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
+  if (!s.well_defined) return out;
+  MatrixXd G = parameter_weights(loop.X, options.parameter_weighting);
+  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs());
+  double mu = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < s.eigenvalues.size(); ++k) {
+    const double dist =
+        loop.sample_time > 0.0 ? 1.0 - std::abs(s.eigenvalues[k]) : -s.eigenvalues[k].real();
+    if (!(dist > 0.0)) return out;  // unstable or on the boundary: no margin at all
+    const double sens = s.derivative(k).cwiseAbs().cwiseProduct(G).sum();
+    const double ratio = sens > 0.0 ? dist / sens : std::numeric_limits<double>::infinity();
+    if (ratio < mu) mu = ratio, out.critical_index = k;
+  }
+  out.mu = mu;
+  if (std::isinf(mu)) {
+    out.bits = 0;
+  } else {
+    const double b = options.perturbation == Perturbation::Multiplicative ? -std::log2(mu)
+                                                                          : -std::log2(mu) - 1.0;
+    out.bits = std::max(0, static_cast<int>(std::floor(b)) + 1);  // smallest integer > b
+  }
+  return out;
+}
+
 PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& options)
     : m_(loop.M1.cols() - loop.controller_order),
       p_(loop.M2.rows() - loop.controller_order),

@@ -76,6 +76,21 @@ Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double s
 /// +inf when the sensitivities are not well defined.
 double psi_total(const ClosedLoop& loop, const FragilityOptions& options = {});
 
+/// First-order finite-word-length stability measure (max-norm perturbations of X):
+///   mu = min_k dist(lambda_k, boundary) / sum_ij W_ij s_ij |d lambda_k / d X_ij|,
+/// dist = -Re lambda_k (continuous) or 1 - |lambda_k| (discrete); s_ij = 1 (additive: every
+/// entry moved by at most mu keeps the loop stable to first order) or |X_ij| (multiplicative:
+/// relative changes up to mu). `bits` is the implied word length: fractional bits f of a
+/// rounding fixed-point format (|error| <= 2^-(f+1) < mu) for additive perturbations, mantissa
+/// bits b of a floating-point format (relative error <= 2^-b < mu) for multiplicative ones.
+/// Options used: perturbation, parameter_weighting, max_eigenvector_condition.
+struct FwlStability {
+  double mu = 0.0;                   ///< 0 for an unstable loop or undefined sensitivities
+  int bits = 0;                      ///< implied word length (see above); -1 if mu == 0
+  Eigen::Index critical_index = -1;  ///< the eigenvalue attaining the minimum
+};
+FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOptions& options = {});
+
 /// Psi_total as a function of a similarity T of the controller (A_c -> T^-1 A_c T,
 /// B_c -> T^-1 B_c, C_c -> C_c T), from one eigen-decomposition at T = I: each evaluation costs
 /// O(N (m + p + n_c) n_c) plus one n_c x n_c LU, no eigensolver. The parameter weighting W is

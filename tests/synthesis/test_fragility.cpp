@@ -110,6 +110,56 @@ TEST(PsiTotal, ScalarLoopClosedForms) {
   EXPECT_EQ(psi_total(unit, o), 0.0);  // the only parameter is -1: free in finite precision
 }
 
+TEST(FwlStability, ScalarClosedFormAndWordLength) {
+  // Plant 1/(s + a), u = k y: lambda = k - a, d lambda / dk = 1, so mu = a - k exactly and a
+  // change of k by more than mu destabilizes.
+  const double a = 2.0, k = -0.5;
+  const StateSpace plant(MatrixXd::Constant(1, 1, -a), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                         MatrixXd::Zero(1, 1));
+  const ClosedLoop cl = form_closed_loop(plant, StateSpace::gain(MatrixXd::Constant(1, 1, k)));
+  const FwlStability f = fwl_stability_measure(cl);
+  EXPECT_NEAR(f.mu, a - k, 1e-14);
+  // Rounding to f fractional bits errs by <= 2^-(f+1); 2.5 > 2^-1 already at f = 0.
+  EXPECT_EQ(f.bits, 0);
+  FragilityOptions rel;
+  rel.perturbation = Perturbation::Multiplicative;
+  EXPECT_NEAR(fwl_stability_measure(cl, rel).mu, (a - k) / std::abs(k), 1e-14);
+  // A loop with margin 1e-3: mu = 1e-3 needs 2^-(f+1) < 1e-3, f = 9 (2^-10 = 9.8e-4).
+  const ClosedLoop tight =
+      form_closed_loop(plant, StateSpace::gain(MatrixXd::Constant(1, 1, a - 1e-3)));
+  const FwlStability t = fwl_stability_measure(tight);
+  EXPECT_NEAR(t.mu, 1e-3, 1e-12);
+  EXPECT_EQ(t.bits, 9);
+  const StateSpace unstable(MatrixXd::Constant(1, 1, 1.0), MatrixXd::Ones(1, 1),
+                            MatrixXd::Ones(1, 1), MatrixXd::Zero(1, 1));
+  EXPECT_EQ(
+      fwl_stability_measure(form_closed_loop(unstable, StateSpace::gain(MatrixXd::Zero(1, 1)))).mu,
+      0.0);
+}
+
+TEST(FwlStability, MaxNormPerturbationsBelowMuKeepRandomLoopsStable) {
+  std::mt19937 rng(44);
+  for (double h : {0.0, 0.1}) {
+    const Pair pr = random_pair(rng, 3, 1, 1, 2, h);
+    const ClosedLoop cl = form_closed_loop(pr.plant, pr.controller);
+    const FwlStability f = fwl_stability_measure(cl);
+    ASSERT_GT(f.mu, 0.0);
+    // Move every entry by 0.5 mu with the sign that pushes the critical eigenvalue outwards
+    // (the worst max-norm direction to first order): the loop must stay stable.
+    const Eigen::MatrixXcd D = closed_loop_eigen_sensitivity(cl).derivative(f.critical_index);
+    const cd lam = closed_loop_eigen_sensitivity(cl).eigenvalues[f.critical_index];
+    const cd dir = h > 0 ? lam / std::abs(lam) : cd(1.0, 0.0);  // outward normal
+    MatrixXd S(D.rows(), D.cols());
+    for (Index i = 0; i < D.rows(); ++i)
+      for (Index j = 0; j < D.cols(); ++j)
+        S(i, j) = (std::conj(dir) * D(i, j)).real() >= 0 ? 1.0 : -1.0;
+    EXPECT_TRUE(
+        test::stable_with_margin(ClosedLoop{cl.M0, cl.M1, cl.M2, cl.X + 0.5 * f.mu * S,
+                                            cl.plant_order, cl.controller_order, cl.sample_time},
+                                 0.0));
+  }
+}
+
 TEST(PsiTotal, UndefinedForDefectiveClosedLoop) {
   // Closed loop = plant with a Jordan block at -1 (zero static controller).
   const StateSpace plant((MatrixXd(2, 2) << -1, 1, 0, -1).finished(),
