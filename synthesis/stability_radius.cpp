@@ -166,4 +166,105 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
   return out;
 }
 
+namespace {
+
+double sigma_max(const MatrixXcd& G) {
+  return G.size() ? Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0) : 0.0;
+}
+
+// Continuous-time level-set iteration for a stable (A, B, C, D).
+HinfNorm hinf_continuous(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D,
+                         double tol) {
+  const Index n = A.rows(), m = B.cols(), p = C.rows();
+  const StateSpace sys(A, B, C, D);
+  auto sv = [&](double w) { return sigma_max(sys.evaluate(cd(0.0, w))); };
+  HinfNorm out;
+  // Initial lower bound: w = 0, w = infinity (D), and the pole with the smallest damping.
+  out.norm = sigma_max(D.cast<cd>());
+  out.frequency = std::numeric_limits<double>::infinity();
+  const double g0 = sv(0.0);
+  if (g0 >= out.norm) out.norm = g0, out.frequency = 0.0;
+  const Eigen::VectorXcd ev =
+      n ? Eigen::EigenSolver<MatrixXd>(A).eigenvalues() : Eigen::VectorXcd();
+  double worst_ratio = -1.0, wp = 0.0;
+  for (Index k = 0; k < ev.size(); ++k) {
+    const double r = std::abs(ev[k]);
+    if (r == 0.0) continue;
+    const double ratio = std::abs(ev[k].imag() / ev[k].real()) / r;
+    if (ratio > worst_ratio) worst_ratio = ratio, wp = std::abs(ev[k]);
+  }
+  if (wp > 0.0) {
+    const double g = sv(wp);
+    if (g > out.norm) out.norm = g, out.frequency = wp;
+  }
+  if (n == 0 || out.norm == 0.0) {
+    if (out.norm == 0.0) out.frequency = 0.0;
+    return out;
+  }
+  for (int iter = 0; iter < 100; ++iter) {
+    const double gamma = (1.0 + 2.0 * tol) * out.norm;
+    // H(gamma) with R = D^T D - gamma^2 I, S = D D^T - gamma^2 I.
+    const MatrixXd R = D.transpose() * D - gamma * gamma * MatrixXd::Identity(m, m);
+    const MatrixXd S = D * D.transpose() - gamma * gamma * MatrixXd::Identity(p, p);
+    const Eigen::PartialPivLU<MatrixXd> Rl(R), Sl(S);
+    MatrixXd H(2 * n, 2 * n);
+    H << A - B * Rl.solve(D.transpose() * C), -gamma * B * Rl.solve(B.transpose()),
+        gamma * C.transpose() * Sl.solve(C),
+        -A.transpose() + C.transpose() * D * Rl.solve(B.transpose());
+    const Eigen::VectorXcd hev = Eigen::EigenSolver<MatrixXd>(H, false).eigenvalues();
+    std::vector<double> ws;
+    const double scale = std::max(1.0, H.norm());
+    for (Index k = 0; k < hev.size(); ++k) {
+      if (std::abs(hev[k].real()) <= 1e-8 * scale && hev[k].imag() >= 0.0)
+        ws.push_back(hev[k].imag());
+    }
+    if (ws.empty()) break;  // gamma is above the norm: out.norm is within tol
+    std::sort(ws.begin(), ws.end());
+    bool improved = false;
+    // Midpoints of consecutive crossing frequencies (and the single crossing itself).
+    std::vector<double> probes;
+    if (ws.size() == 1) probes.push_back(ws[0]);
+    for (std::size_t i = 0; i + 1 < ws.size(); ++i) probes.push_back(0.5 * (ws[i] + ws[i + 1]));
+    for (double w : probes) {
+      const double g = sv(w);
+      if (g > out.norm) out.norm = g, out.frequency = w, improved = true;
+    }
+    if (!improved) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+HinfNorm hinf_norm(const StateSpace& sys, double tolerance) {
+  if (!sys.is_stable()) {
+    throw InvalidArgument("hinf_norm: system is not asymptotically stable");
+  }
+  if (!(tolerance > 0.0)) throw InvalidArgument("hinf_norm: tolerance must be positive");
+  if (!sys.is_discrete()) return hinf_continuous(sys.A(), sys.B(), sys.C(), sys.D(), tolerance);
+  // z = (1 + s)/(1 - s): A_c = (A - I)(A + I)^-1, B_c = sqrt2 (A + I)^-1 B,
+  // C_c = sqrt2 C (A + I)^-1, D_c = D - C (A + I)^-1 B; |z| = 1 <-> s = j tan(theta/2).
+  const Index n = sys.order();
+  const MatrixXd I = MatrixXd::Identity(n, n);
+  const Eigen::PartialPivLU<MatrixXd> lu(sys.A() + I);
+  const MatrixXd Ainv = n ? MatrixXd(lu.inverse()) : MatrixXd(0, 0);
+  const double r2 = std::sqrt(2.0);
+  HinfNorm c = hinf_continuous((sys.A() - I) * Ainv, r2 * Ainv * sys.B(), r2 * sys.C() * Ainv,
+                               sys.D() - sys.C() * Ainv * sys.B(), tolerance);
+  const double theta = std::isinf(c.frequency) ? std::acos(-1.0) : 2.0 * std::atan(c.frequency);
+  c.frequency = theta / sys.sample_time();
+  return c;
+}
+
+ComplexStabilityRadius complex_stability_radius(const ClosedLoop& loop) {
+  ComplexStabilityRadius out;
+  const StateSpace g(loop.A_cl(), loop.M1, loop.M2, MatrixXd::Zero(loop.M2.rows(), loop.M1.cols()),
+                     loop.sample_time);
+  if (!g.is_stable()) return out;
+  const HinfNorm h = hinf_norm(g);
+  out.radius = h.norm > 0.0 ? 1.0 / h.norm : std::numeric_limits<double>::infinity();
+  out.frequency = h.frequency;
+  return out;
+}
+
 }  // namespace keel

@@ -10,6 +10,7 @@
 #include <Eigen/Dense>
 
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/state_space.hpp"
 
 namespace keel {
 
@@ -42,6 +43,27 @@ struct RealStabilityRadius {
 /// then Brent refinement around every local maximum of mu_R.
 RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
                                           const StabilityRadiusOptions& options = {});
+
+/// H-infinity norm sup over the boundary of sigma_max(G) of a stable system, by the
+/// Boyd-Balakrishnan / Bruinsma-Steinbuch level-set iteration on the Hamiltonian matrix
+/// (imaginary-axis eigenvalues of H(gamma) are the frequencies where gamma is a singular value).
+/// Discrete systems are mapped by z = (1 + s)/(1 - s), which preserves the norm, and the
+/// frequency is mapped back. Converges quadratically. `norm` is sigma_max(G) attained at
+/// `frequency`, at most 2 * tolerance (relative) below the supremum.
+struct HinfNorm {
+  double norm = 0.0;
+  double frequency = 0.0;  ///< rad/s where the peak is attained
+};
+/// Throws InvalidArgument for an unstable system.
+HinfNorm hinf_norm(const StateSpace& sys, double tolerance = 1e-10);
+
+/// Complex stability radius r_C = 1 / ||G||_inf (unstructured complex perturbations of X),
+/// 0 for an unstable loop, +inf when G = 0.
+struct ComplexStabilityRadius {
+  double radius = 0.0;
+  double frequency = 0.0;
+};
+ComplexStabilityRadius complex_stability_radius(const ClosedLoop& loop);
 
 /// G(s) = M2 (sI - A_cl)^-1 M1 of the loop at the boundary point for frequency w (rad/s).
 Eigen::MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w);

@@ -7,6 +7,7 @@
 
 #include "loop_util.hpp"
 #include "synthesis/discretize.hpp"
+#include "synthesis/error.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {
@@ -131,6 +132,59 @@ TEST(RealStabilityRadius, UnstableLoopHasRadiusZeroAndRealMuOfRealMatrix) {
       real_stability_radius(form_closed_loop(p2, StateSpace::gain(MatrixXd::Constant(1, 1, 0.5))));
   EXPECT_NEAR(r.radius, 1.5, 1e-12);
   EXPECT_EQ(r.frequency, 0.0);
+}
+
+TEST(HinfNorm, ClosedForms) {
+  // 1/(s + a): peak 1/a at w = 0.
+  const StateSpace first(MatrixXd::Constant(1, 1, -4.0), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                         MatrixXd::Zero(1, 1));
+  EXPECT_NEAR(hinf_norm(first).norm, 0.25, 1e-12);
+  // w0^2 / (s^2 + 2 z w0 s + w0^2): peak 1 / (2 z sqrt(1 - z^2)) at w0 sqrt(1 - 2 z^2).
+  const double w0 = 3.0, z = 0.05;
+  const StateSpace second((MatrixXd(2, 2) << 0, 1, -w0 * w0, -2 * z * w0).finished(),
+                          (MatrixXd(2, 1) << 0, 1).finished(),
+                          (MatrixXd(1, 2) << w0 * w0, 0).finished(), MatrixXd::Zero(1, 1));
+  const HinfNorm h = hinf_norm(second);
+  EXPECT_NEAR(h.norm, 1.0 / (2 * z * std::sqrt(1 - z * z)), 1e-9 * h.norm);
+  EXPECT_NEAR(h.frequency, w0 * std::sqrt(1 - 2 * z * z), 1e-4);
+  // Discrete x+ = a x + u, y = x: peak 1/(1 - a) at z = 1 (a > 0) or 1/(1 + a) at z = -1.
+  for (double a : {0.7, -0.7}) {
+    const StateSpace d(MatrixXd::Constant(1, 1, a), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                       MatrixXd::Zero(1, 1), 0.1);
+    EXPECT_NEAR(hinf_norm(d).norm, 1.0 / (1.0 - std::abs(a)), 1e-10) << a;
+  }
+  EXPECT_THROW(hinf_norm(StateSpace(MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
+                                    MatrixXd::Ones(1, 1), MatrixXd::Zero(1, 1))),
+               InvalidArgument);
+}
+
+TEST(ComplexStabilityRadius, AgreesWithBruteForceSweep) {
+  std::mt19937 rng(63);
+  for (int trial = 0; trial < 8; ++trial) {
+    const double h = trial % 2 ? 0.1 : 0.0;
+    const ClosedLoop cl = random_loop(rng, 2 + trial % 3, 1 + trial % 2, 1, 1 + trial % 3, h);
+    const ComplexStabilityRadius rc = complex_stability_radius(cl);
+    // Brute force: 20001 frequencies (log-spaced, or linear up to Nyquist), then a fine local
+    // grid around the best; sigma_max by SVD of G at each point.
+    auto sv = [&](double w) {
+      return Eigen::JacobiSVD<Eigen::MatrixXcd>(loop_frequency_response(cl, w)).singularValues()(0);
+    };
+    const int n = 20000;
+    double best = sv(0.0), bw = 0.0, step = 0.0;
+    for (int i = 0; i <= n; ++i) {
+      const double w = h > 0 ? std::acos(-1.0) / h * i / n : 1e-3 * std::pow(1e6, 1.0 * i / n);
+      const double v = sv(w);
+      if (v > best) best = v, bw = w;
+    }
+    step = h > 0 ? std::acos(-1.0) / h / n : bw * (std::pow(1e6, 1.0 / n) - 1.0);
+    for (int i = -200; i <= 200; ++i)
+      best = std::max(best, sv(std::max(0.0, bw + step * i / 200.0)));
+    EXPECT_NEAR(1.0 / rc.radius, best, 1e-6 * best) << "trial " << trial;
+    // The level set returns an attained value at most 2 * tolerance (2e-10) below the supremum.
+    EXPECT_GE(1.0 / rc.radius, best * (1 - 3e-10)) << "trial " << trial;
+    // The complex radius can never exceed the real one.
+    EXPECT_LE(rc.radius, real_stability_radius(cl).radius * (1 + 1e-9));
+  }
 }
 
 }  // namespace
