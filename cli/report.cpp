@@ -116,7 +116,8 @@ json uh60_overview(models::Uh60Variant variant) {
   }
   {
     const TransformedRealization m = balanced_realization(tf_form);
-    forms.push_back({"balanced (stable part) + modal integrator", m.system, m.structure_residual});
+    forms.push_back(
+        {"balanced (stable part) + normalized modal integrator", m.system, m.structure_residual});
   }
   {
     const TransformedRealization m = schur_form(tf_form);

@@ -395,7 +395,7 @@ TransformedRealization balanced_realization(const StateSpace& sys) {
   if (nu > 0) {
     const StateSpace rest(A.bottomRightCorner(nu, nu), B.bottomRows(nu), C.rightCols(nu), sys.D(),
                           h);
-    const TransformedRealization m = modal_form(rest);
+    const TransformedRealization m = normalized_modal_form(rest);
     T.bottomRightCorner(nu, nu) = m.T;
     Tinv.bottomRightCorner(nu, nu) = Eigen::PartialPivLU<MatrixXd>(m.T).inverse();
   }

@@ -68,7 +68,8 @@ Eigen::VectorXd hankel_singular_values(const StateSpace& sys);
 /// observability Gramians, SVD of their product, Wc = Wo = diag(hankel singular values).
 /// If the system has poles on or outside the stability boundary (e.g. an integrator), the
 /// stable and the remaining parts are decoupled first (ordered Schur + Sylvester); the stable
-/// part is balanced and placed first, the rest is put in modal form and placed last.
+/// part is balanced and placed first, the rest is put in normalized modal form (each block scaled
+/// to equal input and output norm, so the unstable part is not left badly scaled) and placed last.
 /// Throws NumericalError when the stable part is not minimal (a zero Hankel singular value,
 /// below 1e-12 relative): reduce it with minimal_realization first.
 TransformedRealization balanced_realization(const StateSpace& sys);

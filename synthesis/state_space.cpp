@@ -98,7 +98,8 @@ Eigen::MatrixXcd StateSpace::evaluate(std::complex<double> s) const {
   M.diagonal().array() += s;
   Eigen::PartialPivLU<Eigen::MatrixXcd> lu(M);
   const double rcond = lu.rcond();
-  if (!(rcond > 1e3 * std::numeric_limits<double>::epsilon())) {
+  if (!(rcond >
+        10.0 * std::numeric_limits<double>::epsilon())) {  // singular, not just ill-conditioned
     throw NumericalError("StateSpace::evaluate: s = (" + std::to_string(s.real()) + ", " +
                          std::to_string(s.imag()) + ") is numerically a pole (rcond " +
                          std::to_string(rcond) + ")");

@@ -20,4 +20,14 @@ test "$rc" -eq 2 || { echo "expected exit 2, got $rc"; exit 1; }
 grep -q -- "--variant: unknown case 'bogus'" "$tmp/stderr.txt"
 test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 test ! -e "$tmp/bad"
+"$keel" --out "$tmp/an" analyze uh60 --json > "$tmp/analyze.json"
+grep -q '"real_radius"' "$tmp/analyze.json"
+test -s "$tmp/an/analyze-uh60/table.json"
+set +e
+"$keel" --out "$tmp/anbad" analyze uh60 --h -1 2> "$tmp/stderr2.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "analyze --h -1: expected exit 2, got $rc"; exit 1; }
+grep -q -- "--h" "$tmp/stderr2.txt"
+test ! -e "$tmp/anbad"
 echo "cli smoke: ok"

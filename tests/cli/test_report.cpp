@@ -4,8 +4,10 @@
 #include <complex>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
+#include "cli/analyze.hpp"
 #include "cli/report.hpp"
 
 namespace keel::cli {
@@ -56,6 +58,27 @@ TEST(WriteFilesAtomically, ReplacesTheFolderAndLeavesNoTemporaries) {
   }
   EXPECT_EQ(entries, 1);  // no .tmp or .old siblings left behind
   fs::remove_all(base);
+}
+
+TEST(FragilityTable, TfFormIsFarMoreFragileThanModalAndBalanced) {
+  const nlohmann::json t = uh60_fragility_table(models::Uh60Variant::RadianConsistent, 0.01);
+  ASSERT_EQ(t["loops"].size(), 2u);
+  for (const auto& loop : t["loops"]) {
+    ASSERT_EQ(loop["forms"].size(), 7u);
+    std::map<std::string, nlohmann::json> by_name;
+    for (const auto& r : loop["forms"]) {
+      by_name[r["name"]] = r;
+      // The complex radius never exceeds the real one; both are positive for a stable loop.
+      EXPECT_GT(r["complex_radius"].get<double>(), 0.0);
+      EXPECT_LE(r["complex_radius"].get<double>(), r["real_radius"].get<double>() * (1 + 1e-9));
+    }
+    const double tf = by_name["transfer-function (controllable companion)"]["psi_total"];
+    const double nm = by_name["normalized modal (equal input/output norm)"]["psi_total"];
+    const double bal = by_name["balanced (stable part) + normalized modal integrator"]["psi_total"];
+    EXPECT_GT(tf / nm, 100.0) << loop["loop"];
+    EXPECT_GT(tf / bal, 100.0) << loop["loop"];
+  }
+  EXPECT_THROW(uh60_fragility_table(models::Uh60Variant::RadianConsistent, -1.0), std::exception);
 }
 
 }  // namespace

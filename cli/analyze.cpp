@@ -1,0 +1,130 @@
+#include "cli/analyze.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <vector>
+
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/error.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/realization.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace keel::cli {
+
+namespace {
+
+using nlohmann::json;
+
+json number_or_null(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+std::string cell(const json& v, int width, int prec = 4) {
+  std::ostringstream os;
+  os << std::setw(width);
+  if (v.is_null()) {
+    os << "undef";
+  } else if (v.is_number_integer()) {
+    os << v.get<long long>();
+  } else {
+    os << std::setprecision(prec) << std::scientific << v.get<double>();
+  }
+  return os.str();
+}
+
+}  // namespace
+
+json uh60_fragility_table(models::Uh60Variant variant, double h) {
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(h) +
+                          " s, expected a positive number of seconds");
+  }
+  const StateSpace plant = models::uh60_plant(variant);
+  const TransferFunction ctf = models::uh60_pitch_controller();
+  const StateSpace tf_form = controllable_companion(ctf);
+  ModalOptions unit;
+  unit.scaling = ModalScaling::UnitOutputGain;
+  const std::vector<std::pair<std::string, StateSpace>> forms = {
+      {"transfer-function (controllable companion)", tf_form},
+      {"observable companion (adjoint)", observable_companion(ctf)},
+      {"modal (unscaled Jordan basis)", modal_form(tf_form).system},
+      {"normalized modal (equal input/output norm)", normalized_modal_form(tf_form).system},
+      {"modal, unit output gains", modal_form(tf_form, unit).system},
+      {"balanced (stable part) + normalized modal integrator",
+       balanced_realization(tf_form).system},
+      {"ordered real Schur", schur_form(tf_form).system},
+  };
+  FragilityOptions defaults, skip;
+  skip.parameter_weighting = ParameterWeighting::SkipTrivial;
+
+  json out;
+  out["case"] = models::uh60_variant_name(variant);
+  out["sample_time"] = h;
+  out["options"] = {
+      {"psi_total", "unit eigenvalue weights, additive perturbation, all entries of X weighted"},
+      {"psi_total_skip_trivial", "as psi_total, entries exactly 0 or +-1 weighted 0"},
+      {"radii", "2-norm of a real (r_R) or complex (r_C) perturbation of X = [Dc Cc; Bc Ac]"},
+      {"fwl", "first-order max-norm margin mu; bits = fractional bits of rounding fixed point"},
+      {"discrete_loop", "plant by ZOH, controller realization by Tustin, sample time h"}};
+  out["seed_reference"] = json::array(
+      {{{"name", "transfer-function form"}, {"psi_total", 1.6011e10}, {"real_radius", 1.000e-3}},
+       {{"name", "normalized modal form"}, {"psi_total", 2.3021e3}, {"real_radius", 42.23e-3}},
+       {{"name", "optimal (min Psi over T)"}, {"psi_total", 214.3169}, {"real_radius", 59.18e-3}}});
+  json loops = json::array();
+  for (const bool discrete : {false, true}) {
+    const StateSpace p = discrete ? discretize(plant, h) : plant;
+    json rows = json::array();
+    for (const auto& [name, form] : forms) {
+      const StateSpace k = discrete ? discretize(form, h, Discretization::Tustin) : form;
+      const ClosedLoop cl = form_closed_loop(p, k);
+      const RealStabilityRadius rr = real_stability_radius(cl);
+      const FwlStability fwl = fwl_stability_measure(cl);
+      rows.push_back({{"name", name},
+                      {"psi_total", number_or_null(psi_total(cl, defaults))},
+                      {"psi_total_skip_trivial", number_or_null(psi_total(cl, skip))},
+                      {"real_radius", number_or_null(rr.radius)},
+                      {"real_radius_frequency", rr.frequency},
+                      {"complex_radius", number_or_null(complex_stability_radius(cl).radius)},
+                      {"fwl_mu", number_or_null(fwl.mu)},
+                      {"fwl_bits", fwl.bits}});
+    }
+    loops.push_back({{"loop", discrete ? "discrete" : "continuous"}, {"forms", rows}});
+  }
+  out["loops"] = loops;
+  return out;
+}
+
+std::string fragility_table_text(const json& t) {
+  std::ostringstream os;
+  os << "case " << t["case"].get<std::string>()
+     << "; Psi_total: " << t["options"]["psi_total"].get<std::string>() << "\n";
+  for (const auto& loop : t["loops"]) {
+    const bool discrete = loop["loop"] == "discrete";
+    os << "\n" << (discrete ? "discrete loop, h = " : "continuous loop");
+    if (discrete) os << t["sample_time"].get<double>() << " s (plant ZOH, controller Tustin)";
+    os << "\n"
+       << std::left << std::setw(44) << "form" << std::right << std::setw(12) << "Psi_total"
+       << std::setw(12) << "Psi(skip)" << std::setw(12) << "r_R" << std::setw(12) << "r_C"
+       << std::setw(12) << "mu" << std::setw(6) << "bits"
+       << "\n";
+    for (const auto& r : loop["forms"]) {
+      os << std::left << std::setw(44) << r["name"].get<std::string>() << std::right
+         << cell(r["psi_total"], 12, 3) << cell(r["psi_total_skip_trivial"], 12, 3)
+         << cell(r["real_radius"], 12, 3) << cell(r["complex_radius"], 12, 3)
+         << cell(r["fwl_mu"], 12, 3) << cell(r["fwl_bits"], 6) << "\n";
+    }
+  }
+  os << "\nseed (section 4; weights, units and sampling not stated):\n";
+  for (const auto& s : t["seed_reference"]) {
+    os << "  " << std::left << std::setw(42) << s["name"].get<std::string>() << std::right
+       << cell(s["psi_total"], 12, 4) << cell(s["real_radius"], 12, 4) << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace keel::cli
