@@ -108,12 +108,12 @@ std::string fragility_table_text(const json& t) {
     os << "\n" << (discrete ? "discrete loop, h = " : "continuous loop");
     if (discrete) os << t["sample_time"].get<double>() << " s (plant ZOH, controller Tustin)";
     os << "\n"
-       << std::left << std::setw(44) << "form" << std::right << std::setw(12) << "Psi_total"
+       << std::left << std::setw(54) << "form" << std::right << std::setw(12) << "Psi_total"
        << std::setw(12) << "Psi(skip)" << std::setw(12) << "r_R" << std::setw(12) << "r_C"
        << std::setw(12) << "mu" << std::setw(6) << "bits"
        << "\n";
     for (const auto& r : loop["forms"]) {
-      os << std::left << std::setw(44) << r["name"].get<std::string>() << std::right
+      os << std::left << std::setw(54) << r["name"].get<std::string>() << std::right
          << cell(r["psi_total"], 12, 3) << cell(r["psi_total_skip_trivial"], 12, 3)
          << cell(r["real_radius"], 12, 3) << cell(r["complex_radius"], 12, 3)
          << cell(r["fwl_mu"], 12, 3) << cell(r["fwl_bits"], 6) << "\n";
@@ -121,7 +121,7 @@ std::string fragility_table_text(const json& t) {
   }
   os << "\nseed (section 4; weights, units and sampling not stated):\n";
   for (const auto& s : t["seed_reference"]) {
-    os << "  " << std::left << std::setw(42) << s["name"].get<std::string>() << std::right
+    os << "  " << std::left << std::setw(52) << s["name"].get<std::string>() << std::right
        << cell(s["psi_total"], 12, 4) << cell(s["real_radius"], 12, 4) << "\n";
   }
   return os.str();

@@ -204,7 +204,7 @@ std::string uh60_overview_text(const json& o) {
   for (const auto& p : o["closed_loop_poles"]) t << "  " << pole_str(p);
   t << "\nrealizations (max rel. TF error vs TF form, entries not 0/+-1):\n";
   for (const auto& r : o["realizations"]) {
-    t << "  " << std::left << std::setw(46) << r["name"].get<std::string>() << std::right
+    t << "  " << std::left << std::setw(54) << r["name"].get<std::string>() << std::right
       << std::setw(11) << fmt(r["tf_max_rel_error"], 2) << std::setw(4)
       << r["nontrivial_parameters"].get<int>() << "\n";
   }
