@@ -73,6 +73,7 @@ int run_analyze(const std::string& case_name, double h, const std::string& out_d
 int main(int argc, char** argv) {
   CLI::App app{"keel: non-fragile controller synthesis"};
   app.require_subcommand(0, 1);
+  app.fallthrough();  // `keel analyze uh60 --out DIR` as well as `keel --out DIR analyze uh60`
   std::string out_dir = "out";
   std::string variant = "uh60";
   bool json_stdout = false;

@@ -74,12 +74,22 @@ RealMu real_mu(const Eigen::Ref<const MatrixXcd>& M) {
   return out;
 }
 
-MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w) {
-  const MatrixXd A = loop.A_cl();
-  const cd s = loop.sample_time > 0.0 ? std::exp(cd(0.0, w * loop.sample_time)) : cd(0.0, w);
-  MatrixXcd E = -A.cast<cd>();
+namespace {
+
+// G at the boundary point for w, with A_cl, M1, M2 already in complex form (hot path of r_R).
+MatrixXcd frequency_response(const MatrixXcd& minus_A, const MatrixXcd& M1, const MatrixXcd& M2,
+                             double h, double w) {
+  const cd s = h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w);
+  MatrixXcd E = minus_A;
   E.diagonal().array() += s;
-  return loop.M2.cast<cd>() * E.partialPivLu().solve(loop.M1.cast<cd>());
+  return M2 * E.partialPivLu().solve(M1);
+}
+
+}  // namespace
+
+MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w) {
+  return frequency_response(-loop.A_cl().cast<cd>(), loop.M1.cast<cd>(), loop.M2.cast<cd>(),
+                            loop.sample_time, w);
 }
 
 RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
@@ -119,7 +129,9 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
   }
   std::sort(grid.begin(), grid.end());
   grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
-  auto mu_at = [&](double w) { return real_mu(loop_frequency_response(loop, w)).mu; };
+  const MatrixXcd minus_A = -A.cast<cd>(), M1 = loop.M1.cast<cd>(), M2 = loop.M2.cast<cd>();
+  auto response = [&](double w) { return frequency_response(minus_A, M1, M2, h, w); };
+  auto mu_at = [&](double w) { return real_mu(response(w)).mu; };
   std::vector<double> mu(grid.size());
   for (std::size_t i = 0; i < grid.size(); ++i) mu[i] = mu_at(grid[i]);
   double best_mu = -1.0, best_w = 0.0;
@@ -144,7 +156,7 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
   // Destabilizing perturbation (Qiu et al. 1995): with M(gamma) v = mu u for sigma_2,
   // w = v1 + j gamma v2 satisfies G w = mu (u1 + j gamma u2), so the real Delta with
   // Delta [u1, gamma u2] = [v1, gamma v2] / mu gives Delta G w = w: det(I - Delta G) = 0.
-  const MatrixXcd G = loop_frequency_response(loop, best_w);
+  const MatrixXcd G = response(best_w);
   const RealMu rm = real_mu(G);
   out.gamma = rm.gamma;
   const Index p = G.rows(), m = G.cols();

@@ -20,7 +20,7 @@ test "$rc" -eq 2 || { echo "expected exit 2, got $rc"; exit 1; }
 grep -q -- "--variant: unknown case 'bogus'" "$tmp/stderr.txt"
 test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 test ! -e "$tmp/bad"
-"$keel" --out "$tmp/an" analyze uh60 --json > "$tmp/analyze.json"
+"$keel" analyze uh60 --json --out "$tmp/an" > "$tmp/analyze.json"
 grep -q '"real_radius"' "$tmp/analyze.json"
 test -s "$tmp/an/analyze-uh60/table.json"
 set +e
