@@ -1,5 +1,7 @@
 #include "cli/analyze.hpp"
 
+#include "cli/report.hpp"
+
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -7,11 +9,9 @@
 #include <vector>
 
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
-#include "synthesis/realization.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel::cli {
@@ -45,20 +45,7 @@ json uh60_fragility_table(models::Uh60Variant variant, double h) {
                           " s, expected a positive number of seconds");
   }
   const StateSpace plant = models::uh60_plant(variant);
-  const TransferFunction ctf = models::uh60_pitch_controller();
-  const StateSpace tf_form = controllable_companion(ctf);
-  ModalOptions unit;
-  unit.scaling = ModalScaling::UnitOutputGain;
-  const std::vector<std::pair<std::string, StateSpace>> forms = {
-      {"transfer-function (controllable companion)", tf_form},
-      {"observable companion (adjoint)", observable_companion(ctf)},
-      {"modal (unscaled Jordan basis)", modal_form(tf_form).system},
-      {"normalized modal (equal input/output norm)", normalized_modal_form(tf_form).system},
-      {"modal, unit output gains", modal_form(tf_form, unit).system},
-      {"balanced (stable part) + normalized modal integrator",
-       balanced_realization(tf_form).system},
-      {"ordered real Schur", schur_form(tf_form).system},
-  };
+  const std::vector<ControllerForm> forms = uh60_controller_forms();
   FragilityOptions defaults, skip;
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;
 
@@ -79,12 +66,12 @@ json uh60_fragility_table(models::Uh60Variant variant, double h) {
   for (const bool discrete : {false, true}) {
     const StateSpace p = discrete ? discretize(plant, h) : plant;
     json rows = json::array();
-    for (const auto& [name, form] : forms) {
-      const StateSpace k = discrete ? discretize(form, h, Discretization::Tustin) : form;
+    for (const ControllerForm& f : forms) {
+      const StateSpace k = discrete ? discretize(f.system, h, Discretization::Tustin) : f.system;
       const ClosedLoop cl = form_closed_loop(p, k);
       const RealStabilityRadius rr = real_stability_radius(cl);
       const FwlStability fwl = fwl_stability_measure(cl);
-      rows.push_back({{"name", name},
+      rows.push_back({{"name", f.name},
                       {"psi_total", number_or_null(psi_total(cl, defaults))},
                       {"psi_total_skip_trivial", number_or_null(psi_total(cl, skip))},
                       {"real_radius", number_or_null(rr.radius)},

@@ -87,42 +87,29 @@ std::string matrix_block(const json& M) {
 
 }  // namespace
 
+std::vector<ControllerForm> uh60_controller_forms() {
+  const TransferFunction ctf = models::uh60_pitch_controller();
+  const StateSpace tf_form = controllable_companion(ctf);
+  ModalOptions unit;
+  unit.scaling = ModalScaling::UnitOutputGain;
+  auto form = [](std::string name, const TransformedRealization& r) {
+    return ControllerForm{std::move(name), r.system, r.structure_residual};
+  };
+  return {
+      {"transfer-function (controllable companion)", tf_form, 0.0},
+      {"observable companion (adjoint)", observable_companion(ctf), 0.0},
+      form("modal (real Jordan, unscaled)", modal_form(tf_form)),
+      form("normalized modal (equal input/output norm)", normalized_modal_form(tf_form)),
+      form("modal, unit output gains", modal_form(tf_form, unit)),
+      form("balanced (stable part) + normalized modal integrator", balanced_realization(tf_form)),
+      form("ordered real Schur", schur_form(tf_form))};
+}
+
 json uh60_overview(models::Uh60Variant variant) {
   const StateSpace plant = models::uh60_plant(variant);
   const TransferFunction ctf = models::uh60_pitch_controller();
-  const StateSpace tf_form = controllable_companion(ctf);
-
-  ModalOptions unit;
-  unit.scaling = ModalScaling::UnitOutputGain;
-  struct Form {
-    std::string name;
-    StateSpace sys;
-    double structure_residual;
-  };
-  std::vector<Form> forms;
-  forms.push_back({"transfer-function (controllable companion)", tf_form, 0.0});
-  forms.push_back({"observable companion (adjoint)", observable_companion(ctf), 0.0});
-  {
-    const TransformedRealization m = modal_form(tf_form);
-    forms.push_back({"modal (real Jordan)", m.system, m.structure_residual});
-  }
-  {
-    const TransformedRealization m = normalized_modal_form(tf_form);
-    forms.push_back({"normalized modal (equal input/output norm)", m.system, m.structure_residual});
-  }
-  {
-    const TransformedRealization m = modal_form(tf_form, unit);
-    forms.push_back({"modal, unit output gains", m.system, m.structure_residual});
-  }
-  {
-    const TransformedRealization m = balanced_realization(tf_form);
-    forms.push_back(
-        {"balanced (stable part) + normalized modal integrator", m.system, m.structure_residual});
-  }
-  {
-    const TransformedRealization m = schur_form(tf_form);
-    forms.push_back({"ordered real Schur", m.system, m.structure_residual});
-  }
+  const std::vector<ControllerForm> forms = uh60_controller_forms();
+  const StateSpace& tf_form = forms.front().system;  // the reference for TF agreement
 
   json out;
   out["case"] = models::uh60_variant_name(variant);
@@ -138,16 +125,16 @@ json uh60_overview(models::Uh60Variant variant) {
                           {"den", ctf.den().coefficients()},
                           {"order", "descending powers of s"}};
   json reals = json::array();
-  for (const Form& f : forms) {
-    const Eigen::MatrixXd Acl = form_closed_loop(plant, f.sys).A_cl();
+  for (const ControllerForm& f : forms) {
+    const Eigen::MatrixXd Acl = form_closed_loop(plant, f.system).A_cl();
     reals.push_back({{"name", f.name},
-                     {"A", matrix_json(f.sys.A())},
-                     {"B", matrix_json(f.sys.B())},
-                     {"C", matrix_json(f.sys.C())},
-                     {"D", matrix_json(f.sys.D())},
-                     {"tf_max_rel_error", max_tf_error(f.sys, tf_form)},
+                     {"A", matrix_json(f.system.A())},
+                     {"B", matrix_json(f.system.B())},
+                     {"C", matrix_json(f.system.C())},
+                     {"D", matrix_json(f.system.D())},
+                     {"tf_max_rel_error", max_tf_error(f.system, tf_form)},
                      {"structure_residual", f.structure_residual},
-                     {"nontrivial_parameters", nontrivial_parameters(f.sys)},
+                     {"nontrivial_parameters", nontrivial_parameters(f.system)},
                      {"closed_loop_poles",
                       poles_json(Eigen::EigenSolver<Eigen::MatrixXd>(Acl).eigenvalues())}});
   }

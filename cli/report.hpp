@@ -4,12 +4,26 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "models/uh60.hpp"
+#include "synthesis/state_space.hpp"
 
 namespace keel::cli {
+
+/// One realization of a controller, named for reports.
+struct ControllerForm {
+  std::string name;
+  StateSpace system;
+  double structure_residual = 0.0;  ///< see TransformedRealization::structure_residual
+};
+
+/// The UH-60 pitch-hold controller in every realization form keel reports, in a fixed order:
+/// TF form (controllable companion), observable companion, modal (unscaled), normalized modal,
+/// modal with unit output gains, balanced (stable part) + normalized modal integrator, Schur.
+std::vector<ControllerForm> uh60_controller_forms();
 
 /// Everything the UH-60 overview shows: plant poles, the pitch-hold controller in each
 /// realization form (matrices, transfer-function agreement with the TF form, closed-loop
