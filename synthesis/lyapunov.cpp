@@ -153,18 +153,33 @@ void trsyl(char trana, char tranb, const MatrixXd& Ta, const MatrixXd& Tb, Matri
   }
 }
 
-}  // namespace
-
-Eigen::MatrixXd solve_sylvester(const Eigen::Ref<const Eigen::MatrixXd>& A,
-                                const Eigen::Ref<const Eigen::MatrixXd>& B,
-                                const Eigen::Ref<const Eigen::MatrixXd>& C) {
-  constexpr const char* who = "solve_sylvester";
+// A, B square, C of size rows(A) x rows(B), all finite.
+void validate_sylvester(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& B,
+                        const Eigen::Ref<const MatrixXd>& C, const char* who) {
   require_square(A, who, "A");
   require_square(B, who, "B");
   require_shape(C, A.rows(), B.rows(), who, "C");
   require_finite(A, who, "A");
   require_finite(B, who, "B");
   require_finite(C, who, "C");
+}
+
+// A square, Q of the size of A, both finite.
+void validate_lyapunov(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const MatrixXd>& Q,
+                       const char* who) {
+  require_square(A, who, "A");
+  require_shape(Q, A.rows(), A.rows(), who, "Q");
+  require_finite(A, who, "A");
+  require_finite(Q, who, "Q");
+}
+
+}  // namespace
+
+Eigen::MatrixXd solve_sylvester(const Eigen::Ref<const Eigen::MatrixXd>& A,
+                                const Eigen::Ref<const Eigen::MatrixXd>& B,
+                                const Eigen::Ref<const Eigen::MatrixXd>& C) {
+  constexpr const char* who = "solve_sylvester";
+  validate_sylvester(A, B, C, who);
   if (A.rows() == 0 || B.rows() == 0) return MatrixXd::Zero(A.rows(), B.rows());
   // A = U Ta U^T, B = V Tb V^T  =>  Ta Y + Y Tb = U^T C V with X = U Y V^T.
   const RealSchur sa = real_schur(A);
@@ -178,12 +193,7 @@ Eigen::MatrixXd solve_discrete_sylvester(const Eigen::Ref<const Eigen::MatrixXd>
                                          const Eigen::Ref<const Eigen::MatrixXd>& B,
                                          const Eigen::Ref<const Eigen::MatrixXd>& C) {
   constexpr const char* who = "solve_discrete_sylvester";
-  require_square(A, who, "A");
-  require_square(B, who, "B");
-  require_shape(C, A.rows(), B.rows(), who, "C");
-  require_finite(A, who, "A");
-  require_finite(B, who, "B");
-  require_finite(C, who, "C");
+  validate_sylvester(A, B, C, who);
   if (A.rows() == 0 || B.rows() == 0) return MatrixXd::Zero(A.rows(), B.rows());
   // Ta Y Tb - Y = U^T C V with X = U Y V^T.
   const RealSchur sa = real_schur(A);
@@ -197,10 +207,7 @@ Eigen::MatrixXd solve_discrete_sylvester(const Eigen::Ref<const Eigen::MatrixXd>
 Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                const Eigen::Ref<const Eigen::MatrixXd>& Q) {
   constexpr const char* who = "solve_lyapunov";
-  require_square(A, who, "A");
-  require_shape(Q, A.rows(), A.rows(), who, "Q");
-  require_finite(A, who, "A");
-  require_finite(Q, who, "Q");
+  validate_lyapunov(A, Q, who);
   require_symmetric(Q, who, "Q");
   if (A.rows() == 0) return MatrixXd(0, 0);
   // A = U T U^T  =>  T Y + Y T^T = -U^T Q U with X = U Y U^T (one Schur form suffices).
@@ -214,10 +221,7 @@ Eigen::MatrixXd solve_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
 Eigen::MatrixXd solve_discrete_lyapunov(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                         const Eigen::Ref<const Eigen::MatrixXd>& Q) {
   constexpr const char* who = "solve_discrete_lyapunov";
-  require_square(A, who, "A");
-  require_shape(Q, A.rows(), A.rows(), who, "Q");
-  require_finite(A, who, "A");
-  require_finite(Q, who, "Q");
+  validate_lyapunov(A, Q, who);
   require_symmetric(Q, who, "Q");
   const Index n = A.rows();
   if (n == 0) return MatrixXd(0, 0);
