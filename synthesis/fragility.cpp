@@ -219,16 +219,16 @@ double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* g
     }
     Tinv = lu.inverse();
   }
-  // Entry weights at T: W, or W .* X(T).^2 for multiplicative perturbations.
-  MatrixXd G = W_;
-  MatrixXd XT;
+  // Entry weights at T: W (no copy on the additive hot path), or W .* X(T).^2.
+  MatrixXd XT, Gm;
   if (perturbation_ == Perturbation::Multiplicative) {
     XT = X0_;
     XT.topRightCorner(m, nc) = X0_.topRightCorner(m, nc) * T;
     XT.bottomLeftCorner(nc, p) = Tinv * X0_.bottomLeftCorner(nc, p);
     XT.bottomRightCorner(nc, nc) = Tinv * X0_.bottomRightCorner(nc, nc) * T;
-    G = G.cwiseProduct(XT.cwiseAbs2());
+    Gm = W_.cwiseProduct(XT.cwiseAbs2());
   }
+  const MatrixXd& G = perturbation_ == Perturbation::Multiplicative ? Gm : W_;
   if (stability_distance_) return evaluate_distance(T, Tinv, G, XT, grad);
   // All eigenvalues at once (columns k): a_k(T) = [a_p; T^T a_c], b_k(T) = [b_p; T^-1 b_c]
   // (REFERENCES.md section 3), in real and imaginary parts; PA, QB hold |a_k(T)|^2, |b_k(T)|^2.
