@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <boost/math/tools/minima.hpp>
@@ -30,6 +31,10 @@ double sigma2(const MatrixXd& R, const MatrixXd& I, double g) {
 }
 
 constexpr double kLogGammaMin = -18.420680743952367;  // log(1e-8)
+
+double sigma_max_small(const MatrixXcd& G) {
+  return G.size() ? Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0) : 0.0;
+}
 
 }  // namespace
 
@@ -76,89 +81,164 @@ RealMu real_mu(const Eigen::Ref<const MatrixXcd>& M) {
 
 namespace {
 
-// G at the boundary point for w, with A_cl, M1, M2 already in complex form (hot path of r_R).
-MatrixXcd frequency_response(const MatrixXcd& minus_A, const MatrixXcd& M1, const MatrixXcd& M2,
-                             double h, double w) {
-  const cd s = h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w);
-  MatrixXcd E = minus_A;
-  E.diagonal().array() += s;
-  return M2 * E.partialPivLu().solve(M1);
+cd boundary_point(double h, double w) {
+  return h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w);
 }
 
-}  // namespace
+// mu_R for scanning the frequency grid: sigma_2(P(gamma)) from the eigenvalues of the Gram
+// matrix P^T P, assembled from R^T R, I^T I and R^T I without forming P (G is transposed first
+// when it is wide: mu_R(G^T) = mu_R(G)). The eigenvalues have absolute error ~ eps sigma_1^2, so
+// when sigma_2^2 < 1e-8 sigma_1^2 the SVD of P is used instead; the relative error of the scan
+// value is then below ~1e-7. The exact value at the critical frequency comes from real_mu.
+class MuKernel {
+ public:
+  explicit MuKernel(const MatrixXcd& G) {
+    if (G.cols() > G.rows()) {
+      R_ = G.real().transpose();
+      I_ = G.imag().transpose();
+    } else {
+      R_ = G.real();
+      I_ = G.imag();
+    }
+    real_ = I_.norm() <= 1e-14 * std::sqrt(R_.squaredNorm() + I_.squaredNorm());
+    if (real_) return;
+    RR_ = R_.transpose() * R_;
+    II_ = I_.transpose() * I_;
+    RI_ = R_.transpose() * I_;
+  }
 
-MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w) {
-  return frequency_response(-loop.A_cl().cast<cd>(), loop.M1.cast<cd>(), loop.M2.cast<cd>(),
-                            loop.sample_time, w);
+  double sigma2(double g) const {
+    const Index c = R_.cols();
+    MatrixXd gram(2 * c, 2 * c);
+    gram.topLeftCorner(c, c) = RR_ + II_ / (g * g);
+    // SelfAdjointEigenSolver reads the lower triangle only.
+    gram.bottomLeftCorner(c, c) = RI_ / g - g * RI_.transpose();
+    gram.bottomRightCorner(c, c) = RR_ + (g * g) * II_;
+    const Eigen::SelfAdjointEigenSolver<MatrixXd> es(gram, Eigen::EigenvaluesOnly);
+    const Eigen::VectorXd& l = es.eigenvalues();  // ascending
+    const double l1 = l(2 * c - 1), l2 = l(2 * c - 2);
+    if (l2 >= 1e-8 * l1) return std::sqrt(l2);
+    return keel::sigma2(R_, I_, g);
+  }
+
+  // min over gamma in [1e-8, 1] by Brent in log(gamma) to `bits`, endpoints included.
+  RealMu minimize(int bits) const {
+    RealMu out;
+    if (R_.size() == 0) return out;
+    if (real_) {
+      out.mu = Eigen::JacobiSVD<MatrixXd>(R_).singularValues()(0);
+      return out;
+    }
+    auto f = [&](double t) { return sigma2(std::exp(t)); };
+    boost::uintmax_t iters = 100;
+    const auto [t, v] = boost::math::tools::brent_find_minima(f, kLogGammaMin, 0.0, bits, iters);
+    out.mu = v;
+    out.gamma = std::exp(t);
+    for (double te : {0.0, kLogGammaMin}) {
+      const double fe = f(te);
+      if (fe < out.mu) out.mu = fe, out.gamma = std::exp(te);
+    }
+    return out;
+  }
+
+  bool real() const { return real_; }
+
+ private:
+  MatrixXd R_, I_, RR_, II_, RI_;
+  bool real_ = false;
+};
+
+constexpr int kScanBits = 20;  // log(gamma) and w located to ~2^-19 relative while scanning
+
+// sigma_1(G) from the eigenvalues of the Gram matrix on the smaller side.
+double sigma1_bound(const MatrixXcd& G) {
+  if (G.size() == 0) return 0.0;
+  const MatrixXcd gram =
+      G.cols() <= G.rows() ? MatrixXcd(G.adjoint() * G) : MatrixXcd(G * G.adjoint());
+  const Eigen::SelfAdjointEigenSolver<MatrixXcd> es(gram, Eigen::EigenvaluesOnly);
+  // Pad by the eigenvalue error so that the bound stays an upper bound.
+  const double l = es.eigenvalues()(es.eigenvalues().size() - 1);
+  return std::sqrt(std::max(0.0, l) * (1.0 + 1e-12));
 }
 
-RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
-                                          const StabilityRadiusOptions& options) {
-  const MatrixXd A = loop.A_cl();
-  const double h = loop.sample_time;
-  const Eigen::VectorXcd ev =
-      A.size() ? Eigen::EigenSolver<MatrixXd>(A).eigenvalues() : Eigen::VectorXcd(0);
+struct Peak {
+  double mu = -1.0;
+  double w = 0.0;
+};
+
+// sup over the grid of mu_R(G(w)), then Brent refinement of the interior local maxima.
+// G[i] = G(grid[i]); at(w) evaluates G elsewhere.
+template <class At>
+Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& G, const At& at,
+                 const StabilityRadiusOptions& options) {
+  const std::size_t n = grid.size();
+  constexpr double kNone = -1.0;
+  std::vector<double> mu(n, kNone), bound(n, std::numeric_limits<double>::infinity());
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::vector<double> frob(n);
+  for (std::size_t i = 0; i < n; ++i) frob[i] = G[i].norm();
+  if (options.use_bounds) {
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return frob[a] > frob[b]; });
+  }
+  Peak best;
+  double best_gamma = 1.0;
+  for (std::size_t idx : order) {
+    if (options.use_bounds) {
+      bound[idx] = frob[idx];
+      // The rest are sorted by ||G||_F, itself an upper bound on mu_R: all pruned.
+      if (frob[idx] <= best.mu) break;
+      bound[idx] = sigma1_bound(G[idx]);
+      if (bound[idx] <= best.mu) continue;
+    }
+    const MuKernel kernel(G[idx]);
+    if (options.use_bounds && best_gamma < 1.0 && !kernel.real()) {
+      bound[idx] = std::min(bound[idx], kernel.sigma2(best_gamma));
+      if (bound[idx] <= best.mu) continue;
+    }
+    const RealMu rm = kernel.minimize(kScanBits);
+    mu[idx] = rm.mu;
+    if (rm.mu > best.mu) best.mu = rm.mu, best.w = grid[idx], best_gamma = rm.gamma;
+  }
+  // Local maxima: a neighbour that was pruned counts as higher only if its bound is.
+  auto above = [&](std::size_t j, double v) { return mu[j] != kNone ? mu[j] > v : bound[j] > v; };
+  std::vector<std::size_t> candidates;
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    if (mu[i] == kNone || mu[i] < options.refine_fraction * best.mu) continue;
+    if (above(i - 1, mu[i]) || above(i + 1, mu[i])) {
+      // Not a local maximum unless both neighbours were pruned (then it may still be one).
+      if (mu[i - 1] != kNone || mu[i + 1] != kNone) continue;
+    }
+    candidates.push_back(i);
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [&](std::size_t a, std::size_t b) { return mu[a] > mu[b]; });
+  for (std::size_t i : candidates) {
+    boost::uintmax_t iters = 100;
+    const auto [wr, negm] = boost::math::tools::brent_find_minima(
+        [&](double x) { return -MuKernel(at(x)).minimize(kScanBits).mu; }, grid[i - 1], grid[i + 1],
+        kScanBits, iters);
+    if (-negm > best.mu) best.mu = -negm, best.w = wr;
+  }
+  return best;
+}
+
+// r_R, gamma and the destabilizing perturbation at the critical frequency w, with the exact
+// (fully converged) mu_R of G = G(w).
+RealStabilityRadius finish_real_radius(const MatrixXcd& G, double w) {
   RealStabilityRadius out;
-  for (Index k = 0; k < ev.size(); ++k) {
-    if (!is_stable_eigenvalue(ev[k], h)) return out;  // radius 0: already unstable
-  }
-  if (options.grid_points < 10) {
-    throw InvalidArgument("StabilityRadiusOptions.grid_points must be >= 10");
-  }
-  // Frequency grid over the boundary.
-  std::vector<double> grid{0.0};
-  const double pi = std::acos(-1.0);
-  if (h > 0.0) {
-    for (int i = 1; i <= options.grid_points; ++i) grid.push_back(pi / h * i / options.grid_points);
-    for (Index k = 0; k < ev.size(); ++k) grid.push_back(std::abs(std::arg(ev[k])) / h);
-  } else {
-    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
-    for (Index k = 0; k < ev.size(); ++k) {
-      const double r = std::abs(ev[k]);
-      if (r > 0.0) lo = std::min(lo, r), hi = std::max(hi, r);
-    }
-    if (!std::isfinite(lo)) lo = hi = 1.0;
-    lo *= 1e-3;
-    hi *= 1e2;
-    for (int i = 0; i < options.grid_points; ++i)
-      grid.push_back(lo * std::pow(hi / lo, static_cast<double>(i) / (options.grid_points - 1)));
-    for (Index k = 0; k < ev.size(); ++k) {
-      const double r = std::abs(ev[k]);
-      if (r > 0.0 && -ev[k].real() / r < 0.5) grid.push_back(std::abs(ev[k].imag()));
-    }
-  }
-  std::sort(grid.begin(), grid.end());
-  grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
-  const MatrixXcd minus_A = -A.cast<cd>(), M1 = loop.M1.cast<cd>(), M2 = loop.M2.cast<cd>();
-  auto response = [&](double w) { return frequency_response(minus_A, M1, M2, h, w); };
-  auto mu_at = [&](double w) { return real_mu(response(w)).mu; };
-  std::vector<double> mu(grid.size());
-  for (std::size_t i = 0; i < grid.size(); ++i) mu[i] = mu_at(grid[i]);
-  double best_mu = -1.0, best_w = 0.0;
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    const bool left = i == 0 || mu[i] >= mu[i - 1];
-    const bool right = i + 1 == grid.size() || mu[i] >= mu[i + 1];
-    if (!(left && right)) continue;
-    double w = grid[i], m = mu[i];
-    if (i > 0 && i + 1 < grid.size()) {  // Brent refinement of the interior local maximum
-      const auto [wr, negm] = boost::math::tools::brent_find_minima(
-          [&](double x) { return -mu_at(x); }, grid[i - 1], grid[i + 1], 40);
-      if (-negm > m) w = wr, m = -negm;
-    }
-    if (m > best_mu) best_mu = m, best_w = w;
-  }
-  if (!(best_mu > 0.0)) {
+  const RealMu rm = real_mu(G);
+  if (!(rm.mu > 0.0)) {
     out.radius = std::numeric_limits<double>::infinity();
     return out;
   }
-  out.radius = 1.0 / best_mu;
-  out.frequency = best_w;
+  out.radius = 1.0 / rm.mu;
+  out.frequency = w;
+  out.gamma = rm.gamma;
   // Destabilizing perturbation (Qiu et al. 1995): with M(gamma) v = mu u for sigma_2,
   // w = v1 + j gamma v2 satisfies G w = mu (u1 + j gamma u2), so the real Delta with
   // Delta [u1, gamma u2] = [v1, gamma v2] / mu gives Delta G w = w: det(I - Delta G) = 0.
-  const MatrixXcd G = response(best_w);
-  const RealMu rm = real_mu(G);
-  out.gamma = rm.gamma;
   const Index p = G.rows(), m = G.cols();
   const MatrixXd R = G.real(), I = G.imag();
   if (I.norm() <= 1e-14 * G.norm()) {
@@ -178,21 +258,211 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
   return out;
 }
 
+bool all_stable(const Eigen::VectorXcd& ev, double h) {
+  for (Index k = 0; k < ev.size(); ++k) {
+    if (!is_stable_eigenvalue(ev[k], h)) return false;
+  }
+  return true;
+}
+
+void check_options(const StabilityRadiusOptions& options) {
+  if (options.grid_points < 10) {
+    throw InvalidArgument("StabilityRadiusOptions.grid_points must be >= 10");
+  }
+  if (!(options.refine_fraction >= 0.0 && options.refine_fraction <= 1.0)) {
+    throw InvalidArgument("StabilityRadiusOptions.refine_fraction must be in [0, 1]");
+  }
+}
+
+}  // namespace
+
+LoopFrequencyResponse::LoopFrequencyResponse(const ClosedLoop& loop) : h_(loop.sample_time) {
+  const MatrixXd A = loop.A_cl();
+  const Index n = A.rows();
+  minus_A_ = -A.cast<cd>();
+  left_ = loop.M2.cast<cd>();
+  right_ = loop.M1.cast<cd>();
+  if (n == 0) {
+    modal_ = true;
+    return;
+  }
+  const Eigen::EigenSolver<MatrixXd> es(A);
+  if (es.info() != Eigen::Success)
+    throw NumericalError("LoopFrequencyResponse: eigensolver failed");
+  lambda_ = es.eigenvalues();
+  const MatrixXcd V = es.eigenvectors();
+  const Eigen::PartialPivLU<MatrixXcd> lu(V);
+  const MatrixXcd Vinv = lu.inverse();
+  const double cond =
+      V.cwiseAbs().colwise().sum().maxCoeff() * Vinv.cwiseAbs().colwise().sum().maxCoeff();
+  if (std::isfinite(cond) && cond <= 1e6) {
+    modal_ = true;
+    left_ = left_ * V;
+    right_ = Vinv * right_;
+  }
+}
+
+MatrixXcd LoopFrequencyResponse::operator()(double w) const {
+  const cd s = boundary_point(h_, w);
+  if (!modal_) {
+    MatrixXcd E = minus_A_;
+    E.diagonal().array() += s;
+    return left_ * E.partialPivLu().solve(right_);
+  }
+  const Eigen::VectorXcd d = (s - lambda_.array()).inverse().matrix();
+  return left_ * d.asDiagonal() * right_;
+}
+
+std::vector<double> boundary_frequency_grid(const Eigen::VectorXcd& ev, double h, int grid_points) {
+  std::vector<double> grid{0.0};
+  const double pi = std::acos(-1.0);
+  if (h > 0.0) {
+    for (int i = 1; i <= grid_points; ++i) grid.push_back(pi / h * i / grid_points);
+    for (Index k = 0; k < ev.size(); ++k) grid.push_back(std::abs(std::arg(ev[k])) / h);
+  } else {
+    double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+    for (Index k = 0; k < ev.size(); ++k) {
+      const double r = std::abs(ev[k]);
+      if (r > 0.0) lo = std::min(lo, r), hi = std::max(hi, r);
+    }
+    if (!std::isfinite(lo)) lo = hi = 1.0;
+    lo *= 1e-3;
+    hi *= 1e2;
+    for (int i = 0; i < grid_points; ++i)
+      grid.push_back(lo * std::pow(hi / lo, static_cast<double>(i) / (grid_points - 1)));
+    for (Index k = 0; k < ev.size(); ++k) {
+      const double r = std::abs(ev[k]);
+      if (r > 0.0 && -ev[k].real() / r < 0.5) grid.push_back(std::abs(ev[k].imag()));
+    }
+  }
+  std::sort(grid.begin(), grid.end());
+  grid.erase(std::unique(grid.begin(), grid.end()), grid.end());
+  return grid;
+}
+
+MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w) {
+  MatrixXcd E = -loop.A_cl().cast<cd>();
+  E.diagonal().array() += boundary_point(loop.sample_time, w);
+  return loop.M2.cast<cd>() * E.partialPivLu().solve(loop.M1.cast<cd>());
+}
+
+RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
+                                          const StabilityRadiusOptions& options) {
+  check_options(options);
+  const LoopFrequencyResponse response(loop);
+  if (!all_stable(response.eigenvalues(), loop.sample_time)) return {};  // radius 0
+  const std::vector<double> grid =
+      boundary_frequency_grid(response.eigenvalues(), loop.sample_time, options.grid_points);
+  std::vector<MatrixXcd> G(grid.size());
+  for (std::size_t i = 0; i < grid.size(); ++i) G[i] = response(grid[i]);
+  const Peak peak = sup_real_mu(grid, G, response, options);
+  if (!(peak.mu > 0.0)) {
+    RealStabilityRadius out;
+    out.radius = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  return finish_real_radius(loop_frequency_response(loop, peak.w), peak.w);
+}
+
+StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
+                                                     const StabilityRadiusOptions& options)
+    : nc_(loop.controller_order), options_(options), response_(loop) {
+  check_options(options);
+  stable_ = all_stable(response_.eigenvalues(), loop.sample_time);
+  if (!stable_) return;
+  grid_ = boundary_frequency_grid(response_.eigenvalues(), loop.sample_time, options.grid_points);
+  G_.resize(grid_.size());
+  for (std::size_t i = 0; i < grid_.size(); ++i) G_[i] = response_(grid_[i]);
+}
+
 namespace {
 
-double sigma_max(const MatrixXcd& G) {
-  return G.size() ? Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0) : 0.0;
+// G_T = diag(I_p, T^-1) G diag(I_m, T) in place.
+void transform_response(MatrixXcd& G, const MatrixXd& T, const MatrixXd& Tinv) {
+  const Index nc = T.rows();
+  G.rightCols(nc) = G.rightCols(nc) * T;
+  G.bottomRows(nc) = Tinv * G.bottomRows(nc);
 }
+
+MatrixXd checked_inverse(const Eigen::Ref<const MatrixXd>& T, Index nc, const char* who) {
+  if (T.rows() != nc || T.cols() != nc) {
+    throw InvalidArgument(std::string(who) + ": T must be " + std::to_string(nc) + " x " +
+                          std::to_string(nc));
+  }
+  const Eigen::FullPivLU<MatrixXd> lu(T);
+  if (!lu.isInvertible()) throw NumericalError(std::string(who) + ": T is singular");
+  return lu.inverse();
+}
+
+}  // namespace
+
+std::vector<MatrixXcd> StabilityRadiiOfTransform::transformed_grid(const MatrixXd& T,
+                                                                   const MatrixXd& Tinv) const {
+  std::vector<MatrixXcd> G = G_;
+  for (MatrixXcd& g : G) transform_response(g, T, Tinv);
+  return G;
+}
+
+RealStabilityRadius StabilityRadiiOfTransform::real(const Eigen::Ref<const MatrixXd>& T_in) const {
+  const MatrixXd Tinv = checked_inverse(T_in, nc_, "StabilityRadiiOfTransform::real");
+  if (!stable_) return {};
+  const MatrixXd T = T_in;
+  auto at = [&](double w) {
+    MatrixXcd g = response_(w);
+    transform_response(g, T, Tinv);
+    return g;
+  };
+  const Peak peak = sup_real_mu(grid_, transformed_grid(T, Tinv), at, options_);
+  if (!(peak.mu > 0.0)) {
+    RealStabilityRadius out;
+    out.radius = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  return finish_real_radius(at(peak.w), peak.w);
+}
+
+ComplexStabilityRadius StabilityRadiiOfTransform::complex(
+    const Eigen::Ref<const MatrixXd>& T_in) const {
+  const MatrixXd Tinv = checked_inverse(T_in, nc_, "StabilityRadiiOfTransform::complex");
+  ComplexStabilityRadius out;
+  if (!stable_) return out;
+  const MatrixXd T = T_in;
+  auto sv = [&](double w) {
+    MatrixXcd g = response_(w);
+    transform_response(g, T, Tinv);
+    return sigma_max_small(g);
+  };
+  const std::vector<MatrixXcd> G = transformed_grid(T, Tinv);
+  const std::size_t n = grid_.size();
+  std::vector<double> s(n);
+  for (std::size_t i = 0; i < n; ++i) s[i] = sigma_max_small(G[i]);
+  double best = -1.0, best_w = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s[i] > best) best = s[i], best_w = grid_[i];
+  }
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    if (s[i] < s[i - 1] || s[i] < s[i + 1] || s[i] < options_.refine_fraction * best) continue;
+    boost::uintmax_t iters = 100;
+    const auto [wr, negs] = boost::math::tools::brent_find_minima(
+        [&](double x) { return -sv(x); }, grid_[i - 1], grid_[i + 1], 40, iters);
+    if (-negs > best) best = -negs, best_w = wr;
+  }
+  out.radius = best > 0.0 ? 1.0 / best : std::numeric_limits<double>::infinity();
+  out.frequency = best_w;
+  return out;
+}
+
+namespace {
 
 // Continuous-time level-set iteration for a stable (A, B, C, D).
 HinfNorm hinf_continuous(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C, const MatrixXd& D,
                          double tol) {
   const Index n = A.rows(), m = B.cols(), p = C.rows();
   const StateSpace sys(A, B, C, D);
-  auto sv = [&](double w) { return sigma_max(sys.evaluate(cd(0.0, w))); };
+  auto sv = [&](double w) { return sigma_max_small(sys.evaluate(cd(0.0, w))); };
   HinfNorm out;
   // Initial lower bound: w = 0, w = infinity (D), and the pole with the smallest damping.
-  out.norm = sigma_max(D.cast<cd>());
+  out.norm = sigma_max_small(D.cast<cd>());
   out.frequency = std::numeric_limits<double>::infinity();
   const double g0 = sv(0.0);
   if (g0 >= out.norm) out.norm = g0, out.frequency = 0.0;

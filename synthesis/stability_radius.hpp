@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <vector>
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/state_space.hpp"
@@ -24,12 +25,19 @@ struct RealMu {
 RealMu real_mu(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 
 struct StabilityRadiusOptions {
-  /// Points of the initial frequency grid (log-spaced for continuous loops, linear in
-  /// [0, pi/h] for discrete ones), to which w = 0, the Nyquist frequency (discrete) and the
-  /// imaginary parts (angles) of closed-loop eigenvalues with damping ratio < 0.5 are added.
+  /// Points of the initial frequency grid (log-spaced over [1e-3, 1e2] x the range of closed-loop
+  /// eigenvalue moduli for continuous loops, linear in [0, pi/h] for discrete ones), to which
+  /// w = 0, the Nyquist frequency (discrete) and the imaginary parts (angles) of closed-loop
+  /// eigenvalues with damping ratio < 0.5 are added.
   int grid_points = 400;
+  /// Skip grid points whose upper bounds ||G||_F >= sigma_1(G) >= sigma_2(P(gamma_best)) >= mu_R
+  /// cannot beat the best mu_R found so far (exact pruning: the result is the same as with
+  /// false, which evaluates mu_R at every grid point; tests compare the two).
+  bool use_bounds = true;
+  /// Interior local maxima of mu_R on the grid with mu_R >= refine_fraction * (best grid value)
+  /// are refined by Brent's method over the two neighbouring grid intervals.
+  double refine_fraction = 0.5;
 };
-
 struct RealStabilityRadius {
   double radius = 0.0;     ///< r_R; 0 if the closed loop is not stable, +inf if mu_R == 0
   double frequency = 0.0;  ///< critical w in rad/s (boundary point s = jw or z = exp(jwh))
@@ -39,8 +47,9 @@ struct RealStabilityRadius {
   Eigen::MatrixXd destabilizing_perturbation;
 };
 
-/// r_R of the loop (continuous or discrete by loop.sample_time): grid search over the boundary
-/// then Brent refinement around every local maximum of mu_R.
+/// r_R of the loop (continuous or discrete by loop.sample_time): scan of the frequency grid with
+/// upper-bound pruning (see StabilityRadiusOptions), Brent refinement of the local maxima, and
+/// mu_R at the critical frequency to full precision by real_mu.
 RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
                                           const StabilityRadiusOptions& options = {});
 
@@ -67,5 +76,68 @@ ComplexStabilityRadius complex_stability_radius(const ClosedLoop& loop);
 
 /// G(s) = M2 (sI - A_cl)^-1 M1 of the loop at the boundary point for frequency w (rad/s).
 Eigen::MatrixXcd loop_frequency_response(const ClosedLoop& loop, double w);
+
+/// G(w) = M2 (s(w) I - A_cl)^-1 M1 of one loop at many frequencies, s(w) = jw (continuous) or
+/// exp(jwh) (discrete). With A_cl = V diag(lambda) V^-1 and cond_1(V) <= 1e6 each evaluation is
+/// G = (M2 V) diag(1 / (s - lambda)) (V^-1 M1), O(N (p + n_c)(m + n_c)); otherwise (defective or
+/// nearly defective A_cl) a complex LU of s I - A_cl per frequency.
+class LoopFrequencyResponse {
+ public:
+  explicit LoopFrequencyResponse(const ClosedLoop& loop);
+  Eigen::MatrixXcd operator()(double w) const;
+  /// Closed-loop eigenvalues (from the one eigen-decomposition).
+  const Eigen::VectorXcd& eigenvalues() const { return lambda_; }
+  double sample_time() const { return h_; }
+  /// True when the diagonalization is used (see above).
+  bool modal() const { return modal_; }
+
+ private:
+  double h_ = 0.0;
+  bool modal_ = false;
+  Eigen::VectorXcd lambda_;
+  Eigen::MatrixXcd left_, right_;  // M2 V and V^-1 M1 (modal), or M2 and M1
+  Eigen::MatrixXcd minus_A_;       // -A_cl (LU path)
+};
+
+/// The frequency grid real_stability_radius scans (see StabilityRadiusOptions), sorted, no
+/// duplicates, for a loop with closed-loop eigenvalues `eigenvalues` and sample time h (0 =
+/// continuous).
+std::vector<double> boundary_frequency_grid(const Eigen::VectorXcd& eigenvalues, double h,
+                                            int grid_points);
+
+/// r_R and r_C as functions of a similarity T of the controller (A_c -> T^-1 A_c T,
+/// B_c -> T^-1 B_c, C_c -> C_c T; the same convention as PsiOfTransform). The closed-loop poles
+/// do not depend on T and G_T(s) = diag(I_p, T^-1) G(s) diag(I_m, T), so G is evaluated once on
+/// the grid and each evaluation only rescales it (plus G at the Brent refinement points).
+class StabilityRadiiOfTransform {
+ public:
+  explicit StabilityRadiiOfTransform(const ClosedLoop& loop,
+                                     const StabilityRadiusOptions& options = {});
+
+  Eigen::Index controller_order() const { return nc_; }
+  /// False if the loop is not stable (every radius is then 0).
+  bool stable() const { return stable_; }
+  /// r_R of the loop with controller realization T (the destabilizing perturbation is that of
+  /// X_T = diag(I_m, T^-1) X diag(I_p, T)). Equals real_stability_radius of the transformed loop
+  /// to the refinement tolerance. InvalidArgument for a wrong size, NumericalError if T is
+  /// singular.
+  RealStabilityRadius real(const Eigen::Ref<const Eigen::MatrixXd>& T) const;
+  /// r_C = 1 / sup sigma_1(G_T) from the same grid with Brent refinement of the largest local
+  /// maxima: an approximation from above of complex_stability_radius of the transformed loop
+  /// (which uses the level-set method).
+  ComplexStabilityRadius complex(const Eigen::Ref<const Eigen::MatrixXd>& T) const;
+  /// Number of grid frequencies.
+  std::size_t grid_size() const { return grid_.size(); }
+
+ private:
+  std::vector<Eigen::MatrixXcd> transformed_grid(const Eigen::MatrixXd& T,
+                                                 const Eigen::MatrixXd& Tinv) const;
+  Eigen::Index nc_ = 0;
+  bool stable_ = false;
+  StabilityRadiusOptions options_;
+  LoopFrequencyResponse response_;
+  std::vector<double> grid_;
+  std::vector<Eigen::MatrixXcd> G_;  // G at the grid frequencies, T = I
+};
 
 }  // namespace keel

@@ -10,8 +10,11 @@
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/realization.hpp"
 #include "synthesis/riccati.hpp"
+#include "synthesis/stability_radius.hpp"
 
 namespace {
 
@@ -118,6 +121,57 @@ void BM_PsiCentralDifferenceUh60(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_PsiCentralDifferenceUh60)->Unit(benchmark::kNanosecond);
+
+// Real stability radius r_R of the UH-60 loop. Arg 0: TF-form controller, arg 1: balanced
+// controller; continuous loop (this benchmark) and the discrete loop at h = 0.01 s (next one).
+keel::StateSpace uh60_controller(int form) {
+  const keel::StateSpace tf = keel::controllable_companion(keel::models::uh60_pitch_controller());
+  return form == 0 ? tf : keel::balanced_realization(tf).system;
+}
+
+void BM_RealRadiusUh60(benchmark::State& state) {
+  const keel::ClosedLoop cl = keel::form_closed_loop(
+      keel::models::uh60_plant(), uh60_controller(static_cast<int>(state.range(0))));
+  double r = 0.0;
+  for (auto _ : state) {
+    r = keel::real_stability_radius(cl).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["r_R"] = r;
+}
+BENCHMARK(BM_RealRadiusUh60)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+keel::ClosedLoop uh60_discrete_loop(int form, double h) {
+  const keel::StateSpace plant =
+      keel::discretize(keel::models::uh60_plant(), h, keel::Discretization::ZeroOrderHold);
+  const keel::StateSpace ctrl =
+      keel::discretize(uh60_controller(form), h, keel::Discretization::Tustin);
+  return keel::form_closed_loop(plant, ctrl);
+}
+
+void BM_RealRadiusUh60Discrete(benchmark::State& state) {
+  const keel::ClosedLoop cl = uh60_discrete_loop(static_cast<int>(state.range(0)), 0.01);
+  double r = 0.0;
+  for (auto _ : state) {
+    r = keel::real_stability_radius(cl).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["r_R"] = r;
+}
+BENCHMARK(BM_RealRadiusUh60Discrete)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// Complex stability radius r_C = 1/||G||_inf (level-set H-infinity norm) of the same loops.
+void BM_ComplexRadiusUh60(benchmark::State& state) {
+  const keel::ClosedLoop cl = keel::form_closed_loop(
+      keel::models::uh60_plant(), uh60_controller(static_cast<int>(state.range(0))));
+  double r = 0.0;
+  for (auto _ : state) {
+    r = keel::complex_stability_radius(cl).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["r_C"] = r;
+}
+BENCHMARK(BM_ComplexRadiusUh60)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

@@ -8,6 +8,7 @@
 #include "loop_util.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
+#include "synthesis/realization.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {
@@ -185,6 +186,81 @@ TEST(ComplexStabilityRadius, AgreesWithBruteForceSweep) {
     // The complex radius can never exceed the real one.
     EXPECT_LE(rc.radius, real_stability_radius(cl).radius * (1 + 1e-9));
   }
+}
+
+// Pruning by the upper bounds ||G||_F >= sigma_1 >= sigma_2(P(gamma)) >= mu_R skips grid points
+// but must not change the answer: compare with mu_R evaluated at every grid point.
+TEST(RealStabilityRadius, PruningGivesTheSameRadiusAsTheFullScan) {
+  std::mt19937 rng(64);
+  StabilityRadiusOptions full;
+  full.use_bounds = false;
+  for (int trial = 0; trial < 24; ++trial) {
+    const double h = trial % 2 ? 0.05 : 0.0;
+    const ClosedLoop cl =
+        random_loop(rng, 2 + trial % 4, 1 + trial % 3, 1 + (trial / 3) % 3, 1 + trial % 4, h);
+    const RealStabilityRadius a = real_stability_radius(cl);
+    const RealStabilityRadius b = real_stability_radius(cl, full);
+    EXPECT_NEAR(a.radius, b.radius, 1e-9 * b.radius) << "trial " << trial;
+  }
+}
+
+TEST(LoopFrequencyResponse, ModalEvaluationMatchesLuAndDefectiveLoopsFallBack) {
+  std::mt19937 rng(65);
+  for (int trial = 0; trial < 10; ++trial) {
+    const double h = trial % 2 ? 0.1 : 0.0;
+    const ClosedLoop cl = random_loop(rng, 3, 2, 1 + trial % 2, 2, h);
+    const LoopFrequencyResponse G(cl);
+    EXPECT_TRUE(G.modal());
+    for (double w : {0.0, 0.3, 2.0, 17.0}) {
+      const Eigen::MatrixXcd ref = loop_frequency_response(cl, w);
+      EXPECT_LT((G(w) - ref).norm(), 1e-10 * ref.norm()) << trial << " " << w;
+    }
+  }
+  // A Jordan block in A_cl: plant 1/(s + 1)^2 as a chain, zero controller gain.
+  const StateSpace plant((MatrixXd(2, 2) << -1, 1, 0, -1).finished(),
+                         (MatrixXd(2, 1) << 0, 1).finished(), (MatrixXd(1, 2) << 1, 0).finished(),
+                         MatrixXd::Zero(1, 1));
+  const ClosedLoop cl = form_closed_loop(plant, StateSpace::gain(MatrixXd::Zero(1, 1)));
+  const LoopFrequencyResponse G(cl);
+  EXPECT_FALSE(G.modal());
+  const Eigen::MatrixXcd g = G(2.0);
+  // 1 / (2j + 1)^2 in closed form.
+  EXPECT_LT(std::abs(g(0, 0) - 1.0 / ((std::complex<double>(1, 2)) * std::complex<double>(1, 2))),
+            1e-14);
+}
+
+// r_R(T) and r_C(T) from the one grid of G equal the radii of the transformed loop computed from
+// scratch; the destabilizing perturbation of X_T certifies r_R(T) on the transformed loop.
+TEST(StabilityRadiiOfTransform, MatchesTheTransformedLoop) {
+  std::mt19937 rng(66);
+  for (int trial = 0; trial < 12; ++trial) {
+    const double h = trial % 2 ? 0.1 : 0.0;
+    const Index nc = 1 + trial % 3;
+    const test::PlantController pc =
+        test::random_stable_pair(rng, 2 + trial % 3, 1 + trial % 2, 1 + (trial / 2) % 2, nc, h);
+    const StabilityRadiiOfTransform radii(form_closed_loop(pc.plant, pc.controller));
+    ASSERT_TRUE(radii.stable());
+    for (int k = 0; k < 3; ++k) {
+      const MatrixXd T = k == 0 ? MatrixXd::Identity(nc, nc) : test::random_transform(rng, nc);
+      const ClosedLoop cl = form_closed_loop(pc.plant, similarity_transform(pc.controller, T));
+      const RealStabilityRadius direct = real_stability_radius(cl);
+      const RealStabilityRadius viaT = radii.real(T);
+      EXPECT_NEAR(viaT.radius, direct.radius, 1e-9 * direct.radius) << trial << " " << k;
+      const MatrixXd& D = viaT.destabilizing_perturbation;
+      EXPECT_NEAR(Eigen::JacobiSVD<MatrixXd>(D).singularValues()(0), viaT.radius,
+                  1e-8 * viaT.radius);
+      EXPECT_LT(boundary_distance(cl.A_cl() + cl.M1 * D * cl.M2, h),
+                1e-8 * std::max(1.0, cl.A_cl().norm()))
+          << trial << " " << k;
+      const double rc = complex_stability_radius(cl).radius;
+      EXPECT_NEAR(radii.complex(T).radius, rc, 1e-8 * rc) << trial << " " << k;
+      EXPECT_GE(radii.complex(T).radius, rc * (1 - 1e-9));  // a grid can only overestimate r_C
+    }
+  }
+  const test::PlantController pc = test::random_stable_pair(rng, 2, 1, 1, 2, 0.0);
+  const StabilityRadiiOfTransform radii(form_closed_loop(pc.plant, pc.controller));
+  EXPECT_THROW(radii.real(MatrixXd::Identity(3, 3)), InvalidArgument);
+  EXPECT_THROW(radii.real(MatrixXd::Zero(2, 2)), NumericalError);
 }
 
 }  // namespace
