@@ -161,6 +161,15 @@ double sigma1_bound(const MatrixXcd& G) {
   return std::sqrt(std::max(0.0, l) * (1.0 + 1e-12));
 }
 
+// (sum_i sigma_i^8)^(1/8) = ||(G^H G)^2||_F^(1/4) >= sigma_1(G) >= mu_R(G): a cheap bound within a
+// factor rank^(1/8) of sigma_1 (1.19 for rank 4), padded against rounding.
+double schatten8_bound(const MatrixXcd& G) {
+  if (G.size() == 0) return 0.0;
+  const MatrixXcd gram =
+      G.cols() <= G.rows() ? MatrixXcd(G.adjoint() * G) : MatrixXcd(G * G.adjoint());
+  return std::sqrt(std::sqrt((gram * gram).norm())) * (1.0 + 1e-12);
+}
+
 struct Peak {
   double mu = -1.0;
   double w = 0.0;
@@ -177,7 +186,9 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   std::vector<double> frob(n);
-  for (std::size_t i = 0; i < n; ++i) frob[i] = G[i].norm();
+  if (options.use_bounds) {
+    for (std::size_t i = 0; i < n; ++i) frob[i] = G[i].norm();
+  }
   if (options.use_bounds) {
     std::stable_sort(order.begin(), order.end(),
                      [&](std::size_t a, std::size_t b) { return frob[a] > frob[b]; });
@@ -189,6 +200,8 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
       bound[idx] = frob[idx];
       // The rest are sorted by ||G||_F, itself an upper bound on mu_R: all pruned.
       if (frob[idx] <= best.mu) break;
+      bound[idx] = schatten8_bound(G[idx]);
+      if (bound[idx] <= best.mu) continue;
       bound[idx] = sigma1_bound(G[idx]);
       if (bound[idx] <= best.mu) continue;
     }
@@ -310,7 +323,11 @@ MatrixXcd LoopFrequencyResponse::operator()(double w) const {
     return left_ * E.partialPivLu().solve(right_);
   }
   const Eigen::VectorXcd d = (s - lambda_.array()).inverse().matrix();
-  return left_ * d.asDiagonal() * right_;
+  MatrixXcd G = left_ * d.asDiagonal() * right_;
+  // A real system has a real G at real s (w = 0, and w = pi/h for discrete loops); the modal
+  // sum leaves rounding noise in the imaginary part there, which would make mu_R look complex.
+  if (s.imag() == 0.0 || (h_ > 0.0 && std::abs(s.imag()) <= 1e-15)) G = G.real().cast<cd>();
+  return G;
 }
 
 std::vector<double> boundary_frequency_grid(const Eigen::VectorXcd& ev, double h, int grid_points) {

@@ -30,9 +30,10 @@ struct StabilityRadiusOptions {
   /// w = 0, the Nyquist frequency (discrete) and the imaginary parts (angles) of closed-loop
   /// eigenvalues with damping ratio < 0.5 are added.
   int grid_points = 400;
-  /// Skip grid points whose upper bounds ||G||_F >= sigma_1(G) >= sigma_2(P(gamma_best)) >= mu_R
-  /// cannot beat the best mu_R found so far (exact pruning: the result is the same as with
-  /// false, which evaluates mu_R at every grid point; tests compare the two).
+  /// Skip grid points whose upper bounds on mu_R, ||G||_F >= (sum sigma_i^8)^(1/8) >= sigma_1(G)
+  /// and sigma_2(P(gamma_best)), cannot beat the best mu_R found so far (exact pruning: the
+  /// result is the same as with false, which evaluates mu_R at every grid point; tests compare the
+  /// two).
   bool use_bounds = true;
   /// Interior local maxima of mu_R on the grid with mu_R >= refine_fraction * (best grid value)
   /// are refined by Brent's method over the two neighbouring grid intervals.

@@ -1,6 +1,6 @@
 // Kernel micro-benchmarks: CARE by the ordered Schur method at n = 10, 50, 200, closed-loop
-// formation (A_cl = M0 + M1 X M2), and Psi_total(T) with its analytic gradient vs central
-// differences. Run:
+// formation (A_cl = M0 + M1 X M2), Psi_total(T) with its analytic gradient vs central
+// differences, and the real and complex stability radii of the UH-60 loop. Run:
 //   build/benchmarks/keel_bench_kernel --benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -159,6 +159,34 @@ void BM_RealRadiusUh60Discrete(benchmark::State& state) {
   state.counters["r_R"] = r;
 }
 BENCHMARK(BM_RealRadiusUh60Discrete)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// r_R(T) of the UH-60 loop (TF-form controller) from the one grid of G (StabilityRadiiOfTransform),
+// against forming the transformed loop and computing r_R from scratch.
+void BM_RealRadiusOfTransformUh60(benchmark::State& state) {
+  const keel::StabilityRadiiOfTransform radii(uh60_tf_loop());
+  const MatrixXd T = sample_transform();
+  double r = 0.0;
+  for (auto _ : state) {
+    r = radii.real(T).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["r_R"] = r;
+}
+BENCHMARK(BM_RealRadiusOfTransformUh60)->Unit(benchmark::kMicrosecond);
+
+void BM_RealRadiusTransformedLoopUh60(benchmark::State& state) {
+  const keel::StateSpace ctrl = keel::controllable_companion(keel::models::uh60_pitch_controller());
+  const MatrixXd T = sample_transform();
+  double r = 0.0;
+  for (auto _ : state) {
+    const keel::ClosedLoop cl =
+        keel::form_closed_loop(keel::models::uh60_plant(), keel::similarity_transform(ctrl, T));
+    r = keel::real_stability_radius(cl).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  state.counters["r_R"] = r;
+}
+BENCHMARK(BM_RealRadiusTransformedLoopUh60)->Unit(benchmark::kMicrosecond);
 
 // Complex stability radius r_C = 1/||G||_inf (level-set H-infinity norm) of the same loops.
 void BM_ComplexRadiusUh60(benchmark::State& state) {
