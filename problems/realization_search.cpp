@@ -1,0 +1,377 @@
+#include "problems/realization_search.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+
+#include "synthesis/error.hpp"
+#include "synthesis/lyapunov.hpp"
+#include "synthesis/realization.hpp"
+
+namespace keel {
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+MatrixXd random_normal(std::mt19937& rng, Index r, Index c) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  MatrixXd M(r, c);
+  for (Index j = 0; j < c; ++j)
+    for (Index i = 0; i < r; ++i) M(i, j) = nd(rng);
+  return M;
+}
+
+double cond2(const MatrixXd& T) {
+  const VectorXd s = Eigen::JacobiSVD<MatrixXd>(T).singularValues();
+  return s(s.size() - 1) > 0.0 ? s(0) / s(s.size() - 1) : kInf;
+}
+
+}  // namespace
+
+RealizationObjective parse_realization_objective(const std::string& name) {
+  if (name == "psi") return RealizationObjective::Psi;
+  if (name == "rs" || name == "rr") return RealizationObjective::RealRadius;
+  if (name == "mix") return RealizationObjective::Mixed;
+  throw InvalidArgument("objective: unknown '" + name + "', expected psi, rs or mix");
+}
+
+std::string to_string(RealizationObjective objective) {
+  switch (objective) {
+    case RealizationObjective::Psi:
+      return "psi";
+    case RealizationObjective::RealRadius:
+      return "rs";
+    case RealizationObjective::Mixed:
+      return "mix";
+  }
+  return "?";
+}
+
+VectorXd vec(const MatrixXd& T) {
+  return Eigen::Map<const VectorXd>(T.data(), T.size());
+}
+
+MatrixXd unvec(const Eigen::Ref<const VectorXd>& x, Index n) {
+  if (x.size() != n * n) {
+    throw InvalidArgument("x has " + std::to_string(x.size()) + " entries, expected " +
+                          std::to_string(n * n) + " (vec of an n_c x n_c T)");
+  }
+  return Eigen::Map<const MatrixXd>(x.data(), n, n);
+}
+
+RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& controller,
+                                     const RealizationSearchOptions& options)
+    : plant_(plant),
+      controller_(controller),
+      options_(options),
+      nc_(controller.order()),
+      loop_(form_closed_loop(plant, controller)) {
+  if (nc_ == 0) {
+    throw InvalidArgument("RealizationSearch: static controller (n_c = 0): no T to search");
+  }
+  if (!(options.mix_weight >= 0.0 && options.mix_weight <= 1.0)) {
+    throw InvalidArgument("RealizationSearchOptions.mix_weight must be in [0, 1]");
+  }
+  if (options.max_condition != 0.0 && !(options.max_condition > 1.0)) {
+    throw InvalidArgument("RealizationSearchOptions.max_condition must be > 1 (or 0 = off)");
+  }
+  if (options.random_starts < 0) {
+    throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
+  }
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(loop_.A_cl(), false).eigenvalues();
+  for (Index k = 0; k < ev.size(); ++k) {
+    if (!is_stable_eigenvalue(ev[k], loop_.sample_time)) {
+      throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
+                            std::to_string(ev[k].real()) + (ev[k].imag() < 0 ? "" : "+") +
+                            std::to_string(ev[k].imag()) + "j)");
+    }
+  }
+  psi_ = std::make_unique<PsiOfTransform>(loop_, options.fragility);
+  radii_ = std::make_unique<StabilityRadiiOfTransform>(loop_, options.radius);
+  if (options.l2_scaling) {
+    // Noise d added to the controller input: x_p' gets B_p D_c d, x_c' gets B_c d.
+    const Index np = loop_.plant_order;
+    MatrixXd Bw(np + nc_, controller.inputs());
+    Bw.topRows(np) = plant.B() * controller.D();
+    Bw.bottomRows(nc_) = controller.B();
+    const MatrixXd Q = Bw * Bw.transpose();
+    const MatrixXd Wcl = loop_.sample_time > 0.0 ? solve_discrete_lyapunov(loop_.A_cl(), Q)
+                                                 : solve_lyapunov(loop_.A_cl(), Q);
+    W_ = Wcl.bottomRightCorner(nc_, nc_);
+  }
+  // Starting points, as transforms first; T_ref is the Schur/QR one.
+  std::vector<std::pair<std::string, MatrixXd>> starts;
+  auto add = [&](const std::string& name, auto&& make) {
+    try {
+      const MatrixXd T = make();
+      if (!T.allFinite() || !(cond2(T) < 1e12)) {
+        skipped_.push_back(name + ": transform is singular or not finite");
+        return false;
+      }
+      starts.emplace_back(name, T);
+      return true;
+    } catch (const std::exception& e) {
+      skipped_.push_back(name + ": " + e.what());
+      return false;
+    }
+  };
+  add("identity", [&] { return MatrixXd::Identity(nc_, nc_); });
+  add("modal", [&] { return normalized_modal_form(controller).T; });
+  add("balanced", [&] { return balanced_realization(controller).T; });
+  T_ref_ = MatrixXd::Identity(nc_, nc_);
+  if (add("schur-qr", [&] {
+        SensitivityBalancingOptions sb = options.schur_qr;
+        sb.fragility = options.fragility;
+        return sensitivity_balancing_transform(loop_, sb).T;
+      })) {
+    T_ref_ = starts.back().second;
+  }
+  T_ref_inv_ = T_ref_.inverse();
+  std::mt19937 rng(options.random_seed);
+  std::uniform_real_distribution<double> ud(0.5, 2.0);
+  for (int i = 0; i < options.random_starts; ++i) {
+    MatrixXd R = MatrixXd::Identity(nc_, nc_) +
+                 0.3 / std::sqrt(static_cast<double>(nc_)) * random_normal(rng, nc_, nc_);
+    for (Index j = 0; j < nc_; ++j) R.col(j) *= ud(rng);
+    add("random-" + std::to_string(i), [&] { return MatrixXd(T_ref_ * R); });
+  }
+  for (const auto& [name, T] : starts) starts_.push_back({name, variables(T)});
+}
+
+MatrixXd RealizationSearch::transform(const Eigen::Ref<const VectorXd>& x) const {
+  return T_ref_ * unvec(x, nc_);
+}
+
+VectorXd RealizationSearch::variables(const MatrixXd& T) const {
+  return vec(T_ref_inv_ * T);
+}
+
+std::string RealizationSearch::name() const {
+  return "realization-search(" + to_string(options_.objective) + ")";
+}
+
+double RealizationSearch::psi(const MatrixXd& T) const {
+  return psi_->value(T);
+}
+
+double RealizationSearch::real_radius(const MatrixXd& T) const {
+  return radii_->real(T).radius;
+}
+
+StateSpace RealizationSearch::realization(const MatrixXd& T) const {
+  return similarity_transform(controller_, T);
+}
+
+double RealizationSearch::objective(const Eigen::Ref<const VectorXd>& x) const {
+  const MatrixXd T = transform(x);
+  switch (options_.objective) {
+    case RealizationObjective::Psi:
+      return std::log(psi_->value(T));
+    case RealizationObjective::RealRadius:
+      return -std::log(radii_->real(T).radius);
+    case RealizationObjective::Mixed:
+      return options_.mix_weight * std::log(psi_->value(T)) -
+             (1.0 - options_.mix_weight) * std::log(radii_->real(T).radius);
+  }
+  return kInf;
+}
+
+VectorXd RealizationSearch::gradient(const Eigen::Ref<const VectorXd>& x) const {
+  if (options_.objective != RealizationObjective::Psi) return Problem::gradient(x);
+  MatrixXd G;
+  const double v = psi_->value_and_gradient(transform(x), G);
+  return vec(T_ref_.transpose() * G) / v;  // dT = T_ref dU
+}
+
+Index RealizationSearch::constraint_count() const {
+  return (options_.l2_scaling ? nc_ : 0) + (options_.max_condition > 0.0 ? 1 : 0);
+}
+
+VectorXd RealizationSearch::constraint_lower_bounds() const {
+  VectorXd lo(constraint_count());
+  if (options_.l2_scaling) lo.head(nc_).setOnes();
+  if (options_.max_condition > 0.0) lo(lo.size() - 1) = -kInf;
+  return lo;
+}
+
+VectorXd RealizationSearch::constraint_upper_bounds() const {
+  VectorXd hi(constraint_count());
+  if (options_.l2_scaling) hi.head(nc_).setOnes();
+  if (options_.max_condition > 0.0) hi(hi.size() - 1) = std::log(options_.max_condition);
+  return hi;
+}
+
+VectorXd RealizationSearch::constraints(const Eigen::Ref<const VectorXd>& x) const {
+  const MatrixXd T = transform(x);
+  VectorXd c(constraint_count());
+  if (c.size() == 0) return c;
+  const MatrixXd S = T.inverse();
+  if (options_.l2_scaling) c.head(nc_) = (S * W_ * S.transpose()).diagonal();
+  if (options_.max_condition > 0.0) c(c.size() - 1) = std::log(T.norm()) + std::log(S.norm());
+  return c;
+}
+
+MatrixXd RealizationSearch::constraint_jacobian(const Eigen::Ref<const VectorXd>& x) const {
+  const MatrixXd T = transform(x);
+  MatrixXd J = MatrixXd::Zero(constraint_count(), dimension());
+  if (J.rows() == 0) return J;
+  const MatrixXd S = T.inverse();
+  if (options_.l2_scaling) {
+    // c_i = (S W S^T)_ii, dS = -S dT S: d c_i / d T_kl = -2 S_ik (S W S^T)_li.
+    const MatrixXd Y = S * W_ * S.transpose();
+    for (Index i = 0; i < nc_; ++i)
+      for (Index l = 0; l < nc_; ++l)
+        for (Index k = 0; k < nc_; ++k) J(i, k + l * nc_) = -2.0 * S(i, k) * Y(l, i);
+  }
+  if (options_.max_condition > 0.0) {
+    // d log||T||_F = <T, dT>/||T||^2; d log||S||_F = -<S^T S S^T, dT>/||S||^2.
+    const MatrixXd g = T / T.squaredNorm() - S.transpose() * S * S.transpose() / S.squaredNorm();
+    J.row(J.rows() - 1) = vec(g).transpose();
+  }
+  // Chain rule to U (T = T_ref U): each row, as an n_c x n_c matrix G, becomes T_ref^T G.
+  for (Index r = 0; r < J.rows(); ++r) {
+    const MatrixXd G = unvec(J.row(r).transpose(), nc_);
+    J.row(r) = vec(T_ref_.transpose() * G).transpose();
+  }
+  return J;
+}
+
+ProblemCapabilities RealizationSearch::capabilities() const {
+  ProblemCapabilities c;
+  c.gradient = options_.objective == RealizationObjective::Psi;
+  c.constraint_jacobian = true;
+  c.smooth = options_.objective == RealizationObjective::Psi;
+  return c;
+}
+
+RealizationValidation validate_realization(const RealizationSearch& search,
+                                           const Eigen::Ref<const VectorXd>& x,
+                                           double max_condition) {
+  const Index nc = search.controller_order();
+  if (x.size() != nc * nc || !x.allFinite()) {
+    RealizationValidation v;
+    v.reasons.push_back("x is not a finite vec of an n_c x n_c matrix");
+    return v;
+  }
+  const MatrixXd T = search.transform(x);
+  if (!(cond2(T) <= max_condition)) {  // too close to singular to build the realization
+    RealizationValidation v;
+    v.condition = cond2(T);
+    v.reasons.push_back("cond(T) = " + std::to_string(v.condition) + " exceeds " +
+                        std::to_string(max_condition));
+    return v;
+  }
+  return validate_realization(search, x, search.realization(T), max_condition);
+}
+
+RealizationValidation validate_realization(const RealizationSearch& search,
+                                           const Eigen::Ref<const VectorXd>& x,
+                                           const StateSpace& KT, double max_condition) {
+  RealizationValidation v;
+  const Index nc = search.controller_order();
+  if (x.size() != nc * nc || !x.allFinite()) {
+    v.reasons.push_back("x is not a finite vec of an n_c x n_c matrix");
+    return v;
+  }
+  const MatrixXd T = search.transform(x);
+  v.condition = cond2(T);
+  if (!(v.condition <= max_condition)) {
+    v.reasons.push_back("cond(T) = " + std::to_string(v.condition) + " exceeds " +
+                        std::to_string(max_condition));
+  }
+  const StateSpace& K = search.controller();
+  if (KT.order() != nc || KT.inputs() != K.inputs() || KT.outputs() != K.outputs() ||
+      KT.sample_time() != K.sample_time()) {
+    v.reasons.push_back("realization has the wrong dimensions or sample time");
+    return v;
+  }
+  // Closed-loop eigenvalues: greedy nearest matching.
+  const Eigen::VectorXcd e0 =
+      Eigen::EigenSolver<MatrixXd>(search.loop().A_cl(), false).eigenvalues();
+  const Eigen::VectorXcd e1 =
+      Eigen::EigenSolver<MatrixXd>(form_closed_loop(search.plant(), KT).A_cl(), false)
+          .eigenvalues();
+  std::vector<bool> used(e1.size(), false);
+  for (Index i = 0; i < e0.size(); ++i) {
+    Index best = -1;
+    double d = kInf;
+    for (Index j = 0; j < e1.size(); ++j) {
+      if (!used[j] && std::abs(e1[j] - e0[i]) < d) d = std::abs(e1[j] - e0[i]), best = j;
+    }
+    if (best >= 0) used[best] = true;
+    v.eigenvalue_error = std::max(v.eigenvalue_error, d / std::max(1.0, std::abs(e0[i])));
+  }
+  if (!(v.eigenvalue_error <= 1e-8)) {
+    v.reasons.push_back("closed-loop eigenvalues moved by " + std::to_string(v.eigenvalue_error));
+  }
+  // Controller frequency response on 200 frequencies away from its poles.
+  const double h = K.sample_time();
+  double lo = kInf, hi = 0.0;
+  for (const Eigen::VectorXcd& poles : {K.poles(), search.plant().poles()}) {
+    for (Index k = 0; k < poles.size(); ++k) {
+      const double r = h > 0 ? std::abs(std::log(poles[k])) / h : std::abs(poles[k]);
+      if (std::isfinite(r)) hi = std::max(hi, r);
+    }
+  }
+  for (const Eigen::VectorXcd& poles : {K.poles(), search.plant().poles()}) {
+    for (Index k = 0; k < poles.size(); ++k) {
+      const double r = h > 0 ? std::abs(std::log(poles[k])) / h : std::abs(poles[k]);
+      if (r > 1e-8 * hi && std::isfinite(r)) lo = std::min(lo, r);  // skip integrators
+    }
+  }
+  if (!std::isfinite(lo)) lo = hi = 1.0;
+  double max_ref = 0.0, max_err = 0.0;
+  const int n = 200;
+  for (int i = 0; i < n; ++i) {
+    const double w = h > 0 ? std::acos(-1.0) / h * (i + 0.5) / n
+                           : 1e-3 * lo * std::pow(1e5 * hi / lo, static_cast<double>(i) / (n - 1));
+    const Eigen::MatrixXcd k0 = K.frequency_response(w), k1 = KT.frequency_response(w);
+    max_ref = std::max(max_ref, k0.norm());
+    max_err = std::max(max_err, (k1 - k0).norm());
+  }
+  v.frequency_response_error = max_ref > 0.0 ? max_err / max_ref : max_err;
+  if (!(v.frequency_response_error <= 1e-9)) {
+    v.reasons.push_back("controller frequency response changed by " +
+                        std::to_string(v.frequency_response_error) + " (relative)");
+  }
+  // Recompute the measures from the realization itself (no T, no solver) and compare with the
+  // objective the search reports at x.
+  try {
+    const ClosedLoop cl = form_closed_loop(search.plant(), KT);
+    const RealizationSearchOptions& o = search.options();
+    v.psi = psi_total(cl, o.fragility);
+    v.real_radius = real_stability_radius(cl, o.radius).radius;
+    double f = 0.0;
+    switch (o.objective) {
+      case RealizationObjective::Psi:
+        f = std::log(v.psi);
+        break;
+      case RealizationObjective::RealRadius:
+        f = -std::log(v.real_radius);
+        break;
+      case RealizationObjective::Mixed:
+        f = o.mix_weight * std::log(v.psi) - (1.0 - o.mix_weight) * std::log(v.real_radius);
+        break;
+    }
+    v.objective = f;
+    const double reported = search.objective(x);
+    if (!std::isfinite(f)) {
+      v.reasons.push_back("objective is not finite");
+    } else if (!(std::abs(reported - f) <= 1e-6 * std::max(1.0, std::abs(f)))) {
+      v.reasons.push_back("objective at T (" + std::to_string(reported) +
+                          ") differs from the realization's (" + std::to_string(f) + ")");
+    }
+  } catch (const std::exception& e) {
+    v.reasons.push_back(std::string("objective: ") + e.what());
+  }
+  v.passed = v.reasons.empty();
+  return v;
+}
+
+}  // namespace keel

@@ -1,0 +1,153 @@
+// The realization search as an NLP (docs/realization-search.md): find a similarity T of the
+// controller (A_c -> T^-1 A_c T, B_c -> T^-1 B_c, C_c -> C_c T, D_c unchanged) that minimizes
+// the closed-loop eigenvalue sensitivity Psi_total, maximizes the real stability radius r_R, or
+// trades the two off. The transfer function of the controller, and hence the closed loop, does
+// not change; only the coordinates (and so the effect of coefficient rounding) do.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "problems/problem.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/sensitivity_balancing.hpp"
+#include "synthesis/stability_radius.hpp"
+#include "synthesis/state_space.hpp"
+
+namespace keel {
+
+/// What the search optimizes over x = vec(U), T = T_ref U (see RealizationSearch).
+enum class RealizationObjective {
+  /// f = log Psi_total(T) (smooth, analytic gradient). The log makes the scale of f independent
+  /// of the many decades Psi spans and leaves the minimizer unchanged.
+  Psi,
+  /// f = -log r_R(T) (nonsmooth: r_R is a sup over frequency): for derivative-free solvers
+  /// (BOBYQA, COBYLA, Nelder-Mead, Sbplx). For gradient solvers see RealRadiusEpigraph.
+  RealRadius,
+  /// f = mix_weight * log Psi_total(T) - (1 - mix_weight) * log r_R(T) (derivative-free).
+  Mixed,
+};
+
+/// Parses "psi", "rs" (or "rr"), "mix"; InvalidArgument otherwise.
+RealizationObjective parse_realization_objective(const std::string& name);
+std::string to_string(RealizationObjective objective);
+
+struct RealizationSearchOptions {
+  RealizationObjective objective = RealizationObjective::Psi;
+  /// Options of Psi_total (perturbation model, parameter and eigenvalue weights).
+  FragilityOptions fragility;
+  /// Options of r_R (frequency grid).
+  StabilityRadiusOptions radius;
+  double mix_weight = 0.5;  ///< in [0, 1], RealizationObjective::Mixed only
+  /// Equality constraints diag(T^-1 W T^-T) = 1 (l2 scaling of the controller states; W is the
+  /// controllability Gramian of the controller states in the closed loop driven by white noise
+  /// added to the controller input y, so it exists for controllers with integrators).
+  bool l2_scaling = false;
+  /// Inequality log ||T||_F + log ||T^-1||_F <= log(max_condition) when > 0 (the Frobenius
+  /// condition number bounds cond_2(T) from above).
+  double max_condition = 0.0;
+  /// Seeded random starts (named "random-0", "random-1", ...): I + 0.3 N(0,1)/sqrt(n_c), with
+  /// columns scaled by factors in [0.5, 2], relative to the Schur/QR start.
+  int random_starts = 0;
+  unsigned random_seed = 1;
+  SensitivityBalancingOptions schur_qr;  ///< options of the Schur/QR start
+};
+
+/// vec(T) <-> T (column-major).
+Eigen::VectorXd vec(const Eigen::MatrixXd& T);
+Eigen::MatrixXd unvec(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Index n);
+
+/// The NLP for a plant and a dynamic controller (both continuous, or both discrete with the same
+/// sample time). Variables: x = vec(U) (column-major, n_c^2 entries) with T = T_ref U, T_ref the
+/// Schur/QR transform (the identity if it cannot be built). vec(T) itself is a poor scale: the
+/// entries of a good T for a companion-form controller can be 1e-4 while others are 1e2, so
+/// absolute solver tolerances and finite-difference steps would mean different things per
+/// entry; relative to T_ref the optimum has entries of order one. T stays nonsingular in
+/// practice because Psi and 1/r_R grow without bound as T approaches a singular matrix (the
+/// controller's B_c = T^-1 B_c blows up); max_condition adds an explicit bound. Starting points:
+/// "identity" (the controller as given), "modal" (normalized modal form), "balanced"
+/// (balanced_realization), "schur-qr" (sensitivity_balancing_transform) and the random ones; a
+/// start whose construction fails for this controller (e.g. balancing a non-minimal stable part) is
+/// left out and listed in skipped_starts(). Throws InvalidArgument for a static controller or an
+/// unstable closed loop.
+class RealizationSearch : public Problem {
+ public:
+  RealizationSearch(const StateSpace& plant, const StateSpace& controller,
+                    const RealizationSearchOptions& options = {});
+
+  std::string name() const override;
+  Eigen::Index dimension() const override { return nc_ * nc_; }
+  std::vector<StartingPoint> starting_points() const override { return starts_; }
+  double objective(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  Eigen::VectorXd gradient(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  Eigen::Index constraint_count() const override;
+  Eigen::VectorXd constraint_lower_bounds() const override;
+  Eigen::VectorXd constraint_upper_bounds() const override;
+  Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
+  ProblemCapabilities capabilities() const override;
+
+  Eigen::Index controller_order() const { return nc_; }
+  const RealizationSearchOptions& options() const { return options_; }
+  const StateSpace& plant() const { return plant_; }
+  const StateSpace& controller() const { return controller_; }
+  const ClosedLoop& loop() const { return loop_; }
+  /// Starts that could not be built, "name: reason".
+  const std::vector<std::string>& skipped_starts() const { return skipped_; }
+
+  /// T = T_ref unvec(x), and back.
+  Eigen::MatrixXd transform(const Eigen::Ref<const Eigen::VectorXd>& x) const;
+  Eigen::VectorXd variables(const Eigen::MatrixXd& T) const;
+  const Eigen::MatrixXd& reference_transform() const { return T_ref_; }
+
+  /// Psi_total(T) and r_R(T) of the controller realization T (measures, not the objective).
+  double psi(const Eigen::MatrixXd& T) const;
+  double real_radius(const Eigen::MatrixXd& T) const;
+  /// The transformed controller (T^-1 A_c T, T^-1 B_c, C_c T, D_c).
+  StateSpace realization(const Eigen::MatrixXd& T) const;
+
+ private:
+  StateSpace plant_, controller_;
+  RealizationSearchOptions options_;
+  Eigen::Index nc_ = 0;
+  ClosedLoop loop_;
+  std::unique_ptr<PsiOfTransform> psi_;
+  std::unique_ptr<StabilityRadiiOfTransform> radii_;
+  Eigen::MatrixXd T_ref_, T_ref_inv_;
+  Eigen::MatrixXd W_;  // closed-loop Gramian of the controller states (l2 scaling)
+  std::vector<StartingPoint> starts_;
+  std::vector<std::string> skipped_;
+};
+
+/// Solver-independent check of a returned T: cond_2(T) <= max_condition; the closed-loop
+/// eigenvalues of the new realization match the original's (each within 1e-8 relative to
+/// max(1, |lambda|), matched by sorting); the controller's frequency response matches the
+/// original's to 1e-9 relative (to max_w ||K(jw)||) on 200 frequencies (log-spaced over the
+/// controller's and plant's pole range, or linear to Nyquist); and the objective recomputed from
+/// the realization alone (psi_total / real_stability_radius of its closed loop, no T) is finite
+/// and equals the search's objective at x to 1e-6 (f is logarithmic, so 1e-6 relative in the
+/// measure). `passed` only if all hold; `reasons` says which failed.
+struct RealizationValidation {
+  bool passed = false;
+  double condition = 0.0;                 ///< cond_2(T)
+  double eigenvalue_error = 0.0;          ///< max relative eigenvalue mismatch
+  double frequency_response_error = 0.0;  ///< max |K_T - K| / max |K| over the grid
+  double objective = 0.0;                 ///< recomputed objective (problem's f)
+  double psi = 0.0, real_radius = 0.0;    ///< the measures at T
+  std::vector<std::string> reasons;
+};
+RealizationValidation validate_realization(const RealizationSearch& search,
+                                           const Eigen::Ref<const Eigen::VectorXd>& x,
+                                           double max_condition = 1e8);
+/// The same checks for a realization as it will be reported or implemented (e.g. read back from
+/// a file), against the transform x it claims to come from.
+RealizationValidation validate_realization(const RealizationSearch& search,
+                                           const Eigen::Ref<const Eigen::VectorXd>& x,
+                                           const StateSpace& realization,
+                                           double max_condition = 1e8);
+
+}  // namespace keel
