@@ -81,6 +81,9 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   if (options.max_condition != 0.0 && !(options.max_condition > 1.0)) {
     throw InvalidArgument("RealizationSearchOptions.max_condition must be > 1 (or 0 = off)");
   }
+  if (!(options.variable_bound >= 0.0)) {
+    throw InvalidArgument("RealizationSearchOptions.variable_bound must be >= 0 (0 = none)");
+  }
   if (options.random_starts < 0) {
     throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
   }
@@ -150,6 +153,16 @@ MatrixXd RealizationSearch::transform(const Eigen::Ref<const VectorXd>& x) const
 
 VectorXd RealizationSearch::variables(const MatrixXd& T) const {
   return vec(T_ref_inv_ * T);
+}
+
+VectorXd RealizationSearch::lower_bounds() const {
+  return options_.variable_bound > 0.0 ? VectorXd::Constant(dimension(), -options_.variable_bound)
+                                       : Problem::lower_bounds();
+}
+
+VectorXd RealizationSearch::upper_bounds() const {
+  return options_.variable_bound > 0.0 ? VectorXd::Constant(dimension(), options_.variable_bound)
+                                       : Problem::upper_bounds();
 }
 
 std::string RealizationSearch::name() const {

@@ -50,6 +50,9 @@ struct RealizationSearchOptions {
   /// Inequality log ||T||_F + log ||T^-1||_F <= log(max_condition) when > 0 (the Frobenius
   /// condition number bounds cond_2(T) from above).
   double max_condition = 0.0;
+  /// Box |U_ij| <= variable_bound on the variables when > 0 (global solvers need finite bounds;
+  /// starts outside are projected onto the box by the solvers). 0 = unbounded.
+  double variable_bound = 0.0;
   /// Seeded random starts (named "random-0", "random-1", ...): I + 0.3 N(0,1)/sqrt(n_c), with
   /// columns scaled by factors in [0.5, 2], relative to the Schur/QR start.
   int random_starts = 0;
@@ -82,6 +85,8 @@ class RealizationSearch : public Problem {
   std::string name() const override;
   Eigen::Index dimension() const override { return nc_ * nc_; }
   std::vector<StartingPoint> starting_points() const override { return starts_; }
+  Eigen::VectorXd lower_bounds() const override;
+  Eigen::VectorXd upper_bounds() const override;
   double objective(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   Eigen::VectorXd gradient(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   Eigen::Index constraint_count() const override;
