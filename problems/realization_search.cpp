@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -25,6 +26,12 @@ MatrixXd random_normal(std::mt19937& rng, Index r, Index c) {
   for (Index j = 0; j < c; ++j)
     for (Index i = 0; i < r; ++i) M(i, j) = nd(rng);
   return M;
+}
+
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3e", v);
+  return buf;
 }
 
 double cond2(const MatrixXd& T) {
@@ -156,13 +163,13 @@ VectorXd RealizationSearch::variables(const MatrixXd& T) const {
 }
 
 VectorXd RealizationSearch::lower_bounds() const {
-  return options_.variable_bound > 0.0 ? VectorXd::Constant(dimension(), -options_.variable_bound)
-                                       : Problem::lower_bounds();
+  if (!(options_.variable_bound > 0.0)) return Problem::lower_bounds();
+  return vec(MatrixXd::Identity(nc_, nc_)).array() - options_.variable_bound;
 }
 
 VectorXd RealizationSearch::upper_bounds() const {
-  return options_.variable_bound > 0.0 ? VectorXd::Constant(dimension(), options_.variable_bound)
-                                       : Problem::upper_bounds();
+  if (!(options_.variable_bound > 0.0)) return Problem::upper_bounds();
+  return vec(MatrixXd::Identity(nc_, nc_)).array() + options_.variable_bound;
 }
 
 std::string RealizationSearch::name() const {
@@ -276,8 +283,7 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   if (!(cond2(T) <= max_condition)) {  // too close to singular to build the realization
     RealizationValidation v;
     v.condition = cond2(T);
-    v.reasons.push_back("cond(T) = " + std::to_string(v.condition) + " exceeds " +
-                        std::to_string(max_condition));
+    v.reasons.push_back("cond(T) = " + sci(v.condition) + " exceeds " + sci(max_condition));
     return v;
   }
   return validate_realization(search, x, search.realization(T), max_condition);
@@ -295,8 +301,7 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   const MatrixXd T = search.transform(x);
   v.condition = cond2(T);
   if (!(v.condition <= max_condition)) {
-    v.reasons.push_back("cond(T) = " + std::to_string(v.condition) + " exceeds " +
-                        std::to_string(max_condition));
+    v.reasons.push_back("cond(T) = " + sci(v.condition) + " exceeds " + sci(max_condition));
   }
   const StateSpace& K = search.controller();
   if (KT.order() != nc || KT.inputs() != K.inputs() || KT.outputs() != K.outputs() ||
@@ -321,7 +326,7 @@ RealizationValidation validate_realization(const RealizationSearch& search,
     v.eigenvalue_error = std::max(v.eigenvalue_error, d / std::max(1.0, std::abs(e0[i])));
   }
   if (!(v.eigenvalue_error <= 1e-8)) {
-    v.reasons.push_back("closed-loop eigenvalues moved by " + std::to_string(v.eigenvalue_error));
+    v.reasons.push_back("closed-loop eigenvalues moved by " + sci(v.eigenvalue_error));
   }
   // Controller frequency response on 200 frequencies away from its poles.
   const double h = K.sample_time();
@@ -351,7 +356,7 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   v.frequency_response_error = max_ref > 0.0 ? max_err / max_ref : max_err;
   if (!(v.frequency_response_error <= 1e-9)) {
     v.reasons.push_back("controller frequency response changed by " +
-                        std::to_string(v.frequency_response_error) + " (relative)");
+                        sci(v.frequency_response_error) + " (relative)");
   }
   // Recompute the measures from the realization itself (no T, no solver) and compare with the
   // objective the search reports at x.

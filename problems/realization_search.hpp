@@ -50,8 +50,9 @@ struct RealizationSearchOptions {
   /// Inequality log ||T||_F + log ||T^-1||_F <= log(max_condition) when > 0 (the Frobenius
   /// condition number bounds cond_2(T) from above).
   double max_condition = 0.0;
-  /// Box |U_ij| <= variable_bound on the variables when > 0 (global solvers need finite bounds;
-  /// starts outside are projected onto the box by the solvers). 0 = unbounded.
+  /// Box |U_ij - I_ij| <= variable_bound on the variables when > 0, i.e. around the Schur/QR
+  /// transform (global solvers need finite bounds, and DIRECT starts at the centre; starts
+  /// outside the box are projected onto it by the solvers). 0 = unbounded.
   double variable_bound = 0.0;
   /// Seeded random starts (named "random-0", "random-1", ...): I + 0.3 N(0,1)/sqrt(n_c), with
   /// columns scaled by factors in [0.5, 2], relative to the Schur/QR start.

@@ -88,6 +88,22 @@ SensitivityBalancing sensitivity_balancing_transform(const ClosedLoop& loop,
     out.T = Rb.transpose() * svd.matrixV() * sig.cwiseSqrt().cwiseInverse().asDiagonal();
     out.gramian_singular_values = sig;
   }
+  // The best scalar multiple of T, in closed form: with T -> cT,
+  // Psi(c) = sum w (alpha + c^2 A)(beta + B / c^2) is minimal at c^4 = sum w alpha B / sum w beta A
+  // (alpha, beta the plant parts, A, B the controller parts at T).
+  {
+    const MatrixXd Tinv = out.T.inverse();
+    const MatrixXcd ta = out.T.transpose() * ac, tb = Tinv * bc;
+    double num = 0.0, den = 0.0;
+    for (Index k = 0; k < N; ++k) {
+      num += w[k] * s.a.col(k).head(m).squaredNorm() * tb.col(k).squaredNorm();
+      den += w[k] * s.b.col(k).head(p).squaredNorm() * ta.col(k).squaredNorm();
+    }
+    if (num > 0.0 && den > 0.0 && std::isfinite(num / den)) {
+      out.scale = std::sqrt(std::sqrt(num / den));
+      out.T *= out.scale;
+    }
+  }
   return out;
 }
 

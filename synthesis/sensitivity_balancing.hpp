@@ -36,6 +36,7 @@ struct SensitivityBalancing {
   Eigen::MatrixXd T;  ///< n_c x n_c similarity relative to the loop's controller realization
   /// Diagonal of T^T K_a T = T^-1 K_b T^-T after the last pass (descending).
   Eigen::VectorXd gramian_singular_values;
+  double scale = 1.0;  ///< the final scalar c (already in T)
   /// True when a Gramian was rank deficient and regularized by 1e-12 trace(K) I.
   bool regularized = false;
 };
