@@ -20,6 +20,7 @@ endfunction()
 keel_add_test_folder(synthesis keel_synthesis)
 keel_add_test_folder(models keel_models)
 keel_add_test_folder(problems keel_problems keel_models)
+keel_add_test_folder(solvers keel_solvers)
 keel_add_test_folder(cli keel_cli keel_synthesis)
 
 # End-to-end run of the keel executable.
