@@ -4,6 +4,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdlib>
+#include <iostream>
 #include <string>
 
 #include <ceres/first_order_function.h>
@@ -205,6 +206,7 @@ SolverBase::BackendResult CeresSolver::run(MonitoredProblem& problem, const Eige
     QuietGlog quiet(options.verbosity == 0);
     ceres::Solve(c, gradient_problem, out.x.data(), &summary);
   }
+  if (options.verbosity >= 2) std::cout << summary.FullReport() << "\n";
   out.raw_status = termination_name(summary.termination_type);
   out.message = "Ceres: " + summary.message;
   out.iterations = summary.iterations.empty() ? 0 : static_cast<int>(summary.iterations.size()) - 1;

@@ -21,7 +21,8 @@ enum class CeresDirection {
 /// Options: tolerance -> function_tolerance and parameter_tolerance, gradient_tolerance =
 /// 1e-4 * tolerance (Ceres' recommendation), max_iterations -> max_num_iterations, time_limit
 /// -> max_solver_time_in_seconds, verbosity 0 -> logging SILENT (and glog's minloglevel raised
-/// to ERROR during the solve; a process-wide flag), >= 1 -> per-iteration progress on stdout.
+/// to ERROR during the solve; a process-wide flag), >= 1 -> per-iteration progress on stdout, >= 2
+/// -> also Ceres' FullReport().
 ///
 /// backend_options (any other key is refused): gradient_tolerance, parameter_tolerance
 /// (numbers), max_lbfgs_rank, max_num_line_search_step_size_iterations (integers),
