@@ -2,13 +2,17 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/realize.hpp"
 #include "cli/report.hpp"
+#include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
 
 namespace {
@@ -68,6 +72,74 @@ int run_analyze(const std::string& case_name, double h, const std::string& out_d
   return 0;
 }
 
+int run_realize(const std::string& case_name, const std::string& objective,
+                const std::string& solver_name, int random_starts, double h,
+                const std::string& out_dir, bool json_stdout) {
+  const auto variant = parse_case(case_name);
+  if (!variant) {
+    std::cerr << "keel: realize: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
+    return 2;
+  }
+  if (random_starts < 0) {
+    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
+    return 2;
+  }
+  keel::RealizationSearchOptions o;
+  o.objective = keel::parse_realization_objective(objective);
+  o.random_starts = random_starts;
+  const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
+  const keel::RealizationSearch search = keel::cli::uh60_realization_search(*variant, h, o);
+  const keel::SolverOptions so = keel::cli::realization_solver_options(solver_name, 1e-10);
+  const nlohmann::json report = keel::cli::realize(case_name, search, *solver, so);
+  const std::string text = keel::cli::realize_text(report);
+  const std::filesystem::path dir =
+      std::filesystem::path(out_dir) / ("realize-" + case_name + "-" + objective);
+  keel::cli::write_files_atomically(
+      dir, {{"report.md", "# keel realize " + case_name + " --objective " + objective +
+                              " --solver " + solver_name + "\n\n```\n" + text + "```\n"},
+            {"report.json", report.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << text << "report: " << (dir / "report.md").string() << "\n";
+  }
+  return report["best"].is_null() ? 1 : 0;
+}
+
+int run_bench(const std::string& case_name, int repetitions, const std::string& solvers_csv,
+              const std::string& out_dir, bool quiet) {
+  const auto variant = parse_case(case_name);
+  if (!variant) {
+    std::cerr << "keel: bench: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
+    return 2;
+  }
+  std::vector<std::string> solvers;
+  if (solvers_csv == "all") {
+    solvers = keel::solver_names();
+  } else {
+    std::string item;
+    for (char c : solvers_csv + ",") {
+      if (c != ',') {
+        item += c;
+      } else if (!item.empty()) {
+        keel::make_solver(item);  // unknown names fail here, before any work
+        solvers.push_back(item);
+        item.clear();
+      }
+    }
+  }
+  const nlohmann::json bench =
+      keel::cli::bench_uh60(*variant, repetitions, solvers, [quiet](const std::string& line) {
+        if (!quiet) std::cerr << "bench: " << line << "\n";
+      });
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + case_name);
+  keel::cli::write_files_atomically(dir, {{"report.md", keel::cli::bench_markdown(bench)},
+                                          {"results.csv", keel::cli::bench_csv(bench)},
+                                          {"results.json", bench.dump(2) + "\n"}});
+  std::cout << "report: " << (dir / "report.md").string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -97,6 +169,34 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   analyze->add_flag("--json", analyze_json, "print the table as JSON on stdout");
 
+  CLI::App* realize = app.add_subcommand(
+      "realize", "search a realization of the controller: min Psi_total, max r_R, or a mix");
+  std::string realize_case = "uh60", objective = "psi", solver = "nlopt:lbfgs";
+  int random_starts = 2;
+  double realize_h = 0.0;
+  bool realize_json = false;
+  realize->add_option("case", realize_case, "uh60 or uh60-deg")->capture_default_str();
+  realize->add_option("--objective", objective, "psi, rs (max r_R) or mix")->capture_default_str();
+  realize->add_option("--solver", solver, "solver name (keel bench lists them)")
+      ->capture_default_str();
+  realize->add_option("--starts", random_starts, "seeded random starts besides the named ones")
+      ->capture_default_str();
+  realize->add_option("--h", realize_h, "sample time, s (0 = continuous loop)")
+      ->capture_default_str();
+  realize->add_flag("--json", realize_json, "print the JSON report on stdout");
+
+  CLI::App* bench = app.add_subcommand(
+      "bench", "every solver x objective x start on a built-in case; comparison report");
+  std::string bench_case = "uh60", bench_solvers = "all";
+  int repetitions = 10;
+  bool quiet = false;
+  bench->add_option("case", bench_case, "uh60 or uh60-deg")->capture_default_str();
+  bench->add_option("--repetitions", repetitions, "solves per entry (median time)")
+      ->capture_default_str();
+  bench->add_option("--solvers", bench_solvers, "comma-separated solver names, or all")
+      ->capture_default_str();
+  bench->add_flag("--quiet", quiet, "no progress lines on stderr");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -105,6 +205,11 @@ int main(int argc, char** argv) {
   }
   try {
     if (analyze->parsed()) return run_analyze(analyze_case, sample_time, out_dir, analyze_json);
+    if (realize->parsed()) {
+      return run_realize(realize_case, objective, solver, random_starts, realize_h, out_dir,
+                         realize_json);
+    }
+    if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     return run_uh60(variant, out_dir, json_stdout);
   } catch (const keel::InvalidArgument& e) {
     std::cerr << "keel: " << e.what() << "\n";

@@ -15,6 +15,7 @@ namespace keel {
 namespace {
 
 using Eigen::Index;
+using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
@@ -180,6 +181,10 @@ double RealizationSearch::psi(const MatrixXd& T) const {
   return psi_->value(T);
 }
 
+RealStabilityRadius RealizationSearch::real_radius_detail(const MatrixXd& T) const {
+  return radii_->real(T);
+}
+
 double RealizationSearch::real_radius(const MatrixXd& T) const {
   return radii_->real(T).radius;
 }
@@ -268,6 +273,111 @@ ProblemCapabilities RealizationSearch::capabilities() const {
   c.constraint_jacobian = true;
   c.smooth = options_.objective == RealizationObjective::Psi;
   return c;
+}
+
+RealRadiusEpigraph::RealRadiusEpigraph(const RealizationSearch& search,
+                                       std::vector<double> frequencies)
+    : search_(search),
+      nc_(search.controller_order()),
+      n_(search.dimension()),
+      w_(std::move(frequencies)) {
+  if (w_.empty()) throw InvalidArgument("RealRadiusEpigraph: no frequencies");
+  const LoopFrequencyResponse response(search.loop());
+  for (double w : w_) {
+    if (!(w >= 0.0) || !std::isfinite(w)) {
+      throw InvalidArgument("RealRadiusEpigraph: frequency " + std::to_string(w) +
+                            " rad/s, expected a finite w >= 0");
+    }
+    G_.push_back(response(w));
+  }
+}
+
+namespace {
+
+// G_T = diag(I_p, S) G diag(I_m, T), S = T^-1.
+MatrixXcd transformed(const MatrixXcd& G, const MatrixXd& T, const MatrixXd& S) {
+  const Index nc = T.rows();
+  MatrixXcd g = G;
+  g.rightCols(nc) = g.rightCols(nc) * T;
+  g.bottomRows(nc) = S * g.bottomRows(nc);
+  return g;
+}
+
+}  // namespace
+
+double RealRadiusEpigraph::max_log_mu(const Eigen::Ref<const VectorXd>& x) const {
+  const MatrixXd T = search_.transform(x), S = T.inverse();
+  double best = -kInf;
+  for (const MatrixXcd& G : G_) best = std::max(best, std::log(real_mu(transformed(G, T, S)).mu));
+  return best;
+}
+
+std::vector<StartingPoint> RealRadiusEpigraph::starting_points() const {
+  std::vector<StartingPoint> out;
+  for (const StartingPoint& s : search_.starting_points()) {
+    VectorXd z(n_ + 1);
+    z.head(n_) = s.x;
+    z[n_] = max_log_mu(s.x);
+    out.push_back({s.name, z});
+  }
+  return out;
+}
+
+VectorXd RealRadiusEpigraph::gradient(const Eigen::Ref<const VectorXd>&) const {
+  VectorXd g = VectorXd::Zero(n_ + 1);
+  g[n_] = 1.0;
+  return g;
+}
+
+Index RealRadiusEpigraph::constraint_count() const {
+  return static_cast<Index>(w_.size()) + search_.constraint_count();
+}
+
+VectorXd RealRadiusEpigraph::constraint_lower_bounds() const {
+  VectorXd lo(constraint_count());
+  lo.head(w_.size()).setConstant(-kInf);
+  lo.tail(search_.constraint_count()) = search_.constraint_lower_bounds();
+  return lo;
+}
+
+VectorXd RealRadiusEpigraph::constraint_upper_bounds() const {
+  VectorXd hi(constraint_count());
+  hi.head(w_.size()).setZero();
+  hi.tail(search_.constraint_count()) = search_.constraint_upper_bounds();
+  return hi;
+}
+
+VectorXd RealRadiusEpigraph::constraints(const Eigen::Ref<const VectorXd>& z) const {
+  const MatrixXd T = search_.transform(z.head(n_)), S = T.inverse();
+  VectorXd c(constraint_count());
+  for (std::size_t j = 0; j < w_.size(); ++j) {
+    c[j] = std::log(real_mu(transformed(G_[j], T, S)).mu) - z[n_];
+  }
+  c.tail(search_.constraint_count()) = search_.constraints(z.head(n_));
+  return c;
+}
+
+MatrixXd RealRadiusEpigraph::constraint_jacobian(const Eigen::Ref<const VectorXd>& z) const {
+  const MatrixXd T = search_.transform(z.head(n_)), S = T.inverse();
+  const MatrixXd& Tref = search_.reference_transform();
+  MatrixXd J = MatrixXd::Zero(constraint_count(), n_ + 1);
+  for (std::size_t j = 0; j < w_.size(); ++j) {
+    // dG_T = [0; -S dT (G_T)_bottom] + [0, (diag(I, S) G)_right dT], d mu = Re tr(Z^H dG_T):
+    // grad_T mu = Re((Z_r^H H_r)^T) - Re((G_b Z_b^H S)^T).
+    MatrixXcd H = G_[j];
+    H.bottomRows(nc_) = S * H.bottomRows(nc_);
+    const MatrixXcd GT = transformed(G_[j], T, S);
+    const RealMuGradient d = real_mu_gradient(GT);
+    const MatrixXcd Zr = d.Z.rightCols(nc_), Zb = d.Z.bottomRows(nc_);
+    const MatrixXd grad_T = (Zr.adjoint() * H.rightCols(nc_)).real().transpose() -
+                            (GT.bottomRows(nc_) * Zb.adjoint() * S).real().transpose();
+    J.row(j).head(n_) = vec(Tref.transpose() * grad_T).transpose() / d.mu;
+    J(j, n_) = -1.0;
+  }
+  if (search_.constraint_count() > 0) {
+    J.bottomLeftCorner(search_.constraint_count(), n_) = search_.constraint_jacobian(z.head(n_));
+  }
+  return J;
 }
 
 RealizationValidation validate_realization(const RealizationSearch& search,

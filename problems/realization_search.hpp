@@ -113,6 +113,8 @@ class RealizationSearch : public Problem {
   /// Psi_total(T) and r_R(T) of the controller realization T (measures, not the objective).
   double psi(const Eigen::MatrixXd& T) const;
   double real_radius(const Eigen::MatrixXd& T) const;
+  /// r_R(T) with its critical frequency, gamma and destabilizing perturbation (of X_T).
+  RealStabilityRadius real_radius_detail(const Eigen::MatrixXd& T) const;
   /// The transformed controller (T^-1 A_c T, T^-1 B_c, C_c T, D_c).
   StateSpace realization(const Eigen::MatrixXd& T) const;
 
@@ -127,6 +129,42 @@ class RealizationSearch : public Problem {
   Eigen::MatrixXd W_;  // closed-loop Gramian of the controller states (l2 scaling)
   std::vector<StartingPoint> starts_;
   std::vector<std::string> skipped_;
+};
+
+/// Epigraph form of max r_R for gradient solvers (Ipopt, SLSQP, MMA/CCSAQ): variables [x; s]
+/// (x as in RealizationSearch), minimize s subject to
+///   log mu_R(G_T(w_j)) - s <= 0   for every w_j in `frequencies`,
+/// so that at a solution exp(-s) = 1 / max_j mu_R(G_T(w_j)) >= r_R(T); the exchange loop
+/// (maximize_real_radius in cli/realize) adds the true critical frequency of r_R(T) and solves
+/// again until the two agree. Constraint gradients by the envelope theorem (real_mu_gradient)
+/// and G_T = diag(I_p, T^-1) G diag(I_m, T). Uses the search's constraints too (appended after
+/// the frequency rows); no variable bounds.
+class RealRadiusEpigraph : public Problem {
+ public:
+  RealRadiusEpigraph(const RealizationSearch& search, std::vector<double> frequencies);
+
+  std::string name() const override { return "real-radius-epigraph"; }
+  Eigen::Index dimension() const override { return n_ + 1; }
+  /// The search's starts, each with s = max_j log mu_R(G_T(w_j)) (feasible).
+  std::vector<StartingPoint> starting_points() const override;
+  double objective(const Eigen::Ref<const Eigen::VectorXd>& z) const override { return z[n_]; }
+  Eigen::VectorXd gradient(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
+  Eigen::Index constraint_count() const override;
+  Eigen::VectorXd constraint_lower_bounds() const override;
+  Eigen::VectorXd constraint_upper_bounds() const override;
+  Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
+  Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
+  ProblemCapabilities capabilities() const override { return {true, true, false}; }
+
+  /// max_j log mu_R(G_T(w_j)) at x (the smallest feasible s).
+  double max_log_mu(const Eigen::Ref<const Eigen::VectorXd>& x) const;
+  const std::vector<double>& frequencies() const { return w_; }
+
+ private:
+  const RealizationSearch& search_;
+  Eigen::Index nc_ = 0, n_ = 0;
+  std::vector<double> w_;
+  std::vector<Eigen::MatrixXcd> G_;  // G(w_j) at T = I
 };
 
 /// Solver-independent check of a returned T: cond_2(T) <= max_condition; the closed-loop

@@ -79,6 +79,40 @@ RealMu real_mu(const Eigen::Ref<const MatrixXcd>& M) {
   return out;
 }
 
+RealMuGradient real_mu_gradient(const Eigen::Ref<const MatrixXcd>& M) {
+  RealMuGradient out;
+  const RealMu rm = real_mu(M);
+  out.mu = rm.mu;
+  out.gamma = rm.gamma;
+  const Index p = M.rows(), m = M.cols();
+  out.Z = MatrixXcd::Zero(p, m);
+  if (M.size() == 0) return out;
+  const MatrixXd R = M.real(), I = M.imag();
+  if (I.norm() <= 1e-14 * M.norm()) {
+    const Eigen::JacobiSVD<MatrixXd> svd(R, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    out.Z = (svd.matrixU().col(0) * svd.matrixV().col(0).transpose()).cast<cd>();
+    return out;
+  }
+  const double g = rm.gamma;
+  if (g == 1.0) {
+    // P(1) is the real form of M: its singular values are those of M, each twice, so sigma_2 =
+    // sigma_1(M) is double there; differentiate sigma_1(M) instead: d sigma_1 = Re(u^H dM v).
+    const Eigen::JacobiSVD<MatrixXcd> csvd(M, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    out.Z = csvd.matrixU().col(0) * csvd.matrixV().col(0).adjoint();
+    return out;
+  }
+  const Eigen::JacobiSVD<MatrixXd> svd(gamma_matrix(R, I, g),
+                                       Eigen::ComputeThinU | Eigen::ComputeThinV);
+  const Eigen::VectorXd u = svd.matrixU().col(1), v = svd.matrixV().col(1);
+  const Eigen::VectorXd ua = u.head(p), ub = u.tail(p), va = v.head(m), vb = v.tail(m);
+  // d sigma_2 = u^T dP v with dP = [dR, -g dI; dI / g, dR].
+  const MatrixXd Zr = ua * va.transpose() + ub * vb.transpose();
+  const MatrixXd Zi = -g * ua * vb.transpose() + ub * va.transpose() / g;
+  out.Z.real() = Zr;
+  out.Z.imag() = Zi;
+  return out;
+}
+
 namespace {
 
 cd boundary_point(double h, double w) {

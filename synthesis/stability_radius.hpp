@@ -24,6 +24,18 @@ struct RealMu {
 };
 RealMu real_mu(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 
+/// mu_R(M) with its derivative with respect to M: d mu = Re tr(Z^H dM) = sum Re Z .* Re dM +
+/// Im Z .* Im dM, from the singular vectors (u, v) of sigma_2 at the minimizing gamma (envelope
+/// theorem; for real M, mu = sigma_1 and Z = u_1 v_1^T; at gamma = 1, where sigma_2(P) =
+/// sigma_1(M) is a double singular value of P, from the complex SVD of M). Valid where sigma_2 is a
+/// simple singular value; at a multiple one this is one element of the generalized gradient.
+struct RealMuGradient {
+  double mu = 0.0;
+  double gamma = 1.0;
+  Eigen::MatrixXcd Z;  ///< same size as M
+};
+RealMuGradient real_mu_gradient(const Eigen::Ref<const Eigen::MatrixXcd>& M);
+
 struct StabilityRadiusOptions {
   /// Points of the initial frequency grid (log-spaced over [1e-3, 1e2] x the range of closed-loop
   /// eigenvalue moduli for continuous loops, linear in [0, pi/h] for discrete ones), to which

@@ -165,5 +165,67 @@ TEST(RealizationSearch, RejectsStaticControllersUnstableLoopsAndBadSizes) {
   EXPECT_THROW(parse_realization_objective("psy"), InvalidArgument);
 }
 
+// Is sigma_2 of P(gamma*) a simple singular value at every frequency of the epigraph at x? Where
+// it is double (sigma_2 = sigma_3, typical at the minimizing gamma of a crossing) mu_R is not
+// differentiable and only the generalized gradient exists.
+bool smooth_at(const RealizationSearch& search, const std::vector<double>& ws, const VectorXd& x) {
+  const LoopFrequencyResponse response(search.loop());
+  const MatrixXd T = search.transform(x);
+  const Index nc = T.rows();
+  for (double w : ws) {
+    Eigen::MatrixXcd G = response(w);
+    G.rightCols(nc) = G.rightCols(nc) * T;
+    G.bottomRows(nc) = T.inverse() * G.bottomRows(nc);
+    const RealMu rm = real_mu(G);
+    const MatrixXd R = G.real(), I = G.imag();
+    if (I.norm() <= 1e-14 * G.norm()) continue;  // real G: mu = sigma_1, checked below anyway
+    MatrixXd P(2 * R.rows(), 2 * R.cols());
+    P << R, -rm.gamma * I, I / rm.gamma, R;
+    const VectorXd sv = Eigen::JacobiSVD<MatrixXd>(P).singularValues();
+    if (sv.size() > 2 && sv(2) > (1 - 1e-4) * sv(1)) return false;
+    if (rm.gamma < 1.0 && sv(0) < (1 + 1e-4) * sv(1)) return false;
+  }
+  return true;
+}
+
+// The epigraph constraints log mu_R(G_T(w_j)) - s: envelope-theorem gradients against central
+// differences, on random MIMO loops (continuous and discrete) and the UH-60 loop, at every start
+// where mu_R is differentiable (see smooth_at; the others are counted and skipped).
+TEST(RealRadiusEpigraph, ConstraintJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(82);
+  int checked = 0, nonsmooth = 0;
+  const std::vector<double> ws{0.0, 0.7, 3.0};
+  for (int trial = 0; trial < 8; ++trial) {
+    const double h = trial % 2 ? 0.1 : 0.0;
+    const test::PlantController pc =
+        test::random_stable_pair(rng, 2 + trial % 3, 1 + trial % 2, 1 + (trial / 2) % 2, 2, h);
+    const RealizationSearch search(pc.plant, pc.controller);
+    const RealRadiusEpigraph epi(search, ws);
+    for (const StartingPoint& s : epi.starting_points()) {
+      // The start is feasible with its s = max_j log mu_j (one constraint active).
+      EXPECT_LE(epi.constraints(s.x).maxCoeff(), 1e-12);
+      if (!smooth_at(search, ws, s.x.head(search.dimension()))) {
+        ++nonsmooth;
+        continue;
+      }
+      const DerivativeCheck c = check_derivatives(epi, s.x, 1e-6, 1e-5);
+      EXPECT_TRUE(c.passed) << trial << " " << s.name << ": " << c.max_rel_error << " row "
+                            << c.worst_row << " col " << c.worst_col;
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 20) << nonsmooth << " nonsmooth starts skipped";
+  const RealizationSearch uh60(models::uh60_plant(), uh60_tf_controller());
+  const std::vector<double> wu{0.0, 1.0, 13.5};
+  const RealRadiusEpigraph epi(uh60, wu);
+  for (const StartingPoint& s : epi.starting_points()) {
+    if (s.name == "identity") continue;  // entries of 1e4 relative to the Schur/QR transform
+    if (!smooth_at(uh60, wu, s.x.head(9))) continue;
+    const DerivativeCheck c = check_derivatives(epi, s.x, 1e-6, 1e-5);
+    EXPECT_TRUE(c.passed) << s.name << ": " << c.max_rel_error;
+  }
+  EXPECT_THROW(RealRadiusEpigraph(uh60, {}), InvalidArgument);
+}
+
 }  // namespace
 }  // namespace keel

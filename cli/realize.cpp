@@ -1,0 +1,411 @@
+#include "cli/realize.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "cli/report.hpp"
+#include "solvers/multistart.hpp"
+#include "solvers/registry.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/error.hpp"
+
+namespace keel::cli {
+
+namespace {
+
+using nlohmann::json;
+
+json num(double v) {
+  return std::isfinite(v) ? json(v) : json(nullptr);
+}
+
+json matrix_json(const Eigen::MatrixXd& M) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < M.rows(); ++i) {
+    json r = json::array();
+    for (Eigen::Index j = 0; j < M.cols(); ++j) r.push_back(M(i, j));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+double get_or_nan(const json& v) {
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Psi and r_R of the standard UH-60 forms in the loop of `search` (discretized like it).
+json standard_forms(const RealizationSearch& search) {
+  json out = json::array();
+  const double h = search.plant().sample_time();
+  for (const ControllerForm& f : uh60_controller_forms()) {
+    const StateSpace k = h > 0 ? discretize(f.system, h, Discretization::Tustin) : f.system;
+    const ClosedLoop cl = form_closed_loop(search.plant(), k);
+    out.push_back(
+        {{"name", f.name},
+         {"psi_total", num(psi_total(cl, search.options().fragility))},
+         {"real_radius", num(real_stability_radius(cl, search.options().radius).radius)}});
+  }
+  return out;
+}
+
+json run_json(const RealizationSearch& search, const MultiStartRun& r) {
+  double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi;
+  if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
+    try {
+      const Eigen::MatrixXd T = search.transform(r.result.x);
+      psi = search.psi(T);
+      rr = search.real_radius(T);
+    } catch (const std::exception&) {
+    }
+  }
+  return {{"start", r.start},
+          {"status", to_string(r.result.status)},
+          {"raw_status", r.result.raw_status},
+          {"message", r.result.message},
+          {"objective_start", num(r.start_objective)},
+          {"objective", num(r.result.objective)},
+          {"psi_total", num(psi)},
+          {"real_radius", num(rr)},
+          {"iterations", r.result.iterations},
+          {"objective_evaluations", r.result.objective_evaluations},
+          {"gradient_evaluations", r.result.gradient_evaluations},
+          {"wall_time_s", r.result.wall_time_seconds},
+          {"accepted", r.accepted}};
+}
+
+ResultValidator validator_for(const RealizationSearch& search) {
+  return [&search](const Eigen::VectorXd& x) {
+    const RealizationValidation v = validate_realization(search, x);
+    return v.passed ? std::string() : v.reasons.front();
+  };
+}
+
+// max r_R by the epigraph form with an exchange of frequencies: solve with the current set, add
+// the true critical frequency of r_R at the solution, repeat until exp(-s) equals r_R(T) (to
+// 1e-6 relative) or max_rounds. Evaluations, iterations and time are summed over rounds; the
+// result's objective is -log r_R(T) (the search's objective), so runs compare with the
+// derivative-free form.
+MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver,
+                           const StartingPoint& start, const SolverOptions& options,
+                           const ResultValidator& validate, int max_rounds = 12) {
+  MultiStartRun run;
+  run.start = start.name;
+  run.start_objective = search.objective(start.x);
+  std::vector<double> freqs{0.0};
+  const RealStabilityRadius r0 = search.real_radius_detail(search.transform(start.x));
+  freqs.push_back(r0.frequency);
+  Eigen::VectorXd x = start.x;
+  SolverResult total;
+  total.solver = solver.name();
+  for (int round = 0; round < max_rounds; ++round) {
+    const RealRadiusEpigraph epi(search, freqs);
+    Eigen::VectorXd z(x.size() + 1);
+    z.head(x.size()) = x;
+    z[x.size()] = epi.max_log_mu(x);
+    const SolverResult r = solver.solve(epi, z, options);
+    total.iterations += r.iterations;
+    total.objective_evaluations += r.objective_evaluations;
+    total.gradient_evaluations += r.gradient_evaluations;
+    total.wall_time_seconds += r.wall_time_seconds;
+    total.status = r.status;
+    total.raw_status = r.raw_status;
+    if (!r.converged()) {
+      total.message = "epigraph round " + std::to_string(round + 1) + ": " + r.message;
+      total.x = r.x.size() ? Eigen::VectorXd(r.x.head(x.size())) : x;
+      break;
+    }
+    x = r.x.head(x.size());
+    const RealStabilityRadius rr = search.real_radius_detail(search.transform(x));
+    const double s = r.x[x.size()];
+    total.x = x;
+    total.objective = -std::log(rr.radius);
+    total.message = std::to_string(round + 1) + " epigraph rounds, " +
+                    std::to_string(freqs.size()) + " frequencies";
+    if (-std::log(rr.radius) <= s + 1e-6) break;  // the set already holds the critical frequency
+    const bool known = std::any_of(freqs.begin(), freqs.end(), [&](double w) {
+      return std::abs(w - rr.frequency) <= 1e-9 * std::max(1.0, rr.frequency);
+    });
+    if (known || round + 1 == max_rounds) {
+      total.status = SolverStatus::Stalled;
+      total.message += known ? ": the exchange stopped adding frequencies before exp(-s) = r_R"
+                             : ": round limit reached before exp(-s) = r_R";
+      break;
+    }
+    freqs.push_back(rr.frequency);
+  }
+  run.result = total;
+  if (run.result.converged()) {
+    run.rejection = validate ? validate(run.result.x) : std::string();
+    run.accepted = run.rejection.empty();
+    if (!run.accepted) {
+      run.result.status = SolverStatus::Failed;
+      run.result.message = "validation failed: " + run.rejection;
+    }
+  }
+  return run;
+}
+
+// multi_start, or the epigraph exchange for a gradient solver on the max-r_R objective.
+MultiStartResult solve_all(const RealizationSearch& search, const Solver& solver,
+                           const std::vector<StartingPoint>& starts, const SolverOptions& options) {
+  const ResultValidator validate = validator_for(search);
+  if (search.options().objective != RealizationObjective::RealRadius ||
+      !solver.capabilities().needs_gradient) {
+    return multi_start(solver, search, starts, options, validate);
+  }
+  MultiStartResult out;
+  double best = std::numeric_limits<double>::infinity();
+  for (const StartingPoint& s : starts) {
+    out.runs.push_back(epigraph_run(search, solver, s, options, validate));
+    const MultiStartRun& r = out.runs.back();
+    if (r.accepted && r.result.objective < best) {
+      best = r.result.objective;
+      out.best = static_cast<int>(out.runs.size()) - 1;
+    }
+  }
+  return out;
+}
+
+std::string sci(const json& v, int prec = 4) {
+  if (!v.is_number()) return "undef";
+  std::ostringstream os;
+  os << std::setprecision(prec) << std::scientific << v.get<double>();
+  return os.str();
+}
+
+}  // namespace
+
+RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
+                                          const RealizationSearchOptions& options) {
+  if (!(sample_time >= 0.0) || !std::isfinite(sample_time)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(sample_time) +
+                          " s, expected 0 (continuous) or a positive number of seconds");
+  }
+  StateSpace plant = models::uh60_plant(variant);
+  StateSpace ctrl = controllable_companion(models::uh60_pitch_controller());
+  if (sample_time > 0.0) {
+    plant = discretize(plant, sample_time);
+    ctrl = discretize(ctrl, sample_time, Discretization::Tustin);
+  }
+  return RealizationSearch(plant, ctrl, options);
+}
+
+SolverOptions realization_solver_options(const std::string& solver, double tolerance) {
+  SolverOptions so;
+  so.tolerance = tolerance;
+  // Variables are relative to the Schur/QR transform (entries of order one near the optimum):
+  // NLopt's derivative-free methods start with a step of 0.1 rather than their own heuristic,
+  // which can jump to a singular T from the identity-like start.
+  if (solver.rfind("nlopt:", 0) == 0) so.backend_options["initial_step"] = "0.1";
+  return so;
+}
+
+json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
+             const SolverOptions& options) {
+  json out;
+  out["case"] = case_name;
+  out["objective"] = to_string(search.options().objective);
+  out["solver"] = solver.name();
+  const Eigen::MatrixXd I =
+      Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
+  out["given"] = {{"psi_total", num(search.psi(I))}, {"real_radius", num(search.real_radius(I))}};
+  out["standard_forms"] = standard_forms(search);
+  const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
+  out["runs"] = json::array();
+  for (const MultiStartRun& r : ms.runs) out["runs"].push_back(run_json(search, r));
+  out["skipped_starts"] = search.skipped_starts();
+  const MultiStartRun* best = ms.best_run();
+  if (best == nullptr) {
+    out["best"] = nullptr;
+    return out;
+  }
+  const Eigen::MatrixXd T = search.transform(best->result.x);
+  const StateSpace k = search.realization(T);
+  const RealizationValidation v = validate_realization(search, best->result.x);
+  double best_psi = std::numeric_limits<double>::infinity(), best_rr = 0.0;
+  for (const json& f : out["standard_forms"]) {
+    if (f["psi_total"].is_number()) best_psi = std::min(best_psi, f["psi_total"].get<double>());
+    if (f["real_radius"].is_number()) best_rr = std::max(best_rr, f["real_radius"].get<double>());
+  }
+  out["best"] = {{"start", best->start},
+                 {"psi_total", num(v.psi)},
+                 {"real_radius", num(v.real_radius)},
+                 {"T", matrix_json(T)},
+                 {"A", matrix_json(k.A())},
+                 {"B", matrix_json(k.B())},
+                 {"C", matrix_json(k.C())},
+                 {"D", matrix_json(k.D())},
+                 {"validation",
+                  {{"condition", v.condition},
+                   {"eigenvalue_error", v.eigenvalue_error},
+                   {"frequency_response_error", v.frequency_response_error}}},
+                 {"psi_gain_over_best_standard", num(best_psi / v.psi)},
+                 {"real_radius_gain_over_best_standard", num(v.real_radius / best_rr)}};
+  return out;
+}
+
+std::string realize_text(const json& r) {
+  std::ostringstream os;
+  os << "case " << r["case"].get<std::string>() << ", objective "
+     << r["objective"].get<std::string>() << ", solver " << r["solver"].get<std::string>()
+     << "\n\ngiven realization (TF form): Psi_total " << sci(r["given"]["psi_total"]) << ", r_R "
+     << sci(r["given"]["real_radius"]) << "\n\nstandard forms:\n";
+  for (const json& f : r["standard_forms"]) {
+    os << "  " << std::left << std::setw(56) << f["name"].get<std::string>() << std::right
+       << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << "\n";
+  }
+  os << "\nstart         status          Psi_total     r_R        iters  evals   time_ms\n";
+  for (const json& run : r["runs"]) {
+    os << std::left << std::setw(14) << run["start"].get<std::string>() << std::setw(14)
+       << run["status"].get<std::string>() << std::right << std::setw(12) << sci(run["psi_total"])
+       << std::setw(12) << sci(run["real_radius"]) << std::setw(7) << run["iterations"].get<int>()
+       << std::setw(7) << run["objective_evaluations"].get<long>() << std::setw(10) << std::fixed
+       << std::setprecision(3) << 1e3 * run["wall_time_s"].get<double>() << std::defaultfloat
+       << "\n";
+    if (run["status"] != "converged" && !run["message"].get<std::string>().empty()) {
+      os << "              " << run["message"].get<std::string>() << "\n";
+    }
+  }
+  if (r["best"].is_null()) {
+    os << "\nno start converged to a validated realization\n";
+    return os.str();
+  }
+  const json& b = r["best"];
+  os << "\nbest: start " << b["start"].get<std::string>() << ", Psi_total " << sci(b["psi_total"])
+     << " (" << std::setprecision(3) << get_or_nan(b["psi_gain_over_best_standard"])
+     << "x below the best standard form), r_R " << sci(b["real_radius"]) << " ("
+     << get_or_nan(b["real_radius_gain_over_best_standard"])
+     << "x the best standard form)\nvalidated: cond(T) " << sci(b["validation"]["condition"], 2)
+     << ", eigenvalues moved " << sci(b["validation"]["eigenvalue_error"], 1)
+     << ", frequency response changed " << sci(b["validation"]["frequency_response_error"], 1)
+     << "\n";
+  for (const char* name : {"A", "B", "C", "D"}) {
+    os << name << "_c =\n";
+    for (const json& row : b[name]) {
+      os << " ";
+      for (const json& v : row) os << std::setw(14) << std::setprecision(6) << v.get<double>();
+      os << "\n";
+    }
+  }
+  return os.str();
+}
+
+json bench_uh60(models::Uh60Variant variant, int repetitions,
+                const std::vector<std::string>& solvers,
+                const std::function<void(const std::string&)>& progress) {
+  if (repetitions < 1) throw InvalidArgument("--repetitions must be >= 1");
+  json out;
+  out["case"] = models::uh60_variant_name(variant);
+  out["repetitions"] = repetitions;
+  out["entries"] = json::array();
+  for (const RealizationObjective obj :
+       {RealizationObjective::Psi, RealizationObjective::RealRadius, RealizationObjective::Mixed}) {
+    RealizationSearchOptions o;
+    o.objective = obj;
+    o.random_starts = 2;
+    const RealizationSearch search = uh60_realization_search(variant, 0.0, o);
+    o.variable_bound = 2.0;  // global methods: a box around the Schur/QR transform
+    const RealizationSearch boxed = uh60_realization_search(variant, 0.0, o);
+    if (!out.contains("standard_forms")) out["standard_forms"] = standard_forms(search);
+    for (const std::string& name : solvers) {
+      const std::unique_ptr<Solver> solver = make_solver(name);
+      const bool global = solver->capabilities().global;
+      const RealizationSearch& problem = global ? boxed : search;
+      SolverOptions so = realization_solver_options(name, 1e-10);
+      so.max_evaluations = 20000;
+      if (global) {
+        so.max_iterations = 20000;
+        so.time_limit = 2.0;
+      }
+      for (const StartingPoint& start : problem.starting_points()) {
+        std::vector<double> times;
+        MultiStartResult ms;
+        double spent = 0.0;
+        for (int k = 0; k < repetitions; ++k) {
+          ms = solve_all(problem, *solver, {start}, so);
+          times.push_back(ms.runs[0].result.wall_time_seconds);
+          spent += times.back();
+          if (ms.runs[0].result.status == SolverStatus::Refused || spent > 1.0) break;
+        }
+        std::sort(times.begin(), times.end());
+        const double median = times.size() % 2
+                                  ? times[times.size() / 2]
+                                  : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
+        json e = run_json(problem, ms.runs[0]);
+        e.erase("wall_time_s");
+        e["objective"] = to_string(obj);
+        e["objective_value"] = num(ms.runs[0].result.objective);
+        e["solver"] = name;
+        e["median_time_s"] = median;
+        e["repetitions"] = static_cast<int>(times.size());
+        out["entries"].push_back(e);
+        if (progress) {
+          std::ostringstream os;
+          os << to_string(obj) << " " << name << " " << start.name << ": " << e["status"] << ", "
+             << std::setprecision(3) << 1e3 * median << " ms";
+          progress(os.str());
+        }
+      }
+    }
+  }
+  return out;
+}
+
+std::string bench_markdown(const json& b) {
+  std::ostringstream os;
+  os << "# keel bench " << b["case"].get<std::string>() << "\n\n"
+     << "Every objective x solver x start on the continuous UH-60 loop (TF-form controller given). "
+        "Time: median wall time over up to "
+     << b["repetitions"].get<int>()
+     << " solves (fewer when the solves add up to more than 1 s; column reps). Status "
+        "`converged` means the backend's test passed AND the solver-independent validation "
+        "(cond(T), closed-loop eigenvalues, controller frequency response, recomputed "
+        "objective) passed.\n\n## Standard forms\n\n| form | Psi_total | r_R |\n|---|---|---|\n";
+  for (const json& f : b["standard_forms"]) {
+    os << "| " << f["name"].get<std::string>() << " | " << sci(f["psi_total"]) << " | "
+       << sci(f["real_radius"]) << " |\n";
+  }
+  std::string current;
+  for (const json& e : b["entries"]) {
+    if (e["objective"] != current) {
+      current = e["objective"];
+      os << "\n## objective " << current
+         << "\n\n| solver | start | status | Psi_total | r_R | iters | f evals | g evals | median "
+            "ms | reps |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    }
+    if (e["status"] == "refused") {
+      os << "| " << e["solver"].get<std::string>() << " | " << e["start"].get<std::string>()
+         << " | refused: " << e["message"].get<std::string>() << " | | | | | | | |\n";
+      continue;
+    }
+    os << "| " << e["solver"].get<std::string>() << " | " << e["start"].get<std::string>() << " | "
+       << e["status"].get<std::string>() << " | " << sci(e["psi_total"]) << " | "
+       << sci(e["real_radius"]) << " | " << e["iterations"] << " | " << e["objective_evaluations"]
+       << " | " << e["gradient_evaluations"] << " | " << std::fixed << std::setprecision(3)
+       << 1e3 * e["median_time_s"].get<double>() << std::defaultfloat << " | " << e["repetitions"]
+       << " |\n";
+  }
+  return os.str();
+}
+
+std::string bench_csv(const json& b) {
+  std::ostringstream os;
+  os << "objective,solver,start,status,psi_total,real_radius,iterations,objective_evaluations,"
+        "gradient_evaluations,median_time_s,repetitions\n";
+  os << std::setprecision(10);
+  for (const json& e : b["entries"]) {
+    os << e["objective"].get<std::string>() << "," << e["solver"].get<std::string>() << ","
+       << e["start"].get<std::string>() << "," << e["status"].get<std::string>() << ","
+       << get_or_nan(e["psi_total"]) << "," << get_or_nan(e["real_radius"]) << ","
+       << e["iterations"] << "," << e["objective_evaluations"] << "," << e["gradient_evaluations"]
+       << "," << e["median_time_s"].get<double>() << "," << e["repetitions"] << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace keel::cli

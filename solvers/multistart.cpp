@@ -1,0 +1,46 @@
+#include "solvers/multistart.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace keel {
+
+MultiStartResult multi_start(const Solver& solver, const Problem& problem,
+                             const std::vector<StartingPoint>& starts, const SolverOptions& options,
+                             const ResultValidator& validator) {
+  MultiStartResult out;
+  double best = std::numeric_limits<double>::infinity();
+  for (const StartingPoint& s : starts) {
+    MultiStartRun run;
+    run.start = s.name;
+    try {
+      run.start_objective = problem.objective(s.x);
+    } catch (const std::exception&) {
+      run.start_objective = std::numeric_limits<double>::quiet_NaN();
+    }
+    run.result = solver.solve(problem, s.x, options);
+    if (run.result.converged()) {
+      if (validator) {
+        try {
+          run.rejection = validator(run.result.x);
+        } catch (const std::exception& e) {
+          run.rejection = std::string("validator threw: ") + e.what();
+        }
+      }
+      if (run.rejection.empty()) {
+        run.accepted = true;
+      } else {
+        run.result.status = SolverStatus::Failed;
+        run.result.message = "validation failed: " + run.rejection;
+      }
+    }
+    if (run.accepted && run.result.objective < best) {
+      best = run.result.objective;
+      out.best = static_cast<int>(out.runs.size());
+    }
+    out.runs.push_back(std::move(run));
+  }
+  return out;
+}
+
+}  // namespace keel
