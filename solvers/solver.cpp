@@ -24,7 +24,10 @@ std::string fmt(double v) {
 }
 
 std::string interval(double lo, double hi) {
-  return "[" + fmt(lo) + ", " + fmt(hi) + "]";
+  // One stream, not "[" + string: GCC 12 at -O3 reports a false -Wrestrict on the latter.
+  std::ostringstream s;
+  s << '[' << lo << ", " << hi << ']';
+  return s.str();
 }
 
 // Sizes and ordering of the bounds the problem declares; empty if consistent.
