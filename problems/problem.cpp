@@ -68,6 +68,21 @@ DerivativeCheck check_derivatives(const Problem& p, const Eigen::Ref<const Eigen
   };
   const Eigen::VectorXd g = caps.gradient ? p.gradient(x) : Eigen::VectorXd();
   const Eigen::MatrixXd J = with_c ? p.constraint_jacobian(x) : Eigen::MatrixXd();
+  // Entries outside a declared Jacobian structure must be zero.
+  Eigen::Matrix<bool, Eigen::Dynamic, Eigen::Dynamic> structural;
+  if (with_c) {
+    const auto pattern = p.constraint_jacobian_structure();
+    structural.setConstant(J.rows(), J.cols(), pattern.empty());
+    for (const auto& [r, c] : pattern) {
+      if (r < 0 || r >= J.rows() || c < 0 || c >= J.cols()) {
+        throw InvalidArgument("check_derivatives: problem " + p.name() +
+                              " declares Jacobian entry (" + std::to_string(r) + ", " +
+                              std::to_string(c) + ") outside its " + std::to_string(J.rows()) +
+                              " x " + std::to_string(J.cols()) + " Jacobian");
+      }
+      structural(r, c) = true;
+    }
+  }
   Eigen::VectorXd xp = x, xm = x;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double step = h * std::max(1.0, std::abs(x[i]));
@@ -76,7 +91,15 @@ DerivativeCheck check_derivatives(const Problem& p, const Eigen::Ref<const Eigen
     if (caps.gradient) record(g[i], (p.objective(xp) - p.objective(xm)) / (2 * step), -1, i);
     if (with_c) {
       const Eigen::VectorXd dc = (p.constraints(xp) - p.constraints(xm)) / (2 * step);
-      for (Eigen::Index r = 0; r < dc.size(); ++r) record(J(r, i), dc[r], r, i);
+      for (Eigen::Index r = 0; r < dc.size(); ++r) {
+        record(J(r, i), dc[r], r, i);
+        if (!structural(r, i) && std::max(std::abs(J(r, i)), std::abs(dc[r])) > tolerance) {
+          // Nonzero outside the declared structure: fail, pointing at the entry.
+          out.max_rel_error = std::numeric_limits<double>::infinity();
+          out.worst_row = r;
+          out.worst_col = i;
+        }
+      }
     }
     xp[i] = x[i];
     xm[i] = x[i];

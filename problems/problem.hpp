@@ -52,6 +52,12 @@ class Problem {
   virtual Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const;
   /// Dense Jacobian dc/dx (constraint_count() x dimension()). Default throws.
   virtual Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const;
+  /// Sparsity pattern of the constraint Jacobian: the (row, column) entries that can be nonzero
+  /// (every other entry is zero for every x). Empty (the default) = dense. Solvers with sparse
+  /// Jacobians (Ipopt) pass only these entries; check_derivatives verifies the claim.
+  virtual std::vector<std::pair<Eigen::Index, Eigen::Index>> constraint_jacobian_structure() const {
+    return {};
+  }
 
   virtual ProblemCapabilities capabilities() const { return {}; }
 };
@@ -68,6 +74,8 @@ struct DerivativeCheck {
 
 /// Central differences with step h * max(1, |x_i|) for the objective gradient and, if the problem
 /// has constraints with a Jacobian, for every constraint. Errors O(h^2) for smooth problems.
+/// With a declared Jacobian structure, an entry outside it that is nonzero in the analytic or the
+/// finite-difference Jacobian (|value| > tolerance) fails the check (reported as that entry).
 DerivativeCheck check_derivatives(const Problem& problem,
                                   const Eigen::Ref<const Eigen::VectorXd>& x, double h = 1e-6,
                                   double tolerance = 1e-6);

@@ -357,6 +357,16 @@ VectorXd RealRadiusEpigraph::constraints(const Eigen::Ref<const VectorXd>& z) co
   return c;
 }
 
+std::vector<std::pair<Index, Index>> RealRadiusEpigraph::constraint_jacobian_structure() const {
+  std::vector<std::pair<Index, Index>> pattern;
+  const Index rows = static_cast<Index>(w_.size());
+  for (Index r = 0; r < rows; ++r)
+    for (Index c = 0; c <= n_; ++c) pattern.emplace_back(r, c);
+  for (Index r = rows; r < constraint_count(); ++r)
+    for (Index c = 0; c < n_; ++c) pattern.emplace_back(r, c);
+  return pattern;
+}
+
 MatrixXd RealRadiusEpigraph::constraint_jacobian(const Eigen::Ref<const VectorXd>& z) const {
   const MatrixXd T = search_.transform(z.head(n_)), S = T.inverse();
   const MatrixXd& Tref = search_.reference_transform();

@@ -155,6 +155,8 @@ class RealRadiusEpigraph : public Problem {
   Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
   Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
   ProblemCapabilities capabilities() const override { return {true, true, false}; }
+  /// Frequency rows depend on every variable; the search's own constraint rows not on s.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> constraint_jacobian_structure() const override;
 
   /// max_j log mu_R(G_T(w_j)) at x (the smallest feasible s).
   double max_log_mu(const Eigen::Ref<const Eigen::VectorXd>& x) const;

@@ -40,6 +40,11 @@ class ProblemTnlp final : public Ipopt::TNLP {
     if (m_ > 0) {
       cl_ = p.constraint_lower_bounds();
       cu_ = p.constraint_upper_bounds();
+      structure_ = p.constraint_jacobian_structure();
+    }
+    if (structure_.empty()) {  // dense: entry k = i * n + j is (row i, column j)
+      for (Eigen::Index i = 0; i < m_; ++i)
+        for (Eigen::Index j = 0; j < n_; ++j) structure_.emplace_back(i, j);
     }
   }
 
@@ -47,7 +52,7 @@ class ProblemTnlp final : public Ipopt::TNLP {
                     IndexStyleEnum& index_style) override {
     n = static_cast<Index>(n_);
     m = static_cast<Index>(m_);
-    nnz_jac_g = static_cast<Index>(n_ * m_);
+    nnz_jac_g = static_cast<Index>(structure_.size());
     nnz_h_lag = 0;  // limited-memory Hessian: eval_h is never called
     index_style = C_STYLE;
     return true;
@@ -87,23 +92,21 @@ class ProblemTnlp final : public Ipopt::TNLP {
     return monitor_.constraints(Eigen::Map<const Eigen::VectorXd>(x, n), c);
   }
 
-  // Dense structure: entry k = i * n + j is (row i, column j).
-  bool eval_jac_g(Index n, const Number* x, bool, Index m, Index, Index* i_row, Index* j_col,
+  // The problem's declared structure (or dense): entry k is structure_[k].
+  bool eval_jac_g(Index n, const Number* x, bool, Index, Index, Index* i_row, Index* j_col,
                   Number* values) override {
     if (values == nullptr) {
-      for (Index i = 0; i < m; ++i) {
-        for (Index j = 0; j < n; ++j) {
-          i_row[i * n + j] = i;
-          j_col[i * n + j] = j;
-        }
+      for (std::size_t k = 0; k < structure_.size(); ++k) {
+        i_row[k] = static_cast<Index>(structure_[k].first);
+        j_col[k] = static_cast<Index>(structure_[k].second);
       }
       return true;
     }
     if (!monitor_.constraint_jacobian(Eigen::Map<const Eigen::VectorXd>(x, n), jacobian_)) {
       return false;
     }
-    for (Index i = 0; i < m; ++i) {
-      for (Index j = 0; j < n; ++j) values[i * n + j] = jacobian_(i, j);
+    for (std::size_t k = 0; k < structure_.size(); ++k) {
+      values[k] = jacobian_(structure_[k].first, structure_[k].second);
     }
     return true;
   }
@@ -128,6 +131,7 @@ class ProblemTnlp final : public Ipopt::TNLP {
   MonitoredProblem& monitor_;
   Eigen::VectorXd x0_;
   Eigen::Index n_, m_;
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> structure_;
   Eigen::VectorXd lb_, ub_, cl_, cu_;
   Eigen::MatrixXd jacobian_;
   Eigen::VectorXd x_;
