@@ -63,7 +63,17 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
     } catch (const std::exception&) {
     }
   }
+  double psi0 = std::numeric_limits<double>::quiet_NaN();
+  for (const StartingPoint& s : search.starting_points()) {
+    if (s.name == r.start) {
+      try {
+        psi0 = search.psi(search.transform(s.x));
+      } catch (const std::exception&) {
+      }
+    }
+  }
   return {{"start", r.start},
+          {"psi_start", num(psi0)},
           {"status", to_string(r.result.status)},
           {"raw_status", r.result.raw_status},
           {"message", r.result.message},
@@ -259,9 +269,11 @@ std::string realize_text(const json& r) {
     os << "  " << std::left << std::setw(56) << f["name"].get<std::string>() << std::right
        << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << "\n";
   }
-  os << "\nstart         status          Psi_total     r_R        iters  evals   time_ms\n";
+  os << "\nstart         Psi(start)    status          Psi_total     r_R        iters  evals   "
+        "time_ms\n";
   for (const json& run : r["runs"]) {
-    os << std::left << std::setw(14) << run["start"].get<std::string>() << std::setw(14)
+    os << std::left << std::setw(14) << run["start"].get<std::string>() << std::right
+       << std::setw(10) << sci(run["psi_start"], 3) << "    " << std::left << std::setw(14)
        << run["status"].get<std::string>() << std::right << std::setw(12) << sci(run["psi_total"])
        << std::setw(12) << sci(run["real_radius"]) << std::setw(7) << run["iterations"].get<int>()
        << std::setw(7) << run["objective_evaluations"].get<long>() << std::setw(10) << std::fixed
@@ -277,13 +289,13 @@ std::string realize_text(const json& r) {
   }
   const json& b = r["best"];
   os << "\nbest: start " << b["start"].get<std::string>() << ", Psi_total " << sci(b["psi_total"])
-     << " (" << std::setprecision(3) << get_or_nan(b["psi_gain_over_best_standard"])
-     << "x below the best standard form), r_R " << sci(b["real_radius"]) << " ("
-     << get_or_nan(b["real_radius_gain_over_best_standard"])
-     << "x the best standard form)\nvalidated: cond(T) " << sci(b["validation"]["condition"], 2)
-     << ", eigenvalues moved " << sci(b["validation"]["eigenvalue_error"], 1)
-     << ", frequency response changed " << sci(b["validation"]["frequency_response_error"], 1)
-     << "\n";
+     << ", r_R " << sci(b["real_radius"])
+     << "\n  best standard Psi / this Psi = " << std::setprecision(4)
+     << get_or_nan(b["psi_gain_over_best_standard"])
+     << ", this r_R / best standard r_R = " << get_or_nan(b["real_radius_gain_over_best_standard"])
+     << "\nvalidated: cond(T) " << sci(b["validation"]["condition"], 2) << ", eigenvalues moved "
+     << sci(b["validation"]["eigenvalue_error"], 1) << ", frequency response changed "
+     << sci(b["validation"]["frequency_response_error"], 1) << "\n";
   for (const char* name : {"A", "B", "C", "D"}) {
     os << name << "_c =\n";
     for (const json& row : b[name]) {

@@ -30,4 +30,24 @@ set -e
 test "$rc" -eq 2 || { echo "analyze --h -1: expected exit 2, got $rc"; exit 1; }
 grep -q -- "--h" "$tmp/stderr2.txt"
 test ! -e "$tmp/anbad"
+# realize: a validated realization and its report; bad solver / objective: exit 2, nothing written.
+"$keel" realize uh60 --objective psi --solver nlopt:lbfgs --json --out "$tmp/re" > "$tmp/re.json"
+grep -q '"best"' "$tmp/re.json"
+grep -q '"frequency_response_error"' "$tmp/re.json"
+test -s "$tmp/re/realize-uh60-psi/report.md"
+for args in "--solver nlopt:nosuch" "--objective psy" "--starts -1"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" realize uh60 $args --out "$tmp/rebad" 2> "$tmp/stderr3.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "realize $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr3.txt")" -eq 1 || { cat "$tmp/stderr3.txt"; exit 1; }
+  test ! -e "$tmp/rebad"
+done
+# bench on two solvers, one repetition: the three report files.
+"$keel" bench uh60 --solvers nlopt:lbfgs,nlopt:bobyqa --repetitions 1 --quiet --out "$tmp/be" \
+  > /dev/null
+for f in report.md results.csv results.json; do test -s "$tmp/be/bench-uh60/$f"; done
+grep -q "^psi,nlopt:lbfgs,schur-qr,converged" "$tmp/be/bench-uh60/results.csv"
 echo "cli smoke: ok"
