@@ -248,15 +248,14 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
     mu[idx] = rm.mu;
     if (rm.mu > best.mu) best.mu = rm.mu, best.w = grid[idx], best_gamma = rm.gamma;
   }
-  // Local maxima: a neighbour that was pruned counts as higher only if its bound is.
-  auto above = [&](std::size_t j, double v) { return mu[j] != kNone ? mu[j] > v : bound[j] > v; };
+  // Interior local maxima among the evaluated points. A pruned neighbour never disqualifies a
+  // point (its mu_R is unknown, only bounded), so every point the full scan would refine and
+  // that was evaluated here is refined too.
+  auto above = [&](std::size_t j, double v) { return mu[j] != kNone && mu[j] > v; };
   std::vector<std::size_t> candidates;
   for (std::size_t i = 1; i + 1 < n; ++i) {
     if (mu[i] == kNone || mu[i] < options.refine_fraction * best.mu) continue;
-    if (above(i - 1, mu[i]) || above(i + 1, mu[i])) {
-      // Not a local maximum unless both neighbours were pruned (then it may still be one).
-      if (mu[i - 1] != kNone || mu[i + 1] != kNone) continue;
-    }
+    if (above(i - 1, mu[i]) || above(i + 1, mu[i])) continue;
     candidates.push_back(i);
   }
   std::sort(candidates.begin(), candidates.end(),
@@ -368,7 +367,18 @@ std::vector<double> boundary_frequency_grid(const Eigen::VectorXcd& ev, double h
   std::vector<double> grid{0.0};
   const double pi = std::acos(-1.0);
   if (h > 0.0) {
-    for (int i = 1; i <= grid_points; ++i) grid.push_back(pi / h * i / grid_points);
+    // Log-spaced from 1e-3 x the slowest continuous-equivalent pole frequency |log z| / h up to
+    // Nyquist: a linear grid is far too coarse where the dynamics are when h is small.
+    const double nyquist = pi / h;
+    double lo = nyquist;
+    for (Index k = 0; k < ev.size(); ++k) {
+      const double r = std::abs(std::log(ev[k])) / h;
+      if (r > 0.0 && std::isfinite(r)) lo = std::min(lo, r);
+    }
+    lo = std::min(1e-3 * lo, 1e-3 * nyquist);
+    for (int i = 0; i < grid_points; ++i)
+      grid.push_back(lo * std::pow(nyquist / lo, static_cast<double>(i) / (grid_points - 1)));
+    grid.push_back(nyquist);
     for (Index k = 0; k < ev.size(); ++k) grid.push_back(std::abs(std::arg(ev[k])) / h);
   } else {
     double lo = std::numeric_limits<double>::infinity(), hi = 0.0;

@@ -37,15 +37,18 @@ struct RealMuGradient {
 RealMuGradient real_mu_gradient(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 
 struct StabilityRadiusOptions {
-  /// Points of the initial frequency grid (log-spaced over [1e-3, 1e2] x the range of closed-loop
-  /// eigenvalue moduli for continuous loops, linear in [0, pi/h] for discrete ones), to which
-  /// w = 0, the Nyquist frequency (discrete) and the imaginary parts (angles) of closed-loop
-  /// eigenvalues with damping ratio < 0.5 are added.
+  /// Points of the initial frequency grid, log-spaced: over [1e-3, 1e2] x the range of closed-loop
+  /// eigenvalue moduli for continuous loops; from 1e-3 x the smallest |log z_k| / h to the
+  /// Nyquist frequency pi/h for discrete ones. Added: w = 0, the Nyquist frequency (discrete),
+  /// and the imaginary parts (angles / h) of lightly damped closed-loop eigenvalues (damping
+  /// ratio < 0.5; every eigenvalue for discrete loops).
   int grid_points = 400;
   /// Skip grid points whose upper bounds on mu_R, ||G||_F >= (sum sigma_i^8)^(1/8) >= sigma_1(G)
-  /// and sigma_2(P(gamma_best)), cannot beat the best mu_R found so far (exact pruning: the
-  /// result is the same as with false, which evaluates mu_R at every grid point; tests compare the
-  /// two).
+  /// and sigma_2(P(gamma_best)), cannot beat the best mu_R found so far. The grid maximum is
+  /// exactly that of the full scan (false: mu_R at every grid point); refinement starts from the
+  /// evaluated local maxima (a pruned neighbour never disqualifies one), so only a peak between
+  /// two pruned grid points could be found by the full scan alone. Tests compare the two on
+  /// random loops and on every UH-60 realization, continuous and discrete.
   bool use_bounds = true;
   /// Interior local maxima of mu_R on the grid with mu_R >= refine_fraction * (best grid value)
   /// are refined by Brent's method over the two neighbouring grid intervals.

@@ -17,7 +17,7 @@ function(keel_add_test_folder folder)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
-keel_add_test_folder(synthesis keel_synthesis)
+keel_add_test_folder(synthesis keel_synthesis keel_models)
 keel_add_test_folder(models keel_models)
 keel_add_test_folder(problems keel_problems keel_models)
 keel_add_test_folder(solvers keel_solvers)

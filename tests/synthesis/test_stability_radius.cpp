@@ -6,6 +6,8 @@
 #include <random>
 
 #include "loop_util.hpp"
+#include "models/uh60.hpp"
+#include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
 #include "synthesis/realization.hpp"
@@ -201,6 +203,35 @@ TEST(RealStabilityRadius, PruningGivesTheSameRadiusAsTheFullScan) {
     const RealStabilityRadius a = real_stability_radius(cl);
     const RealStabilityRadius b = real_stability_radius(cl, full);
     EXPECT_NEAR(a.radius, b.radius, 1e-9 * b.radius) << "trial " << trial;
+  }
+}
+
+// The UH-60 loops (every standard realization, continuous and discrete at h = 0.01 s): the
+// pruned scan equals the full scan and a brute-force 20000-point grid (no refinement) never
+// finds a larger mu_R. Regression: with a linear discrete grid (spacing 0.79 rad/s) and a
+// pruned neighbour disqualifying the best point, the discrete normalized modal form's r_R came
+// out 12.6% too large.
+TEST(RealStabilityRadius, Uh60LoopsAgreeWithFullScanAndFineGrid) {
+  const StateSpace tf = controllable_companion(models::uh60_pitch_controller());
+  std::vector<StateSpace> forms{tf, normalized_modal_form(tf).system,
+                                balanced_realization(tf).system, modal_form(tf).system};
+  StabilityRadiusOptions full, fine;
+  full.use_bounds = false;
+  fine.use_bounds = false;
+  fine.grid_points = 20000;
+  fine.refine_fraction = 1.0;  // refine only the best grid point
+  for (const double h : {0.0, 0.01}) {
+    for (const StateSpace& k : forms) {
+      const ClosedLoop cl = h > 0 ? form_closed_loop(discretize(models::uh60_plant(), h),
+                                                     discretize(k, h, Discretization::Tustin))
+                                  : form_closed_loop(models::uh60_plant(), k);
+      const double a = real_stability_radius(cl).radius;
+      const double b = real_stability_radius(cl, full).radius;
+      const double c = real_stability_radius(cl, fine).radius;
+      EXPECT_NEAR(a, b, 1e-9 * b) << "h = " << h;
+      EXPECT_LE(a, c * (1 + 1e-9)) << "h = " << h;
+      EXPECT_NEAR(a, c, 1e-6 * c) << "h = " << h;
+    }
   }
 }
 
