@@ -1,5 +1,5 @@
 # keel_cli: report builders used by the `keel` command; the executable itself is main.cpp.
-add_library(keel_cli report.cpp analyze.cpp realize.cpp)
+add_library(keel_cli report.cpp analyze.cpp realize.cpp quadrotor.cpp)
 target_link_libraries(keel_cli PUBLIC keel_models keel_problems keel_solvers
                                       nlohmann_json::nlohmann_json
                                PRIVATE keel_synthesis keel_warnings)

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/quadrotor.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
 #include "solvers/registry.hpp"
@@ -140,6 +141,15 @@ int run_bench(const std::string& case_name, int repetitions, const std::string& 
   return 0;
 }
 
+int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
+  const auto files = keel::cli::quadrotor_simulation_report(t_end, max_omega);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-simulate";
+  keel::cli::write_files_atomically(dir, files);
+  std::cout << files.at("report.md").substr(0, files.at("report.md").find("Closed-loop"))
+            << "report: " << (dir / "report.md").string() << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -197,6 +207,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_flag("--quiet", quiet, "no progress lines on stderr");
 
+  CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
+  quadrotor->require_subcommand(1);
+  CLI::App* simulate = quadrotor->add_subcommand(
+      "simulate", "hover LQR from the seed's initial condition: CSV, PNG plots, report");
+  double t_end = 10.0, max_omega = 0.0;
+  simulate->add_option("--t-end", t_end, "simulated time, s")->capture_default_str();
+  simulate->add_option("--max-omega", max_omega, "rotor speed limit, rad/s (0 = none)")
+      ->capture_default_str();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -210,6 +229,7 @@ int main(int argc, char** argv) {
                          realize_json);
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
+    if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
     return run_uh60(variant, out_dir, json_stdout);
   } catch (const keel::InvalidArgument& e) {
     std::cerr << "keel: " << e.what() << "\n";

@@ -28,7 +28,8 @@ SolverOptions realization_solver_options(const std::string& solver, double toler
 /// reports, as JSON with stable keys:
 ///   {"case", "objective", "solver", "given": {"psi_total", "real_radius"},
 ///    "standard_forms": [{"name", "psi_total", "real_radius"}],
-///    "runs": [{"start", "psi_start", "status", "raw_status", "message", "objective_start", "objective",
+///    "runs": [{"start", "psi_start", "status", "raw_status", "message", "objective_start",
+///    "objective",
 ///              "psi_total", "real_radius", "iterations", "objective_evaluations",
 ///              "gradient_evaluations", "wall_time_s", "accepted"}],
 ///    "best": null | {"start", "psi_total", "real_radius", "T", "A", "B", "C", "D",

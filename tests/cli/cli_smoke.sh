@@ -50,4 +50,16 @@ done
   > /dev/null
 for f in report.md results.csv results.json; do test -s "$tmp/be/bench-uh60/$f"; done
 grep -q "^psi,nlopt:lbfgs,schur-qr,converged" "$tmp/be/bench-uh60/results.csv"
+# quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
+"$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
+for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
+  test -s "$tmp/q/quadrotor-simulate/$f"
+done
+head -c 4 "$tmp/q/quadrotor-simulate/attitudes.png" | grep -q PNG
+set +e
+"$keel" quadrotor simulate --t-end -1 --out "$tmp/qbad" 2> "$tmp/stderr4.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "quadrotor --t-end -1: expected exit 2, got $rc"; exit 1; }
+test ! -e "$tmp/qbad"
 echo "cli smoke: ok"

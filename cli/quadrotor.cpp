@@ -1,0 +1,123 @@
+#include "cli/quadrotor.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "synthesis/error.hpp"
+
+namespace keel::cli {
+
+namespace {
+
+std::string trajectory_csv(const models::QuadrotorTrajectory& tr) {
+  std::ostringstream os;
+  os << "t,x,xd,y,yd,z,zd,phi,phid,theta,thetad,psi,psid,u1,u2,u3,u4,omega1,omega2,omega3,"
+        "omega4\n"
+     << std::setprecision(10);
+  for (std::size_t i = 0; i < tr.t.size(); ++i) {
+    os << tr.t[i];
+    for (int k = 0; k < 12; ++k) os << "," << tr.X[i][k];
+    for (int k = 0; k < 4; ++k) os << "," << tr.u[i][k];
+    for (int k = 0; k < 4; ++k) os << "," << tr.omega[i][k];
+    os << "\n";
+  }
+  return os.str();
+}
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + p.string());
+  std::ostringstream os;
+  os << in.rdbuf();
+  return os.str();
+}
+
+}  // namespace
+
+std::map<std::string, std::string> quadrotor_simulation_report(double t_end, double max_omega) {
+  if (!(t_end > 0.0) || !std::isfinite(t_end) || t_end > 1e4) {
+    throw InvalidArgument("--t-end: " + std::to_string(t_end) + " s, expected 0 < t_end <= 1e4");
+  }
+  if (!(max_omega >= 0.0) || !std::isfinite(max_omega)) {
+    throw InvalidArgument("--max-omega: " + std::to_string(max_omega) +
+                          " rad/s, expected >= 0 (0 = no saturation)");
+  }
+  const models::QuadrotorParameters p;
+  const RiccatiSolution lqr = models::hover_attitude_lqr(p);
+  models::QuadrotorSimulationOptions o;
+  o.t_end = t_end;
+  o.max_omega_squared = max_omega * max_omega;
+  const models::QuadrotorTrajectory nl =
+      models::simulate_quadrotor(models::seed_initial_condition(), lqr.K, p, o);
+  o.linear = true;
+  const models::QuadrotorTrajectory li =
+      models::simulate_quadrotor(models::seed_initial_condition(), lqr.K, p, o);
+
+  std::map<std::string, std::string> files;
+  files["nonlinear.csv"] = trajectory_csv(nl);
+  files["linear.csv"] = trajectory_csv(li);
+  const std::string gp =
+      "set datafile separator ','\nset terminal pngcairo size 900,500\nset grid\n"
+      "set xlabel 't (s)'\nset key autotitle columnhead\n"
+      "set output 'attitudes.png'\nset ylabel 'rad'\nset title 'attitudes (lines: nonlinear, "
+      "points: linear)'\n"
+      "plot 'nonlinear.csv' u 1:8 w l lw 2, '' u 1:10 w l lw 2, '' u 1:12 w l lw 2, "
+      "'linear.csv' u 1:8 every 25 w p pt 6, '' u 1:10 every 25 w p pt 6, '' u 1:12 every 25 w p "
+      "pt 6\n"
+      "set output 'rates.png'\nset ylabel 'rad/s'\nset title 'rates (nonlinear)'\n"
+      "plot 'nonlinear.csv' u 1:9 w l lw 2, '' u 1:11 w l lw 2, '' u 1:13 w l lw 2\n"
+      "set output 'rotors.png'\nset ylabel 'rad/s'\nset title 'rotor speeds (nonlinear)'\n"
+      "plot 'nonlinear.csv' u 1:18 w l lw 2, '' u 1:19 w l lw 2, '' u 1:20 w l lw 2, '' u 1:21 "
+      "w l lw 2\n";
+  files["plots.gp"] = gp;
+  // Render in a private temporary folder.
+  std::mt19937_64 rng(std::random_device{}());
+  const std::filesystem::path tmp =
+      std::filesystem::temp_directory_path() / ("keel-gnuplot-" + std::to_string(rng()));
+  std::filesystem::create_directories(tmp);
+  for (const auto& [name, text] : files) std::ofstream(tmp / name, std::ios::binary) << text;
+  const std::string cmd = "cd '" + tmp.string() + "' && gnuplot plots.gp > gnuplot.log 2>&1";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    const std::string log = read_file(tmp / "gnuplot.log");
+    std::filesystem::remove_all(tmp);
+    throw std::runtime_error("gnuplot failed (exit " + std::to_string(rc) +
+                             "): " + log.substr(0, log.find('\n')));
+  }
+  for (const char* png : {"attitudes.png", "rates.png", "rotors.png"}) {
+    files[png] = read_file(tmp / png);
+  }
+  std::filesystem::remove_all(tmp);
+
+  double wmax = 0.0;
+  for (const Eigen::Vector4d& w : nl.omega) wmax = std::max(wmax, w.maxCoeff());
+  std::ostringstream md;
+  md << std::setprecision(4);
+  md << "# keel quadrotor simulate\n\nHover LQR on the rotational subsystem (Q = diag(10, 1, 10, "
+        "1, 10, 1), R = diag(10, 10, 100); docs/quadrotor.md), from the seed's initial "
+        "condition (phi = theta = psi = 0.5 rad, rates 0.5 rad/s), "
+     << t_end << " s, Dormand-Prince 5(4) (Boost.Odeint, tolerances 1e-9)"
+     << (max_omega > 0 ? ", rotor speeds saturated at " + std::to_string(max_omega) + " rad/s"
+                       : std::string(", no rotor saturation"))
+     << ".\n\n| model | attitudes within 1e-3 rad after (s) | max rotor speed (rad/s) |\n"
+        "|---|---|---|\n| nonlinear | "
+     << nl.settling_time_1mrad << " | " << wmax << " |\n| linearized at hover | "
+     << li.settling_time_1mrad << " | |\n\nClosed-loop eigenvalues at hover:";
+  for (Eigen::Index k = 0; k < lqr.closed_loop_eigenvalues.size(); ++k) {
+    md << " " << lqr.closed_loop_eigenvalues[k].real()
+       << (lqr.closed_loop_eigenvalues[k].imag() < 0 ? "" : "+")
+       << lqr.closed_loop_eigenvalues[k].imag() << "j";
+  }
+  md << "\n\n![attitudes](attitudes.png)\n\n![rates](rates.png)\n\n![rotors](rotors.png)\n\n"
+        "Data: nonlinear.csv, linear.csv (t, states, u, rotor speeds).\n";
+  files["report.md"] = md.str();
+  return files;
+}
+
+}  // namespace keel::cli
