@@ -8,19 +8,21 @@
 
 namespace keel::models {
 
-QuadrotorInput rotor_inputs(const Eigen::Vector4d& o, const QuadrotorParameters& p) {
-  return QuadrotorInput(p.b * o.sum(), p.b * (o[3] - o[1]), p.b * (o[2] - o[0]),
-                        p.d * (o[1] + o[3] - o[0] - o[2]));
-}
-
-Eigen::Vector4d rotor_speeds_squared(const QuadrotorInput& u, const QuadrotorParameters& p) {
-  // Solve the 4x4 linear map of rotor_inputs: M o = u.
+Eigen::Matrix4d rotor_mixing_matrix(const QuadrotorParameters& p) {
   Eigen::Matrix4d M;
   M << p.b, p.b, p.b, p.b,  //
       0, -p.b, 0, p.b,      //
       -p.b, 0, p.b, 0,      //
       -p.d, p.d, -p.d, p.d;
-  const Eigen::Vector4d o = M.partialPivLu().solve(u);
+  return M;
+}
+
+QuadrotorInput rotor_inputs(const Eigen::Vector4d& o, const QuadrotorParameters& p) {
+  return rotor_mixing_matrix(p) * o;
+}
+
+Eigen::Vector4d rotor_speeds_squared(const QuadrotorInput& u, const QuadrotorParameters& p) {
+  const Eigen::Vector4d o = rotor_mixing_matrix(p).partialPivLu().solve(u);
   for (int i = 0; i < 4; ++i) {
     if (o[i] < 0.0) {
       throw InvalidArgument("rotor_speeds_squared: rotor " + std::to_string(i + 1) +

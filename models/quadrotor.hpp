@@ -74,6 +74,9 @@ Eigen::Matrix<S, 12, 1> quadrotor_dynamics(const Eigen::Matrix<S, 12, 1>& X,
   return f;
 }
 
+/// The linear map u = M Omega^2 of seed eq. 2 (rows u1..u4, columns rotors 1..4).
+Eigen::Matrix4d rotor_mixing_matrix(const QuadrotorParameters& p);
+
 /// u from the squared rotor speeds Omega_i^2 (rad^2/s^2), seed eq. 2:
 /// u1 = b sum, u2 = b (O4^2 - O2^2), u3 = b (O3^2 - O1^2), u4 = d (O2^2 + O4^2 - O1^2 - O3^2).
 QuadrotorInput rotor_inputs(const Eigen::Vector4d& omega_squared, const QuadrotorParameters& p);

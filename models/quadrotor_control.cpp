@@ -60,6 +60,7 @@ QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::Ma
   const QuadrotorLinearization hover =
       linearize_quadrotor(QuadrotorState::Zero(), hover_input(p), p);
   const QuadrotorInput u_hover = hover_input(p);
+  const Eigen::PartialPivLU<Eigen::Matrix4d> mixing(rotor_mixing_matrix(p));
   auto control = [&](const QuadrotorState& X) {
     Eigen::Matrix<double, 6, 1> xr;
     for (int i = 0; i < 6; ++i) xr[i] = X[kRot[i]];
@@ -67,9 +68,7 @@ QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::Ma
     u.tail(3) -= K * xr;
     if (o.max_omega_squared > 0.0) {
       // Saturate each rotor: solve for Omega^2 without the feasibility check, clamp, map back.
-      Eigen::Matrix4d M;
-      M << p.b, p.b, p.b, p.b, 0, -p.b, 0, p.b, -p.b, 0, p.b, 0, -p.d, p.d, -p.d, p.d;
-      Eigen::Vector4d o2 = M.partialPivLu().solve(u);
+      Eigen::Vector4d o2 = mixing.solve(u);
       o2 = o2.cwiseMax(0.0).cwiseMin(o.max_omega_squared);
       u = rotor_inputs(o2, p);
     }
@@ -91,9 +90,7 @@ QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::Ma
   auto observe = [&](const State& s, double t) {
     const QuadrotorState X = Eigen::Map<const QuadrotorState>(s.data());
     const QuadrotorInput u = control(X);
-    Eigen::Matrix4d M;
-    M << p.b, p.b, p.b, p.b, 0, -p.b, 0, p.b, -p.b, 0, p.b, 0, -p.d, p.d, -p.d, p.d;
-    const Eigen::Vector4d o2 = M.partialPivLu().solve(u);
+    const Eigen::Vector4d o2 = mixing.solve(u);
     out.t.push_back(t);
     out.X.push_back(X);
     out.u.push_back(u);

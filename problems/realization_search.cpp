@@ -294,12 +294,9 @@ RealRadiusEpigraph::RealRadiusEpigraph(const RealizationSearch& search,
 
 namespace {
 
-// G_T = diag(I_p, S) G diag(I_m, T), S = T^-1.
 MatrixXcd transformed(const MatrixXcd& G, const MatrixXd& T, const MatrixXd& S) {
-  const Index nc = T.rows();
   MatrixXcd g = G;
-  g.rightCols(nc) = g.rightCols(nc) * T;
-  g.bottomRows(nc) = S * g.bottomRows(nc);
+  transform_frequency_response(g, T, S);
   return g;
 }
 

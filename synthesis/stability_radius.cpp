@@ -438,13 +438,6 @@ StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
 
 namespace {
 
-// G_T = diag(I_p, T^-1) G diag(I_m, T) in place.
-void transform_response(MatrixXcd& G, const MatrixXd& T, const MatrixXd& Tinv) {
-  const Index nc = T.rows();
-  G.rightCols(nc) = G.rightCols(nc) * T;
-  G.bottomRows(nc) = Tinv * G.bottomRows(nc);
-}
-
 MatrixXd checked_inverse(const Eigen::Ref<const MatrixXd>& T, Index nc, const char* who) {
   if (T.rows() != nc || T.cols() != nc) {
     throw InvalidArgument(std::string(who) + ": T must be " + std::to_string(nc) + " x " +
@@ -457,10 +450,16 @@ MatrixXd checked_inverse(const Eigen::Ref<const MatrixXd>& T, Index nc, const ch
 
 }  // namespace
 
+void transform_frequency_response(MatrixXcd& G, const MatrixXd& T, const MatrixXd& Tinv) {
+  const Index nc = T.rows();
+  G.rightCols(nc) = G.rightCols(nc) * T;
+  G.bottomRows(nc) = Tinv * G.bottomRows(nc);
+}
+
 std::vector<MatrixXcd> StabilityRadiiOfTransform::transformed_grid(const MatrixXd& T,
                                                                    const MatrixXd& Tinv) const {
   std::vector<MatrixXcd> G = G_;
-  for (MatrixXcd& g : G) transform_response(g, T, Tinv);
+  for (MatrixXcd& g : G) transform_frequency_response(g, T, Tinv);
   return G;
 }
 
@@ -470,7 +469,7 @@ RealStabilityRadius StabilityRadiiOfTransform::real(const Eigen::Ref<const Matri
   const MatrixXd T = T_in;
   auto at = [&](double w) {
     MatrixXcd g = response_(w);
-    transform_response(g, T, Tinv);
+    transform_frequency_response(g, T, Tinv);
     return g;
   };
   const Peak peak = sup_real_mu(grid_, transformed_grid(T, Tinv), at, options_);
@@ -490,7 +489,7 @@ ComplexStabilityRadius StabilityRadiiOfTransform::complex(
   const MatrixXd T = T_in;
   auto sv = [&](double w) {
     MatrixXcd g = response_(w);
-    transform_response(g, T, Tinv);
+    transform_frequency_response(g, T, Tinv);
     return sigma_max_small(g);
   };
   const std::vector<MatrixXcd> G = transformed_grid(T, Tinv);

@@ -115,6 +115,11 @@ class LoopFrequencyResponse {
   Eigen::MatrixXcd minus_A_;       // -A_cl (LU path)
 };
 
+/// G_T = diag(I_p, T^-1) G diag(I_m, T) in place: the loop response for the controller
+/// realization T (A_c -> T^-1 A_c T, B_c -> T^-1 B_c, C_c -> C_c T), Tinv = T^-1.
+void transform_frequency_response(Eigen::MatrixXcd& G, const Eigen::MatrixXd& T,
+                                  const Eigen::MatrixXd& Tinv);
+
 /// The frequency grid real_stability_radius scans (see StabilityRadiusOptions), sorted, no
 /// duplicates, for a loop with closed-loop eigenvalues `eigenvalues` and sample time h (0 =
 /// continuous).

@@ -171,11 +171,9 @@ TEST(RealizationSearch, RejectsStaticControllersUnstableLoopsAndBadSizes) {
 bool smooth_at(const RealizationSearch& search, const std::vector<double>& ws, const VectorXd& x) {
   const LoopFrequencyResponse response(search.loop());
   const MatrixXd T = search.transform(x);
-  const Index nc = T.rows();
   for (double w : ws) {
     Eigen::MatrixXcd G = response(w);
-    G.rightCols(nc) = G.rightCols(nc) * T;
-    G.bottomRows(nc) = T.inverse() * G.bottomRows(nc);
+    transform_frequency_response(G, T, T.inverse());
     const RealMu rm = real_mu(G);
     const MatrixXd R = G.real(), I = G.imag();
     if (I.norm() <= 1e-14 * G.norm()) continue;  // real G: mu = sigma_1, checked below anyway
