@@ -149,14 +149,7 @@ MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver
     freqs.push_back(rr.frequency);
   }
   run.result = total;
-  if (run.result.converged()) {
-    run.rejection = validate ? validate(run.result.x) : std::string();
-    run.accepted = run.rejection.empty();
-    if (!run.accepted) {
-      run.result.status = SolverStatus::Failed;
-      run.result.message = "validation failed: " + run.rejection;
-    }
-  }
+  accept_if_valid(run, validate);
   return run;
 }
 

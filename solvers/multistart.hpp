@@ -31,6 +31,10 @@ struct MultiStartResult {
   const MultiStartRun* best_run() const { return best >= 0 ? &runs[best] : nullptr; }
 };
 
+/// Marks a run accepted if it converged and `validator` (when given) approves its point; a
+/// rejected converged run becomes Failed with the reason in its message.
+void accept_if_valid(MultiStartRun& run, const ResultValidator& validator);
+
 /// Solves `problem` from each start in turn (sequentially, deterministic).
 MultiStartResult multi_start(const Solver& solver, const Problem& problem,
                              const std::vector<StartingPoint>& starts, const SolverOptions& options,

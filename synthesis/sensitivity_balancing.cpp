@@ -66,17 +66,26 @@ SensitivityBalancing sensitivity_balancing_transform(const ClosedLoop& loop,
   const Index N = s.eigenvalues.size();
   const Index m = s.a.rows() - nc, p = s.b.rows() - nc;
   const MatrixXcd ac = s.a.bottomRows(nc), bc = s.b.bottomRows(nc);
+  // Plant parts alpha_k = |a_p,k|^2, beta_k = |b_p,k|^2 (independent of T), and the controller
+  // parts |T^T a_c,k|^2, |T^-1 b_c,k|^2 at a given T.
+  VectorXd alpha(N), beta(N);
+  for (Index k = 0; k < N; ++k) {
+    alpha[k] = s.a.col(k).head(m).squaredNorm();
+    beta[k] = s.b.col(k).head(p).squaredNorm();
+  }
+  auto controller_parts = [&](const MatrixXd& T, VectorXd& Ac, VectorXd& Bc) {
+    const MatrixXcd ta = T.transpose() * ac, tb = T.inverse() * bc;
+    Ac = ta.colwise().squaredNorm().transpose();
+    Bc = tb.colwise().squaredNorm().transpose();
+  };
   SensitivityBalancing out;
   out.T = MatrixXd::Identity(nc, nc);
-  VectorXd A = VectorXd::Ones(N), B = VectorXd::Ones(N);
+  VectorXd A = VectorXd::Ones(N), B = VectorXd::Ones(N), Ac, Bc;
   for (int pass = 0; pass < options.passes; ++pass) {
     if (pass > 0) {  // re-linearize the product at the current T
-      const MatrixXd Tinv = out.T.inverse();
-      const MatrixXcd ta = out.T.transpose() * ac, tb = Tinv * bc;
-      for (Index k = 0; k < N; ++k) {
-        A[k] = s.a.col(k).head(m).squaredNorm() + ta.col(k).squaredNorm();
-        B[k] = s.b.col(k).head(p).squaredNorm() + tb.col(k).squaredNorm();
-      }
+      controller_parts(out.T, Ac, Bc);
+      A = alpha + Ac;
+      B = beta + Bc;
     }
     // K_a = Ra^T Ra (transforms as T^T K_a T), K_b = Rb^T Rb (as T^-1 K_b T^-T), both in the
     // coordinates of the loop's own controller.
@@ -89,20 +98,13 @@ SensitivityBalancing sensitivity_balancing_transform(const ClosedLoop& loop,
     out.gramian_singular_values = sig;
   }
   // The best scalar multiple of T, in closed form: with T -> cT,
-  // Psi(c) = sum w (alpha + c^2 A)(beta + B / c^2) is minimal at c^4 = sum w alpha B / sum w beta A
-  // (alpha, beta the plant parts, A, B the controller parts at T).
-  {
-    const MatrixXd Tinv = out.T.inverse();
-    const MatrixXcd ta = out.T.transpose() * ac, tb = Tinv * bc;
-    double num = 0.0, den = 0.0;
-    for (Index k = 0; k < N; ++k) {
-      num += w[k] * s.a.col(k).head(m).squaredNorm() * tb.col(k).squaredNorm();
-      den += w[k] * s.b.col(k).head(p).squaredNorm() * ta.col(k).squaredNorm();
-    }
-    if (num > 0.0 && den > 0.0 && std::isfinite(num / den)) {
-      out.scale = std::sqrt(std::sqrt(num / den));
-      out.T *= out.scale;
-    }
+  // Psi(c) = sum w (alpha + c^2 Ac)(beta + Bc / c^2) is minimal at
+  // c^4 = sum w alpha Bc / sum w beta Ac (Ac, Bc the controller parts at T).
+  controller_parts(out.T, Ac, Bc);
+  const double num = w.dot(alpha.cwiseProduct(Bc)), den = w.dot(beta.cwiseProduct(Ac));
+  if (num > 0.0 && den > 0.0 && std::isfinite(num / den)) {
+    out.scale = std::sqrt(std::sqrt(num / den));
+    out.T *= out.scale;
   }
   return out;
 }

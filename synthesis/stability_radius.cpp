@@ -216,7 +216,7 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
                  const StabilityRadiusOptions& options) {
   const std::size_t n = grid.size();
   constexpr double kNone = -1.0;
-  std::vector<double> mu(n, kNone), bound(n, std::numeric_limits<double>::infinity());
+  std::vector<double> mu(n, kNone);
   std::vector<std::size_t> order(n);
   for (std::size_t i = 0; i < n; ++i) order[i] = i;
   std::vector<double> frob(n);
@@ -231,18 +231,14 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
   double best_gamma = 1.0;
   for (std::size_t idx : order) {
     if (options.use_bounds) {
-      bound[idx] = frob[idx];
       // The rest are sorted by ||G||_F, itself an upper bound on mu_R: all pruned.
       if (frob[idx] <= best.mu) break;
-      bound[idx] = schatten8_bound(G[idx]);
-      if (bound[idx] <= best.mu) continue;
-      bound[idx] = sigma1_bound(G[idx]);
-      if (bound[idx] <= best.mu) continue;
+      if (schatten8_bound(G[idx]) <= best.mu || sigma1_bound(G[idx]) <= best.mu) continue;
     }
     const MuKernel kernel(G[idx]);
-    if (options.use_bounds && best_gamma < 1.0 && !kernel.real()) {
-      bound[idx] = std::min(bound[idx], kernel.sigma2(best_gamma));
-      if (bound[idx] <= best.mu) continue;
+    if (options.use_bounds && best_gamma < 1.0 && !kernel.real() &&
+        kernel.sigma2(best_gamma) <= best.mu) {
+      continue;
     }
     const RealMu rm = kernel.minimize(kScanBits);
     mu[idx] = rm.mu;
