@@ -46,13 +46,14 @@ QuadrotorState seed_initial_condition() {
   return X;
 }
 
-QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::MatrixXd& K,
-                                       const QuadrotorParameters& p,
-                                       const QuadrotorSimulationOptions& o) {
-  if (K.rows() != 3 || K.cols() != 6) {
-    throw InvalidArgument("simulate_quadrotor: K is " + std::to_string(K.rows()) + "x" +
-                          std::to_string(K.cols()) + ", expected 3x6 (u2..u4 from x_r)");
-  }
+namespace {
+
+// The closed-loop integration for any gain source: gain(X) returns the 3 x 6 K at X (by value
+// or by reference).
+template <class Gain>
+QuadrotorTrajectory simulate_closed_loop(const QuadrotorState& X0, const Gain& gain,
+                                         const QuadrotorParameters& p,
+                                         const QuadrotorSimulationOptions& o) {
   if (!(o.t_end > 0.0) || !(o.output_step > 0.0) || o.output_step > o.t_end) {
     throw InvalidArgument(
         "QuadrotorSimulationOptions: need t_end > 0 and 0 < output_step <= t_end");
@@ -65,7 +66,7 @@ QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::Ma
     Eigen::Matrix<double, 6, 1> xr;
     for (int i = 0; i < 6; ++i) xr[i] = X[kRot[i]];
     QuadrotorInput u = u_hover;
-    u.tail(3) -= K * xr;
+    u.tail(3) -= gain(X) * xr;
     if (o.max_omega_squared > 0.0) {
       // Saturate each rotor: solve for Omega^2 without the feasibility check, clamp, map back.
       Eigen::Vector4d o2 = mixing.solve(u);
@@ -116,6 +117,39 @@ QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::Ma
     }
   }
   return out;
+}
+
+}  // namespace
+
+QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::MatrixXd& K,
+                                       const QuadrotorParameters& p,
+                                       const QuadrotorSimulationOptions& o) {
+  if (K.rows() != 3 || K.cols() != 6) {
+    throw InvalidArgument("simulate_quadrotor: K is " + std::to_string(K.rows()) + "x" +
+                          std::to_string(K.cols()) + ", expected 3x6 (u2..u4 from x_r)");
+  }
+  return simulate_closed_loop(
+      X0, [&K](const QuadrotorState&) -> const Eigen::MatrixXd& { return K; }, p, o);
+}
+
+QuadrotorTrajectory simulate_quadrotor_scheduled(const QuadrotorState& X0,
+                                                 const QuadrotorGainFunction& K,
+                                                 const QuadrotorParameters& p,
+                                                 const QuadrotorSimulationOptions& o) {
+  if (!K) throw InvalidArgument("simulate_quadrotor_scheduled: empty gain function");
+  auto checked = [&K](const QuadrotorState& X) {
+    Eigen::MatrixXd k = K(X);
+    if (k.rows() != 3 || k.cols() != 6) {
+      std::string msg("simulate_quadrotor_scheduled: K(X) is ");
+      msg += std::to_string(k.rows());
+      msg += "x";
+      msg += std::to_string(k.cols());
+      msg += ", expected 3x6 (u2..u4 from x_r)";
+      throw InvalidArgument(msg);
+    }
+    return k;
+  };
+  return simulate_closed_loop(X0, checked, p, o);
 }
 
 }  // namespace keel::models

@@ -2,6 +2,7 @@
 // simulation of the nonlinear (or linearized) model with Boost.Odeint (docs/quadrotor.md).
 #pragma once
 
+#include <functional>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -50,6 +51,20 @@ struct QuadrotorTrajectory {
 QuadrotorTrajectory simulate_quadrotor(const QuadrotorState& X0, const Eigen::MatrixXd& K,
                                        const QuadrotorParameters& p,
                                        const QuadrotorSimulationOptions& options = {});
+
+/// A state-dependent gain: K(X), 3 x 6 on x_r, evaluated at the current state.
+using QuadrotorGainFunction = std::function<Eigen::MatrixXd(const QuadrotorState&)>;
+
+/// The same closed loop with a scheduled gain (a separate name, not an overload: Eigen
+/// expressions such as MatrixXd::Zero(3, 6) would make an overload on std::function ambiguous), u =
+/// hover_input + [0; -K(X) x_r] (plus saturation), K(X) evaluated at every right-hand-side
+/// evaluation of the integrator (e.g. GainSchedule::gain, models/quadrotor_envelope.hpp). A
+/// constant K(X) = K gives exactly the fixed-gain trajectory. Throws InvalidArgument for bad
+/// options, an empty function, or a K(X) that is not 3 x 6.
+QuadrotorTrajectory simulate_quadrotor_scheduled(const QuadrotorState& X0,
+                                                 const QuadrotorGainFunction& K,
+                                                 const QuadrotorParameters& p,
+                                                 const QuadrotorSimulationOptions& options = {});
 
 /// The seed's initial condition: phi = theta = psi = 0.5 rad, rates 0.5 rad/s, the rest 0.
 QuadrotorState seed_initial_condition();
