@@ -38,11 +38,12 @@ double get_or_nan(const json& v) {
   return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
 
-// Psi and r_R of the standard UH-60 forms in the loop of `search` (discretized like it).
-json standard_forms(const RealizationSearch& search) {
+// Psi and r_R of the standard forms (continuous realizations) in the loop of `search`
+// (discretized like it).
+json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
   json out = json::array();
   const double h = search.plant().sample_time();
-  for (const ControllerForm& f : uh60_controller_forms()) {
+  for (const ControllerForm& f : forms) {
     const StateSpace k = h > 0 ? discretize(f.system, h, Discretization::Tustin) : f.system;
     const ClosedLoop cl = form_closed_loop(search.plant(), k);
     out.push_back(
@@ -210,6 +211,11 @@ SolverOptions realization_solver_options(const std::string& solver, double toler
 
 json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
              const SolverOptions& options) {
+  return realize(case_name, search, solver, options, uh60_controller_forms());
+}
+
+json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
+             const SolverOptions& options, const std::vector<ControllerForm>& forms) {
   json out;
   out["case"] = case_name;
   out["objective"] = to_string(search.options().objective);
@@ -217,7 +223,7 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
   out["given"] = {{"psi_total", num(search.psi(I))}, {"real_radius", num(search.real_radius(I))}};
-  out["standard_forms"] = standard_forms(search);
+  out["standard_forms"] = standard_forms(search, forms);
   const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
   out["runs"] = json::array();
   for (const MultiStartRun& r : ms.runs) out["runs"].push_back(run_json(search, r));
@@ -316,7 +322,9 @@ json bench_uh60(models::Uh60Variant variant, int repetitions,
     const RealizationSearch search = uh60_realization_search(variant, 0.0, o);
     o.variable_bound = 2.0;  // global methods: a box around the Schur/QR transform
     const RealizationSearch boxed = uh60_realization_search(variant, 0.0, o);
-    if (!out.contains("standard_forms")) out["standard_forms"] = standard_forms(search);
+    if (!out.contains("standard_forms")) {
+      out["standard_forms"] = standard_forms(search, uh60_controller_forms());
+    }
     for (const std::string& name : solvers) {
       const std::unique_ptr<Solver> solver = make_solver(name);
       const bool global = solver->capabilities().global;

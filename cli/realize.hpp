@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/report.hpp"
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/solver.hpp"
@@ -40,6 +41,11 @@ SolverOptions realization_solver_options(const std::string& solver, double toler
 /// (best standard Psi) / (found Psi) and (found r_R) / (best standard r_R).
 nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
                        const Solver& solver, const SolverOptions& options);
+/// realize() with the standard forms given: continuous realizations of the search's controller,
+/// discretized by Tustin at the search's sample time when its loop is discrete.
+nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
+                       const Solver& solver, const SolverOptions& options,
+                       const std::vector<ControllerForm>& forms);
 
 /// Terminal rendering of realize().
 std::string realize_text(const nlohmann::json& report);
