@@ -31,6 +31,10 @@ double sigma2(const MatrixXd& R, const MatrixXd& I, double g) {
 }
 
 constexpr double kLogGammaMin = -18.420680743952367;  // log(1e-8)
+// sigma_2 and sigma_3 of P(gamma*) closer than this (relative) are a crossing of two branches
+// (real_mu_gradient); Brent and the TOMS 748 polish put gamma* on a crossing to ~1e-8 in log
+// gamma, so the two values agree there to far better than this.
+constexpr double kTieTolerance = 1e-6;
 
 double sigma_max_small(const MatrixXcd& G) {
   return G.size() ? Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0) : 0.0;
@@ -103,13 +107,35 @@ RealMuGradient real_mu_gradient(const Eigen::Ref<const MatrixXcd>& M) {
   }
   const Eigen::JacobiSVD<MatrixXd> svd(gamma_matrix(R, I, g),
                                        Eigen::ComputeThinU | Eigen::ComputeThinV);
-  const Eigen::VectorXd u = svd.matrixU().col(1), v = svd.matrixV().col(1);
-  const Eigen::VectorXd ua = u.head(p), ub = u.tail(p), va = v.head(m), vb = v.tail(m);
-  // d sigma_2 = u^T dP v with dP = [dR, -g dI; dI / g, dR].
-  const MatrixXd Zr = ua * va.transpose() + ub * vb.transpose();
-  const MatrixXd Zi = -g * ua * vb.transpose() + ub * va.transpose() / g;
-  out.Z.real() = Zr;
-  out.Z.imag() = Zi;
+  // d sigma = u^T dP v for a simple singular value with vectors (u, v), dP = [dR, -g dI;
+  // dI / g, dR].
+  auto z_of = [&](const Eigen::VectorXd& u, const Eigen::VectorXd& v) {
+    const Eigen::VectorXd ua = u.head(p), ub = u.tail(p), va = v.head(m), vb = v.tail(m);
+    MatrixXcd Z(p, m);
+    Z.real() = ua * va.transpose() + ub * vb.transpose();
+    Z.imag() = -g * ua * vb.transpose() + ub * va.transpose() / g;
+    return Z;
+  };
+  const Eigen::VectorXd s = svd.singularValues();
+  out.Z = z_of(svd.matrixU().col(1), svd.matrixV().col(1));
+  if (s.size() < 3 || s(1) - s(2) > kTieTolerance * s(1)) return out;
+  // sigma_2 = sigma_3 at gamma*: the minimum over gamma sits where two branches of singular
+  // values cross with slopes d_a > 0 > d_b in gamma (first order: sigma + eig of the symmetric
+  // part of U2^T dP V2 on the two-dimensional singular subspaces). Holding the crossing as the
+  // data move gives d mu = alpha d s_a + (1 - alpha) d s_b, alpha = -d_b / (d_a - d_b), the
+  // derivative when the branches do not interact (e.g. block-diagonal G) and otherwise an
+  // element of the generalized gradient.
+  const MatrixXd U2 = svd.matrixU().middleCols(1, 2), V2 = svd.matrixV().middleCols(1, 2);
+  MatrixXd dPg = MatrixXd::Zero(2 * p, 2 * m);
+  dPg.topRightCorner(p, m) = -I;
+  dPg.bottomLeftCorner(p, m) = -I / (g * g);
+  const MatrixXd Mg = U2.transpose() * dPg * V2;
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> es(0.5 * (Mg + Mg.transpose()));
+  const double db = es.eigenvalues()(0), da = es.eigenvalues()(1);
+  if (!(db < 0.0 && da > 0.0)) return out;
+  const double alpha = -db / (da - db);
+  const Eigen::Vector2d qa = es.eigenvectors().col(1), qb = es.eigenvectors().col(0);
+  out.Z = alpha * z_of(U2 * qa, V2 * qa) + (1.0 - alpha) * z_of(U2 * qb, V2 * qb);
   return out;
 }
 
@@ -259,8 +285,14 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
   for (std::size_t i : candidates) {
     boost::uintmax_t iters = 100;
     const auto [wr, negm] = boost::math::tools::brent_find_minima(
-        [&](double x) { return -MuKernel(at(x)).minimize(kScanBits).mu; }, grid[i - 1], grid[i + 1],
-        kScanBits, iters);
+        [&](double x) {
+          // Beyond the scan precision, mu_R with the polished gamma (real_mu): Brent alone
+          // leaves a V-shaped minimum over gamma (two crossing singular values) ~1e-8 too high,
+          // which would hide the peak in w.
+          return options.refine_bits > kScanBits ? -real_mu(at(x)).mu
+                                                 : -MuKernel(at(x)).minimize(kScanBits).mu;
+        },
+        grid[i - 1], grid[i + 1], options.refine_bits, iters);
     if (-negm > best.mu) best.mu = -negm, best.w = wr;
   }
   return best;
@@ -313,6 +345,9 @@ void check_options(const StabilityRadiusOptions& options) {
   }
   if (!(options.refine_fraction >= 0.0 && options.refine_fraction <= 1.0)) {
     throw InvalidArgument("StabilityRadiusOptions.refine_fraction must be in [0, 1]");
+  }
+  if (options.refine_bits < 8 || options.refine_bits > 52) {
+    throw InvalidArgument("StabilityRadiusOptions.refine_bits must be in [8, 52]");
   }
 }
 

@@ -53,6 +53,11 @@ struct StabilityRadiusOptions {
   /// Interior local maxima of mu_R on the grid with mu_R >= refine_fraction * (best grid value)
   /// are refined by Brent's method over the two neighbouring grid intervals.
   double refine_fraction = 0.5;
+  /// Precision of that refinement: Brent in w (and in log gamma inside it) to ~2^-(bits-1)
+  /// relative, at most ~1.5e-8 (bits >= 27; Brent's limit); in [8, 52]. 20 suffices for r_R to
+  /// ~1e-10 relative (the peak is flat); gradients by the envelope theorem need w* itself, and
+  /// 52 (about three times the refinement cost) makes d mu_R / dw at w* negligible.
+  int refine_bits = 20;
 };
 struct RealStabilityRadius {
   double radius = 0.0;     ///< r_R; 0 if the closed loop is not stable, +inf if mu_R == 0

@@ -296,3 +296,81 @@ TEST(StabilityRadiiOfTransform, MatchesTheTransformedLoop) {
 
 }  // namespace
 }  // namespace keel
+
+namespace keel {
+namespace {
+
+// Central difference of mu_R(M + t E) at t = 0 against Re tr(Z^H E).
+double mu_directional_fd(const Eigen::MatrixXcd& M, const Eigen::MatrixXcd& E, double h) {
+  return (real_mu(M + h * E).mu - real_mu(M - h * E).mu) / (2.0 * h);
+}
+
+double mu_directional_analytic(const RealMuGradient& g, const Eigen::MatrixXcd& E) {
+  return (g.Z.conjugate().cwiseProduct(E)).sum().real();
+}
+
+Eigen::MatrixXcd random_complex(std::mt19937& rng, Index r, Index c) {
+  Eigen::MatrixXcd M(r, c);
+  M.real() = test::random_matrix(rng, r, c);
+  M.imag() = test::random_matrix(rng, r, c);
+  return M;
+}
+
+TEST(RealMuGradient, MatchesFiniteDifferencesOnGeneralMatrices) {
+  std::mt19937 rng(31);
+  int checked = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const Index r = 1 + trial % 4, c = 1 + (trial / 4) % 3;
+    const Eigen::MatrixXcd M = random_complex(rng, r, c);
+    const RealMuGradient g = real_mu_gradient(M);
+    EXPECT_NEAR(g.mu, real_mu(M).mu, 1e-12 * g.mu);
+    const Eigen::MatrixXcd E = random_complex(rng, r, c);
+    const double fd = mu_directional_fd(M, E, 1e-6);
+    // A crossing of sigma_2 and sigma_3 of two interacting branches is a genuine kink (the
+    // gradient is then one element of the generalized gradient); skip those.
+    if (std::abs(mu_directional_fd(M, E, 1e-5) - fd) > 1e-4 * (1.0 + std::abs(fd))) continue;
+    EXPECT_NEAR(mu_directional_analytic(g, E), fd, 1e-5 * (1.0 + std::abs(fd)))
+        << "trial " << trial << " (" << r << "x" << c << ") gamma " << g.gamma;
+    ++checked;
+  }
+  EXPECT_GE(checked, 30);
+}
+
+TEST(RealMuGradient, CrossingOfBlockBranchesGivesTheDerivative) {
+  // mu_R of a block-diagonal matrix often has its minimizing gamma where a singular value of
+  // one block crosses one of the other (sigma_2 = sigma_3 there). For block-diagonal
+  // perturbations mu_R is still differentiable, and the gradient must be the gamma-weighted
+  // combination of the two branches (a single branch is off by O(1)).
+  std::mt19937 rng(32);
+  int ties = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Index r1 = 2, c1 = 1, r2 = 2 + trial % 2, c2 = 1;
+    Eigen::MatrixXcd M = Eigen::MatrixXcd::Zero(r1 + r2, c1 + c2);
+    M.topLeftCorner(r1, c1) = random_complex(rng, r1, c1);
+    M.bottomRightCorner(r2, c2) = random_complex(rng, r2, c2);
+    const RealMuGradient g = real_mu_gradient(M);
+    if (g.gamma >= 1.0 || g.gamma <= 1e-8) continue;
+    const Eigen::MatrixXd P = [&] {
+      Eigen::MatrixXd Pm(2 * M.rows(), 2 * M.cols());
+      Pm << M.real(), -g.gamma * M.imag(), M.imag() / g.gamma, M.real();
+      return Pm;
+    }();
+    const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(P).singularValues();
+    if (s(1) - s(2) > 1e-6 * s(1)) continue;
+    ++ties;
+    for (int dir = 0; dir < 3; ++dir) {
+      Eigen::MatrixXcd E = Eigen::MatrixXcd::Zero(M.rows(), M.cols());
+      E.topLeftCorner(r1, c1) = random_complex(rng, r1, c1);
+      E.bottomRightCorner(r2, c2) = random_complex(rng, r2, c2);
+      // mu_R comes from a minimization over gamma located to ~1e-10; h = 1e-5 keeps that noise
+      // and the O(h^2) truncation both below 1e-8.
+      const double fd = mu_directional_fd(M, E, 1e-5);
+      EXPECT_NEAR(mu_directional_analytic(g, E), fd, 1e-5 * (1.0 + std::abs(fd)))
+          << "trial " << trial << " direction " << dir;
+    }
+  }
+  EXPECT_GE(ties, 30);
+}
+
+}  // namespace
+}  // namespace keel
