@@ -1,44 +1,13 @@
 #include "cli/quadrotor.hpp"
 
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
-#include <fstream>
 #include <iomanip>
-#include <random>
 #include <sstream>
-#include <stdexcept>
 
+#include "cli/gnuplot.hpp"
 #include "synthesis/error.hpp"
 
 namespace keel::cli {
-
-namespace {
-
-std::string trajectory_csv(const models::QuadrotorTrajectory& tr) {
-  std::ostringstream os;
-  os << "t,x,xd,y,yd,z,zd,phi,phid,theta,thetad,psi,psid,u1,u2,u3,u4,omega1,omega2,omega3,"
-        "omega4\n"
-     << std::setprecision(10);
-  for (std::size_t i = 0; i < tr.t.size(); ++i) {
-    os << tr.t[i];
-    for (int k = 0; k < 12; ++k) os << "," << tr.X[i][k];
-    for (int k = 0; k < 4; ++k) os << "," << tr.u[i][k];
-    for (int k = 0; k < 4; ++k) os << "," << tr.omega[i][k];
-    os << "\n";
-  }
-  return os.str();
-}
-
-std::string read_file(const std::filesystem::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw std::runtime_error("cannot read " + p.string());
-  std::ostringstream os;
-  os << in.rdbuf();
-  return os.str();
-}
-
-}  // namespace
 
 std::map<std::string, std::string> quadrotor_simulation_report(double t_end, double max_omega) {
   if (!(t_end > 0.0) || !std::isfinite(t_end) || t_end > 1e4) {
@@ -60,8 +29,8 @@ std::map<std::string, std::string> quadrotor_simulation_report(double t_end, dou
       models::simulate_quadrotor(models::seed_initial_condition(), lqr.K, p, o);
 
   std::map<std::string, std::string> files;
-  files["nonlinear.csv"] = trajectory_csv(nl);
-  files["linear.csv"] = trajectory_csv(li);
+  files["nonlinear.csv"] = quadrotor_trajectory_csv(nl);
+  files["linear.csv"] = quadrotor_trajectory_csv(li);
   const std::string gp =
       "set datafile separator ','\nset terminal pngcairo size 900,500\nset grid\n"
       "set xlabel 't (s)'\nset key autotitle columnhead\n"
@@ -76,24 +45,7 @@ std::map<std::string, std::string> quadrotor_simulation_report(double t_end, dou
       "plot 'nonlinear.csv' u 1:18 w l lw 2, '' u 1:19 w l lw 2, '' u 1:20 w l lw 2, '' u 1:21 "
       "w l lw 2\n";
   files["plots.gp"] = gp;
-  // Render in a private temporary folder.
-  std::mt19937_64 rng(std::random_device{}());
-  const std::filesystem::path tmp =
-      std::filesystem::temp_directory_path() / ("keel-gnuplot-" + std::to_string(rng()));
-  std::filesystem::create_directories(tmp);
-  for (const auto& [name, text] : files) std::ofstream(tmp / name, std::ios::binary) << text;
-  const std::string cmd = "cd '" + tmp.string() + "' && gnuplot plots.gp > gnuplot.log 2>&1";
-  const int rc = std::system(cmd.c_str());
-  if (rc != 0) {
-    const std::string log = read_file(tmp / "gnuplot.log");
-    std::filesystem::remove_all(tmp);
-    throw std::runtime_error("gnuplot failed (exit " + std::to_string(rc) +
-                             "): " + log.substr(0, log.find('\n')));
-  }
-  for (const char* png : {"attitudes.png", "rates.png", "rotors.png"}) {
-    files[png] = read_file(tmp / png);
-  }
-  std::filesystem::remove_all(tmp);
+  render_gnuplot(files, "plots.gp", {"attitudes.png", "rates.png", "rotors.png"});
 
   double wmax = 0.0;
   for (const Eigen::Vector4d& w : nl.omega) wmax = std::max(wmax, w.maxCoeff());
