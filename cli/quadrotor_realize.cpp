@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <sstream>
 
 #include "cli/realize.hpp"
@@ -175,6 +176,37 @@ json row(const std::string& name, const std::string& kind, const std::string& so
           {"condition", condition(T)}};
 }
 
+// T-independent bounds over every realization (shared/REFERENCES.md section 3b), for the default
+// measures (additive perturbations, every entry and eigenvalue weighted 1):
+//   min_T Psi_total >= sum_k (|a_p,k| |b_p,k| + |a_c,k^T b_c,k|)^2 (Cauchy-Schwarz), and
+//   r_R(T) <= 1 / max |lambda| over the real eigenvalues lambda of the controller block of
+//   G(s0) = M2 (s0 I - A_cl)^-1 M1 at the real boundary points s0 (s = 0; z = +1 and z = -1).
+json certificates(const StateSpace& plant, const StateSpace& controller) {
+  const ClosedLoop cl = form_closed_loop(plant, controller);
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(cl);
+  const Eigen::Index m = plant.inputs(), p = plant.outputs(), nc = controller.order();
+  double psi_lower = 0.0;
+  for (Eigen::Index k = 0; k < s.eigenvalues.size(); ++k) {
+    const double ab = s.a.col(k).head(m).norm() * s.b.col(k).head(p).norm();
+    const double cc = std::abs((s.a.col(k).tail(nc).transpose() * s.b.col(k).tail(nc))(0, 0));
+    psi_lower += (ab + cc) * (ab + cc);
+  }
+  std::vector<double> boundary{0.0};
+  if (plant.is_discrete()) boundary.push_back(std::numbers::pi / plant.sample_time());  // z = -1
+  double lambda_max = 0.0;
+  for (double w : boundary) {
+    const Eigen::MatrixXd Gcc = loop_frequency_response(cl, w).bottomRightCorner(nc, nc).real();
+    const Eigen::VectorXcd ev = Gcc.eigenvalues();
+    for (Eigen::Index i = 0; i < ev.size(); ++i) {
+      if (std::abs(ev[i].imag()) <= 1e-10 * std::abs(ev[i])) {
+        lambda_max = std::max(lambda_max, std::abs(ev[i].real()));
+      }
+    }
+  }
+  return {{"psi_lower", num(psi_lower)},
+          {"real_radius_upper", lambda_max > 0.0 ? num(1.0 / lambda_max) : json(nullptr)}};
+}
+
 std::string sci(const json& v, int prec = 4) {
   if (!v.is_number()) return "";
   std::ostringstream os;
@@ -246,6 +278,11 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
     rows.push_back(row(f.name, "standard", "", f.system, f.T, plant, given, h, {}));
   }
   out["skipped_forms"] = skipped;
+  out["certificates"] = {{"continuous", certificates(plant, given)}};
+  if (h > 0.0) {
+    out["certificates"]["discrete"] =
+        certificates(discretize(plant, h), discretize(given, h, Discretization::Tustin));
+  }
 
   struct Objective {
     RealizationObjective objective;
@@ -269,7 +306,7 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
       so.random_starts = opt.random_starts;
       const RealizationSearch search = quadrotor_realization_search(hs, so);
       if (skipped_starts.empty()) skipped_starts = search.skipped_starts();
-      double best_f = std::numeric_limits<double>::infinity();
+      double best_f = std::numeric_limits<double>::infinity(), best_psi = best_f;
       json best_report;
       std::string best_solver;
       for (const std::string& name : *obj.solvers) {
@@ -293,8 +330,10 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
               : obj.objective == RealizationObjective::RealRadius
                   ? -std::log(rr)
                   : so.mix_weight * std::log(psi) - (1.0 - so.mix_weight) * std::log(rr);
-          if (f < best_f) {
-            best_f = f;
+          // Ties (r_R is flat along many T): within 1e-6 in f, the lower Psi wins.
+          if (f < best_f - 1e-6 || (f <= best_f + 1e-6 && psi < best_psi)) {
+            best_f = std::min(f, best_f);
+            best_psi = psi;
             best_report = b;
             best_solver = name;
           }
@@ -355,6 +394,13 @@ std::string quadrotor_realization_markdown(const json& t) {
     if (r["kind"] == "optimum") {
       md << "\n- " << r["name"].get<std::string>() << ": " << r["source"].get<std::string>();
     }
+  }
+  md << "\n\nBounds over every realization (shared/REFERENCES.md section 3b): ";
+  for (const char* loop : {"continuous", "discrete"}) {
+    if (!t["certificates"].contains(loop)) continue;
+    const json& c = t["certificates"][loop];
+    md << loop << " loop Psi_total >= " << sci(c["psi_lower"]) << ", r_R <= "
+       << (c["real_radius_upper"].is_number() ? sci(c["real_radius_upper"]) : "(none)") << "; ";
   }
   if (!t["skipped_forms"].empty()) {
     md << "\n\nForms not built:";

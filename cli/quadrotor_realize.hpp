@@ -53,14 +53,19 @@ struct QuadrotorRealizeOptions {
 ///              "condition", "source"}],
 ///    "searches": [{"loop" ("continuous" | "discrete"), "objective", "solver", "runs": [...]
 ///                  (as cli::realize), "best": null | {"start", "psi_total", "real_radius"}}],
-///    "skipped_starts": [...]}
+///    "certificates": {"continuous", "discrete"?: {"psi_lower", "real_radius_upper"}},
+///    "skipped_forms": [...], "skipped_starts": [...]}
 /// Psi and r_R of every row are recomputed from its own realization and closed loop (no T);
 /// discrete values are those of the Tustin discretization of the row's continuous realization
 /// (Tustin commutes with similarity, so the discrete search's optimum is the Tustin image of the
 /// continuous realization with the same T). tf_max_rel_error: max over 41 log-spaced frequencies
 /// in [0.01, 1000] rad/s of ||K_row(jw) - K_given(jw)||_2 / ||K_given(jw)||_2; condition:
 /// cond_2 of T relative to the given realization. Optimum rows: the best validated run over
-/// the solvers of each objective and loop.
+/// the solvers of each objective and loop (each solver's best over the starts, as realize());
+/// objective values within 1e-6 of each other count as a tie, won by the lower Psi_total.
+/// Certificates: bounds that hold for every realization (shared/REFERENCES.md section 3b, default
+/// measures): min_T Psi_total >= sum_k (|a_p,k| |b_p,k|
+/// + |a_c,k^T b_c,k|)^2 and r_R <= 1 / max |real eigenvalue of G_cc(s0)| at s = 0, z = +-1.
 nlohmann::json quadrotor_realization_table(const QuadrotorRealizeOptions& options = {});
 
 /// Markdown rendering: the controller, the realization table, the solver runs.

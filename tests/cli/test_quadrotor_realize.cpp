@@ -177,6 +177,17 @@ TEST(QuadrotorRealization, TableOptimaDominateEveryStandardRow) {
         << r["name"];
   }
   EXPECT_EQ(standard, 9);
+  // No realization beats the T-independent bounds (REFERENCES.md 3b).
+  const double psi_lo = t["certificates"]["continuous"]["psi_lower"].get<double>();
+  const double rr_hi = t["certificates"]["continuous"]["real_radius_upper"].get<double>();
+  const double psi_lo_d = t["certificates"]["discrete"]["psi_lower"].get<double>();
+  const double rr_hi_d = t["certificates"]["discrete"]["real_radius_upper"].get<double>();
+  for (const auto& r : rows) {
+    EXPECT_GE(r["psi_total"].get<double>(), psi_lo * (1 - 1e-9)) << r["name"];
+    EXPECT_LE(r["real_radius"].get<double>(), rr_hi * (1 + 1e-9)) << r["name"];
+    EXPECT_GE(r["psi_total_discrete"].get<double>(), psi_lo_d * (1 - 1e-9)) << r["name"];
+    EXPECT_LE(r["real_radius_discrete"].get<double>(), rr_hi_d * (1 + 1e-9)) << r["name"];
+  }
   const std::string md = quadrotor_realization_markdown(t);
   for (const auto& r : rows) EXPECT_NE(md.find(r["name"].get<std::string>()), std::string::npos);
 }
