@@ -13,6 +13,7 @@
 #include "cli/quadrotor.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
+#include "cli/tune.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
 
@@ -107,6 +108,24 @@ int run_realize(const std::string& case_name, const std::string& objective,
   return report["best"].is_null() ? 1 : 0;
 }
 
+// "all" or a comma-separated list of registry names (unknown names throw InvalidArgument here,
+// before any work).
+std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
+  if (solvers_csv == "all") return keel::solver_names();
+  std::vector<std::string> solvers;
+  std::string item;
+  for (char c : solvers_csv + ",") {
+    if (c != ',') {
+      item += c;
+    } else if (!item.empty()) {
+      keel::make_solver(item);
+      solvers.push_back(item);
+      item.clear();
+    }
+  }
+  return solvers;
+}
+
 int run_bench(const std::string& case_name, int repetitions, const std::string& solvers_csv,
               const std::string& out_dir, bool quiet) {
   const auto variant = parse_case(case_name);
@@ -114,21 +133,7 @@ int run_bench(const std::string& case_name, int repetitions, const std::string& 
     std::cerr << "keel: bench: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  std::vector<std::string> solvers;
-  if (solvers_csv == "all") {
-    solvers = keel::solver_names();
-  } else {
-    std::string item;
-    for (char c : solvers_csv + ",") {
-      if (c != ',') {
-        item += c;
-      } else if (!item.empty()) {
-        keel::make_solver(item);  // unknown names fail here, before any work
-        solvers.push_back(item);
-        item.clear();
-      }
-    }
-  }
+  const std::vector<std::string> solvers = parse_solver_list(solvers_csv);
   const nlohmann::json bench =
       keel::cli::bench_uh60(*variant, repetitions, solvers, [quiet](const std::string& line) {
         if (!quiet) std::cerr << "bench: " << line << "\n";
@@ -148,6 +153,43 @@ int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
   std::cout << files.at("report.md").substr(0, files.at("report.md").find("Closed-loop"))
             << "report: " << (dir / "report.md").string() << "\n";
   return 0;
+}
+
+int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
+             double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
+  if (random_starts < 0) {
+    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
+    return 2;
+  }
+  keel::LqrTuningOptions o;
+  o.objective = keel::parse_lqr_tuning_objective(objective);
+  o.random_starts = random_starts;
+  o.cost_margin = cost_margin;
+  const std::vector<std::string> solvers = parse_solver_list(solvers_csv);
+  const keel::LqrWeightTuning problem = keel::cli::quadrotor_lqr_tuning(o);
+  const nlohmann::json report = keel::cli::lqr_tuning_report(
+      "quadrotor hover", problem, solvers, [quiet](const std::string& line) {
+        if (!quiet) std::cerr << "tune: " << line << "\n";
+      });
+  const std::filesystem::path dir =
+      std::filesystem::path(out_dir) / ("quadrotor-tune-" + objective);
+  keel::cli::write_files_atomically(dir, {{"report.md", keel::cli::lqr_tuning_markdown(report)},
+                                          {"runs.csv", keel::cli::lqr_tuning_csv(report)},
+                                          {"report.json", report.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << report.dump(2) << "\n";
+  } else if (report["best"].is_null()) {
+    std::cout << "no accepted run\n";
+  } else {
+    const nlohmann::json& b = report["best"];
+    std::cout << "best: " << b["solver"].get<std::string>() << " from "
+              << b["start"].get<std::string>() << ", improvement x" << b["improvement"] << " (Psi "
+              << report["nominal"]["psi_total"] << " -> " << b["design"]["psi_total"] << ", r_R "
+              << report["nominal"]["real_radius"] << " -> " << b["design"]["real_radius"]
+              << ", cost ratio " << b["design"]["cost_ratio"] << ")\n";
+  }
+  std::cout << "report: " << (dir / "report.md").string() << "\n";
+  return report["best"].is_null() ? 1 : 0;
 }
 
 }  // namespace
@@ -216,6 +258,23 @@ int main(int argc, char** argv) {
   simulate->add_option("--max-omega", max_omega, "rotor speed limit, rad/s (0 = none)")
       ->capture_default_str();
 
+  CLI::App* tune = quadrotor->add_subcommand(
+      "tune", "LQR weight tuning at hover (min Psi or max r_R wrt K), every solver");
+  std::string tune_objective = "psi", tune_solvers = "all";
+  int tune_starts = 0;
+  double cost_margin = 0.1;
+  bool tune_json = false, tune_quiet = false;
+  tune->add_option("--objective", tune_objective, "psi or rs (max r_R)")->capture_default_str();
+  tune->add_option("--solvers", tune_solvers, "comma-separated solver names, or all")
+      ->capture_default_str();
+  tune->add_option("--starts", tune_starts, "seeded random starts besides the nominal weights")
+      ->capture_default_str();
+  tune->add_option("--cost-margin", cost_margin,
+                   "allowed cost increase over the nominal LQR from the seed state (fraction)")
+      ->capture_default_str();
+  tune->add_flag("--json", tune_json, "print the JSON report on stdout");
+  tune->add_flag("--quiet", tune_quiet, "no progress lines on stderr");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -230,6 +289,10 @@ int main(int argc, char** argv) {
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
+    if (tune->parsed()) {
+      return run_tune(tune_objective, tune_solvers, tune_starts, cost_margin, out_dir, tune_json,
+                      tune_quiet);
+    }
     return run_uh60(variant, out_dir, json_stdout);
   } catch (const keel::InvalidArgument& e) {
     std::cerr << "keel: " << e.what() << "\n";

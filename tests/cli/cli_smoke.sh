@@ -62,4 +62,17 @@ rc=$?
 set -e
 test "$rc" -eq 2 || { echo "quadrotor --t-end -1: expected exit 2, got $rc"; exit 1; }
 test ! -e "$tmp/qbad"
+# quadrotor tune: report, CSV and JSON; an unknown objective: exit 2, one line, nothing written.
+"$keel" quadrotor tune --solvers nlopt:slsqp,nlopt:lbfgs --quiet --out "$tmp/t" > "$tmp/tune.txt"
+grep -q "^best: nlopt:slsqp from nominal, improvement x" "$tmp/tune.txt"
+for f in report.md runs.csv report.json; do test -s "$tmp/t/quadrotor-tune-psi/$f"; done
+grep -q "^nlopt:lbfgs,-,refused" "$tmp/t/quadrotor-tune-psi/runs.csv"
+set +e
+"$keel" quadrotor tune --objective max --out "$tmp/tbad" 2> "$tmp/stderr5.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "quadrotor tune --objective max: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr5.txt")" -eq 1
+grep -q "objective" "$tmp/stderr5.txt"
+test ! -e "$tmp/tbad"
 echo "cli smoke: ok"
