@@ -4,6 +4,7 @@
 #include <cmath>
 #include <complex>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -58,13 +59,20 @@ double relative_gain_change(const Eigen::MatrixXd& K, const Eigen::MatrixXd& K_h
   return (K - K_hover).norm() / K_hover.norm();
 }
 
+double min_channel_pm(const models::LoopMargins& m) {
+  double pm = std::numeric_limits<double>::infinity();
+  for (const auto& c : m.channels) pm = std::min(pm, c.phase_margin_deg);
+  return pm;
+}
+
 std::string envelope_csv(const EnvelopeSweep& s) {
   std::ostringstream os;
   os << "axis,state,value";
   for (const char* c : models::kCouplingNames) os << "," << c;
   os << ",open_loop_abscissa,closed_loop_abscissa,min_damping,alpha,alpha_frequency,"
         "alpha_weighted,gain_margin_low,gain_margin_high,phase_margin_deg,alpha_u2,alpha_u3,"
-        "alpha_u4,pm_u2_deg,pm_u3_deg,pm_u4_deg,dK_rel,care_relative_residual";
+        "alpha_u4,pm_u2_deg,pm_u3_deg,pm_u4_deg,dK_rel,care_relative_residual,"
+        "hover_gain_abscissa,hover_gain_alpha,hover_gain_alpha_weighted,hover_gain_min_pm_deg";
   for (int i = 1; i <= 3; ++i) {
     for (int j = 1; j <= 6; ++j) os << ",K" << i << j;
   }
@@ -82,6 +90,8 @@ std::string envelope_csv(const EnvelopeSweep& s) {
       for (const auto& c : m.channels) os << "," << c.alpha;
       for (const auto& c : m.channels) os << "," << c.phase_margin_deg;
       os << "," << relative_gain_change(pt.lqr.K, s.hover.K) << "," << pt.lqr.relative_residual;
+      os << "," << pt.hover_gain_abscissa << "," << pt.hover_gain_margins.alpha << ","
+         << pt.hover_gain_margins.alpha_weighted << "," << min_channel_pm(pt.hover_gain_margins);
       for (Eigen::Index i = 0; i < 3; ++i) {
         for (Eigen::Index j = 0; j < 6; ++j) os << "," << pt.lqr.K(i, j);
       }
@@ -126,9 +136,10 @@ void axis_table(std::ostringstream& md, const EnvelopeSweep& s, int axis) {
   for (std::size_t c : active) md << " " << models::kCouplingNames[c] << " |";
   md << " open-loop abscissa | closed-loop poles | abscissa | min damping | alpha (at w rad/s) | "
         "guaranteed GM | guaranteed PM (deg) | single-loop PM u2/u3/u4 (deg) | "
-        "\\|K - K_hover\\|/\\|K_hover\\| |\n|---|";
+        "\\|K - K_hover\\|/\\|K_hover\\| | K_hover here: abscissa / alpha / single-loop PM "
+        "|\n|---|";
   for (std::size_t k = 0; k < active.size(); ++k) md << "---|";
-  md << "---|---|---|---|---|---|---|---|---|\n";
+  md << "---|---|---|---|---|---|---|---|---|---|\n";
   for (const EnvelopePoint& pt : pts) {
     const models::LoopMargins& m = pt.margins;
     md << "| " << num(pt.value) << " |";
@@ -140,7 +151,9 @@ void axis_table(std::ostringstream& md, const EnvelopeSweep& s, int axis) {
     for (std::size_t c = 0; c < m.channels.size(); ++c) {
       md << (c ? "/" : "") << num(m.channels[c].phase_margin_deg, 3);
     }
-    md << " | " << num(relative_gain_change(pt.lqr.K, s.hover.K), 3) << " |\n";
+    md << " | " << num(relative_gain_change(pt.lqr.K, s.hover.K), 3) << " | "
+       << num(pt.hover_gain_abscissa) << " / " << num(pt.hover_gain_margins.alpha) << " / "
+       << num(min_channel_pm(pt.hover_gain_margins), 3) << " |\n";
   }
   md << "\n";
 }
@@ -267,17 +280,21 @@ std::map<std::string, std::string> quadrotor_envelope_report(
   gp << "set datafile separator ','\nset terminal pngcairo noenhanced size 1000,700\nset grid\n"
         "set key bottom right\n"
         "set output 'envelope.png'\nset multiplot layout 2,1 title 'LQR along the rate axes "
-        "(others at hover)'\nset xlabel 'swept rate (rad/s)'\n"
+        "(others at hover; dashed: the fixed hover gain)'\nset xlabel 'swept rate (rad/s)'\n"
         "set ylabel 'closed-loop abscissa (1/s)'\n"
-        "plot 'envelope.csv' u ($1==1?$3:1/0):11 w lp t 'phid', '' u ($1==3?$3:1/0):11 w lp t "
-        "'thetad', '' u ($1==5?$3:1/0):11 w lp t 'psid'\n"
+        "plot 'envelope.csv' u ($1==1?$3:1/0):11 w lp lc 1 t 'phid', '' u ($1==3?$3:1/0):11 w lp "
+        "lc 2 t 'thetad', '' u ($1==5?$3:1/0):11 w lp lc 3 t 'psid', '' u ($1==1?$3:1/0):27 w l "
+        "dt 2 lc 1 t 'phid, K_hover', '' u ($1==3?$3:1/0):27 w l dt 2 lc 2 t 'thetad, K_hover', '' "
+        "u ($1==5?$3:1/0):27 w l dt 2 lc 3 t 'psid, K_hover'\n"
         "set ylabel '|K - K_hover| / |K_hover|'\n"
         "plot 'envelope.csv' u ($1==1?$3:1/0):25 w lp t 'phid', '' u ($1==3?$3:1/0):25 w lp t "
         "'thetad', '' u ($1==5?$3:1/0):25 w lp t 'psid'\nunset multiplot\n"
         "set output 'margins.png'\nset multiplot layout 2,1 title 'margins along the rate "
         "axes'\nset ylabel 'alpha = min sigma(I + L)'\n"
-        "plot 'envelope.csv' u ($1==1?$3:1/0):13 w lp t 'phid', '' u ($1==3?$3:1/0):13 w lp t "
-        "'thetad', '' u ($1==5?$3:1/0):13 w lp t 'psid'\n"
+        "plot 'envelope.csv' u ($1==1?$3:1/0):13 w lp lc 1 t 'phid', '' u ($1==3?$3:1/0):13 w lp "
+        "lc 2 t 'thetad', '' u ($1==5?$3:1/0):13 w lp lc 3 t 'psid', '' u ($1==1?$3:1/0):28 w l "
+        "dt 2 lc 1 t 'phid, K_hover', '' u ($1==3?$3:1/0):28 w l dt 2 lc 2 t 'thetad, K_hover', '' "
+        "u ($1==5?$3:1/0):28 w l dt 2 lc 3 t 'psid, K_hover'\n"
         "set ylabel 'single-loop PM, min over u2..u4 "
         "(deg)'\nmin3(a,b,c)=(a<b?(a<c?a:c):(b<c?b:c))\n"
         "plot 'envelope.csv' u ($1==1?$3:1/0):(min3($22,$23,$24)) w lp t 'phid', '' u "
@@ -319,6 +336,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
         "return-difference inequality (min over the sweep: ";
   double alpha_w_min = 1e300, alpha_min = 1e300, abscissa_max = -1e300, abscissa_min = 1e300;
   double damping_min = 1e300, pm_min = 1e300, dk_max = 0.0;
+  double hover_abscissa_max = -1e300, hover_alpha_min = 1e300, hover_pm_min = 1e300;
   for (const auto& axis : sweep.axes) {
     for (const EnvelopePoint& pt : axis) {
       alpha_w_min = std::min(alpha_w_min, pt.margins.alpha_weighted);
@@ -328,6 +346,9 @@ std::map<std::string, std::string> quadrotor_envelope_report(
       damping_min = std::min(damping_min, pt.min_damping);
       for (const auto& c : pt.margins.channels) pm_min = std::min(pm_min, c.phase_margin_deg);
       dk_max = std::max(dk_max, relative_gain_change(pt.lqr.K, sweep.hover.K));
+      hover_abscissa_max = std::max(hover_abscissa_max, pt.hover_gain_abscissa);
+      hover_alpha_min = std::min(hover_alpha_min, pt.hover_gain_margins.alpha);
+      hover_pm_min = std::min(hover_pm_min, min_channel_pm(pt.hover_gain_margins));
     }
   }
   md << num(alpha_w_min, 10)
@@ -337,7 +358,10 @@ std::map<std::string, std::string> quadrotor_envelope_report(
      << num(abscissa_min) << ", " << num(abscissa_max) << "] 1/s, min damping "
      << num(damping_min, 3) << ", alpha >= " << num(alpha_min)
      << ", single-loop PM >= " << num(pm_min, 3)
-     << " deg, \\|K - K_hover\\|/\\|K_hover\\| <= " << num(dk_max, 3) << ".\n\n## Sweep\n\n";
+     << " deg, \\|K - K_hover\\|/\\|K_hover\\| <= " << num(dk_max, 3)
+     << ". The fixed hover gain on the same linearizations: abscissa <= " << num(hover_abscissa_max)
+     << " 1/s, alpha >= " << num(hover_alpha_min) << ", single-loop PM >= " << num(hover_pm_min, 3)
+     << " deg.\n\n## Sweep\n\n";
   for (int axis = 0; axis < 6; ++axis) axis_table(md, sweep, axis);
 
   md << "## K range over the sweep (min .. max; hover value in brackets)\n\n| | ";

@@ -181,6 +181,10 @@ EnvelopeSweep sweep_quadrotor_envelope(const QuadrotorParameters& p, const Envel
         pt.min_damping = std::min(pt.min_damping, -l.real() / std::abs(l));
       }
       pt.margins = state_feedback_margins(pt.A, pt.B, pt.lqr.K, o.R, sweep.frequencies);
+      pt.hover_gain_abscissa =
+          spectral_abscissa_of((pt.A - pt.B * sweep.hover.K).eval().eigenvalues());
+      pt.hover_gain_margins =
+          state_feedback_margins(pt.A, pt.B, sweep.hover.K, o.R, sweep.frequencies);
       sweep.axes[static_cast<std::size_t>(axis)].push_back(std::move(pt));
     }
   }

@@ -116,6 +116,10 @@ struct EnvelopePoint {
   double spectral_abscissa = 0.0;    ///< max Re eig(A - B K)
   double min_damping = 0.0;          ///< min over eig(A - B K) of -Re(lambda)/|lambda|
   LoopMargins margins;
+  /// The fixed hover gain applied to this point's linearization: max Re eig(A - B K_hover) and
+  /// the margins of L = K_hover (sI - A)^-1 B (how much a schedule could add at all).
+  double hover_gain_abscissa = 0.0;
+  LoopMargins hover_gain_margins;
 };
 
 struct EnvelopeSweep {

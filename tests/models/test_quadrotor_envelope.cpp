@@ -112,6 +112,22 @@ TEST(QuadrotorEnvelope, EveryLqrIsStabilizingWithASmallCareResidual) {
   }
 }
 
+// The hover gain on each point's linearization: its abscissa is that of A - B K_hover, equal to
+// the designed one at hover and along the angle axes (same A there).
+TEST(QuadrotorEnvelope, HoverGainAcrossTheEnvelope) {
+  const EnvelopeSweep& s = test_sweep();
+  for (const auto& axis : s.axes) {
+    for (const EnvelopePoint& pt : axis) {
+      const Eigen::VectorXcd ev = (pt.A - pt.B * s.hover.K).eigenvalues();
+      EXPECT_NEAR(pt.hover_gain_abscissa, ev.real().maxCoeff(), 1e-12);
+      if (!is_rate_axis(pt.axis) || pt.value == 0.0) {
+        EXPECT_NEAR(pt.hover_gain_abscissa, pt.spectral_abscissa, 1e-9);
+        EXPECT_NEAR(pt.hover_gain_margins.alpha, pt.margins.alpha, 1e-12);
+      }
+    }
+  }
+}
+
 // phid about the intermediate axis (Jy < Jx < Jz): the thetad-psid block [0 a; b 0] has
 // a b = phid^2 (Jz-Jx)(Jx-Jy)/(Jy Jz) > 0, so the open loop has the real eigenvalue
 // +|phid| sqrt((Jz-Jx)(Jx-Jy)/(Jy Jz)) (tennis-racket instability); spins about x only
