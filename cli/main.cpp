@@ -1,4 +1,5 @@
 // keel command-line interface. With no subcommand it runs the built-in default, `keel uh60`.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -11,6 +12,8 @@
 
 #include "cli/analyze.hpp"
 #include "cli/quadrotor.hpp"
+#include "cli/quadrotor_envelope.hpp"
+#include "cli/quadrotor_realize.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
 #include "cli/tune.hpp"
@@ -155,6 +158,43 @@ int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
   return 0;
 }
 
+// The part of a markdown report from the line starting with `heading` to the next "## " line.
+std::string markdown_section(const std::string& md, const std::string& heading) {
+  const std::size_t a = md.find("\n" + heading);
+  if (a == std::string::npos) return "";
+  const std::size_t b = md.find("\n## ", a + 1);
+  return md.substr(a + 1, b == std::string::npos ? std::string::npos : b - a);
+}
+
+int run_envelope(const keel::cli::QuadrotorEnvelopeReportOptions& o, const std::string& out_dir) {
+  const auto files = keel::cli::quadrotor_envelope_report(o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-envelope";
+  keel::cli::write_files_atomically(dir, files);
+  std::cout << markdown_section(files.at("envelope.md"), "## Comparison")
+            << "report: " << (dir / "envelope.md").string() << "\n";
+  return 0;
+}
+
+int run_quadrotor_realize(double h, int random_starts, const std::string& out_dir) {
+  if (random_starts < 0) {
+    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
+    return 2;
+  }
+  if (!(h >= 0.0) || !std::isfinite(h)) {
+    std::cerr << "keel: --h: " << h << ", expected a sample time >= 0 s\n";
+    return 2;
+  }
+  keel::cli::QuadrotorRealizeOptions o;
+  o.sample_time = h;
+  o.discrete_search = h > 0.0;
+  o.random_starts = random_starts;
+  const auto files = keel::cli::quadrotor_realization_report(o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-realize";
+  keel::cli::write_files_atomically(dir, files);
+  std::cout << files.at("report.md") << "report: " << (dir / "report.md").string() << "\n";
+  return 0;
+}
+
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
   if (random_starts < 0) {
@@ -258,6 +298,35 @@ int main(int argc, char** argv) {
   simulate->add_option("--max-omega", max_omega, "rotor speed limit, rad/s (0 = none)")
       ->capture_default_str();
 
+  CLI::App* envelope = quadrotor->add_subcommand(
+      "envelope", "one-state-at-a-time LQR envelope sweep, gain schedule, hover vs scheduled runs");
+  keel::cli::QuadrotorEnvelopeReportOptions envelope_options;
+  envelope->add_option("--t-end", envelope_options.t_end, "simulated time per run, s")
+      ->capture_default_str();
+  envelope
+      ->add_option("--max-omega", envelope_options.max_omega,
+                   "rotor speed limit of the clamped runs, rad/s (0 = no clamped runs)")
+      ->capture_default_str();
+  envelope
+      ->add_option("--attitude", envelope_options.attitude,
+                   "phi = theta = psi of the large initial condition, rad")
+      ->capture_default_str();
+  envelope
+      ->add_option("--rate", envelope_options.rate,
+                   "angular rates of the large initial condition, rad/s")
+      ->capture_default_str();
+  envelope->add_option("--points", envelope_options.points, "grid points per swept state (odd)")
+      ->capture_default_str();
+
+  CLI::App* quad_realize = quadrotor->add_subcommand(
+      "realize", "realization table of the hover LQG controller: standard forms and optima");
+  double quad_h = 0.01;
+  int quad_starts = 0;
+  quad_realize->add_option("--h", quad_h, "sample time of the discrete columns, s (0 = none)")
+      ->capture_default_str();
+  quad_realize->add_option("--starts", quad_starts, "seeded random starts besides the named ones")
+      ->capture_default_str();
+
   CLI::App* tune = quadrotor->add_subcommand(
       "tune", "LQR weight tuning at hover (min Psi or max r_R wrt K), every solver");
   std::string tune_objective = "psi", tune_solvers = "all";
@@ -289,6 +358,8 @@ int main(int argc, char** argv) {
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
+    if (envelope->parsed()) return run_envelope(envelope_options, out_dir);
+    if (quad_realize->parsed()) return run_quadrotor_realize(quad_h, quad_starts, out_dir);
     if (tune->parsed()) {
       return run_tune(tune_objective, tune_solvers, tune_starts, cost_margin, out_dir, tune_json,
                       tune_quiet);

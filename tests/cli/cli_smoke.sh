@@ -75,4 +75,17 @@ test "$rc" -eq 2 || { echo "quadrotor tune --objective max: expected exit 2, got
 test "$(wc -l < "$tmp/stderr5.txt")" -eq 1
 grep -q "objective" "$tmp/stderr5.txt"
 test ! -e "$tmp/tbad"
+# quadrotor envelope: tables, CSVs and PNGs; quadrotor realize with a bad --starts: exit 2.
+"$keel" quadrotor envelope --t-end 4 --out "$tmp/e" > "$tmp/envelope.txt"
+grep -q "| hover LQR |" "$tmp/envelope.txt"
+for f in envelope.md envelope.csv comparison.csv envelope.png margins.png; do
+  test -s "$tmp/e/quadrotor-envelope/$f"
+done
+set +e
+"$keel" quadrotor realize --starts -1 --out "$tmp/rbad" 2> "$tmp/stderr6.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "quadrotor realize --starts -1: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr6.txt")" -eq 1
+test ! -e "$tmp/rbad"
 echo "cli smoke: ok"
