@@ -2,9 +2,11 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -222,11 +224,17 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
     std::cout << "no accepted run\n";
   } else {
     const nlohmann::json& b = report["best"];
+    auto num = [](const nlohmann::json& v) {
+      std::ostringstream os;
+      os << std::setprecision(4) << v.get<double>();
+      return os.str();
+    };
     std::cout << "best: " << b["solver"].get<std::string>() << " from "
-              << b["start"].get<std::string>() << ", improvement x" << b["improvement"] << " (Psi "
-              << report["nominal"]["psi_total"] << " -> " << b["design"]["psi_total"] << ", r_R "
-              << report["nominal"]["real_radius"] << " -> " << b["design"]["real_radius"]
-              << ", cost ratio " << b["design"]["cost_ratio"] << ")\n";
+              << b["start"].get<std::string>() << ", improvement x" << num(b["improvement"])
+              << " (Psi_total " << num(report["nominal"]["psi_total"]) << " -> "
+              << num(b["design"]["psi_total"]) << ", r_R " << num(report["nominal"]["real_radius"])
+              << " -> " << num(b["design"]["real_radius"]) << ", cost ratio "
+              << num(b["design"]["cost_ratio"]) << ")\n";
   }
   std::cout << "report: " << (dir / "report.md").string() << "\n";
   return report["best"].is_null() ? 1 : 0;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "cli/gnuplot.hpp"
@@ -49,18 +50,29 @@ std::map<std::string, std::string> quadrotor_simulation_report(double t_end, dou
 
   double wmax = 0.0;
   for (const Eigen::Vector4d& w : nl.omega) wmax = std::max(wmax, w.maxCoeff());
+  // Omega^2 the applied input needs; negative = a rotor would have to push the other way.
+  const Eigen::Matrix4d unmix = models::rotor_mixing_matrix(p).inverse();
+  double min_omega2 = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector4d& u : nl.u) min_omega2 = std::min(min_omega2, (unmix * u).minCoeff());
   std::ostringstream md;
   md << std::setprecision(4);
   md << "# keel quadrotor simulate\n\nHover LQR on the rotational subsystem (Q = diag(10, 1, 10, "
         "1, 10, 1), R = diag(10, 10, 100); docs/quadrotor.md), from the seed's initial "
         "condition (phi = theta = psi = 0.5 rad, rates 0.5 rad/s), "
      << t_end << " s, Dormand-Prince 5(4) (Boost.Odeint, tolerances 1e-9)"
-     << (max_omega > 0 ? ", rotor speeds saturated at " + std::to_string(max_omega) + " rad/s"
-                       : std::string(", no rotor saturation"))
-     << ".\n\n| model | attitudes within 1e-3 rad after (s) | max rotor speed (rad/s) |\n"
-        "|---|---|---|\n| nonlinear | "
-     << nl.settling_time_1mrad << " | " << wmax << " |\n| linearized at hover | "
-     << li.settling_time_1mrad << " | |\n\nClosed-loop eigenvalues at hover:";
+     << (max_omega > 0 ? ", rotor speeds saturated at " : ", no rotor saturation");
+  if (max_omega > 0) md << max_omega << " rad/s";
+  md << ".\n\n| model | attitudes within 1e-3 rad after (s) | max rotor speed (rad/s) | min "
+        "commanded Omega^2 (rad^2/s^2) |\n|---|---|---|---|\n| nonlinear | "
+     << nl.settling_time_1mrad << " | " << wmax << " | " << min_omega2
+     << " |\n| linearized at hover | " << li.settling_time_1mrad << " | | |\n\n"
+     << (min_omega2 < -1e-9 * p.m * p.g / (4.0 * p.b)  // below rounding of the unmixing
+             ? "A negative commanded Omega^2 is not realizable (a rotor would need negative "
+               "thrust; the yaw channel needs large speed differences because d is small): "
+               "the unsaturated run is an idealization. --max-omega W clamps every rotor to "
+               "[0, W] rad/s.\n\n"
+             : "")
+     << "Closed-loop eigenvalues at hover:";
   for (Eigen::Index k = 0; k < lqr.closed_loop_eigenvalues.size(); ++k) {
     md << " " << lqr.closed_loop_eigenvalues[k].real()
        << (lqr.closed_loop_eigenvalues[k].imag() < 0 ? "" : "+")
