@@ -31,15 +31,6 @@ void require_positive_finite(const VectorXd& v, const char* field) {
   }
 }
 
-// Entries of X that Psi weights (1) or skips (0), as parameter_weights in fragility.cpp.
-MatrixXd parameter_mask(const MatrixXd& X, ParameterWeighting weighting) {
-  MatrixXd W = MatrixXd::Ones(X.rows(), X.cols());
-  if (weighting == ParameterWeighting::SkipTrivial) {
-    W = (X.array() == 0.0 || X.array().abs() == 1.0).select(0.0, W);
-  }
-  return W;
-}
-
 double frobenius_inner(const MatrixXd& a, const MatrixXd& b) {
   return a.cwiseProduct(b).sum();
 }
@@ -227,7 +218,7 @@ const LqrWeightTuning::Evaluation& LqrWeightTuning::evaluate(const Eigen::Ref<co
   const bool psi = options_.objective == LqrTuningObjective::Psi;
   const bool distance = fo.sensitivity_of == SensitivityOf::StabilityDistance;
   const bool multiplicative = fo.perturbation == Perturbation::Multiplicative;
-  const MatrixXd mask = parameter_mask(X, fo.parameter_weighting);
+  const MatrixXd mask = parameter_weights(X, fo.parameter_weighting);
   const MatrixXd Gw = multiplicative ? MatrixXd(mask.cwiseProduct(X.cwiseAbs2())) : mask;
   const MatrixXcd a = B_.transpose() * W.transpose();  // column k: a_k
   const MatrixXcd& b = V;                              // column k: b_k

@@ -17,17 +17,6 @@ using Eigen::MatrixXd;
 using Eigen::VectorXcd;
 using Eigen::VectorXd;
 
-// W: 1 everywhere, or 0 where X is exactly 0 or +-1.
-MatrixXd parameter_weights(const MatrixXd& X, ParameterWeighting weighting) {
-  MatrixXd W = MatrixXd::Ones(X.rows(), X.cols());
-  if (weighting == ParameterWeighting::SkipTrivial) {
-    for (Index j = 0; j < X.cols(); ++j)
-      for (Index i = 0; i < X.rows(); ++i)
-        if (X(i, j) == 0.0 || std::abs(X(i, j)) == 1.0) W(i, j) = 0.0;
-  }
-  return W;
-}
-
 // u_k with d q_k = Re(u_k d lambda_k): 1 for Re lambda (continuous), conj(lambda)/|lambda| for
 // |lambda| (discrete).
 Eigen::VectorXcd distance_factors(const VectorXcd& ev, double sample_time) {
@@ -45,6 +34,17 @@ Eigen::VectorXcd distance_factors(const VectorXcd& ev, double sample_time) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  ParameterWeighting weighting) {
+  MatrixXd W = MatrixXd::Ones(X.rows(), X.cols());
+  if (weighting == ParameterWeighting::SkipTrivial) {
+    for (Index j = 0; j < X.cols(); ++j)
+      for (Index i = 0; i < X.rows(); ++i)
+        if (X(i, j) == 0.0 || std::abs(X(i, j)) == 1.0) W(i, j) = 0.0;
+  }
+  return W;
+}
 
 EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
                                                  const FragilityOptions& options) {

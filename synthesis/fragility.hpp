@@ -67,6 +67,11 @@ struct EigenSensitivities {
 EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
                                                  const FragilityOptions& options = {});
 
+/// The parameter weight mask W for X: 1 everywhere (ParameterWeighting::All), or 0 where X is
+/// exactly 0 or +-1 (SkipTrivial).
+Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  ParameterWeighting weighting);
+
 /// Eigenvalue weights w_k for the options (validates the user vector's size and signs).
 Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double sample_time,
                                    const FragilityOptions& options);
