@@ -3,6 +3,6 @@
 if(KEEL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(keel_bench_kernel micro/bench_kernel.cpp)
-  target_link_libraries(keel_bench_kernel PRIVATE keel_synthesis keel_models benchmark::benchmark
+  target_link_libraries(keel_bench_kernel PRIVATE keel_synthesis keel_models keel_problems benchmark::benchmark
                                                   keel_warnings)
 endif()

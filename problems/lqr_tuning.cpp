@@ -50,7 +50,6 @@ std::string to_string(LqrTuningObjective objective) {
 // Everything at one x. Derivative rows are d/dx_i for the n + m variables.
 struct LqrWeightTuning::Evaluation {
   VectorXd x;
-  bool has_derivatives = false;
   double f = kNaN;
   VectorXd c = VectorXd::Constant(2, kNaN);
   VectorXd grad;
@@ -181,16 +180,15 @@ LqrTunedDesign LqrWeightTuning::design(const Eigen::Ref<const VectorXd>& x) cons
   return d;
 }
 
-const LqrWeightTuning::Evaluation& LqrWeightTuning::evaluate(const Eigen::Ref<const VectorXd>& x,
-                                                             bool derivatives) const {
+const LqrWeightTuning::Evaluation& LqrWeightTuning::evaluate(
+    const Eigen::Ref<const VectorXd>& x) const {
   if (x.size() != n_ + m_) {
     throw InvalidArgument("LqrWeightTuning: x has " + std::to_string(x.size()) +
                           " entries, expected " + std::to_string(n_ + m_));
   }
-  if (cache_ && cache_->x == x && (cache_->has_derivatives || !derivatives)) return *cache_;
+  if (cache_ && cache_->x == x) return *cache_;
   auto e = std::make_shared<Evaluation>();
   e->x = x;
-  e->has_derivatives = derivatives;
   const Index N = n_, nv = n_ + m_;
   const VectorXd q = x.head(n_).array().exp(), r = x.tail(m_).array().exp();
   const RiccatiSolution s = solve_care(A_, B_, MatrixXd(q.asDiagonal()), MatrixXd(r.asDiagonal()));
@@ -254,16 +252,15 @@ const LqrWeightTuning::Evaluation& LqrWeightTuning::evaluate(const Eigen::Ref<co
       e->f = -kInf;
     } else {
       e->f = -std::log(rr.radius);
-      if (derivatives) {
-        const MatrixXcd G = loop_frequency_response(loop, rr.frequency);
-        const RealMuGradient g = real_mu_gradient(G);
-        mu = g.mu;
-        Gamma = (G * g.Z.adjoint() * G).transpose().real();
-      }
+      const MatrixXcd G = loop_frequency_response(loop, rr.frequency);
+      const RealMuGradient g = real_mu_gradient(G);
+      mu = g.mu;
+      Gamma = (G * g.Z.adjoint() * G).transpose().real();
     }
   }
 
-  if (derivatives) {
+  // Derivatives, forward mode: one Lyapunov solve per variable.
+  {
     e->grad = VectorXd::Constant(nv, kNaN);
     e->jac = MatrixXd::Constant(2, nv, kNaN);
     // Adjoint of the cost: dJ = <2 (R0 K - B^T P_K) Y, dK>, A_cl Y + Y A_cl^T + x0 x0^T = 0.
@@ -323,19 +320,19 @@ const LqrWeightTuning::Evaluation& LqrWeightTuning::evaluate(const Eigen::Ref<co
 }
 
 double LqrWeightTuning::objective(const Eigen::Ref<const VectorXd>& x) const {
-  return evaluate(x, false).f;
+  return evaluate(x).f;
 }
 
 VectorXd LqrWeightTuning::gradient(const Eigen::Ref<const VectorXd>& x) const {
-  return evaluate(x, true).grad;
+  return evaluate(x).grad;
 }
 
 VectorXd LqrWeightTuning::constraints(const Eigen::Ref<const VectorXd>& x) const {
-  return evaluate(x, false).c;
+  return evaluate(x).c;
 }
 
 MatrixXd LqrWeightTuning::constraint_jacobian(const Eigen::Ref<const VectorXd>& x) const {
-  return evaluate(x, true).jac;
+  return evaluate(x).jac;
 }
 
 }  // namespace keel

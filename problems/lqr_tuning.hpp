@@ -124,8 +124,10 @@ class LqrWeightTuning : public Problem {
 
  private:
   struct Evaluation;
-  /// Values and (when `derivatives`) derivatives at x; cached for the last x.
-  const Evaluation& evaluate(const Eigen::Ref<const Eigen::VectorXd>& x, bool derivatives) const;
+  /// Values and derivatives at x (the derivative part costs n + m small Lyapunov solves, little
+  /// next to the CARE and r_R), cached for the last x: solvers ask for f, c and their
+  /// derivatives at the same point in separate calls.
+  const Evaluation& evaluate(const Eigen::Ref<const Eigen::VectorXd>& x) const;
 
   Eigen::MatrixXd A_, B_;
   Eigen::VectorXd q0_, r0_, x0_;

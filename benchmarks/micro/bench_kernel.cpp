@@ -7,7 +7,10 @@
 
 #include <random>
 
+#include "models/quadrotor.hpp"
+#include "models/quadrotor_control.hpp"
 #include "models/uh60.hpp"
+#include "problems/lqr_tuning.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
@@ -202,5 +205,29 @@ void BM_ComplexRadiusUh60(benchmark::State& state) {
 BENCHMARK(BM_ComplexRadiusUh60)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
+
+// LQR weight tuning of the quadrotor (problems/lqr_tuning.hpp): one evaluation of f, c and their
+// derivatives at a fresh point (the problem caches the last point, so x alternates between two
+// points). Arg 0: min Psi; 1: max r_R (critical frequency refined to full precision).
+static void BM_LqrTuningEvaluation(benchmark::State& state) {
+  keel::LqrTuningOptions o;
+  o.objective =
+      state.range(0) ? keel::LqrTuningObjective::RealRadius : keel::LqrTuningObjective::Psi;
+  const keel::models::QuadrotorParameters p;
+  const keel::StateSpace rot = keel::models::rotational_subsystem(keel::models::linearize_quadrotor(
+      keel::models::QuadrotorState::Zero(), keel::models::hover_input(p), p));
+  const keel::LqrWeightTuning t(rot, keel::models::default_attitude_q().diagonal(),
+                                keel::models::default_attitude_r().diagonal(),
+                                Eigen::VectorXd::Constant(6, 0.5), o);
+  const Eigen::VectorXd x[2] = {t.nominal_point(), t.nominal_point().array() + 0.1};
+  int k = 0;
+  for (auto _ : state) {
+    const Eigen::VectorXd& xi = x[k++ & 1];
+    benchmark::DoNotOptimize(t.objective(xi));
+    benchmark::DoNotOptimize(t.gradient(xi));
+    benchmark::DoNotOptimize(t.constraint_jacobian(xi));
+  }
+}
+BENCHMARK(BM_LqrTuningEvaluation)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
