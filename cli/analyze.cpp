@@ -1,5 +1,6 @@
 #include "cli/analyze.hpp"
 
+#include "cli/json_util.hpp"
 #include "cli/report.hpp"
 
 #include <cmath>
@@ -19,10 +20,6 @@ namespace keel::cli {
 namespace {
 
 using nlohmann::json;
-
-json number_or_null(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
 
 std::string cell(const json& v, int width, int prec = 4) {
   std::ostringstream os;

@@ -9,6 +9,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "solvers/registry.hpp"
@@ -27,39 +28,6 @@ namespace {
 using nlohmann::json;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-json num(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
-
-json matrix_json(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    json r = json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) r.push_back(M(i, j));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
-Eigen::MatrixXd matrix_from_json(const json& rows) {
-  const Eigen::Index r = static_cast<Eigen::Index>(rows.size());
-  const Eigen::Index c = r ? static_cast<Eigen::Index>(rows[0].size()) : 0;
-  Eigen::MatrixXd M(r, c);
-  for (Eigen::Index i = 0; i < r; ++i)
-    for (Eigen::Index j = 0; j < c; ++j) M(i, j) = rows[i][j].get<double>();
-  return M;
-}
-
-json poles_json(const Eigen::VectorXcd& p) {
-  std::vector<std::complex<double>> v(p.data(), p.data() + p.size());
-  std::sort(v.begin(), v.end(), [](std::complex<double> a, std::complex<double> b) {
-    return a.real() != b.real() ? a.real() > b.real() : a.imag() > b.imag();
-  });
-  json out = json::array();
-  for (const auto& z : v) out.push_back({z.real(), z.imag()});
-  return out;
-}
 
 // A form together with the similarity T (relative to the given realization) that produced it.
 struct Form {
@@ -168,10 +136,10 @@ json row(const std::string& name, const std::string& kind, const std::string& so
   return {{"name", name},
           {"kind", kind},
           {"source", source},
-          {"psi_total", num(c.psi)},
-          {"real_radius", num(c.rr)},
-          {"psi_total_discrete", num(d.psi)},
-          {"real_radius_discrete", num(d.rr)},
+          {"psi_total", number_or_null(c.psi)},
+          {"real_radius", number_or_null(c.rr)},
+          {"psi_total_discrete", number_or_null(d.psi)},
+          {"real_radius_discrete", number_or_null(d.rr)},
           {"tf_max_rel_error", max_tf_error(realization, given)},
           {"condition", condition(T)}};
 }
@@ -203,8 +171,9 @@ json certificates(const StateSpace& plant, const StateSpace& controller) {
       }
     }
   }
-  return {{"psi_lower", num(psi_lower)},
-          {"real_radius_upper", lambda_max > 0.0 ? num(1.0 / lambda_max) : json(nullptr)}};
+  return {
+      {"psi_lower", number_or_null(psi_lower)},
+      {"real_radius_upper", lambda_max > 0.0 ? number_or_null(1.0 / lambda_max) : json(nullptr)}};
 }
 
 std::string sci(const json& v, int prec = 4) {

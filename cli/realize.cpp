@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli/json_util.hpp"
 #include "cli/report.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
@@ -20,20 +21,6 @@ namespace {
 
 using nlohmann::json;
 
-json num(double v) {
-  return std::isfinite(v) ? json(v) : json(nullptr);
-}
-
-json matrix_json(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    json r = json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) r.push_back(M(i, j));
-    rows.push_back(r);
-  }
-  return rows;
-}
-
 double get_or_nan(const json& v) {
   return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
@@ -46,10 +33,10 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
   for (const ControllerForm& f : forms) {
     const StateSpace k = h > 0 ? discretize(f.system, h, Discretization::Tustin) : f.system;
     const ClosedLoop cl = form_closed_loop(search.plant(), k);
-    out.push_back(
-        {{"name", f.name},
-         {"psi_total", num(psi_total(cl, search.options().fragility))},
-         {"real_radius", num(real_stability_radius(cl, search.options().radius).radius)}});
+    out.push_back({{"name", f.name},
+                   {"psi_total", number_or_null(psi_total(cl, search.options().fragility))},
+                   {"real_radius",
+                    number_or_null(real_stability_radius(cl, search.options().radius).radius)}});
   }
   return out;
 }
@@ -74,14 +61,14 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
     }
   }
   return {{"start", r.start},
-          {"psi_start", num(psi0)},
+          {"psi_start", number_or_null(psi0)},
           {"status", to_string(r.result.status)},
           {"raw_status", r.result.raw_status},
           {"message", r.result.message},
-          {"objective_start", num(r.start_objective)},
-          {"objective", num(r.result.objective)},
-          {"psi_total", num(psi)},
-          {"real_radius", num(rr)},
+          {"objective_start", number_or_null(r.start_objective)},
+          {"objective", number_or_null(r.result.objective)},
+          {"psi_total", number_or_null(psi)},
+          {"real_radius", number_or_null(rr)},
           {"iterations", r.result.iterations},
           {"objective_evaluations", r.result.objective_evaluations},
           {"gradient_evaluations", r.result.gradient_evaluations},
@@ -222,7 +209,8 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   out["solver"] = solver.name();
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
-  out["given"] = {{"psi_total", num(search.psi(I))}, {"real_radius", num(search.real_radius(I))}};
+  out["given"] = {{"psi_total", number_or_null(search.psi(I))},
+                  {"real_radius", number_or_null(search.real_radius(I))}};
   out["standard_forms"] = standard_forms(search, forms);
   const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
   out["runs"] = json::array();
@@ -242,8 +230,8 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
     if (f["real_radius"].is_number()) best_rr = std::max(best_rr, f["real_radius"].get<double>());
   }
   out["best"] = {{"start", best->start},
-                 {"psi_total", num(v.psi)},
-                 {"real_radius", num(v.real_radius)},
+                 {"psi_total", number_or_null(v.psi)},
+                 {"real_radius", number_or_null(v.real_radius)},
                  {"T", matrix_json(T)},
                  {"A", matrix_json(k.A())},
                  {"B", matrix_json(k.B())},
@@ -253,8 +241,8 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
                   {{"condition", v.condition},
                    {"eigenvalue_error", v.eigenvalue_error},
                    {"frequency_response_error", v.frequency_response_error}}},
-                 {"psi_gain_over_best_standard", num(best_psi / v.psi)},
-                 {"real_radius_gain_over_best_standard", num(v.real_radius / best_rr)}};
+                 {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
+                 {"real_radius_gain_over_best_standard", number_or_null(v.real_radius / best_rr)}};
   return out;
 }
 
@@ -352,7 +340,7 @@ json bench_uh60(models::Uh60Variant variant, int repetitions,
         json e = run_json(problem, ms.runs[0]);
         e.erase("wall_time_s");
         e["objective"] = to_string(obj);
-        e["objective_value"] = num(ms.runs[0].result.objective);
+        e["objective_value"] = number_or_null(ms.runs[0].result.objective);
         e["solver"] = name;
         e["median_time_s"] = median;
         e["repetitions"] = static_cast<int>(times.size());

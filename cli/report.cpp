@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "cli/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/realization.hpp"
@@ -19,29 +20,6 @@ namespace {
 
 using cd = std::complex<double>;
 using nlohmann::json;
-
-json matrix_json(const Eigen::MatrixXd& M) {
-  json rows = json::array();
-  for (Eigen::Index i = 0; i < M.rows(); ++i) {
-    json row = json::array();
-    for (Eigen::Index j = 0; j < M.cols(); ++j) row.push_back(M(i, j));
-    rows.push_back(row);
-  }
-  return rows;
-}
-
-// Poles sorted by decreasing real part, then imaginary part, as [re, im] pairs.
-json poles_json(Eigen::VectorXcd p) {
-  std::vector<cd> v(p.data(), p.data() + p.size());
-  std::sort(v.begin(), v.end(), [](cd a, cd b) {
-    if (std::abs(a.real() - b.real()) > 1e-9 * (1.0 + std::abs(a.real())))
-      return a.real() > b.real();
-    return a.imag() > b.imag();
-  });
-  json out = json::array();
-  for (cd z : v) out.push_back({z.real(), z.imag()});
-  return out;
-}
 
 // Largest relative difference of two SISO frequency responses over a log grid 0.01..1000 rad/s.
 double max_tf_error(const StateSpace& a, const StateSpace& b) {

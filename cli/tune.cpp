@@ -5,6 +5,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cli/json_util.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
 #include "solvers/multistart.hpp"
@@ -22,23 +23,11 @@ std::string fmt(double v, const char* f = "%.4g") {
   return buf;
 }
 
-json vector_json(const Eigen::VectorXd& v) {
-  json a = json::array();
-  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
-
 json design_json(const LqrTunedDesign& d) {
-  json K = json::array();
-  for (Eigen::Index i = 0; i < d.K.rows(); ++i) K.push_back(vector_json(d.K.row(i).transpose()));
-  json ev = json::array();
-  for (Eigen::Index i = 0; i < d.eigenvalues.size(); ++i) {
-    ev.push_back({d.eigenvalues[i].real(), d.eigenvalues[i].imag()});
-  }
   return {{"q", vector_json(d.q)},
           {"r", vector_json(d.r)},
-          {"K", K},
-          {"eigenvalues", ev},
+          {"K", matrix_json(d.K)},
+          {"eigenvalues", poles_json(d.eigenvalues)},
           {"psi_total", d.psi_total},
           {"real_radius", d.real_radius},
           {"spectral_abscissa", d.spectral_abscissa},
