@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/implementation_responses.hpp"
 #include "cli/quadrotor.hpp"
 #include "cli/quadrotor_envelope.hpp"
 #include "cli/quadrotor_realize.hpp"
@@ -197,6 +198,56 @@ int run_quadrotor_realize(double h, int random_starts, const std::string& out_di
   return 0;
 }
 
+// "10,12,16" -> {10, 12, 16}; a bad entry is a one-line InvalidArgument naming `option`.
+std::vector<int> parse_int_list(const std::string& csv, const std::string& option, int lo, int hi) {
+  std::vector<int> out;
+  std::string item;
+  for (char c : csv + ",") {
+    if (c != ',') {
+      item += c;
+      continue;
+    }
+    std::size_t used = 0;
+    int v = 0;
+    try {
+      v = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (item.empty() || used != item.size() || v < lo || v > hi) {
+      throw keel::InvalidArgument(option + ": '" + item + "' is not an integer in [" +
+                                  std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    }
+    out.push_back(v);
+    item.clear();
+  }
+  return out;
+}
+
+int run_simulate(const std::string& case_name, double h, const std::string& word_lengths,
+                 const std::string& mantissas, const std::string& out_dir) {
+  if (case_name != "uh60") {
+    std::cerr << "keel: simulate: unknown case '" << case_name << "', expected uh60\n";
+    return 2;
+  }
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    std::cerr << "keel: --h: " << h << ", expected a sample time > 0 s\n";
+    return 2;
+  }
+  keel::cli::ImplementationResponseOptions o;
+  o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
+  o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
+  const auto forms = keel::cli::uh60_implementation_forms(h);
+  const auto files =
+      keel::cli::implementation_responses_report(keel::models::uh60_plant(), forms, o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("simulate-" + case_name);
+  keel::cli::write_files_atomically(dir, files);
+  const std::string& md = files.at("responses.md");
+  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
+            << "\n";
+  return 0;
+}
+
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
   if (random_starts < 0) {
@@ -297,6 +348,19 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_flag("--quiet", quiet, "no progress lines on stderr");
 
+  CLI::App* simulate_fp = app.add_subcommand(
+      "simulate",
+      "implemented (quantized) realizations: open-loop chirp/random and closed-loop "
+      "step errors per form and word length");
+  std::string simulate_case = "uh60", word_lengths = "10,12,16", mantissas = "8,12,16";
+  double simulate_h = 0.01;
+  simulate_fp->add_option("case", simulate_case, "uh60")->capture_default_str();
+  simulate_fp->add_option("--h", simulate_h, "sample time, s")->capture_default_str();
+  simulate_fp->add_option("--word-lengths", word_lengths, "fixed-point word lengths, bits")
+      ->capture_default_str();
+  simulate_fp->add_option("--mantissa-bits", mantissas, "floating-point mantissa bits")
+      ->capture_default_str();
+
   CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
   quadrotor->require_subcommand(1);
   CLI::App* simulate = quadrotor->add_subcommand(
@@ -366,6 +430,9 @@ int main(int argc, char** argv) {
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
+    if (simulate_fp->parsed()) {
+      return run_simulate(simulate_case, simulate_h, word_lengths, mantissas, out_dir);
+    }
     if (envelope->parsed()) return run_envelope(envelope_options, out_dir);
     if (quad_realize->parsed()) return run_quadrotor_realize(quad_h, quad_starts, out_dir);
     if (tune->parsed()) {
