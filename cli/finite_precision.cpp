@@ -67,15 +67,22 @@ json form_row(const std::string& name, const StateSpace& plant, const StateSpace
   const FwlStability fa = fwl_stability_measure(cl, add);
   const FwlStability fm = fwl_stability_measure(cl, mul);
   json stable = json::object();
-  for (const int W : {8, 12, 16, 24}) stable[std::to_string(W)] = fx.at(W);
+  json poles = json::object();
+  for (const int W : {8, 12, 16, 24}) {
+    stable[std::to_string(W)] = fx.at(W);
+    const QuantizedRealization qw = quantize_realization(k, coefficient_formats(k, W));
+    poles[std::to_string(W)] = poles_json(quantized_loop(plant, qw.values).eigenvalues);
+  }
   const QuantizedRealization q16 = quantize_realization(k, coefficient_formats(k, 16));
   return {{"name", name},
           {"psi_total", number_or_null(psi_total(cl))},
           {"spectral_radius", quantized_loop(plant, k).spectral_radius},
+          {"closed_loop_poles", poles_json(quantized_loop(plant, k).eigenvalues)},
           {"fixed_point",
            {{"min_stable_word_length", fx.min_stable},
             {"first_stable_word_length", fx.first_stable},
             {"stable", stable},
+            {"closed_loop_poles", poles},
             {"stable_by_word_length", search_json(fx)},
             {"spectral_radius_16", quantized_loop(plant, q16.values).spectral_radius}}},
           {"fixed_point_truncation", {{"min_stable_word_length", ft.min_stable}}},

@@ -67,6 +67,11 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
         std::string("generate_fixed_point_c: the ") + (i16 ? "int16" : "int32") +
         " variant needs SignalFormats::accumulator_bits = " + (i16 ? "32" : "64"));
   }
+  if (ar.state_shift > 62 || ar.output_shift > 62) {
+    throw InvalidArgument(
+        "generate_fixed_point_c: a result shift above 62 bits (coefficients far smaller than the "
+        "signal resolution); choose other signal formats");
+  }
   const std::string word = i16 ? "int16_t" : "int32_t";
   const std::string acc = i16 ? "int32_t" : "int64_t";
   const bool nearest = s.rounding == Rounding::Nearest;
