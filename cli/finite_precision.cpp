@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/implementation_responses.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
@@ -24,28 +25,6 @@ namespace {
 using nlohmann::json;
 
 constexpr int kMaxWord = 32;
-
-struct NamedForm {
-  std::string name;
-  StateSpace discrete;
-};
-
-// The discrete forms reported, in order: TF, modal, normalized modal, balanced (by name prefix
-// from uh60_controller_forms(), discretized by Tustin).
-std::vector<NamedForm> standard_forms(double h) {
-  std::vector<NamedForm> out;
-  const std::vector<ControllerForm> forms = uh60_controller_forms();
-  for (const char* prefix :
-       {"transfer-function", "modal (real Jordan", "normalized modal", "balanced"}) {
-    for (const ControllerForm& f : forms) {
-      if (f.name.rfind(prefix, 0) == 0) {
-        out.push_back({f.name, discretize(f.system, h, Discretization::Tustin)});
-        break;
-      }
-    }
-  }
-  return out;
-}
 
 json search_json(const WordLengthSearch& s) {
   json st = json::object();
@@ -138,7 +117,9 @@ json uh60_finite_precision(models::Uh60Variant variant, double h, const std::str
        "fwl_stability_measure: additive -> fractional bits f with 2^-(f+1) < mu; "
        "multiplicative -> mantissa bits b with 2^-b < mu"}};
   json rows = json::array();
-  for (const NamedForm& f : standard_forms(h)) rows.push_back(form_row(f.name, plant, f.discrete));
+  for (const NamedRealization& f : uh60_discrete_standard_forms(h)) {
+    rows.push_back(form_row(f.name, plant, f.controller));
+  }
 
   // The min-Psi optimum from the schur-qr start.
   RealizationSearchOptions ro;

@@ -61,14 +61,25 @@ std::string cell(const json& v, const char* f = "%.3g") {
 
 }  // namespace
 
-std::vector<NamedRealization> uh60_implementation_forms(double h) {
-  const std::vector<ControllerForm> all = uh60_controller_forms();
+std::vector<NamedRealization> uh60_discrete_standard_forms(double h) {
   std::vector<NamedRealization> out;
-  const std::vector<std::pair<std::size_t, std::string>> pick = {
-      {0, "TF"}, {2, "modal"}, {3, "normalized modal"}, {5, "balanced"}};
-  for (const auto& [i, name] : pick) {
-    out.push_back({name, discretize(all.at(i).system, h, Discretization::Tustin)});
+  const std::vector<ControllerForm> forms = uh60_controller_forms();
+  for (const char* prefix :
+       {"transfer-function", "modal (real Jordan", "normalized modal", "balanced"}) {
+    for (const ControllerForm& f : forms) {
+      if (f.name.rfind(prefix, 0) == 0) {
+        out.push_back({f.name, discretize(f.system, h, Discretization::Tustin)});
+        break;
+      }
+    }
   }
+  return out;
+}
+
+std::vector<NamedRealization> uh60_implementation_forms(double h) {
+  std::vector<NamedRealization> out = uh60_discrete_standard_forms(h);
+  const char* short_names[] = {"TF", "modal", "normalized modal", "balanced"};
+  for (std::size_t i = 0; i < out.size(); ++i) out[i].name = short_names[i];
   const RealizationSearch search =
       uh60_realization_search(models::Uh60Variant::RadianConsistent, h, {});
   const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");

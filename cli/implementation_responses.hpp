@@ -20,6 +20,11 @@ struct NamedRealization {
   StateSpace controller;
 };
 
+/// The UH-60 pitch-hold controller's standard forms as discrete realizations (Tustin at h s of
+/// the uh60_controller_forms() entries, by name): TF (controllable companion), modal (unscaled),
+/// normalized modal, balanced; named by the full form names.
+std::vector<NamedRealization> uh60_discrete_standard_forms(double h);
+
 /// The UH-60 pitch-hold controller as the discrete realizations of the issue-6 tables (Tustin at
 /// h s of each continuous form): TF (controllable companion), modal (unscaled), normalized
 /// modal, balanced, and the min-Psi optimum of the discrete loop (realize() with nlopt:lbfgs

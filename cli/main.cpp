@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/finite_precision.hpp"
 #include "cli/implementation_responses.hpp"
 #include "cli/quadrotor.hpp"
 #include "cli/quadrotor_envelope.hpp"
@@ -248,6 +249,29 @@ int run_simulate(const std::string& case_name, double h, const std::string& word
   return 0;
 }
 
+int run_finite_precision(const std::string& case_name, double h, const std::string& solver,
+                         const std::string& out_dir, bool json_stdout) {
+  const auto variant = parse_case(case_name);
+  if (!variant) {
+    std::cerr << "keel: finite-precision: unknown case '" << case_name
+              << "', expected uh60 or uh60-deg\n";
+    return 2;
+  }
+  keel::make_solver(solver);  // an unknown name fails here, before any work
+  const nlohmann::json report = keel::cli::uh60_finite_precision(*variant, h, solver);
+  const std::string md = keel::cli::uh60_finite_precision_markdown(report);
+  const std::filesystem::path dir =
+      std::filesystem::path(out_dir) / ("finite-precision-" + case_name);
+  keel::cli::write_files_atomically(dir,
+                                    {{"report.md", md}, {"report.json", report.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
+  }
+  return 0;
+}
+
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
   if (random_starts < 0) {
@@ -361,6 +385,18 @@ int main(int argc, char** argv) {
   simulate_fp->add_option("--mantissa-bits", mantissas, "floating-point mantissa bits")
       ->capture_default_str();
 
+  CLI::App* finite = app.add_subcommand(
+      "finite-precision",
+      "smallest stable fixed-point word length and float mantissa per realization");
+  std::string finite_case = "uh60", finite_solver = "nlopt:lbfgs";
+  double finite_h = 0.01;
+  bool finite_json = false;
+  finite->add_option("case", finite_case, "uh60 or uh60-deg")->capture_default_str();
+  finite->add_option("--h", finite_h, "sample time, s")->capture_default_str();
+  finite->add_option("--solver", finite_solver, "solver of the min-Psi search")
+      ->capture_default_str();
+  finite->add_flag("--json", finite_json, "print the JSON report on stdout");
+
   CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
   quadrotor->require_subcommand(1);
   CLI::App* simulate = quadrotor->add_subcommand(
@@ -430,6 +466,9 @@ int main(int argc, char** argv) {
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
+    if (finite->parsed()) {
+      return run_finite_precision(finite_case, finite_h, finite_solver, out_dir, finite_json);
+    }
     if (simulate_fp->parsed()) {
       return run_simulate(simulate_case, simulate_h, word_lengths, mantissas, out_dir);
     }

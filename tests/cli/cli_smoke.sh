@@ -88,4 +88,17 @@ set -e
 test "$rc" -eq 2 || { echo "quadrotor realize --starts -1: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr6.txt")" -eq 1
 test ! -e "$tmp/rbad"
+# finite-precision and simulate: tables and plots; a bad word length: exit 2, nothing written.
+"$keel" finite-precision --out "$tmp/fp" > "$tmp/fp.txt"
+grep -q "^| balanced" "$tmp/fp.txt"
+test -s "$tmp/fp/finite-precision-uh60/report.json"
+"$keel" simulate --word-lengths 12 --mantissa-bits 10 --out "$tmp/sim" > /dev/null
+for f in responses.md responses.csv chirp.png step.png; do test -s "$tmp/sim/simulate-uh60/$f"; done
+set +e
+"$keel" simulate --word-lengths 12,x --out "$tmp/simbad" 2> "$tmp/stderr7.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "simulate --word-lengths 12,x: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr7.txt")" -eq 1
+test ! -e "$tmp/simbad"
 echo "cli smoke: ok"
