@@ -121,7 +121,10 @@ std::vector<LoopMargins> loop_at_a_time_margins(const StateSpace& plant,
 ///    diagonal multiloop disk margin for MIMO).
 ///  * return-difference margin r = min_w sigma_min(I + L(jw)) = 1 / ||S||_inf: gains in
 ///    [1/(1 + r), 1/(1 - r)] and phases +-2 asin(r/2).
-/// Both by hinf_norm (level-set method); all zero when the closed loop is unstable.
+/// alpha by hinf_norm (level-set method); r as the smaller of 1 / hinf_norm(S) and the minimum of
+/// sigma_min(I + L) over the closed-loop frequency grid with Brent refinement (hinf_norm can miss
+/// the peak when it starts at sigma_max(D_S) = 1). All zero when the closed loop is
+/// unstable.
 struct DiskMargins {
   double alpha = 0.0;
   double alpha_frequency = 0.0;  ///< rad/s of the peak of sigma_max(S - I/2)

@@ -232,6 +232,10 @@ TEST(Margins, Uh60GainMarginsBracketStability) {
   }
   const DiskMargins d = disk_margins(P, K);
   EXPECT_GT(d.alpha, 0.0);
+  // SISO: sigma_min(I + L) = |1 + L| = |det(I + L)|, whose minimum the Nyquist sweep samples.
+  const NyquistResult r = generalized_nyquist(P, K);
+  EXPECT_LE(d.return_difference, r.min_abs_det * (1.0 + 1e-9));
+  EXPECT_GE(d.return_difference, 0.99 * r.min_abs_det);
   EXPECT_GE(d.gain_low, m.gain_decrease);  // the disk gain range is inside the true one
   EXPECT_LE(d.gain_high, m.gain_increase);
 }
