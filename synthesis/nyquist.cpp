@@ -433,7 +433,12 @@ DiskMargins disk_margins(const StateSpace& plant, const StateSpace& controller) 
   // Brent refinement of its local minima is taken as well (the smaller value wins).
   auto smin = [&](double w) {
     const cd x = S.is_discrete() ? std::exp(cd(0.0, w * S.sample_time())) : cd(0.0, w);
-    MatrixXcd M = loop_transfer(plant, controller, x);
+    MatrixXcd M;
+    try {
+      M = loop_transfer(plant, controller, x);
+    } catch (const NumericalError&) {  // an open-loop pole on the boundary: |L| = inf there
+      return std::numeric_limits<double>::infinity();
+    }
     M.diagonal().array() += 1.0;
     return Eigen::JacobiSVD<MatrixXcd>(M).singularValues().minCoeff();
   };
