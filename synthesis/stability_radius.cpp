@@ -570,6 +570,24 @@ HinfNorm hinf_continuous(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C
     const double g = sv(wp);
     if (g > out.norm) out.norm = g, out.frequency = wp;
   }
+  // A coarse log sweep over the range of the pole moduli. Without it a peak above sigma_max(D)
+  // can be missed when the start is gamma = sigma_max(D) (e.g. a sensitivity S = I - ...): there
+  // D^T D - gamma^2 I is singular to within the tolerance, H(gamma) is dominated by its inverse
+  // and its imaginary-axis eigenvalues are lost, so the iteration would stop at once.
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  for (Index k = 0; k < ev.size(); ++k) {
+    const double r = std::abs(ev[k]);
+    if (r > 0.0) lo = std::min(lo, r), hi = std::max(hi, r);
+  }
+  if (hi > 0.0) {
+    constexpr int kSweep = 64;
+    const double a = std::log(1e-2 * lo), b = std::log(1e2 * hi);
+    for (int i = 0; i < kSweep; ++i) {
+      const double w = std::exp(a + (b - a) * i / (kSweep - 1));
+      const double g = sv(w);
+      if (g > out.norm) out.norm = g, out.frequency = w;
+    }
+  }
   if (n == 0 || out.norm == 0.0) {
     if (out.norm == 0.0) out.frequency = 0.0;
     return out;

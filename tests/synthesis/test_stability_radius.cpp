@@ -10,6 +10,7 @@
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
+#include "synthesis/nyquist.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/stability_radius.hpp"
 
@@ -135,6 +136,60 @@ TEST(RealStabilityRadius, UnstableLoopHasRadiusZeroAndRealMuOfRealMatrix) {
       real_stability_radius(form_closed_loop(p2, StateSpace::gain(MatrixXd::Constant(1, 1, 0.5))));
   EXPECT_NEAR(r.radius, 1.5, 1e-12);
   EXPECT_EQ(r.frequency, 0.0);
+}
+
+TEST(HinfNorm, PeakAboveTheFeedthroughIsFound) {
+  // G = D + C (sI - A)^-1 B with D = I (a sensitivity-like system): the level set must not stop
+  // at gamma = sigma_max(D). Reference: a dense log sweep (20001 points) bounds the norm from
+  // below, and the norm must be attained: sigma_max(G(j w_peak)) = norm.
+  std::mt19937 rng(41);
+  // G = 1 + k s / ((s + 1)(s + 10)): |G(j w)| peaks above 1 between the poles, and neither the
+  // real poles nor w = 0 or infinity show it.
+  {
+    const double k = 20.0;
+    Eigen::MatrixXd A(2, 2), B(2, 1), C(1, 2), D(1, 1);
+    A << 0.0, 1.0, -10.0, -11.0;
+    B << 0.0, 1.0;
+    C << 0.0, k;
+    D << 1.0;
+    const StateSpace g(A, B, C, D);
+    // |1 + k jw / ((jw + 1)(jw + 10))| is largest at w = sqrt(10): 1 + k / 11.
+    const HinfNorm hn = hinf_norm(g);
+    EXPECT_NEAR(hn.norm, 1.0 + k / 11.0, 1e-8);
+    EXPECT_NEAR(hn.frequency, std::sqrt(10.0), 1e-3);
+  }
+  {
+    // The UH-60 input sensitivity (D = 1): the case that once returned 1 at 4.6e4 rad/s.
+    const StateSpace S = input_sensitivity(
+        models::uh60_plant(), controllable_companion(models::uh60_pitch_controller()));
+    const HinfNorm hn = hinf_norm(S);
+    double sweep = 0.0;
+    for (int i = 0; i <= 20000; ++i) {
+      const double w = std::pow(10.0, -3.0 + 7.0 * i / 20000.0);
+      sweep = std::max(sweep, std::abs(S.frequency_response(w)(0, 0)));
+    }
+    EXPECT_GT(sweep, 1.3);
+    EXPECT_GE(hn.norm, sweep * (1.0 - 1e-9));
+    EXPECT_NEAR(std::abs(S.frequency_response(hn.frequency)(0, 0)), hn.norm, 1e-9 * hn.norm);
+  }
+  for (int trial = 0; trial < 10; ++trial) {
+    const StateSpace r = test::random_system(rng, 2 + trial % 4, 2, 2);
+    const StateSpace g(r.A(), r.B(), r.C(), Eigen::MatrixXd::Identity(2, 2));
+    double sweep = 0.0;
+    for (int i = 0; i <= 20000; ++i) {
+      const double w = std::pow(10.0, -3.0 + 6.0 * i / 20000.0);
+      sweep = std::max(
+          sweep, Eigen::JacobiSVD<Eigen::MatrixXcd>(g.frequency_response(w)).singularValues()(0));
+    }
+    const HinfNorm hn = hinf_norm(g);
+    EXPECT_GE(hn.norm, sweep * (1.0 - 1e-9)) << trial;
+    // Attained at the reported frequency (a sharp peak may lie between the sweep points, so
+    // the sweep is only a lower bound).
+    EXPECT_NEAR(
+        Eigen::JacobiSVD<Eigen::MatrixXcd>(g.frequency_response(hn.frequency)).singularValues()(0),
+        hn.norm, 1e-9 * hn.norm)
+        << trial;
+  }
 }
 
 TEST(HinfNorm, ClosedForms) {
