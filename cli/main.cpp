@@ -20,6 +20,7 @@
 #include "cli/quadrotor_realize.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
+#include "cli/stability_analysis.hpp"
 #include "cli/tune.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
@@ -272,6 +273,17 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
   return 0;
 }
 
+// `keel nyquist` and `keel circle`: one report holds both analyses.
+int run_stability(const keel::cli::StabilityAnalysisOptions& o, const std::string& out_dir) {
+  const auto files = keel::cli::stability_analysis_report(o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("stability-" + o.case_name);
+  keel::cli::write_files_atomically(dir, files);
+  const std::string& md = files.at("report.md");
+  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
+            << "\n";
+  return 0;
+}
+
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
   if (random_starts < 0) {
@@ -397,6 +409,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   finite->add_flag("--json", finite_json, "print the JSON report on stdout");
 
+  keel::cli::StabilityAnalysisOptions stability_options;
+  CLI::App* nyquist = app.add_subcommand(
+      "nyquist", "generalized Nyquist (encirclements vs closed-loop poles), margins, circle test");
+  CLI::App* circle = app.add_subcommand(
+      "circle", "circle criterion: largest certified sector, simulations inside/outside it");
+  for (CLI::App* sub : {nyquist, circle}) {
+    sub->add_option("case", stability_options.case_name, "uh60, uh60-deg or quadrotor")
+        ->capture_default_str();
+    sub->add_option("--h", stability_options.sample_time,
+                    "sample time of the sampled loop, s (0 = continuous only)")
+        ->capture_default_str();
+    sub->add_option("--t-end", stability_options.t_end, "length of the simulations, s")
+        ->capture_default_str();
+  }
+
   CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
   quadrotor->require_subcommand(1);
   CLI::App* simulate = quadrotor->add_subcommand(
@@ -466,6 +493,7 @@ int main(int argc, char** argv) {
     }
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
+    if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);
     if (finite->parsed()) {
       return run_finite_precision(finite_case, finite_h, finite_solver, out_dir, finite_json);
     }

@@ -101,4 +101,15 @@ set -e
 test "$rc" -eq 2 || { echo "simulate --word-lengths 12,x: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr7.txt")" -eq 1
 test ! -e "$tmp/simbad"
+# nyquist / circle: encirclement table and plots; an unknown case: exit 2, nothing written.
+"$keel" nyquist --t-end 60 --out "$tmp/ny" > "$tmp/ny.txt"
+grep -q "closed-loop unstable poles, Nyquist | 0" "$tmp/ny.txt"
+test -s "$tmp/ny/stability-uh60/report.md"
+set +e
+"$keel" circle nowhere --out "$tmp/cbad" 2> "$tmp/stderr8.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "circle nowhere: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr8.txt")" -eq 1
+test ! -e "$tmp/cbad"
 echo "cli smoke: ok"
