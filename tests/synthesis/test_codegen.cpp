@@ -62,6 +62,27 @@ std::string fixed_main(const std::string& word, long p, long m) {
   return c.str();
 }
 
+// Compiles dir/main.c (which includes controller.c from dir) to dir/run with cc, C99, no FP
+// contraction, and runs it with dir/input.txt on stdin and dir/output.txt as stdout; compiler
+// messages go to dir/cc.log. True when both steps succeed.
+bool compile_and_run(const fs::path& dir) {
+  std::string cmd = "cc -std=c99 -O2 -ffp-contract=off -Wall -o ";
+  cmd.append((dir / "run").string())
+      .append(" ")
+      .append((dir / "main.c").string())
+      .append(" -I")
+      .append(dir.string())
+      .append(" 2> ")
+      .append((dir / "cc.log").string());
+  if (std::system(cmd.c_str()) != 0) return false;
+  std::string run = (dir / "run").string();
+  run.append(" < ")
+      .append((dir / "input.txt").string())
+      .append(" > ")
+      .append((dir / "output.txt").string());
+  return std::system(run.c_str()) == 0;
+}
+
 // Controller in a fixed-point variant: C output vs FixedPointController, integer for integer.
 void check_fixed(const StateSpace& k, int W, FixedPointCodeVariant variant, Rounding r,
                  double amplitude, const std::string& name) {
@@ -90,15 +111,7 @@ void check_fixed(const StateSpace& k, int W, FixedPointCodeVariant variant, Roun
     ys.push_back(y);
   }
   write(dir / "input.txt", in.str());
-  std::string cmd = "cc -std=c99 -O2 -ffp-contract=off -Wall -o ";
-  cmd.append((dir / "run").string())
-      .append(" ")
-      .append((dir / "main.c").string())
-      .append(" -I")
-      .append(dir.string())
-      .append(" 2> ")
-      .append((dir / "cc.log").string());
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << "compile failed, see " << (dir / "cc.log");
+  ASSERT_TRUE(compile_and_run(dir)) << "compile or run failed, see " << (dir / "cc.log");
   // The generated file also compiles on its own, pedantic C99.
   std::string alone = "cc -std=c99 -pedantic -Wall -Wextra -Werror -Wno-unused-function -c ";
   alone.append((dir / "controller.c").string())
@@ -107,12 +120,6 @@ void check_fixed(const StateSpace& k, int W, FixedPointCodeVariant variant, Roun
       .append(" 2>> ")
       .append((dir / "cc.log").string());
   ASSERT_EQ(std::system(alone.c_str()), 0) << "see " << (dir / "cc.log");
-  std::string run = (dir / "run").string();
-  run.append(" < ")
-      .append((dir / "input.txt").string())
-      .append(" > ")
-      .append((dir / "output.txt").string());
-  ASSERT_EQ(std::system(run.c_str()), 0);
   std::ifstream out(dir / "output.txt");
   long mismatches = 0;
   for (int i = 0; i < kSteps; ++i) {
@@ -190,19 +197,7 @@ TEST(Codegen, FloatMatchesReducedMantissaSimulatorWith23Bits) {
       ys.push_back(y);
     }
     write(dir / "input.txt", in.str());
-    std::string cmd = "cc -std=c99 -O2 -ffp-contract=off -Wall -o ";
-    cmd.append((dir / "run").string())
-        .append(" ")
-        .append((dir / "main.c").string())
-        .append(" 2> ")
-        .append((dir / "cc.log").string());
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "cc.log");
-    std::string run = (dir / "run").string();
-    run.append(" < ")
-        .append((dir / "input.txt").string())
-        .append(" > ")
-        .append((dir / "output.txt").string());
-    ASSERT_EQ(std::system(run.c_str()), 0);
+    ASSERT_TRUE(compile_and_run(dir)) << "compile or run failed, see " << (dir / "cc.log");
     FloatingPointController sim(k, 23);
     std::ifstream out(dir / "output.txt");
     std::string line;
