@@ -5,7 +5,6 @@
 #include <functional>
 #include <string>
 
-#include <boost/math/tools/minima.hpp>
 #include <boost/math/tools/roots.hpp>
 
 #include "synthesis/closed_loop.hpp"
@@ -428,36 +427,6 @@ DiskMargins disk_margins(const StateSpace& plant, const StateSpace& controller) 
   const HinfNorm s = hinf_norm(S);
   out.return_difference = 1.0 / s.norm;
   out.return_difference_frequency = s.frequency;
-  // hinf_norm's level set starts at sigma_max(D) = 1 here, where its Hamiltonian is singular, and
-  // can miss the peak: the minimum of sigma_min(I + L) over the closed-loop frequency grid with
-  // Brent refinement of its local minima is taken as well (the smaller value wins).
-  auto smin = [&](double w) {
-    const cd x = S.is_discrete() ? std::exp(cd(0.0, w * S.sample_time())) : cd(0.0, w);
-    MatrixXcd M;
-    try {
-      M = loop_transfer(plant, controller, x);
-    } catch (const NumericalError&) {  // an open-loop pole on the boundary: |L| = inf there
-      return std::numeric_limits<double>::infinity();
-    }
-    M.diagonal().array() += 1.0;
-    return Eigen::JacobiSVD<MatrixXcd>(M).singularValues().minCoeff();
-  };
-  const std::vector<double> grid = boundary_frequency_grid(S.poles(), S.sample_time(), 400);
-  std::vector<double> v(grid.size());
-  for (std::size_t i = 0; i < grid.size(); ++i) v[i] = smin(grid[i]);
-  for (std::size_t i = 0; i < grid.size(); ++i) {
-    double wbest = grid[i], vbest = v[i];
-    if (i > 0 && i + 1 < grid.size() && v[i] <= v[i - 1] && v[i] <= v[i + 1]) {
-      boost::uintmax_t it = 100;
-      const auto [x, fx] =
-          boost::math::tools::brent_find_minima(smin, grid[i - 1], grid[i + 1], 40, it);
-      if (fx < vbest) vbest = fx, wbest = x;
-    }
-    if (vbest < out.return_difference) {
-      out.return_difference = vbest;
-      out.return_difference_frequency = wbest;
-    }
-  }
   return out;
 }
 
