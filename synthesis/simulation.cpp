@@ -118,38 +118,76 @@ SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
     throw InvalidArgument("SampledLoopOptions.h must be finite and > 0");
   }
   if (o.substeps < 1) throw InvalidArgument("SampledLoopOptions.substeps must be >= 1");
+  if (!(o.input_delay >= 0.0) || !std::isfinite(o.input_delay)) {
+    throw InvalidArgument("SampledLoopOptions.input_delay must be finite and >= 0");
+  }
   if (reference.rows() != plant.outputs()) {
     throw InvalidArgument("simulate_sampled_loop: reference has " +
                           std::to_string(reference.rows()) + " rows, expected " +
                           std::to_string(plant.outputs()) + " (plant outputs)");
   }
-  const Index n = plant.order();
+  const Index n = plant.order(), m = plant.inputs(), p = plant.outputs();
   if (o.x0.size() != 0 && o.x0.size() != n) {
     throw InvalidArgument("SampledLoopOptions.x0 has the wrong size");
   }
-  const StateSpace fine = discretize(plant, o.h / o.substeps, Discretization::ZeroOrderHold);
+  const double hs = o.h / o.substeps;
+  const StateSpace fine = discretize(plant, hs, Discretization::ZeroOrderHold);
+  // Controller output j reaches the plant at j h + tau = (j substeps + q) hs + s, 0 <= s < hs.
+  const double tau_sub = o.input_delay / hs;
+  Index q = static_cast<Index>(std::floor(tau_sub));
+  double s = o.input_delay - static_cast<double>(q) * hs;
+  if (s >= hs * (1.0 - 1e-12)) {  // rounding: the switch is at the next grid point
+    ++q;
+    s = 0.0;
+  }
+  if (s <= hs * 1e-12) s = 0.0;
+  const bool split = s > 0.0;
+  const StateSpace before = split ? discretize(plant, s) : fine;
+  const StateSpace after = split ? discretize(plant, hs - s) : fine;
+
   VectorXd x = o.x0.size() ? o.x0 : VectorXd::Zero(n);
   const Index N = reference.cols();
   SampledLoopResponse r;
-  r.y.resize(plant.outputs(), N * o.substeps);
-  r.u.resize(plant.inputs(), N * o.substeps);
-  r.y_samples.resize(plant.outputs(), N);
+  r.y.resize(p, N * o.substeps);
+  r.u.resize(m, N * o.substeps);
+  r.y_samples.resize(p, N);
   r.t.reserve(static_cast<std::size_t>(N * o.substeps));
+  std::vector<VectorXd> outputs;  // controller outputs u[0..k]
+  outputs.reserve(static_cast<std::size_t>(N));
+  VectorXd u_plant = VectorXd::Zero(m);
   for (Index k = 0; k < N; ++k) {
     const VectorXd y = plant.C() * x;
     r.y_samples.col(k) = y;
-    const VectorXd u = controller(y - reference.col(k));
-    if (u.size() != plant.inputs()) {
-      throw InvalidArgument("simulate_sampled_loop: controller returned " +
-                            std::to_string(u.size()) + " outputs, expected " +
-                            std::to_string(plant.inputs()));
+    VectorXd input;
+    if (o.reference_input) {
+      input.resize(2 * p);
+      input << y, reference.col(k);
+    } else {
+      input = y - reference.col(k);
     }
+    const VectorXd u = controller(input);
+    if (u.size() != m) {
+      throw InvalidArgument("simulate_sampled_loop: controller returned " +
+                            std::to_string(u.size()) + " outputs, expected " + std::to_string(m));
+    }
+    outputs.push_back(u);
     for (int j = 0; j < o.substeps; ++j) {
       const Index i = k * o.substeps + j;
+      // Does controller output (i - q) / substeps arrive within this substep?
+      const Index rel = i - q;
+      const bool arrives = rel >= 0 && rel % o.substeps == 0;
+      const Index arriving = arrives ? rel / o.substeps : -1;
+      if (arrives && !split) u_plant = outputs[static_cast<std::size_t>(arriving)];
       r.t.push_back(o.h * (static_cast<double>(k) + static_cast<double>(j) / o.substeps));
       r.y.col(i) = plant.C() * x;
-      r.u.col(i) = u;
-      x = fine.A() * x + fine.B() * u;
+      r.u.col(i) = u_plant;
+      if (arrives && split) {
+        x = before.A() * x + before.B() * u_plant;
+        u_plant = outputs[static_cast<std::size_t>(arriving)];
+        x = after.A() * x + after.B() * u_plant;
+      } else {
+        x = fine.A() * x + fine.B() * u_plant;
+      }
     }
   }
   return r;

@@ -45,21 +45,27 @@ double mean_absolute_error(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
 
 /// Sampled-data loop: continuous plant (x' = A x + B u, y = C x, D = 0), sampler and
 /// zero-order hold with period h, controller input e[k] = y(k h) - r[k] (so a negative-feedback
-/// controller in keel's convention tracks r), u held over [k h, (k + 1) h).
+/// controller in keel's convention tracks r), u[k] held over [k h + tau, (k + 1) h + tau) where
+/// tau >= 0 is an input delay (u = 0 before the first output arrives).
 struct SampledLoopOptions {
-  double h = 0.01;     ///< sample period, s
-  int substeps = 10;   ///< output points per period (the plant is exact between samples)
-  Eigen::VectorXd x0;  ///< plant initial state (empty = 0)
+  double h = 0.01;           ///< sample period, s
+  int substeps = 10;         ///< output points per period (the plant is exact between samples)
+  Eigen::VectorXd x0;        ///< plant initial state (empty = 0)
+  double input_delay = 0.0;  ///< tau, s (any value >= 0; the plant stays exact across switches)
+  /// The controller gets [y(k h); r[k]] (2p inputs: a two-degree-of-freedom controller such as
+  /// delay_predictor's compensator) instead of y(k h) - r[k].
+  bool reference_input = false;
 };
 struct SampledLoopResponse {
   std::vector<double> t;      ///< s, substeps points per period, from 0
   Eigen::MatrixXd y;          ///< plant outputs at t (p x t.size())
-  Eigen::MatrixXd u;          ///< held controller outputs at t (m x t.size())
+  Eigen::MatrixXd u;          ///< plant inputs at t (m x t.size()): the held, delayed outputs
   Eigen::MatrixXd y_samples;  ///< y at the sampling instants k h (p x N)
 };
 /// Runs the loop for the N samples of `reference` (p x N). Between samples the plant is advanced
-/// with the ZOH discretization at h / substeps, which is exact for the held input. InvalidArgument
-/// for a discrete plant, plant D != 0, mismatched sizes, h <= 0 or substeps < 1.
+/// with the ZOH discretization at h / substeps (split where a delayed input switches), which is
+/// exact for the held input. InvalidArgument for a discrete plant, plant D != 0, mismatched sizes,
+/// h <= 0, substeps < 1 or a negative / non-finite input delay.
 SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
                                           const DiscreteControllerStep& controller,
                                           const Eigen::MatrixXd& reference,
