@@ -113,8 +113,13 @@ SampledDelayMargin sampled_delay_margin(const StateSpace& plant, const StateSpac
     throw InvalidArgument("DelayMarginOptions.grid_per_sample must be >= 1");
   if (!(o.tolerance > 0.0)) throw InvalidArgument("DelayMarginOptions.tolerance must be > 0");
   const double h = controller.sample_time();
+  if (o.base_delay_samples < 0) {
+    throw InvalidArgument("DelayMarginOptions.base_delay_samples must be >= 0");
+  }
+  const double base = o.base_delay_samples * h;
   auto radius = [&](double tau) {
-    return closed_loop_spectral_radius(discretize_with_input_delay(plant, h, tau), controller);
+    return closed_loop_spectral_radius(discretize_with_input_delay(plant, h, base + tau),
+                                       controller);
   };
   SampledDelayMargin r;
   const double r0 = radius(0.0);
@@ -140,10 +145,11 @@ SampledDelayMargin sampled_delay_margin(const StateSpace& plant, const StateSpac
   const StateSpace plant_d = discretize(plant, h);
   const int d_cap = static_cast<int>(std::floor(o.max_delay_samples));
   r.integer_margin = 0;
-  while (r.integer_margin < d_cap && stable(closed_loop_spectral_radius(
-                                         delay_input(plant_d, r.integer_margin + 1), controller))) {
-    ++r.integer_margin;
-  }
+  auto integer_stable = [&](int extra) {
+    return stable(closed_loop_spectral_radius(delay_input(plant_d, o.base_delay_samples + extra),
+                                              controller));
+  };
+  while (r.integer_margin < d_cap && integer_stable(r.integer_margin + 1)) ++r.integer_margin;
   if (hi < 0.0) return r;  // stable over the whole scan
   r.within_scan = true;
   while (hi - lo > o.tolerance * h) {
@@ -152,7 +158,8 @@ SampledDelayMargin sampled_delay_margin(const StateSpace& plant, const StateSpac
   }
   r.delay = hi;
   r.delay_samples = hi / h;
-  const ClosedLoop loop = form_closed_loop(discretize_with_input_delay(plant, h, hi), controller);
+  const ClosedLoop loop =
+      form_closed_loop(discretize_with_input_delay(plant, h, base + hi), controller);
   const Eigen::VectorXcd ev = loop.A_cl().eigenvalues();
   Index k = 0;
   (ev.array().abs() - 1.0).abs().minCoeff(&k);

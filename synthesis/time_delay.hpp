@@ -48,12 +48,16 @@ struct DelayMarginOptions {
   /// shorter than h / grid_per_sample between two stable grid points can be missed.
   int grid_per_sample = 16;
   double tolerance = 1e-12;
+  /// The loop already carries this many samples of delay (the one a predictor compensates);
+  /// delays and margins below are then the extra delay on top of it.
+  int base_delay_samples = 0;
 };
 
 /// Delay margin of the sampled-data loop of a continuous plant (ZOH at the controller's period h)
 /// and a discrete controller, from the eigenvalues of the delay-augmented closed loop.
 struct SampledDelayMargin {
-  bool stable_without_delay = false;  ///< everything below is 0 / empty when false
+  /// Stable with no (extra) delay; everything below is 0 / empty when false.
+  bool stable_without_delay = false;
   /// Supremum of tau such that the loop is stable for every delay in [0, tau) (s); +inf when it
   /// stays stable up to max_delay_samples h (then `within_scan` is false).
   double delay = std::numeric_limits<double>::infinity();

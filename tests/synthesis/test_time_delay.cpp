@@ -133,6 +133,14 @@ TEST(TimeDelay, SampledMarginBracketsTheLossOfStability) {
     EXPECT_GE(m.integer_margin, static_cast<int>(std::ceil(m.delay_samples)) - 1);
     EXPECT_GT(closed_loop_spectral_radius(delay_input(discretize(P, h), m.integer_margin + 1), K),
               1.0);
+    // Delays add: with b samples already in the loop the extra margin is the rest.
+    DelayMarginOptions ob;
+    const int b = static_cast<int>(std::floor(m.delay_samples));
+    ASSERT_GE(b, 1);
+    ob.base_delay_samples = b;
+    const SampledDelayMargin mb = sampled_delay_margin(P, K, ob);
+    EXPECT_NEAR(mb.delay, m.delay - b * h, 1e-10);
+    EXPECT_EQ(mb.integer_margin, m.integer_margin - b);
   }
 }
 
