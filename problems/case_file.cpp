@@ -1,0 +1,1049 @@
+#include "problems/case_file.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <complex>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/transfer_function.hpp"
+
+namespace keel {
+
+namespace {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+using nlohmann::json;
+
+// Control characters (a JSON string may hold "\n") are escaped so that what() stays one line.
+std::string one_line(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (u < 0x20 || u == 0x7f) {
+      out += '?';
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string what_line(const std::string& source, const std::string& field,
+                      const std::string& message) {
+  return one_line(field.empty() ? source + ": " + message : source + ": " + field + ": " + message);
+}
+
+}  // namespace
+
+CaseFileError::CaseFileError(std::string source, std::string field, std::string message)
+    : InvalidArgument(what_line(source, field, message)),
+      source_(std::move(source)),
+      field_(std::move(field)),
+      message_(std::move(message)) {}
+
+std::string case_name_of(Discretization method) {
+  return method == Discretization::ZeroOrderHold ? "zoh" : "tustin";
+}
+std::string case_name_of(Perturbation perturbation) {
+  return perturbation == Perturbation::Additive ? "additive" : "multiplicative";
+}
+std::string case_name_of(SensitivityOf sensitivity_of) {
+  return sensitivity_of == SensitivityOf::Eigenvalue ? "eigenvalue" : "stability_distance";
+}
+std::string case_name_of(ParameterWeighting weighting) {
+  return weighting == ParameterWeighting::All ? "all" : "skip_trivial";
+}
+std::string case_name_of(EigenvalueWeighting weighting) {
+  switch (weighting) {
+    case EigenvalueWeighting::Unit:
+      return "unit";
+    case EigenvalueWeighting::StabilityMargin:
+      return "stability_margin";
+    case EigenvalueWeighting::User:
+      return "user";
+  }
+  return "unit";
+}
+
+namespace {
+
+// Shortest decimal that reads back as v.
+std::string num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+// "1 row", "3 rows".
+std::string count(Index n, const std::string& noun) {
+  if (n == 1) return "1 " + noun;
+  if (noun.back() == 'y') return std::to_string(n) + " " + noun.substr(0, noun.size() - 1) + "ies";
+  return std::to_string(n) + " " + noun + "s";
+}
+
+std::string key_path(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+std::string index_path(const std::string& path, Index i) {
+  return path + "[" + std::to_string(i) + "]";
+}
+
+std::string join(const std::vector<std::string>& items) {
+  std::string out;
+  for (const std::string& s : items) out += (out.empty() ? "" : ", ") + s;
+  return out;
+}
+
+// "string \"inf\"", "an array", "2.5", ... for "got ..." messages.
+std::string describe(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null:
+      return "null";
+    case json::value_t::boolean:
+      return j.get<bool>() ? "true" : "false";
+    case json::value_t::string: {
+      std::string s = j.get<std::string>();
+      if (s.size() > 40) s = s.substr(0, 37) + "...";
+      return "string \"" + s + "\"";
+    }
+    case json::value_t::object:
+      return "an object";
+    case json::value_t::array:
+      return "an array";
+    default:
+      return j.dump();
+  }
+}
+
+// Line and column (1-based) of the character at byte offset `pos` (0-based) of text.
+std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t pos) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t i = 0; i < pos && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return {line, column};
+}
+
+std::string location(const std::string& text, std::size_t pos) {
+  const auto [line, column] = line_column(text, pos);
+  return "line " + std::to_string(line) + " column " + std::to_string(column);
+}
+
+// JSON text to a document; syntax errors and duplicate keys as CaseFileError.
+json parse_document(const std::string& text, const std::string& source) {
+  struct Frame {
+    bool array = false;
+    std::string path;
+    Index next = 0;
+    std::set<std::string> keys;
+    std::string key;
+  };
+  std::vector<Frame> stack;
+  auto next_path = [&stack]() -> std::string {
+    if (stack.empty()) return "";
+    Frame& f = stack.back();
+    return f.array ? index_path(f.path, f.next++) : key_path(f.path, f.key);
+  };
+  const json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start: {
+        Frame f;
+        f.array = event == json::parse_event_t::array_start;
+        f.path = next_path();
+        stack.push_back(std::move(f));
+        break;
+      }
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        stack.pop_back();
+        break;
+      case json::parse_event_t::key: {
+        Frame& f = stack.back();
+        const std::string key = parsed.get<std::string>();
+        if (!f.keys.insert(key).second) {
+          throw CaseFileError(source, key_path(f.path, key),
+                              "duplicate key (an object may name each key once)");
+        }
+        f.key = key;
+        break;
+      }
+      case json::parse_event_t::value:
+        if (!stack.empty() && stack.back().array) ++stack.back().next;
+        break;
+    }
+    return true;
+  };
+  try {
+    return json::parse(text, callback);
+  } catch (const json::parse_error& e) {
+    // e.byte: 1-based position of the character at which parsing failed.
+    std::string what = e.what();
+    const std::size_t colon = what.find(": ", what.find("parse error"));
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    throw CaseFileError(source, location(text, e.byte == 0 ? 0 : e.byte - 1),
+                        "JSON syntax error: " + what);
+  } catch (const json::out_of_range& e) {
+    // A number beyond the range of double ("number overflow parsing '1e400'").
+    std::string what = e.what();
+    const std::size_t a = what.find('\''), b = what.rfind('\'');
+    if (a != std::string::npos && b > a) {
+      const std::string token = what.substr(a + 1, b - a - 1);
+      const std::size_t pos = text.find(token);
+      throw CaseFileError(source, pos == std::string::npos ? "" : location(text, pos),
+                          "number " + token + " is not finite in double precision");
+    }
+    throw CaseFileError(source, "", "JSON number out of range: " + what);
+  }
+}
+
+struct Model {
+  StateSpace ss;
+  std::string type;  // "state_space", "transfer_function", "gain"
+  std::string path;  // "plant" or "controller"
+};
+
+class Parser {
+ public:
+  Parser(std::string source, const CaseFileOptions& options)
+      : source_(std::move(source)), options_(options) {}
+
+  CaseFile parse(const json& root) const;
+
+ private:
+  [[noreturn]] void fail(const std::string& path, const std::string& message) const {
+    throw CaseFileError(source_, path, message);
+  }
+
+  void check_keys(const json& object, const std::string& path,
+                  const std::vector<std::string>& allowed) const {
+    for (const auto& item : object.items()) {
+      if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+        fail(key_path(path, item.key()), "unknown key (expected one of: " + join(allowed) + ")");
+      }
+    }
+  }
+  void require_object(const json& j, const std::string& path) const {
+    if (!j.is_object()) fail(path, "expected an object, got " + describe(j));
+  }
+  const json& required(const json& object, const std::string& path, const std::string& key,
+                       const std::string& hint = "") const {
+    if (!object.contains(key)) {
+      fail(key_path(path, key), "missing required key" + (hint.empty() ? "" : " (" + hint + ")"));
+    }
+    return object.at(key);
+  }
+
+  double number(const json& j, const std::string& path) const {
+    if (!j.is_number()) {
+      std::string hint;
+      if (j.is_string()) {
+        const std::string s = j.get<std::string>();
+        char* end = nullptr;
+        const double v = std::strtod(s.c_str(), &end);
+        if (!s.empty() && end == s.c_str() + s.size()) {
+          hint = std::isfinite(v) ? " (numbers are written without quotes)"
+                                  : " (infinite and NaN values are not allowed)";
+        }
+      }
+      fail(path, "expected a number, got " + describe(j) + hint);
+    }
+    const double v = j.get<double>();
+    if (!std::isfinite(v)) fail(path, "not finite");
+    return v;
+  }
+  std::int64_t integer(const json& j, const std::string& path) const {
+    if (j.is_number_unsigned()) {
+      const auto u = j.get<std::uint64_t>();
+      if (u > static_cast<std::uint64_t>(INT64_MAX)) fail(path, "integer out of range");
+      return static_cast<std::int64_t>(u);
+    }
+    if (j.is_number_integer()) return j.get<std::int64_t>();
+    fail(path, "expected an integer, got " + describe(j));
+  }
+  std::int64_t integer_at_least(const json& j, const std::string& path, std::int64_t lo,
+                                const std::string& what) const {
+    const std::int64_t v = integer(j, path);
+    if (v < lo) fail(path, std::to_string(v) + " is out of range (expected " + what + ")");
+    return v;
+  }
+  bool boolean(const json& j, const std::string& path) const {
+    if (!j.is_boolean()) fail(path, "expected true or false, got " + describe(j));
+    return j.get<bool>();
+  }
+  std::string string(const json& j, const std::string& path) const {
+    if (!j.is_string()) fail(path, "expected a string, got " + describe(j));
+    return j.get<std::string>();
+  }
+  // One of `names` (the values of a string enum).
+  std::size_t choice(const json& j, const std::string& path, const std::vector<std::string>& names,
+                     const std::string& what) const {
+    const std::string s = string(j, path);
+    const auto it = std::find(names.begin(), names.end(), s);
+    if (it == names.end()) {
+      fail(path, "unknown " + what + " \"" + s + "\" (expected one of: " + join(names) + ")");
+    }
+    return static_cast<std::size_t>(it - names.begin());
+  }
+  double sample_time(const json& j, const std::string& path) const {
+    const double h = number(j, path);
+    if (h < 0.0)
+      fail(path, "negative sample time " + num(h) + " s (expected >= 0; 0 = continuous)");
+    return h;
+  }
+
+  // A non-empty array of finite numbers.
+  VectorXd vector(const json& j, const std::string& path) const {
+    if (!j.is_array()) fail(path, "expected an array of numbers, got " + describe(j));
+    if (j.empty()) fail(path, "empty (expected at least one coefficient)");
+    VectorXd v(static_cast<Index>(j.size()));
+    for (Index i = 0; i < v.size(); ++i)
+      v[i] = number(j[static_cast<std::size_t>(i)], index_path(path, i));
+    return v;
+  }
+
+  // An array of rows. rows/cols < 0: free; otherwise the required size, `why` explains it.
+  MatrixXd matrix(const json& j, const std::string& path, Index rows, const std::string& rows_why,
+                  Index cols, const std::string& cols_why) const {
+    if (!j.is_array()) {
+      fail(path, "expected a matrix (an array of rows), got " + describe(j));
+    }
+    if (j.empty()) fail(path, "empty matrix (expected an array of rows)");
+    const Index r = static_cast<Index>(j.size());
+    if (rows >= 0 && r != rows) {
+      fail(path, count(r, "row") + ", expected " + std::to_string(rows) + " (" + rows_why + ")");
+    }
+    for (Index i = 0; i < r; ++i) {
+      const json& row = j[static_cast<std::size_t>(i)];
+      if (!row.is_array()) {
+        fail(index_path(path, i),
+             "expected a row (an array of numbers), got " + describe(row) +
+                 "; write a matrix as an array of rows, e.g. [[1, 2], [3, 4]]");
+      }
+      if (row.empty()) fail(index_path(path, i), "empty row");
+    }
+    const Index c = cols >= 0 ? cols : static_cast<Index>(j[0].size());
+    for (Index i = 0; i < r; ++i) {
+      const Index len = static_cast<Index>(j[static_cast<std::size_t>(i)].size());
+      if (len != c) {
+        fail(index_path(path, i), "row has " + count(len, "entry") + ", expected " +
+                                      std::to_string(c) + " (" +
+                                      (cols >= 0 ? cols_why : "as row 0") + ")");
+      }
+    }
+    MatrixXd M(r, c);
+    for (Index i = 0; i < r; ++i) {
+      for (Index k = 0; k < c; ++k) {
+        M(i, k) = number(j[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)],
+                         index_path(index_path(path, i), k));
+      }
+    }
+    return M;
+  }
+
+  Model model(const json& j, const std::string& path, bool controller) const;
+  std::vector<Index> selection(const json& j, const std::string& path, Index n_items,
+                               const std::string& what) const;
+  std::vector<std::string> solvers(const json& j, const std::string& path) const;
+  VectorXd weights(const json& j, const std::string& path, Index size,
+                   const std::string& what) const;
+  FragilityOptions fragility(const json& j) const;
+  StabilityRadiusOptions stability_radius(const json& j) const;
+
+  std::string source_;
+  const CaseFileOptions& options_;
+};
+
+Model Parser::model(const json& j, const std::string& path, bool controller) const {
+  require_object(j, path);
+  std::vector<std::string> types = {"state_space", "transfer_function"};
+  if (controller) types.push_back("gain");
+  const std::string type_path = key_path(path, "type");
+  if (!j.contains("type")) fail(type_path, "missing required key (one of: " + join(types) + ")");
+  const std::string type = types[choice(j.at("type"), type_path, types, "model type")];
+  const double h = j.contains("sample_time")
+                       ? sample_time(j.at("sample_time"), key_path(path, "sample_time"))
+                       : 0.0;
+  if (type == "transfer_function") {
+    check_keys(j, path, {"type", "num", "den", "sample_time"});
+    const VectorXd num = vector(required(j, path, "num"), key_path(path, "num"));
+    const VectorXd den = vector(required(j, path, "den"), key_path(path, "den"));
+    if (den[0] == 0.0) fail(key_path(path, "den"), "leading coefficient is 0");
+    Index lead = 0;  // leading zeros of num are allowed (num padded to the length of den)
+    while (lead + 1 < num.size() && num[lead] == 0.0) ++lead;
+    const Index num_degree = num.size() - 1 - lead, den_degree = den.size() - 1;
+    if (num_degree > den_degree) {
+      fail(key_path(path, "num"), "improper transfer function: numerator degree " +
+                                      std::to_string(num_degree) + " > denominator degree " +
+                                      std::to_string(den_degree));
+    }
+    const TransferFunction tf(std::vector<double>(num.data() + lead, num.data() + num.size()),
+                              std::vector<double>(den.data(), den.data() + den.size()), h);
+    return {controllable_companion(tf), type, path};
+  }
+  if (type == "gain") {
+    check_keys(j, path, {"type", "D", "sample_time"});
+    const MatrixXd D = matrix(required(j, path, "D"), key_path(path, "D"), -1, "", -1, "");
+    return {StateSpace::gain(D, h), type, path};
+  }
+  check_keys(j, path, {"type", "A", "B", "C", "D", "sample_time"});
+  const std::string A_path = key_path(path, "A");
+  const json& jA = required(j, path, "A");
+  const Index n = jA.is_array() ? static_cast<Index>(jA.size()) : -1;
+  const MatrixXd A = matrix(jA, A_path, -1, "", n, "A is square: " + count(n, "row"));
+  const MatrixXd B = matrix(required(j, path, "B"), key_path(path, "B"), n,
+                            "one per state: the order of A", -1, "");
+  const MatrixXd C = matrix(required(j, path, "C"), key_path(path, "C"), -1, "", n,
+                            "one per state: the order of A");
+  MatrixXd D = MatrixXd::Zero(C.rows(), B.cols());
+  if (j.contains("D")) {
+    D = matrix(j.at("D"), key_path(path, "D"), C.rows(), "one per output: the rows of C", B.cols(),
+               "one per input: the columns of B");
+  }
+  return {StateSpace(A, B, C, D, h), type, path};
+}
+
+std::vector<Index> Parser::selection(const json& j, const std::string& path, Index n_items,
+                                     const std::string& what) const {
+  if (!j.is_array()) fail(path, "expected an array of indices, got " + describe(j));
+  if (j.empty()) fail(path, "empty (omit it to use all plant " + what + "s)");
+  std::vector<Index> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string p = index_path(path, static_cast<Index>(i));
+    const std::int64_t v = integer(j[i], p);
+    if (v < 0 || v >= n_items) {
+      fail(p, "index " + std::to_string(v) + " out of range (the plant has " +
+                  count(n_items, what) + ", indices 0.." + std::to_string(n_items - 1) + ")");
+    }
+    const auto it = std::find(out.begin(), out.end(), static_cast<Index>(v));
+    if (it != out.end()) {
+      fail(p, "duplicate index " + std::to_string(v) + " (also at " +
+                  index_path(path, it - out.begin()) + ")");
+    }
+    out.push_back(static_cast<Index>(v));
+  }
+  return out;
+}
+
+std::vector<std::string> Parser::solvers(const json& j, const std::string& path) const {
+  if (j.is_string() && j.get<std::string>() == "all") {
+    return options_.known_solvers.empty() ? std::vector<std::string>{"all"}
+                                          : options_.known_solvers;
+  }
+  if (!j.is_array()) {
+    fail(path, "expected an array of solver names or \"all\", got " + describe(j));
+  }
+  if (j.empty()) fail(path, "empty (omit it for the default, or give \"all\")");
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < j.size(); ++i) {
+    const std::string p = index_path(path, static_cast<Index>(i));
+    const std::string name = string(j[i], p);
+    if (!options_.known_solvers.empty()) {
+      const auto& known = options_.known_solvers;
+      if (std::find(known.begin(), known.end(), name) == known.end()) {
+        fail(p, "unknown solver \"" + name + "\" (known: " + join(known) + ")");
+      }
+    } else {
+      const std::size_t colon = name.find(':');
+      if (name.empty() || colon == 0 || (colon != std::string::npos && colon + 1 == name.size())) {
+        fail(p,
+             "malformed solver name \"" + name + "\" (expected \"ipopt\" or \"family:algorithm\")");
+      }
+    }
+    if (std::find(out.begin(), out.end(), name) != out.end()) {
+      fail(p, "duplicate solver \"" + name + "\"");
+    }
+    out.push_back(name);
+  }
+  return out;
+}
+
+// A diagonal weight: an array of `size` positive numbers, or a size x size diagonal matrix.
+VectorXd Parser::weights(const json& j, const std::string& path, Index size,
+                         const std::string& what) const {
+  if (j.is_array() && !j.empty() && j[0].is_array()) {
+    const MatrixXd M = matrix(j, path, size, what, size, "a square weight matrix");
+    for (Index i = 0; i < size; ++i) {
+      for (Index k = 0; k < size; ++k) {
+        if (i != k && M(i, k) != 0.0) {
+          fail(index_path(index_path(path, i), k),
+               "off-diagonal entry " + num(M(i, k)) + "; LQR tuning takes diagonal weights");
+        }
+      }
+      if (!(M(i, i) > 0.0)) {
+        fail(index_path(index_path(path, i), i), "weight " + num(M(i, i)) + " is not positive");
+      }
+    }
+    return M.diagonal();
+  }
+  if (!j.is_array()) {
+    fail(path,
+         "expected the diagonal (an array of numbers) or a diagonal matrix, got " + describe(j));
+  }
+  const VectorXd v = vector(j, path);
+  if (v.size() != size) {
+    fail(path, count(v.size(), "entry") + ", expected " + std::to_string(size) + " (" + what + ")");
+  }
+  for (Index i = 0; i < size; ++i) {
+    if (!(v[i] > 0.0)) fail(index_path(path, i), "weight " + num(v[i]) + " is not positive");
+  }
+  return v;
+}
+
+FragilityOptions Parser::fragility(const json& j) const {
+  const std::string path = "fragility";
+  FragilityOptions o;
+  require_object(j, path);
+  check_keys(j, path,
+             {"perturbation", "sensitivity_of", "parameter_weighting", "eigenvalue_weighting",
+              "user_weights", "max_eigenvector_condition"});
+  if (j.contains("perturbation")) {
+    o.perturbation = choice(j.at("perturbation"), key_path(path, "perturbation"),
+                            {"additive", "multiplicative"}, "perturbation") == 0
+                         ? Perturbation::Additive
+                         : Perturbation::Multiplicative;
+  }
+  if (j.contains("sensitivity_of")) {
+    o.sensitivity_of = choice(j.at("sensitivity_of"), key_path(path, "sensitivity_of"),
+                              {"eigenvalue", "stability_distance"}, "sensitivity") == 0
+                           ? SensitivityOf::Eigenvalue
+                           : SensitivityOf::StabilityDistance;
+  }
+  if (j.contains("parameter_weighting")) {
+    o.parameter_weighting =
+        choice(j.at("parameter_weighting"), key_path(path, "parameter_weighting"),
+               {"all", "skip_trivial"}, "parameter weighting") == 0
+            ? ParameterWeighting::All
+            : ParameterWeighting::SkipTrivial;
+  }
+  if (j.contains("eigenvalue_weighting")) {
+    const std::size_t k =
+        choice(j.at("eigenvalue_weighting"), key_path(path, "eigenvalue_weighting"),
+               {"unit", "stability_margin", "user"}, "eigenvalue weighting");
+    o.eigenvalue_weighting = k == 0   ? EigenvalueWeighting::Unit
+                             : k == 1 ? EigenvalueWeighting::StabilityMargin
+                                      : EigenvalueWeighting::User;
+  }
+  const bool user = o.eigenvalue_weighting == EigenvalueWeighting::User;
+  if (j.contains("user_weights")) {
+    const std::string p = key_path(path, "user_weights");
+    if (!user) fail(p, "given, but eigenvalue_weighting is not \"user\"");
+    o.user_weights = vector(j.at("user_weights"), p);
+    for (Index i = 0; i < o.user_weights.size(); ++i) {
+      if (o.user_weights[i] < 0.0) {
+        fail(index_path(p, i), "negative weight " + num(o.user_weights[i]));
+      }
+    }
+  } else if (user) {
+    fail(key_path(path, "user_weights"),
+         "missing required key (eigenvalue_weighting is \"user\": one weight per closed-loop "
+         "eigenvalue)");
+  }
+  if (j.contains("max_eigenvector_condition")) {
+    const std::string p = key_path(path, "max_eigenvector_condition");
+    o.max_eigenvector_condition = number(j.at("max_eigenvector_condition"), p);
+    if (!(o.max_eigenvector_condition >= 1.0)) {
+      fail(p, num(o.max_eigenvector_condition) + " is out of range (a condition number, >= 1)");
+    }
+  }
+  return o;
+}
+
+StabilityRadiusOptions Parser::stability_radius(const json& j) const {
+  const std::string path = "stability_radius";
+  StabilityRadiusOptions o;
+  require_object(j, path);
+  check_keys(j, path, {"grid_points", "use_bounds", "refine_fraction", "refine_bits"});
+  if (j.contains("grid_points")) {
+    o.grid_points = static_cast<int>(
+        integer_at_least(j.at("grid_points"), key_path(path, "grid_points"), 10, ">= 10"));
+    if (o.grid_points > 1000000) {
+      fail(key_path(path, "grid_points"), "out of range (expected at most 1000000)");
+    }
+  }
+  if (j.contains("use_bounds"))
+    o.use_bounds = boolean(j.at("use_bounds"), key_path(path, "use_bounds"));
+  if (j.contains("refine_fraction")) {
+    const std::string p = key_path(path, "refine_fraction");
+    o.refine_fraction = number(j.at("refine_fraction"), p);
+    if (!(o.refine_fraction >= 0.0 && o.refine_fraction <= 1.0)) {
+      fail(p, num(o.refine_fraction) + " is out of range (expected in [0, 1])");
+    }
+  }
+  if (j.contains("refine_bits")) {
+    const std::string p = key_path(path, "refine_bits");
+    const std::int64_t b = integer(j.at("refine_bits"), p);
+    if (b < 8 || b > 52) fail(p, std::to_string(b) + " is out of range (expected in [8, 52])");
+    o.refine_bits = static_cast<int>(b);
+  }
+  return o;
+}
+
+bool same_sample_time(double a, double b) {
+  return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b));
+}
+
+StateSpace negated_output(const StateSpace& s) {
+  return StateSpace(s.A(), s.B(), -s.C(), -s.D(), s.sample_time());
+}
+
+std::string eigenvalue_text(std::complex<double> z) {
+  return num(z.real()) + (z.imag() < 0.0 ? "-" : "+") + num(std::abs(z.imag())) + "j";
+}
+
+CaseFile Parser::parse(const json& root) const {
+  if (!root.is_object()) fail("(top level)", "expected a JSON object, got " + describe(root));
+  check_keys(root, "",
+             {"name", "description", "plant", "controller", "interconnection", "sample_time",
+              "discretization", "fragility", "stability_radius", "lqr", "run"});
+
+  // name, description
+  const std::string name = string(required(root, "", "name"), "name");
+  if (name.empty()) fail("name", "empty (the name is used in output folder names)");
+  for (char c : name) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-')) {
+      fail("name", "\"" + name + "\" contains '" + std::string(1, c) +
+                       "' (allowed: letters, digits, '.', '_', '-'; it names output folders)");
+    }
+  }
+  if (name == "." || name == "..") fail("name", "\"" + name + "\" is not a usable folder name");
+  const std::string description =
+      root.contains("description") ? string(root.at("description"), "description") : "";
+
+  // models
+  const Model plant = model(required(root, "", "plant"), "plant", false);
+  std::optional<Model> controller;
+  if (root.contains("controller")) controller = model(root.at("controller"), "controller", true);
+
+  // interconnection
+  int sign = 1;
+  std::vector<Index> measured(static_cast<std::size_t>(plant.ss.outputs()));
+  std::vector<Index> actuated(static_cast<std::size_t>(plant.ss.inputs()));
+  for (std::size_t i = 0; i < measured.size(); ++i) measured[i] = static_cast<Index>(i);
+  for (std::size_t i = 0; i < actuated.size(); ++i) actuated[i] = static_cast<Index>(i);
+  if (root.contains("interconnection")) {
+    const json& ic = root.at("interconnection");
+    require_object(ic, "interconnection");
+    check_keys(ic, "interconnection", {"feedback_sign", "measured_outputs", "actuated_inputs"});
+    if (ic.contains("feedback_sign")) {
+      const std::int64_t s = integer(ic.at("feedback_sign"), "interconnection.feedback_sign");
+      if (s != 1 && s != -1) {
+        fail("interconnection.feedback_sign",
+             std::to_string(s) + ", expected -1 (u = -controller(y)) or +1 (u = +controller(y))");
+      }
+      sign = static_cast<int>(s);
+    } else if (controller) {
+      fail("interconnection.feedback_sign",
+           "missing required key (-1: u = -controller(y), +1: u = +controller(y))");
+    }
+    if (ic.contains("measured_outputs")) {
+      measured = selection(ic.at("measured_outputs"), "interconnection.measured_outputs",
+                           plant.ss.outputs(), "output");
+    }
+    if (ic.contains("actuated_inputs")) {
+      actuated = selection(ic.at("actuated_inputs"), "interconnection.actuated_inputs",
+                           plant.ss.inputs(), "input");
+    }
+  } else if (controller) {
+    fail("interconnection", "missing required key (it states the feedback_sign)");
+  }
+  const Eigen::ArrayX<Index> rows =
+      Eigen::Map<const Eigen::ArrayX<Index>>(measured.data(), static_cast<Index>(measured.size()));
+  const Eigen::ArrayX<Index> cols =
+      Eigen::Map<const Eigen::ArrayX<Index>>(actuated.data(), static_cast<Index>(actuated.size()));
+  const StateSpace& P = plant.ss;
+  StateSpace eff_plant(P.A(), P.B()(Eigen::all, cols), P.C()(rows, Eigen::all), P.D()(rows, cols),
+                       P.sample_time());
+  std::optional<StateSpace> eff_controller;
+  if (controller) {
+    const StateSpace& K = controller->ss;
+    for (Index i = 0; i < eff_plant.D().rows(); ++i) {
+      for (Index k = 0; k < eff_plant.D().cols(); ++k) {
+        if (eff_plant.D()(i, k) == 0.0) continue;
+        if (plant.type == "transfer_function") {
+          fail("plant.num",
+               "the closed loop needs a strictly proper plant, but the numerator degree equals the "
+               "denominator degree (D = " +
+                   num(eff_plant.D()(i, k)) + ")");
+        }
+        fail(index_path(index_path("plant.D", rows[i]), cols[k]),
+             num(eff_plant.D()(i, k)) +
+                 ", but the closed loop needs a strictly proper plant (D = 0 on the connected "
+                 "outputs and inputs)");
+      }
+    }
+    if (K.inputs() != eff_plant.outputs()) {
+      fail("controller", count(K.inputs(), "input") + ", expected " +
+                             std::to_string(eff_plant.outputs()) +
+                             " (one per measured plant output, interconnection.measured_outputs)");
+    }
+    if (K.outputs() != eff_plant.inputs()) {
+      fail("controller", count(K.outputs(), "output") + ", expected " +
+                             std::to_string(eff_plant.inputs()) +
+                             " (one per actuated plant input, interconnection.actuated_inputs)");
+    }
+    eff_controller = sign < 0 ? negated_output(K) : K;
+  }
+
+  // sample time and discretization
+  double h =
+      root.contains("sample_time") ? sample_time(root.at("sample_time"), "sample_time") : 0.0;
+  Discretization plant_method = Discretization::ZeroOrderHold;
+  Discretization controller_method = Discretization::Tustin;
+  if (root.contains("discretization")) {
+    const json& d = root.at("discretization");
+    require_object(d, "discretization");
+    check_keys(d, "discretization", {"plant", "controller"});
+    const std::vector<std::string> methods = {"zoh", "tustin"};
+    if (d.contains("plant")) {
+      plant_method = choice(d.at("plant"), "discretization.plant", methods, "method") == 0
+                         ? Discretization::ZeroOrderHold
+                         : Discretization::Tustin;
+    }
+    if (d.contains("controller")) {
+      controller_method =
+          choice(d.at("controller"), "discretization.controller", methods, "method") == 0
+              ? Discretization::ZeroOrderHold
+              : Discretization::Tustin;
+    }
+  }
+  std::optional<StateSpace> continuous_plant, continuous_controller;
+  const double hp = P.sample_time();
+  if (h > 0.0) {
+    auto sampled = [&](const StateSpace& s, const std::string& path, Discretization method,
+                       std::optional<StateSpace>& continuous) -> StateSpace {
+      if (s.is_discrete()) {
+        if (!same_sample_time(s.sample_time(), h)) {
+          fail(key_path(path, "sample_time"),
+               num(s.sample_time()) + " s differs from sample_time " + num(h) +
+                   " s (a discrete model must have the case's sample time; give it continuous to "
+                   "have it discretized)");
+        }
+        return StateSpace(s.A(), s.B(), s.C(), s.D(), h);
+      }
+      continuous = s;
+      try {
+        return discretize(s, h, method);
+      } catch (const std::exception& e) {
+        fail(key_path("discretization", path),
+             case_name_of(method) + " discretization at " + num(h) + " s failed: " + e.what());
+      }
+    };
+    eff_plant = sampled(eff_plant, "plant", plant_method, continuous_plant);
+    if (eff_controller && !eff_plant.D().isZero(0.0)) {
+      fail("discretization.plant",
+           "tustin gives the sampled plant a direct feedthrough (D != 0), but the closed loop "
+           "needs a strictly proper plant; use zoh");
+    }
+    if (eff_controller) {
+      eff_controller =
+          sampled(*eff_controller, "controller", controller_method, continuous_controller);
+    }
+  } else if (eff_controller && !same_sample_time(hp, eff_controller->sample_time())) {
+    const double hc = eff_controller->sample_time();
+    if (hc == 0.0) {
+      fail("controller.sample_time",
+           "continuous controller with a discrete plant (sample time " + num(hp) +
+               " s); give sample_time to have it discretized, or a discrete controller");
+    }
+    if (hp == 0.0) {
+      fail("controller.sample_time",
+           "discrete controller (" + num(hc) +
+               " s) with a continuous plant; give sample_time to have the plant discretized");
+    }
+    fail("controller.sample_time", num(hc) + " s, but the plant's is " + num(hp) + " s");
+  } else {
+    h = hp;
+  }
+
+  // fragility, stability radius
+  FragilityOptions frag;
+  if (root.contains("fragility")) frag = fragility(root.at("fragility"));
+  std::optional<ClosedLoop> loop;
+  if (eff_controller) loop = form_closed_loop(eff_plant, *eff_controller);
+  if (frag.eigenvalue_weighting == EigenvalueWeighting::User && loop) {
+    const Index order = loop->plant_order + loop->controller_order;
+    if (frag.user_weights.size() != order) {
+      fail("fragility.user_weights",
+           count(frag.user_weights.size(), "weight") + ", expected " + std::to_string(order) +
+               " (one per closed-loop eigenvalue: plant order " +
+               std::to_string(loop->plant_order) + " + controller order " +
+               std::to_string(loop->controller_order) + ")");
+    }
+  }
+  std::optional<StabilityRadiusOptions> radius;
+  if (root.contains("stability_radius")) radius = stability_radius(root.at("stability_radius"));
+
+  // lqr
+  std::optional<CaseLqrWeights> lqr;
+  if (root.contains("lqr")) {
+    const json& l = root.at("lqr");
+    require_object(l, "lqr");
+    check_keys(l, "lqr", {"Q", "R", "x0"});
+    CaseLqrWeights w;
+    const Index n = eff_plant.order(), m = eff_plant.inputs();
+    w.q = weights(required(l, "lqr", "Q"), "lqr.Q", n, "one per plant state");
+    w.r = weights(required(l, "lqr", "R"), "lqr.R", m, "one per actuated plant input");
+    const json& jx = required(l, "lqr", "x0");
+    w.x0 = vector(jx, "lqr.x0");
+    if (w.x0.size() != n) {
+      fail("lqr.x0", count(w.x0.size(), "entry") + ", expected " + std::to_string(n) +
+                         " (one per plant state)");
+    }
+    if (w.x0.norm() == 0.0) {
+      fail("lqr.x0", "all zero (the cost constraint needs a nonzero initial state)");
+    }
+    lqr = w;
+  }
+
+  // run
+  std::vector<CaseTask> tasks;
+  if (root.contains("run")) {
+    const json& run = root.at("run");
+    if (!run.is_array()) fail("run", "expected an array of tasks, got " + describe(run));
+    for (std::size_t t = 0; t < run.size(); ++t) {
+      const std::string path = index_path("run", static_cast<Index>(t));
+      const json& task = run[t];
+      require_object(task, path);
+      const std::vector<std::string> kinds = {"analyze", "realize", "lqr_tuning"};
+      const std::string task_path = key_path(path, "task");
+      if (!task.contains("task")) {
+        fail(task_path, "missing required key (one of: " + join(kinds) + ")");
+      }
+      const std::size_t kind = choice(task.at("task"), task_path, kinds, "task");
+      auto starts = [&](const json& j, int& out) {
+        if (j.contains("starts")) {
+          const std::int64_t s =
+              integer_at_least(j.at("starts"), key_path(path, "starts"), 0, ">= 0 random starts");
+          if (s > 100000) fail(key_path(path, "starts"), "out of range (expected at most 100000)");
+          out = static_cast<int>(s);
+        }
+      };
+      auto seed = [&](const json& j, unsigned& out) {
+        if (j.contains("seed")) {
+          const std::string p = key_path(path, "seed");
+          const std::int64_t s = integer(j.at("seed"), p);
+          if (s < 0 || s > 4294967295LL) {
+            fail(p, std::to_string(s) + " is out of range (expected in [0, 4294967295])");
+          }
+          out = static_cast<unsigned>(s);
+        }
+      };
+      auto real_in = [&](const json& j, const std::string& key, double& out, auto ok,
+                         const std::string& range) {
+        if (!j.contains(key)) return;
+        const std::string p = key_path(path, key);
+        out = number(j.at(key), p);
+        if (!ok(out)) fail(p, num(out) + " is out of range (expected " + range + ")");
+      };
+      auto need_controller = [&](const std::string& what) {
+        if (!eff_controller) fail(task_path, what + " needs a controller (the file has none)");
+      };
+      if (kind == 0) {
+        check_keys(task, path, {"task"});
+        need_controller("analyze");
+        tasks.emplace_back(AnalyzeTask{});
+      } else if (kind == 1) {
+        check_keys(task, path,
+                   {"task", "objectives", "solvers", "starts", "seed", "mix_weight", "l2_scaling",
+                    "max_condition", "variable_bound", "tolerance"});
+        RealizeTask r;
+        r.objectives = {RealizationObjective::Psi};
+        r.solvers = {"nlopt:lbfgs"};
+        r.options.random_starts = 2;
+        if (task.contains("objectives")) {
+          const std::string p = key_path(path, "objectives");
+          const json& jo = task.at("objectives");
+          if (!jo.is_array()) fail(p, "expected an array of objective names, got " + describe(jo));
+          if (jo.empty()) fail(p, "empty (omit it for the default [\"psi\"])");
+          r.objectives.clear();
+          for (std::size_t i = 0; i < jo.size(); ++i) {
+            const std::string pi = index_path(p, static_cast<Index>(i));
+            const std::size_t k = choice(jo[i], pi, {"psi", "rs", "mix"}, "objective");
+            const RealizationObjective o = k == 0   ? RealizationObjective::Psi
+                                           : k == 1 ? RealizationObjective::RealRadius
+                                                    : RealizationObjective::Mixed;
+            if (std::find(r.objectives.begin(), r.objectives.end(), o) != r.objectives.end()) {
+              fail(pi, "duplicate objective \"" + jo[i].get<std::string>() + "\"");
+            }
+            r.objectives.push_back(o);
+          }
+        }
+        if (task.contains("solvers"))
+          r.solvers = solvers(task.at("solvers"), key_path(path, "solvers"));
+        starts(task, r.options.random_starts);
+        seed(task, r.options.random_seed);
+        real_in(
+            task, "mix_weight", r.options.mix_weight, [](double v) { return v >= 0.0 && v <= 1.0; },
+            "in [0, 1]");
+        if (task.contains("l2_scaling")) {
+          r.options.l2_scaling = boolean(task.at("l2_scaling"), key_path(path, "l2_scaling"));
+        }
+        real_in(
+            task, "max_condition", r.options.max_condition,
+            [](double v) { return v == 0.0 || v > 1.0; }, "> 1, or 0 = no bound");
+        real_in(
+            task, "variable_bound", r.options.variable_bound, [](double v) { return v >= 0.0; },
+            ">= 0, 0 = unbounded");
+        real_in(
+            task, "tolerance", r.tolerance, [](double v) { return v > 0.0; }, "> 0");
+        r.options.objective = r.objectives.front();
+        r.options.fragility = frag;
+        if (radius) r.options.radius = *radius;
+        need_controller("realize");
+        if (eff_controller->order() == 0) {
+          fail(task_path, "realize needs a dynamic controller (this one is a static gain)");
+        }
+        const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(loop->A_cl(), false).eigenvalues();
+        for (Index k = 0; k < ev.size(); ++k) {
+          if (!is_stable_eigenvalue(ev[k], loop->sample_time)) {
+            fail(task_path, "realize needs a stable closed loop, but it has the eigenvalue " +
+                                eigenvalue_text(ev[k]) + " (check interconnection.feedback_sign)");
+          }
+        }
+        tasks.emplace_back(std::move(r));
+      } else {
+        check_keys(task, path,
+                   {"task", "objective", "solvers", "starts", "seed", "log_range", "sigma_min",
+                    "decay_fraction", "cost_margin"});
+        LqrTuningTask q;
+        q.solvers = options_.known_solvers.empty() ? std::vector<std::string>{"all"}
+                                                   : options_.known_solvers;
+        if (task.contains("objective")) {
+          q.options.objective = choice(task.at("objective"), key_path(path, "objective"),
+                                       {"psi", "rs"}, "objective") == 0
+                                    ? LqrTuningObjective::Psi
+                                    : LqrTuningObjective::RealRadius;
+        }
+        if (task.contains("solvers"))
+          q.solvers = solvers(task.at("solvers"), key_path(path, "solvers"));
+        starts(task, q.options.random_starts);
+        seed(task, q.options.random_seed);
+        real_in(
+            task, "log_range", q.options.log_range, [](double v) { return v > 0.0; }, "> 0");
+        real_in(
+            task, "sigma_min", q.options.sigma_min, [](double v) { return v > 0.0; },
+            "> 0 1/s; omit it to derive it from decay_fraction");
+        real_in(
+            task, "decay_fraction", q.options.decay_fraction,
+            [](double v) { return v > 0.0 && v <= 1.0; }, "in (0, 1]");
+        real_in(
+            task, "cost_margin", q.options.cost_margin, [](double v) { return v >= 0.0; }, ">= 0");
+        q.options.fragility = frag;
+        if (radius) q.options.radius = *radius;
+        if (!lqr) fail(task_path, "lqr_tuning needs the lqr section (Q, R, x0)");
+        if (frag.eigenvalue_weighting == EigenvalueWeighting::User) {
+          fail(task_path,
+               "lqr_tuning does not take user eigenvalue weights (fragility.eigenvalue_weighting)");
+        }
+        if (P.is_discrete()) {
+          fail(task_path,
+               "lqr_tuning needs a continuous plant (plant.sample_time is " + num(hp) + " s)");
+        }
+        const StateSpace& cont = continuous_plant ? *continuous_plant : eff_plant;
+        try {
+          const LqrWeightTuning check(cont, lqr->q, lqr->r, lqr->x0, q.options);
+        } catch (const std::exception& e) {
+          fail(task_path, std::string("the nominal LQR design fails: ") + e.what());
+        }
+        tasks.emplace_back(std::move(q));
+      }
+    }
+  }
+
+  return CaseFile{.source = source_,
+                  .name = name,
+                  .description = description,
+                  .plant = eff_plant,
+                  .controller = eff_controller,
+                  .continuous_plant = continuous_plant,
+                  .continuous_controller = continuous_controller,
+                  .sample_time = h,
+                  .plant_discretization = plant_method,
+                  .controller_discretization = controller_method,
+                  .feedback_sign = sign,
+                  .measured_outputs = measured,
+                  .actuated_inputs = actuated,
+                  .fragility = frag,
+                  .stability_radius = radius,
+                  .lqr = lqr,
+                  .tasks = std::move(tasks)};
+}
+
+}  // namespace
+
+CaseFile parse_case_json(const std::string& text, const std::string& source_name,
+                         const CaseFileOptions& options) {
+  const json root = parse_document(text, source_name);
+  try {
+    return Parser(source_name, options).parse(root);
+  } catch (const CaseFileError&) {
+    throw;
+  } catch (const std::exception& e) {
+    // A kernel check that the parser did not anticipate: still one line naming the file.
+    throw CaseFileError(source_name, "", e.what());
+  }
+}
+
+CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw CaseFileError(path, "", "no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    throw CaseFileError(path, "", "not a regular file");
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CaseFileError(path, "", std::string("cannot open: ") + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw CaseFileError(path, "", "read error");
+  return parse_case_json(text.str(), path, options);
+}
+
+std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
+  if (!c.controller) throw InvalidArgument("case_models_at: case " + c.name + " has no controller");
+  if (!(h >= 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("case_models_at: sample time " + num(h) + " s, expected >= 0");
+  }
+  if (same_sample_time(h, c.sample_time)) return {c.plant, *c.controller};
+  auto at = [&](const StateSpace& given, const std::optional<StateSpace>& continuous,
+                Discretization method, const char* what) {
+    const StateSpace& s = continuous ? *continuous : given;
+    if (s.is_discrete()) {
+      throw InvalidArgument(std::string("case_models_at: the ") + what + " of case " + c.name +
+                            " is discrete (" + num(s.sample_time()) + " s), cannot use " + num(h) +
+                            " s");
+    }
+    return h > 0.0 ? discretize(s, h, method) : s;
+  };
+  return {at(c.plant, c.continuous_plant, c.plant_discretization, "plant"),
+          at(*c.controller, c.continuous_controller, c.controller_discretization, "controller")};
+}
+
+}  // namespace keel

@@ -1,0 +1,141 @@
+// Case files (docs/case-format.md): a JSON file that defines a plant, a controller, how they are
+// connected, the sample time and discretization, the fragility options and what to run, so that
+// a new problem needs no compiling. parse_case_file validates every field and converts the models
+// into the StateSpace pair that form_closed_loop takes; an invalid file throws CaseFileError with
+// a one-line message "<file>: <json path>: <what is wrong>".
+#pragma once
+
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "problems/lqr_tuning.hpp"
+#include "problems/realization_search.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/error.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/stability_radius.hpp"
+#include "synthesis/state_space.hpp"
+
+namespace keel {
+
+/// An invalid case file. what() is one line: "<source>: <field>: <message>", where field is the
+/// JSON path of the bad value ("plant.A[2]", "run[1].solvers[0]", "line 4 column 7" for syntax
+/// errors, "(top level)"), or "<source>: <message>" when the file cannot be read. A command
+/// catches it (it is an InvalidArgument) and prints what() as it is.
+class CaseFileError : public InvalidArgument {
+ public:
+  CaseFileError(std::string source, std::string field, std::string message);
+
+  const std::string& source() const { return source_; }    ///< file path or source name
+  const std::string& field() const { return field_; }      ///< JSON path; may be empty
+  const std::string& message() const { return message_; }  ///< what is wrong
+
+ private:
+  std::string source_, field_, message_;
+};
+
+/// Parsing options.
+struct CaseFileOptions {
+  /// Solver names accepted in "solvers" lists, normally keel::solver_names() (solvers/ depends on
+  /// problems/, so the registry is passed in rather than linked). When empty, names are only
+  /// checked for their form ("ipopt" or "family:algorithm") and "all" is kept as the single
+  /// entry "all".
+  std::vector<std::string> known_solvers;
+};
+
+/// {"task": "analyze"}: the fragility table of the case's controller (no options).
+struct AnalyzeTask {};
+
+/// {"task": "realize", ...}: the realization search, once per objective x solver.
+struct RealizeTask {
+  std::vector<RealizationObjective> objectives;  ///< "objectives", default {Psi}
+  std::vector<std::string> solvers;              ///< "solvers", default {"nlopt:lbfgs"}
+  /// Search options: fragility and radius from the case file; objective = objectives[0] (set
+  /// options.objective per run); random_starts ("starts", default 2), random_seed ("seed",
+  /// default 1), mix_weight, l2_scaling, max_condition, variable_bound as named.
+  RealizationSearchOptions options;
+  double tolerance = 1e-10;  ///< "tolerance": solver tolerance (SolverOptions::tolerance)
+};
+
+/// {"task": "lqr_tuning", ...}: LQR weight tuning of the plant (problems/lqr_tuning.hpp) with
+/// the case's "lqr" weights.
+struct LqrTuningTask {
+  /// objective, random_starts ("starts", default 0), random_seed ("seed"), log_range,
+  /// sigma_min (absent = NaN, derived), decay_fraction, cost_margin as named; fragility and
+  /// (when the case gives "stability_radius") radius from the case file.
+  LqrTuningOptions options;
+  std::vector<std::string> solvers;  ///< "solvers", default "all"
+};
+
+/// One entry of "run", in file order.
+using CaseTask = std::variant<AnalyzeTask, RealizeTask, LqrTuningTask>;
+
+/// The "lqr" section: nominal diagonal weights and the initial state of the cost constraint.
+struct CaseLqrWeights {
+  Eigen::VectorXd q;   ///< diagonal of Q, one per plant state (> 0)
+  Eigen::VectorXd r;   ///< diagonal of R, one per actuated input (> 0)
+  Eigen::VectorXd x0;  ///< initial state of LqrWeightTuning's cost constraint (nonzero)
+};
+
+/// A validated case file, models converted and connected.
+struct CaseFile {
+  std::string source;       ///< file path (parse_case_file) or source name (parse_case_json)
+  std::string name;         ///< "name": letters, digits, '.', '_', '-' (usable in paths)
+  std::string description;  ///< "description", may be empty
+
+  /// The effective plant: rows measured_outputs of C (and D), columns actuated_inputs of B (and
+  /// D), at sample_time (discretized when the file's plant is continuous and sample_time > 0).
+  StateSpace plant;
+  /// The effective controller: feedback_sign applied to its output (C_c, D_c negated for -1),
+  /// at sample_time; form_closed_loop(plant, *controller) is the loop. Absent when the file has
+  /// no controller (LQR tuning only).
+  std::optional<StateSpace> controller;
+  /// The same models before discretization when the file gave them continuous and sample_time
+  /// > 0 (as connected: selection and sign applied); absent otherwise.
+  std::optional<StateSpace> continuous_plant, continuous_controller;
+
+  /// Sample time of the loop in seconds: the file's "sample_time", or the models' own common
+  /// sample time when that is absent or 0. 0 = continuous loop.
+  double sample_time = 0.0;
+  Discretization plant_discretization = Discretization::ZeroOrderHold;
+  Discretization controller_discretization = Discretization::Tustin;
+
+  int feedback_sign = 1;                       ///< +1 or -1 (applied to the controller output)
+  std::vector<Eigen::Index> measured_outputs;  ///< plant outputs the controller reads, 0-based
+  std::vector<Eigen::Index> actuated_inputs;   ///< plant inputs the controller drives, 0-based
+
+  FragilityOptions fragility;  ///< "fragility" (defaults of FragilityOptions)
+  /// "stability_radius" when given (then used by every task); absent = each task's default.
+  std::optional<StabilityRadiusOptions> stability_radius;
+  std::optional<CaseLqrWeights> lqr;  ///< "lqr" when given
+  std::vector<CaseTask> tasks;        ///< "run", in file order (empty when absent)
+};
+
+/// Reads and validates the case file at `path`. Throws CaseFileError (source = path) for an
+/// unreadable or invalid file; never returns a partly valid case.
+CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options = {});
+
+/// The same for JSON text; `source_name` starts every error message.
+CaseFile parse_case_json(const std::string& text, const std::string& source_name,
+                         const CaseFileOptions& options = {});
+
+/// The case's plant and controller at sample time h seconds: the case's own models when h equals
+/// its sample_time; otherwise the continuous models (the file's, or continuous_plant/controller)
+/// discretized with the case's methods (h > 0) or returned as they are (h = 0). Throws
+/// InvalidArgument when the case has no controller, or when its models are discrete and h differs
+/// from their sample time.
+std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h);
+
+/// Names used in case files: "zoh"/"tustin", "additive"/"multiplicative", "eigenvalue"/
+/// "stability_distance", "all"/"skip_trivial", "unit"/"stability_margin"/"user".
+std::string case_name_of(Discretization method);
+std::string case_name_of(Perturbation perturbation);
+std::string case_name_of(SensitivityOf sensitivity_of);
+std::string case_name_of(ParameterWeighting weighting);
+std::string case_name_of(EigenvalueWeighting weighting);
+
+}  // namespace keel
