@@ -21,6 +21,7 @@
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
 #include "cli/stability_analysis.hpp"
+#include "cli/time_delay.hpp"
 #include "cli/tune.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
@@ -284,6 +285,25 @@ int run_stability(const keel::cli::StabilityAnalysisOptions& o, const std::strin
   return 0;
 }
 
+// `keel delay`: delay margins, the effect of d samples of delay, predictor compensation.
+int run_delay(const std::string& case_name, keel::cli::DelayReportOptions o,
+              const std::string& delays, const std::string& compensate,
+              const std::string& out_dir) {
+  if (case_name != "uh60") {
+    std::cerr << "keel: delay: unknown case '" << case_name << "', expected uh60\n";
+    return 2;
+  }
+  if (delays != "auto") o.delays = parse_int_list(delays, "--delays", 0, 1000);
+  if (compensate != "auto") o.compensate = parse_int_list(compensate, "--compensate", 0, 1000);
+  const auto files = keel::cli::delay_report_files(o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("delay-" + case_name);
+  keel::cli::write_files_atomically(dir, files);
+  const std::string& md = files.at("report.md");
+  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
+            << "\n";
+  return 0;
+}
+
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
   if (random_starts < 0) {
@@ -424,6 +444,23 @@ int main(int argc, char** argv) {
         ->capture_default_str();
   }
 
+  CLI::App* delay = app.add_subcommand(
+      "delay", "computational delay: margins, effect on poles/Psi/r_R, predictor compensation");
+  keel::cli::DelayReportOptions delay_options;
+  std::string delay_case = "uh60", delay_list = "auto", compensate_list = "auto";
+  delay->add_option("case", delay_case, "uh60")->capture_default_str();
+  delay->add_option("--h", delay_options.sample_time, "sample time, s")->capture_default_str();
+  delay
+      ->add_option("--delays", delay_list,
+                   "delays of the effect table, samples (auto: 0 .. integer margin + 1)")
+      ->capture_default_str();
+  delay
+      ->add_option("--compensate", compensate_list,
+                   "delays to compensate, samples (auto: margin / 2 and margin + 1)")
+      ->capture_default_str();
+  delay->add_option("--solver", delay_options.solver, "solver of the min-Psi searches")
+      ->capture_default_str();
+
   CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
   quadrotor->require_subcommand(1);
   CLI::App* simulate = quadrotor->add_subcommand(
@@ -494,6 +531,9 @@ int main(int argc, char** argv) {
     if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
     if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);
+    if (delay->parsed()) {
+      return run_delay(delay_case, delay_options, delay_list, compensate_list, out_dir);
+    }
     if (finite->parsed()) {
       return run_finite_precision(finite_case, finite_h, finite_solver, out_dir, finite_json);
     }

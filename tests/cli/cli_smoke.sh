@@ -112,4 +112,17 @@ set -e
 test "$rc" -eq 2 || { echo "circle nowhere: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr8.txt")" -eq 1
 test ! -e "$tmp/cbad"
+# delay: margins table and plots; a bad delay list: exit 2, nothing written.
+"$keel" delay --delays 0,4,9 --out "$tmp/delay" > "$tmp/delay.txt"
+grep -q "^| sampled, integer d | 8 samples stable" "$tmp/delay.txt"
+for f in report.md report.json step.png radius.png fragility.png; do
+  test -s "$tmp/delay/delay-uh60/$f"
+done
+set +e
+"$keel" delay --delays 0,-1 --out "$tmp/dbad" 2> "$tmp/stderr9.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "delay --delays 0,-1: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr9.txt")" -eq 1
+test ! -e "$tmp/dbad"
 echo "cli smoke: ok"
