@@ -7,6 +7,7 @@
 #include <cmath>
 #include <complex>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -137,14 +138,15 @@ std::string describe(const json& j) {
   }
 }
 
-// Line and column (1-based) of the character at byte offset `pos` (0-based) of text.
+// Line and column (1-based, in characters: UTF-8 continuation bytes do not count) of the
+// character at byte offset `pos` (0-based) of text.
 std::pair<std::size_t, std::size_t> line_column(const std::string& text, std::size_t pos) {
   std::size_t line = 1, column = 1;
   for (std::size_t i = 0; i < pos && i < text.size(); ++i) {
     if (text[i] == '\n') {
       ++line;
       column = 1;
-    } else {
+    } else if ((static_cast<unsigned char>(text[i]) & 0xC0) != 0x80) {
       ++column;
     }
   }
@@ -204,12 +206,29 @@ json parse_document(const std::string& text, const std::string& source) {
   try {
     return json::parse(text, callback);
   } catch (const json::parse_error& e) {
-    // e.byte: 1-based position of the character at which parsing failed.
+    // e.byte counts the characters read, up to the last one of the offending token: the location
+    // is that character, or the opening quote when the token is a whole string (a key after a
+    // missing comma).
     std::string what = e.what();
+    std::size_t pos = e.byte == 0 ? 0 : e.byte - 1;
+    if (what.find("unexpected string literal") != std::string::npos && pos < text.size() &&
+        text[pos] == '"') {
+      // pos is the closing quote: back to the opening one (a quote not escaped by an odd number
+      // of backslashes).
+      for (std::size_t i = pos; i-- > 0;) {
+        std::size_t slashes = 0;
+        while (slashes < i && text[i - 1 - slashes] == '\\') ++slashes;
+        if (text[i] == '"' && slashes % 2 == 0) {
+          pos = i;
+          break;
+        }
+      }
+    }
     const std::size_t colon = what.find(": ", what.find("parse error"));
     if (colon != std::string::npos) what = what.substr(colon + 2);
-    throw CaseFileError(source, location(text, e.byte == 0 ? 0 : e.byte - 1),
-                        "JSON syntax error: " + what);
+    throw CaseFileError(
+        source, location(text, pos),
+        what.rfind("syntax error ", 0) == 0 ? "JSON " + what : "JSON syntax error: " + what);
   } catch (const json::out_of_range& e) {
     // A number beyond the range of double ("number overflow parsing '1e400'").
     std::string what = e.what();
@@ -615,7 +634,9 @@ StateSpace negated_output(const StateSpace& s) {
 }
 
 std::string eigenvalue_text(std::complex<double> z) {
-  return num(z.real()) + (z.imag() < 0.0 ? "-" : "+") + num(std::abs(z.imag())) + "j";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6g%+.6gj", z.real(), z.imag());
+  return buf;
 }
 
 CaseFile Parser::parse(const json& root) const {

@@ -20,6 +20,9 @@ endfunction()
 keel_add_test_folder(synthesis keel_synthesis keel_models)
 keel_add_test_folder(models keel_models)
 keel_add_test_folder(problems keel_problems keel_models)
+# test_case_file checks solver names against the registry and reads problems/cases, tests/cases.
+target_link_libraries(keel_problems_tests PRIVATE keel_solvers)
+target_compile_definitions(keel_problems_tests PRIVATE KEEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 keel_add_test_folder(solvers keel_solvers)
 keel_add_test_folder(cli keel_cli keel_synthesis)
 

@@ -1,0 +1,505 @@
+// Case files (problems/case_file.hpp, docs/case-format.md): the built-in cases as case files
+// reproduce the C++ models exactly, a user-style example closes a stable loop, every field maps
+// onto the existing options, and every malformed file under tests/cases/bad/ gives its one-line
+// error naming the file, the JSON path of the bad field and what is wrong.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "models/quadrotor.hpp"
+#include "models/quadrotor_control.hpp"
+#include "models/quadrotor_lqg.hpp"
+#include "models/uh60.hpp"
+#include "problems/case_file.hpp"
+#include "problems/lqr_tuning.hpp"
+#include "solvers/registry.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/polynomial.hpp"
+#include "test_util.hpp"
+
+namespace keel {
+namespace {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXcd;
+using Eigen::VectorXd;
+
+const std::string kCases = std::string(KEEL_SOURCE_DIR) + "/problems/cases/";
+const std::string kBad = std::string(KEEL_SOURCE_DIR) + "/tests/cases/bad/";
+
+CaseFileOptions registry() {
+  return CaseFileOptions{solver_names()};
+}
+
+CaseFile load(const std::string& file) {
+  return parse_case_file(kCases + file, registry());
+}
+
+void expect_same_model(const StateSpace& a, const StateSpace& b, double tol) {
+  ASSERT_EQ(a.order(), b.order());
+  ASSERT_EQ(a.inputs(), b.inputs());
+  ASSERT_EQ(a.outputs(), b.outputs());
+  EXPECT_LE((a.A() - b.A()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LE((a.B() - b.B()).cwiseAbs().maxCoeff(), tol);
+  EXPECT_LE((a.C() - b.C()).cwiseAbs().maxCoeff(), tol);
+  if (a.D().size() > 0) {
+    EXPECT_LE((a.D() - b.D()).cwiseAbs().maxCoeff(), tol);
+  }
+  EXPECT_EQ(a.sample_time(), b.sample_time());
+}
+
+VectorXcd closed_loop_eigenvalues(const StateSpace& plant, const StateSpace& controller) {
+  return form_closed_loop(plant, controller).A_cl().eigenvalues();
+}
+
+// A minimal valid case around `fields` (JSON members without the braces).
+std::string with(const std::string& fields) {
+  return "{\"name\": \"t\", " + fields + "}";
+}
+const std::string kPlant =
+    "\"plant\": {\"type\": \"state_space\", \"A\": [[0, 1], [1, 0]], \"B\": [[0], [1]], "
+    "\"C\": [[1, 0]]}";
+const std::string kLeadLag =
+    "\"controller\": {\"type\": \"transfer_function\", \"num\": [50, 30, 2.5], "
+    "\"den\": [1, 10.01, 0.1]}";
+
+TEST(CaseFile, Uh60CaseFilesAreTheBuiltInModels) {
+  for (const auto& [file, variant] : {std::pair{"uh60.json", models::Uh60Variant::RadianConsistent},
+                                      std::pair{"uh60-deg.json", models::Uh60Variant::Tabulated}}) {
+    SCOPED_TRACE(file);
+    const CaseFile c = load(file);
+    EXPECT_EQ(c.name, models::uh60_variant_name(variant));
+    const StateSpace plant = models::uh60_plant(variant);
+    const StateSpace controller = controllable_companion(models::uh60_pitch_controller());
+    expect_same_model(c.plant, plant, 1e-12);
+    ASSERT_TRUE(c.controller.has_value());
+    expect_same_model(*c.controller, controller, 1e-12);
+    EXPECT_EQ(c.sample_time, 0.0);
+    EXPECT_EQ(c.feedback_sign, 1);
+    EXPECT_FALSE(c.continuous_plant.has_value());
+    const VectorXcd ev = closed_loop_eigenvalues(c.plant, *c.controller);
+    const VectorXcd ev0 = closed_loop_eigenvalues(plant, controller);
+    EXPECT_LE(test::spectrum_distance(ev, ev0), 1e-9 * ev0.cwiseAbs().maxCoeff());
+    // The discrete loop of `keel analyze` (plant ZOH, controller Tustin at 0.01 s).
+    const auto [pd, kd] = case_models_at(c, 0.01);
+    expect_same_model(pd, discretize(plant, 0.01, Discretization::ZeroOrderHold), 1e-12);
+    expect_same_model(kd, discretize(controller, 0.01, Discretization::Tustin), 1e-12);
+    // Tasks: analyze, realize psi with nlopt:lbfgs, realize rs with nlopt:slsqp (README).
+    ASSERT_EQ(c.tasks.size(), 3u);
+    EXPECT_TRUE(std::holds_alternative<AnalyzeTask>(c.tasks[0]));
+    const auto& psi = std::get<RealizeTask>(c.tasks[1]);
+    EXPECT_EQ(psi.objectives, std::vector<RealizationObjective>{RealizationObjective::Psi});
+    EXPECT_EQ(psi.solvers, std::vector<std::string>{"nlopt:lbfgs"});
+    EXPECT_EQ(psi.options.random_starts, 2);
+    const auto& rs = std::get<RealizeTask>(c.tasks[2]);
+    EXPECT_EQ(rs.options.objective, RealizationObjective::RealRadius);
+    EXPECT_EQ(rs.solvers, std::vector<std::string>{"nlopt:slsqp"});
+  }
+}
+
+TEST(CaseFile, QuadrotorCaseFileIsTheBuiltInLqgLoop) {
+  const CaseFile c = load("quadrotor.json");
+  const models::AttitudeLqg lqg = models::hover_attitude_lqg();
+  const models::QuadrotorParameters p;
+  const StateSpace rot = models::rotational_subsystem(
+      models::linearize_quadrotor(models::QuadrotorState::Zero(), models::hover_input(p), p));
+  expect_same_model(c.plant, rot, 1e-12);
+  expect_same_model(c.plant, lqg.plant, 1e-12);
+  ASSERT_TRUE(c.controller.has_value());
+  expect_same_model(*c.controller, lqg.controller, 1e-12);
+  // Closed-loop eigenvalues: those of the built-in loop, and by the separation principle the
+  // regulator's eig(A - B K) together with the estimator's eig(A - L C).
+  const VectorXcd ev = closed_loop_eigenvalues(c.plant, *c.controller);
+  const VectorXcd ev0 = closed_loop_eigenvalues(lqg.plant, lqg.controller);
+  const double scale = ev0.cwiseAbs().maxCoeff();
+  EXPECT_LE(test::spectrum_distance(ev, ev0), 1e-9 * scale);
+  VectorXcd separated(12);
+  separated << lqg.regulator.closed_loop_eigenvalues, lqg.estimator.closed_loop_eigenvalues;
+  EXPECT_LE(test::spectrum_distance(ev, separated), 1e-7 * scale);
+  // LQR weights and the tuning problem built from the file: its nominal gain is the hover LQR.
+  ASSERT_TRUE(c.lqr.has_value());
+  EXPECT_EQ(c.lqr->q, VectorXd(models::default_attitude_q().diagonal()));
+  EXPECT_EQ(c.lqr->r, VectorXd(models::default_attitude_r().diagonal()));
+  EXPECT_EQ(c.lqr->x0, VectorXd(models::seed_initial_condition().tail(6)));
+  ASSERT_EQ(c.tasks.size(), 3u);
+  const auto& tuning = std::get<LqrTuningTask>(c.tasks[2]);
+  EXPECT_EQ(tuning.solvers, solver_names());  // "all"
+  EXPECT_EQ(tuning.options.objective, LqrTuningObjective::Psi);
+  EXPECT_EQ(tuning.options.cost_margin, 0.1);
+  const LqrWeightTuning problem(c.plant, c.lqr->q, c.lqr->r, c.lqr->x0, tuning.options);
+  const MatrixXd K0 = models::hover_attitude_lqr(p).K;
+  EXPECT_LE((problem.nominal().K - K0).cwiseAbs().maxCoeff(), 1e-9 * K0.cwiseAbs().maxCoeff());
+}
+
+TEST(CaseFile, LeadLagExampleStabilizesTheUnstablePlant) {
+  const CaseFile c = load("example_lead_lag.json");
+  // G(s) = 1/(s^2 - 1): poles +-1.
+  EXPECT_FALSE(c.plant.is_stable());
+  EXPECT_EQ(c.feedback_sign, -1);
+  // u = -C(s) y with C = 50 (s + 0.5)(s + 0.1) / ((s + 10)(s + 0.01)): the closed-loop
+  // characteristic polynomial is den_G den_C + num_G num_C.
+  const Polynomial den_g({1.0, 0.0, -1.0});
+  const Polynomial num_c = Polynomial({1.0, 0.5}) * Polynomial({1.0, 0.1}) * 50.0;
+  const Polynomial den_c = Polynomial({1.0, 10.0}) * Polynomial({1.0, 0.01});
+  const VectorXcd expected = (den_g * den_c + num_c).roots();
+  ASSERT_TRUE(c.controller.has_value());
+  const VectorXcd ev = closed_loop_eigenvalues(c.plant, *c.controller);
+  EXPECT_LE(test::spectrum_distance(ev, expected), 1e-9 * expected.cwiseAbs().maxCoeff());
+  for (Eigen::Index k = 0; k < ev.size(); ++k) EXPECT_LT(ev[k].real(), 0.0) << ev[k];
+  // The effective controller is -C(s): its transfer function at s = 1 is -C(1).
+  const double c1 = 50.0 * 1.5 * 1.1 / (11.0 * 1.01);
+  EXPECT_NEAR(c.controller->evaluate(1.0)(0, 0).real(), -c1, 1e-12 * c1);
+}
+
+TEST(CaseFile, FeedbackSignNegatesTheControllerOutput) {
+  const CaseFile plus = parse_case_json(
+      with(kPlant + ", " + kLeadLag + ", \"interconnection\": {\"feedback_sign\": 1}"), "plus");
+  const CaseFile minus = parse_case_json(
+      with(kPlant + ", " + kLeadLag + ", \"interconnection\": {\"feedback_sign\": -1}"), "minus");
+  EXPECT_EQ(plus.controller->A(), minus.controller->A());
+  EXPECT_EQ(plus.controller->B(), minus.controller->B());
+  EXPECT_EQ(plus.controller->C(), MatrixXd(-minus.controller->C()));
+  EXPECT_EQ(plus.controller->D(), MatrixXd(-minus.controller->D()));
+  // +1 is the transfer function's controllable companion form as it is.
+  const StateSpace tf = controllable_companion(TransferFunction({50, 30, 2.5}, {1, 10.01, 0.1}));
+  expect_same_model(*plus.controller, tf, 0.0);
+}
+
+TEST(CaseFile, SelectionPicksPlantOutputsAndInputsInOrder) {
+  const std::string text = with(
+      "\"plant\": {\"type\": \"state_space\", \"A\": [[-1, 0, 0], [0, -2, 0], [0, 0, -3]], "
+      "\"B\": [[1, 2], [3, 4], [5, 6]], \"C\": [[1, 0, 0], [0, 1, 0], [0, 0, 1]], "
+      "\"D\": [[0, 7], [0, 8], [0, 9]]}, "
+      "\"controller\": {\"type\": \"gain\", \"D\": [[0.5, 0.25]]}, "
+      "\"interconnection\": {\"feedback_sign\": 1, \"measured_outputs\": [2, 0], "
+      "\"actuated_inputs\": [0]}");
+  const CaseFile c = parse_case_json(text, "sel");
+  EXPECT_EQ(c.measured_outputs, (std::vector<Eigen::Index>{2, 0}));
+  EXPECT_EQ(c.actuated_inputs, (std::vector<Eigen::Index>{0}));
+  EXPECT_EQ(c.plant.C(), (MatrixXd(2, 3) << 0, 0, 1, 1, 0, 0).finished());
+  EXPECT_EQ(c.plant.B(), (MatrixXd(3, 1) << 1, 3, 5).finished());
+  EXPECT_EQ(c.plant.D(), MatrixXd::Zero(2, 1));  // column 1 (the 7, 8, 9) is not connected
+  EXPECT_EQ(c.controller->order(), 0);
+  // A_cl = A + B_sel D_c C_sel.
+  const MatrixXd expected = c.plant.A() + c.plant.B() * c.controller->D() * c.plant.C();
+  EXPECT_EQ(form_closed_loop(c.plant, *c.controller).A_cl(), expected);
+}
+
+TEST(CaseFile, DefaultsAndLeadingZerosOfTheNumerator) {
+  const CaseFile c = parse_case_json(
+      with(kPlant + ", \"controller\": {\"type\": \"transfer_function\", \"num\": [0, 0, 3, 1], "
+                    "\"den\": [2, 4, 6]}, \"interconnection\": {\"feedback_sign\": 1}"),
+      "defaults");
+  EXPECT_EQ(c.description, "");
+  EXPECT_EQ(c.sample_time, 0.0);
+  EXPECT_EQ(c.plant.D(), MatrixXd::Zero(1, 1));
+  EXPECT_EQ(c.measured_outputs, std::vector<Eigen::Index>{0});
+  EXPECT_EQ(c.plant_discretization, Discretization::ZeroOrderHold);
+  EXPECT_EQ(c.controller_discretization, Discretization::Tustin);
+  EXPECT_TRUE(c.tasks.empty());
+  EXPECT_FALSE(c.stability_radius.has_value());
+  EXPECT_FALSE(c.lqr.has_value());
+  const FragilityOptions f0;
+  EXPECT_EQ(c.fragility.perturbation, f0.perturbation);
+  EXPECT_EQ(c.fragility.eigenvalue_weighting, f0.eigenvalue_weighting);
+  // (3 s + 1) / (2 s^2 + 4 s + 6) = (1.5 s + 0.5) / (s^2 + 2 s + 3).
+  const StateSpace expected = controllable_companion(TransferFunction({1.5, 0.5}, {1, 2, 3}));
+  expect_same_model(*c.controller, expected, 1e-15);
+}
+
+TEST(CaseFile, TaskFieldsMapOntoTheExistingOptions) {
+  const std::string text =
+      with(kPlant + ", " + kLeadLag +
+           ", \"interconnection\": {\"feedback_sign\": -1}, "
+           "\"fragility\": {\"perturbation\": \"multiplicative\", \"sensitivity_of\": "
+           "\"stability_distance\", \"parameter_weighting\": \"skip_trivial\", "
+           "\"eigenvalue_weighting\": \"stability_margin\", \"max_eigenvector_condition\": 1e8}, "
+           "\"stability_radius\": {\"grid_points\": 200, \"use_bounds\": false, "
+           "\"refine_fraction\": 0.25, \"refine_bits\": 30}, "
+           "\"lqr\": {\"Q\": [[2, 0], [0, 3]], \"R\": [4], \"x0\": [1, -1]}, "
+           "\"run\": [{\"task\": \"realize\", \"objectives\": [\"mix\", \"psi\", \"rs\"], "
+           "\"solvers\": [\"ipopt\", \"ceres:bfgs\"], \"starts\": 0, \"seed\": 42, "
+           "\"mix_weight\": 0.3, \"l2_scaling\": true, \"max_condition\": 1e6, "
+           "\"variable_bound\": 5, \"tolerance\": 1e-8}, "
+           "{\"task\": \"lqr_tuning\", \"objective\": \"rs\", \"solvers\": [\"nlopt:slsqp\"], "
+           "\"starts\": 3, \"seed\": 9, \"log_range\": 2, \"sigma_min\": 0.5, "
+           "\"decay_fraction\": 0.5, \"cost_margin\": 0.2}, {\"task\": \"lqr_tuning\"}]");
+  const CaseFile c = parse_case_json(text, "tasks", registry());
+  EXPECT_EQ(c.fragility.perturbation, Perturbation::Multiplicative);
+  EXPECT_EQ(c.fragility.sensitivity_of, SensitivityOf::StabilityDistance);
+  EXPECT_EQ(c.fragility.parameter_weighting, ParameterWeighting::SkipTrivial);
+  EXPECT_EQ(c.fragility.eigenvalue_weighting, EigenvalueWeighting::StabilityMargin);
+  EXPECT_EQ(c.fragility.max_eigenvector_condition, 1e8);
+  ASSERT_TRUE(c.stability_radius.has_value());
+  EXPECT_EQ(c.stability_radius->grid_points, 200);
+  EXPECT_FALSE(c.stability_radius->use_bounds);
+  EXPECT_EQ(c.stability_radius->refine_fraction, 0.25);
+  EXPECT_EQ(c.stability_radius->refine_bits, 30);
+  EXPECT_EQ(c.lqr->q, (VectorXd(2) << 2, 3).finished());
+  EXPECT_EQ(c.lqr->r, (VectorXd(1) << 4).finished());
+  EXPECT_EQ(c.lqr->x0, (VectorXd(2) << 1, -1).finished());
+
+  ASSERT_EQ(c.tasks.size(), 3u);
+  const auto& r = std::get<RealizeTask>(c.tasks[0]);
+  EXPECT_EQ(r.objectives, (std::vector<RealizationObjective>{RealizationObjective::Mixed,
+                                                             RealizationObjective::Psi,
+                                                             RealizationObjective::RealRadius}));
+  EXPECT_EQ(r.options.objective, RealizationObjective::Mixed);
+  EXPECT_EQ(r.solvers, (std::vector<std::string>{"ipopt", "ceres:bfgs"}));
+  EXPECT_EQ(r.options.random_starts, 0);
+  EXPECT_EQ(r.options.random_seed, 42u);
+  EXPECT_EQ(r.options.mix_weight, 0.3);
+  EXPECT_TRUE(r.options.l2_scaling);
+  EXPECT_EQ(r.options.max_condition, 1e6);
+  EXPECT_EQ(r.options.variable_bound, 5.0);
+  EXPECT_EQ(r.tolerance, 1e-8);
+  EXPECT_EQ(r.options.fragility.perturbation, Perturbation::Multiplicative);
+  EXPECT_EQ(r.options.radius.grid_points, 200);
+
+  const auto& q = std::get<LqrTuningTask>(c.tasks[1]);
+  EXPECT_EQ(q.options.objective, LqrTuningObjective::RealRadius);
+  EXPECT_EQ(q.solvers, std::vector<std::string>{"nlopt:slsqp"});
+  EXPECT_EQ(q.options.random_starts, 3);
+  EXPECT_EQ(q.options.random_seed, 9u);
+  EXPECT_EQ(q.options.log_range, 2.0);
+  EXPECT_EQ(q.options.sigma_min, 0.5);
+  EXPECT_EQ(q.options.decay_fraction, 0.5);
+  EXPECT_EQ(q.options.cost_margin, 0.2);
+  EXPECT_EQ(q.options.radius.refine_bits, 30);  // the case's stability_radius applies
+
+  // Defaults: those of LqrTuningOptions, every registered solver.
+  const auto& d = std::get<LqrTuningTask>(c.tasks[2]);
+  const LqrTuningOptions o;
+  EXPECT_EQ(d.options.objective, o.objective);
+  EXPECT_EQ(d.options.random_starts, o.random_starts);
+  EXPECT_EQ(d.options.log_range, o.log_range);
+  EXPECT_TRUE(std::isnan(d.options.sigma_min));
+  EXPECT_EQ(d.options.decay_fraction, o.decay_fraction);
+  EXPECT_EQ(d.options.cost_margin, o.cost_margin);
+  EXPECT_EQ(d.solvers, solver_names());
+}
+
+TEST(CaseFile, RealizeDefaultsAreThoseOfKeelRealize) {
+  const CaseFile c = parse_case_json(
+      with(kPlant + ", " + kLeadLag +
+           ", \"interconnection\": {\"feedback_sign\": -1}, \"run\": [{\"task\": \"realize\"}]"),
+      "realize");
+  const auto& r = std::get<RealizeTask>(c.tasks[0]);
+  EXPECT_EQ(r.objectives, std::vector<RealizationObjective>{RealizationObjective::Psi});
+  EXPECT_EQ(r.solvers, std::vector<std::string>{"nlopt:lbfgs"});
+  EXPECT_EQ(r.options.random_starts, 2);
+  EXPECT_EQ(r.options.random_seed, 1u);
+  EXPECT_EQ(r.tolerance, 1e-10);
+  EXPECT_EQ(r.options.radius.refine_bits, StabilityRadiusOptions{}.refine_bits);
+}
+
+TEST(CaseFile, ContinuousModelsAreDiscretizedAtTheSampleTime) {
+  const std::string text =
+      with(kPlant + ", " + kLeadLag +
+           ", \"interconnection\": {\"feedback_sign\": -1}, \"sample_time\": 0.01, "
+           "\"discretization\": {\"plant\": \"zoh\", \"controller\": \"zoh\"}");
+  const CaseFile c = parse_case_json(text, "sampled");
+  EXPECT_EQ(c.sample_time, 0.01);
+  ASSERT_TRUE(c.continuous_plant && c.continuous_controller);
+  expect_same_model(c.plant, discretize(*c.continuous_plant, 0.01), 0.0);
+  expect_same_model(*c.controller, discretize(*c.continuous_controller, 0.01), 0.0);
+  EXPECT_EQ(c.controller_discretization, Discretization::ZeroOrderHold);
+  // case_models_at: the continuous models at h = 0, discretized anew at another h.
+  const auto [p0, k0] = case_models_at(c, 0.0);
+  expect_same_model(p0, *c.continuous_plant, 0.0);
+  expect_same_model(k0, *c.continuous_controller, 0.0);
+  const auto [p2, k2] = case_models_at(c, 0.02);
+  expect_same_model(p2, discretize(*c.continuous_plant, 0.02), 1e-15);
+  expect_same_model(k2, discretize(*c.continuous_controller, 0.02), 1e-15);
+  // The default controller method is Tustin.
+  const CaseFile t = parse_case_json(with(kPlant + ", " + kLeadLag +
+                                          ", \"interconnection\": {\"feedback_sign\": -1}, "
+                                          "\"sample_time\": 0.01"),
+                                     "tustin");
+  expect_same_model(*t.controller,
+                    discretize(*t.continuous_controller, 0.01, Discretization::Tustin), 0.0);
+}
+
+TEST(CaseFile, DiscreteModelsAtTheCaseSampleTimeAreKept) {
+  const std::string text = with(
+      "\"plant\": {\"type\": \"state_space\", \"A\": [[1, 0.01], [0.01, 1]], \"B\": [[0], "
+      "[0.01]], \"C\": [[1, 0]], \"sample_time\": 0.01}, \"controller\": {\"type\": "
+      "\"transfer_function\", \"num\": [-2, 1.8], \"den\": [1, -0.5], \"sample_time\": 0.01}, "
+      "\"interconnection\": {\"feedback_sign\": 1}, \"sample_time\": 0.01");
+  const CaseFile c = parse_case_json(text, "discrete");
+  EXPECT_EQ(c.sample_time, 0.01);
+  EXPECT_FALSE(c.continuous_plant.has_value());
+  EXPECT_EQ(c.plant.A(), (MatrixXd(2, 2) << 1, 0.01, 0.01, 1).finished());
+  EXPECT_EQ(c.controller->sample_time(), 0.01);
+  EXPECT_THROW(case_models_at(c, 0.02), InvalidArgument);
+  // Without the top-level sample_time the loop takes the models' common one.
+  const std::string no_h = text.substr(0, text.rfind(", \"sample_time\"")) + "}";
+  EXPECT_EQ(parse_case_json(no_h, "discrete").sample_time, 0.01);
+}
+
+TEST(CaseFile, EnumNamesRoundTrip) {
+  for (const Perturbation v : {Perturbation::Additive, Perturbation::Multiplicative}) {
+    const CaseFile c = parse_case_json(
+        with(kPlant + ", \"fragility\": {\"perturbation\": \"" + case_name_of(v) + "\"}"), "e");
+    EXPECT_EQ(c.fragility.perturbation, v);
+  }
+  for (const SensitivityOf v : {SensitivityOf::Eigenvalue, SensitivityOf::StabilityDistance}) {
+    const CaseFile c = parse_case_json(
+        with(kPlant + ", \"fragility\": {\"sensitivity_of\": \"" + case_name_of(v) + "\"}"), "e");
+    EXPECT_EQ(c.fragility.sensitivity_of, v);
+  }
+  for (const ParameterWeighting v : {ParameterWeighting::All, ParameterWeighting::SkipTrivial}) {
+    const CaseFile c = parse_case_json(
+        with(kPlant + ", \"fragility\": {\"parameter_weighting\": \"" + case_name_of(v) + "\"}"),
+        "e");
+    EXPECT_EQ(c.fragility.parameter_weighting, v);
+  }
+  for (const EigenvalueWeighting v :
+       {EigenvalueWeighting::Unit, EigenvalueWeighting::StabilityMargin}) {
+    const CaseFile c = parse_case_json(
+        with(kPlant + ", \"fragility\": {\"eigenvalue_weighting\": \"" + case_name_of(v) + "\"}"),
+        "e");
+    EXPECT_EQ(c.fragility.eigenvalue_weighting, v);
+  }
+  const CaseFile u = parse_case_json(
+      with(kPlant + ", " + kLeadLag +
+           ", \"interconnection\": {\"feedback_sign\": -1}, \"fragility\": "
+           "{\"eigenvalue_weighting\": \"" +
+           case_name_of(EigenvalueWeighting::User) + "\", \"user_weights\": [1, 2, 3, 0]}"),
+      "e");
+  EXPECT_EQ(u.fragility.eigenvalue_weighting, EigenvalueWeighting::User);
+  EXPECT_EQ(u.fragility.user_weights, (VectorXd(4) << 1, 2, 3, 0).finished());
+  for (const Discretization v : {Discretization::ZeroOrderHold, Discretization::Tustin}) {
+    const CaseFile c = parse_case_json(
+        with(kPlant + ", \"discretization\": {\"controller\": \"" + case_name_of(v) + "\"}"), "e");
+    EXPECT_EQ(c.controller_discretization, v);
+  }
+}
+
+// The error of parse_case_json(text, "src"), or "" if it parses.
+std::string error_of(const std::string& text, const CaseFileOptions& options = {}) {
+  try {
+    parse_case_json(text, "src", options);
+  } catch (const CaseFileError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(CaseFile, SyntaxErrorsGiveLineAndColumn) {
+  // The unexpected character: the 'x' at line 2, column 12.
+  EXPECT_EQ(error_of("{\"name\": \"t\",\n  \"plant\": x}")
+                .rfind("src: line 2 column 12: JSON syntax error", 0),
+            0u);
+  // A key after a missing comma: the quote that opens it, line 3 column 1.
+  EXPECT_EQ(error_of("{\n\"name\": \"t\"\n\"plant\": 1}").rfind("src: line 3 column 1: ", 0), 0u);
+  // Columns count characters, not bytes: "é" is two bytes in UTF-8.
+  EXPECT_EQ(error_of("{\"description\": \"\xc3\xa9\", ]}").rfind("src: line 1 column 22: ", 0), 0u);
+  // Text after the document.
+  EXPECT_EQ(error_of("{\"name\": \"t\"} x").rfind("src: line 1 column 15: ", 0), 0u);
+}
+
+TEST(CaseFile, SolverNamesWithoutARegistry) {
+  auto text = [](const std::string& solvers) {
+    return with(kPlant + ", " + kLeadLag +
+                ", \"interconnection\": {\"feedback_sign\": -1}, \"run\": [{\"task\": "
+                "\"realize\", \"solvers\": " +
+                solvers + "}]");
+  };
+  const CaseFile c = parse_case_json(text("[\"any:thing\", \"ipopt\"]"), "free");
+  EXPECT_EQ(std::get<RealizeTask>(c.tasks[0]).solvers,
+            (std::vector<std::string>{"any:thing", "ipopt"}));
+  const CaseFile all = parse_case_json(text("\"all\""), "free");
+  EXPECT_EQ(std::get<RealizeTask>(all.tasks[0]).solvers, std::vector<std::string>{"all"});
+  EXPECT_NE(error_of(text("[\"nlopt:\"]")).find("src: run[0].solvers[0]: malformed solver"),
+            std::string::npos);
+  // With the registry, "all" is every registered solver and unknown names are refused.
+  const CaseFile reg = parse_case_json(text("\"all\""), "reg", registry());
+  EXPECT_EQ(std::get<RealizeTask>(reg.tasks[0]).solvers, solver_names());
+  EXPECT_NE(error_of(text("[\"any:thing\"]"), registry()).find("unknown solver \"any:thing\""),
+            std::string::npos);
+}
+
+TEST(CaseFile, UnreadableFile) {
+  const std::string path = kBad + "does-not-exist.json";
+  try {
+    parse_case_file(path);
+    FAIL() << "no exception";
+  } catch (const CaseFileError& e) {
+    EXPECT_EQ(std::string(e.what()), path + ": no such file");
+    EXPECT_EQ(e.source(), path);
+    EXPECT_EQ(e.field(), "");
+  }
+  EXPECT_THROW(parse_case_file(kBad), CaseFileError);  // a directory
+}
+
+TEST(CaseFile, ErrorsAreInvalidArgumentAndOneLine) {
+  // A key holding a newline stays one line in what().
+  const std::string e = error_of(with(kPlant + ", \"a\\nb\": 1"));
+  EXPECT_EQ(e.find('\n'), std::string::npos);
+  EXPECT_NE(e.find("src: a\\nb: unknown key"), std::string::npos);
+  EXPECT_THROW(parse_case_json("[]", "src"), InvalidArgument);
+}
+
+struct Expectation {
+  std::string file, field, message;
+};
+
+std::vector<Expectation> expectations() {
+  std::ifstream in(kBad + "expected.txt");
+  std::vector<Expectation> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::size_t a = line.find('\t'), b = line.find('\t', a + 1);
+    if (a == std::string::npos || b == std::string::npos) {
+      ADD_FAILURE() << "malformed line in expected.txt: " << line;
+      continue;
+    }
+    out.push_back({line.substr(0, a), line.substr(a + 1, b - a - 1), line.substr(b + 1)});
+  }
+  return out;
+}
+
+TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
+  const std::vector<Expectation> expected = expectations();
+  std::set<std::string> listed, present;
+  for (const Expectation& e : expected) {
+    EXPECT_TRUE(listed.insert(e.file).second) << e.file << " listed twice";
+  }
+  for (const auto& entry : std::filesystem::directory_iterator(kBad)) {
+    if (entry.path().extension() == ".json") present.insert(entry.path().filename().string());
+  }
+  EXPECT_EQ(listed, present) << "every file in tests/cases/bad/ needs one line in expected.txt";
+  EXPECT_GE(present.size(), 25u);
+  for (const Expectation& e : expected) {
+    SCOPED_TRACE(e.file);
+    const std::string path = kBad + e.file;
+    try {
+      parse_case_file(path, registry());
+      ADD_FAILURE() << e.file << " parsed without error";
+    } catch (const CaseFileError& error) {
+      const std::string what = error.what();
+      EXPECT_EQ(what.find('\n'), std::string::npos) << what;
+      EXPECT_EQ(what.rfind(path + ": ", 0), 0u) << what;
+      EXPECT_EQ(error.field(), e.field) << what;
+      EXPECT_EQ(what.rfind(path + ": " + e.field + ": ", 0), 0u) << what;
+      EXPECT_NE(error.message().find(e.message), std::string::npos)
+          << what << "\n  expected to contain: " << e.message;
+    } catch (const std::exception& other) {
+      ADD_FAILURE() << e.file << ": not a CaseFileError: " << other.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace keel
