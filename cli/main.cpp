@@ -8,11 +8,13 @@
 #include <optional>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/case_run.hpp"
 #include "cli/finite_precision.hpp"
 #include "cli/implementation_responses.hpp"
 #include "cli/quadrotor.hpp"
@@ -23,6 +25,7 @@
 #include "cli/stability_analysis.hpp"
 #include "cli/time_delay.hpp"
 #include "cli/tune.hpp"
+#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
 
@@ -59,8 +62,67 @@ std::optional<keel::models::Uh60Variant> parse_case(const std::string& name) {
   return std::nullopt;
 }
 
+// A case argument names a case file when it ends in ".json" or contains a '/'.
+bool is_case_file(const std::string& name) {
+  return name.find('/') != std::string::npos ||
+         (name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0);
+}
+
+keel::CaseFile load_case_file(const std::string& path) {
+  keel::CaseFileOptions o;
+  o.known_solvers = keel::solver_names();
+  return keel::parse_case_file(path, o);
+}
+
+// `keel analyze FILE`: the fragility table of the loop a case file defines.
+int run_analyze_file(const std::string& path, const std::string& out_dir, bool json_stdout) {
+  const keel::CaseFile c = load_case_file(path);  // CaseFileError: exit 2, nothing written
+  const nlohmann::json a = keel::cli::analyze_case(c);
+  const std::string md = keel::cli::analyze_case_markdown(a);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + c.name);
+  keel::cli::write_files_atomically(dir, {{"report.md", md}, {"table.json", a.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << a.dump(2) << "\n";
+  } else {
+    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
+  }
+  return 0;
+}
+
+// `keel realize FILE`: the realize tasks of a case file; --objective / --solver, when given,
+// replace the tasks' lists.
+int run_realize_file(const std::string& path, const std::optional<std::string>& objective,
+                     const std::optional<std::string>& solver, const std::string& out_dir,
+                     bool json_stdout) {
+  keel::CaseFile c = load_case_file(path);
+  if (objective || solver) {
+    for (keel::CaseTask& t : c.tasks) {
+      if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
+        if (objective) r->objectives = {keel::parse_realization_objective(*objective)};
+        if (solver) r->solvers = {keel::make_solver(*solver)->name()};
+      }
+    }
+  }
+  const nlohmann::json report = keel::cli::realize_case(
+      c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
+  const std::string text = keel::cli::realize_case_text(report);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("realize-" + c.name);
+  keel::cli::write_files_atomically(
+      dir, {{"report.md", "# keel realize " + path + "\n\n```\n" + text + "```\n"},
+            {"report.json", report.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << text << "report: " << (dir / "report.md").string() << "\n";
+  }
+  bool any = false;
+  for (const nlohmann::json& r : report["runs"]) any = any || !r["best"].is_null();
+  return any ? 0 : 1;
+}
+
 int run_analyze(const std::string& case_name, double h, const std::string& out_dir,
                 bool json_stdout) {
+  if (is_case_file(case_name)) return run_analyze_file(case_name, out_dir, json_stdout);
   const auto variant = parse_case(case_name);
   if (!variant) {
     std::cerr << "keel: analyze: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
@@ -367,11 +429,12 @@ int main(int argc, char** argv) {
   uh60->add_flag("--json", json_stdout, "print the JSON report on stdout instead of the summary");
 
   CLI::App* analyze = app.add_subcommand(
-      "analyze", "fragility table of a built-in case: Psi_total, r_R, r_C, FWL margin per form");
+      "analyze", "fragility table of a built-in case or a case file: Psi_total, r_R, r_C per form");
   std::string analyze_case = "uh60";
   double sample_time = 0.01;
   bool analyze_json = false;
-  analyze->add_option("case", analyze_case, "uh60 or uh60-deg")->capture_default_str();
+  analyze->add_option("case", analyze_case, "uh60, uh60-deg or a case file (FILE.json)")
+      ->capture_default_str();
   analyze->add_option("--h", sample_time, "sample time of the discrete loop, s")
       ->capture_default_str();
   analyze->add_flag("--json", analyze_json, "print the table as JSON on stdout");
@@ -382,10 +445,14 @@ int main(int argc, char** argv) {
   int random_starts = 2;
   double realize_h = 0.0;
   bool realize_json = false;
-  realize->add_option("case", realize_case, "uh60 or uh60-deg")->capture_default_str();
-  realize->add_option("--objective", objective, "psi, rs (max r_R) or mix")->capture_default_str();
-  realize->add_option("--solver", solver, "solver name (keel bench lists them)")
+  realize->add_option("case", realize_case, "uh60, uh60-deg or a case file (FILE.json)")
       ->capture_default_str();
+  CLI::Option* objective_option =
+      realize->add_option("--objective", objective, "psi, rs (max r_R) or mix")
+          ->capture_default_str();
+  CLI::Option* solver_option =
+      realize->add_option("--solver", solver, "solver name (keel bench lists them)")
+          ->capture_default_str();
   realize->add_option("--starts", random_starts, "seeded random starts besides the named ones")
       ->capture_default_str();
   realize->add_option("--h", realize_h, "sample time, s (0 = continuous loop)")
@@ -524,6 +591,13 @@ int main(int argc, char** argv) {
   }
   try {
     if (analyze->parsed()) return run_analyze(analyze_case, sample_time, out_dir, analyze_json);
+    if (realize->parsed() && is_case_file(realize_case)) {
+      return run_realize_file(
+          realize_case,
+          objective_option->count() ? std::optional<std::string>(objective) : std::nullopt,
+          solver_option->count() ? std::optional<std::string>(solver) : std::nullopt, out_dir,
+          realize_json);
+    }
     if (realize->parsed()) {
       return run_realize(realize_case, objective, solver, random_starts, realize_h, out_dir,
                          realize_json);

@@ -31,7 +31,9 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
   json out = json::array();
   const double h = search.plant().sample_time();
   for (const ControllerForm& f : forms) {
-    const StateSpace k = h > 0 ? discretize(f.system, h, Discretization::Tustin) : f.system;
+    const StateSpace k = h > 0 && !f.system.is_discrete()
+                             ? discretize(f.system, h, Discretization::Tustin)
+                             : f.system;
     const ClosedLoop cl = form_closed_loop(search.plant(), k);
     out.push_back({{"name", f.name},
                    {"psi_total", number_or_null(psi_total(cl, search.options().fragility))},

@@ -41,8 +41,9 @@ SolverOptions realization_solver_options(const std::string& solver, double toler
 /// (best standard Psi) / (found Psi) and (found r_R) / (best standard r_R).
 nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
                        const Solver& solver, const SolverOptions& options);
-/// realize() with the standard forms given: continuous realizations of the search's controller,
-/// discretized by Tustin at the search's sample time when its loop is discrete.
+/// realize() with the standard forms given: realizations of the search's controller; continuous
+/// ones are discretized by Tustin at the search's sample time when its loop is discrete,
+/// discrete ones are used as they are.
 nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
                        const Solver& solver, const SolverOptions& options,
                        const std::vector<ControllerForm>& forms);

@@ -939,6 +939,12 @@ CaseFile Parser::parse(const json& root) const {
         r.options.fragility = frag;
         if (radius) r.options.radius = *radius;
         need_controller("realize");
+        if (frag.parameter_weighting == ParameterWeighting::SkipTrivial) {
+          fail("fragility.parameter_weighting",
+               "skip_trivial cannot be used with a realize task: the 0/+-1 mask is that of the "
+               "starting realization and does not move with T, so the searched value would not "
+               "be Psi_total of the result (use all)");
+        }
         if (eff_controller->order() == 0) {
           fail(task_path, "realize needs a dynamic controller (this one is a static gain)");
         }

@@ -83,6 +83,12 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   if (nc_ == 0) {
     throw InvalidArgument("RealizationSearch: static controller (n_c = 0): no T to search");
   }
+  if (options.fragility.parameter_weighting == ParameterWeighting::SkipTrivial) {
+    throw InvalidArgument(
+        "RealizationSearchOptions.fragility.parameter_weighting: SkipTrivial is not invariant "
+        "under T (the 0/+-1 mask is the starting realization's), so the searched value would not "
+        "be Psi_total of the result; use All");
+  }
   if (!(options.mix_weight >= 0.0 && options.mix_weight <= 1.0)) {
     throw InvalidArgument("RealizationSearchOptions.mix_weight must be in [0, 1]");
   }

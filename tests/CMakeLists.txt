@@ -28,3 +28,5 @@ keel_add_test_folder(cli keel_cli keel_synthesis)
 
 # End-to-end run of the keel executable.
 add_test(NAME cli.smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh $<TARGET_FILE:keel>)
+add_test(NAME cli.case_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
+         $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})

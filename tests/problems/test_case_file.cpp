@@ -221,7 +221,7 @@ TEST(CaseFile, TaskFieldsMapOntoTheExistingOptions) {
       with(kPlant + ", " + kLeadLag +
            ", \"interconnection\": {\"feedback_sign\": -1}, "
            "\"fragility\": {\"perturbation\": \"multiplicative\", \"sensitivity_of\": "
-           "\"stability_distance\", \"parameter_weighting\": \"skip_trivial\", "
+           "\"stability_distance\", \"parameter_weighting\": \"all\", "
            "\"eigenvalue_weighting\": \"stability_margin\", \"max_eigenvector_condition\": 1e8}, "
            "\"stability_radius\": {\"grid_points\": 200, \"use_bounds\": false, "
            "\"refine_fraction\": 0.25, \"refine_bits\": 30}, "
@@ -236,7 +236,7 @@ TEST(CaseFile, TaskFieldsMapOntoTheExistingOptions) {
   const CaseFile c = parse_case_json(text, "tasks", registry());
   EXPECT_EQ(c.fragility.perturbation, Perturbation::Multiplicative);
   EXPECT_EQ(c.fragility.sensitivity_of, SensitivityOf::StabilityDistance);
-  EXPECT_EQ(c.fragility.parameter_weighting, ParameterWeighting::SkipTrivial);
+  EXPECT_EQ(c.fragility.parameter_weighting, ParameterWeighting::All);
   EXPECT_EQ(c.fragility.eigenvalue_weighting, EigenvalueWeighting::StabilityMargin);
   EXPECT_EQ(c.fragility.max_eigenvector_condition, 1e8);
   ASSERT_TRUE(c.stability_radius.has_value());

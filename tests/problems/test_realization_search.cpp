@@ -165,6 +165,24 @@ TEST(RealizationSearch, RejectsStaticControllersUnstableLoopsAndBadSizes) {
   EXPECT_THROW(parse_realization_objective("psy"), InvalidArgument);
 }
 
+// The SkipTrivial mask is fixed at T = I, so the searched value is not Psi_total of the
+// transformed realization: the search refuses it instead of reporting a fake optimum.
+TEST(RealizationSearch, RefusesTheSkipTrivialMask) {
+  const StateSpace plant = models::uh60_plant();
+  RealizationSearchOptions o;
+  o.fragility.parameter_weighting = ParameterWeighting::SkipTrivial;
+  EXPECT_THROW(RealizationSearch(plant, uh60_tf_controller(), o), InvalidArgument);
+  // Why: at a T that fills the zero entries, the fixed-mask value differs from Psi_total of the
+  // realization (which weights the new nonzeros).
+  const ClosedLoop loop = form_closed_loop(plant, uh60_tf_controller());
+  const PsiOfTransform fixed_mask(loop, o.fragility);
+  std::mt19937 rng(3);
+  const Eigen::MatrixXd T = test::random_transform(rng, uh60_tf_controller().order());
+  const StateSpace k = similarity_transform(uh60_tf_controller(), T);
+  const double realized = psi_total(form_closed_loop(plant, k), o.fragility);
+  EXPECT_GT(std::abs(fixed_mask.value(T) - realized), 1e-3 * realized);
+}
+
 // Is sigma_2 of P(gamma*) a simple singular value at every frequency of the epigraph at x? Where
 // it is double (sigma_2 = sigma_3, typical at the minimizing gamma of a crossing) mu_R is not
 // differentiable and only the generalized gradient exists.

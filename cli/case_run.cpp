@@ -1,0 +1,179 @@
+#include "cli/case_run.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+#include <variant>
+
+#include "cli/json_util.hpp"
+#include "cli/realize.hpp"
+#include "problems/realization_search.hpp"
+#include "solvers/registry.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/error.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/realization.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace keel::cli {
+
+using json = nlohmann::json;
+
+namespace {
+
+std::string num(const json& v) {
+  if (v.is_null()) return "-";
+  std::ostringstream os;
+  os << std::setprecision(4) << v.get<double>();
+  return os.str();
+}
+
+const StateSpace& require_controller(const CaseFile& c) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  return *c.controller;
+}
+
+}  // namespace
+
+std::vector<ControllerForm> case_controller_forms(const StateSpace& k,
+                                                  std::vector<std::string>* skipped) {
+  std::vector<ControllerForm> out{{"given", k, 0.0}};
+  if (k.order() == 0) return out;
+  auto add = [&](const std::string& name, const std::function<TransformedRealization()>& make) {
+    try {
+      const TransformedRealization t = make();
+      out.push_back({name, t.system, t.structure_residual});
+    } catch (const std::exception& e) {
+      if (skipped) skipped->push_back(name + ": " + e.what());
+    }
+  };
+  add("modal", [&] { return modal_form(k); });
+  add("normalized modal", [&] { return normalized_modal_form(k); });
+  add("Schur", [&] { return schur_form(k); });
+  add("balanced", [&] { return balanced_realization(k); });
+  return out;
+}
+
+json analyze_case(const CaseFile& c) {
+  const StateSpace& k = require_controller(c);
+  std::vector<std::string> skipped;
+  const std::vector<ControllerForm> forms = case_controller_forms(k, &skipped);
+  const ClosedLoop loop = form_closed_loop(c.plant, k);
+  const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
+  bool stable = true;
+  for (const auto& z : poles) stable = stable && is_stable_eigenvalue(z, c.sample_time);
+  json rows = json::array();
+  for (const ControllerForm& f : forms) {
+    const ClosedLoop cl = form_closed_loop(c.plant, f.system);
+    json psi = nullptr;
+    try {
+      psi = number_or_null(psi_total(cl, c.fragility));
+    } catch (const NumericalError&) {
+      // defective or nearly defective closed-loop eigenvalues: Psi_total undefined
+    }
+    const RealStabilityRadius rr =
+        real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
+    rows.push_back({{"name", f.name},
+                    {"psi_total", psi},
+                    {"real_radius", number_or_null(rr.radius)},
+                    {"real_radius_frequency", number_or_null(rr.frequency)},
+                    {"complex_radius", number_or_null(complex_stability_radius(cl).radius)}});
+  }
+  return {{"case", c.name},
+          {"source", c.source},
+          {"description", c.description},
+          {"sample_time", c.sample_time},
+          {"plant_order", c.plant.order()},
+          {"controller_order", k.order()},
+          {"closed_loop_poles", poles_json(poles)},
+          {"closed_loop_stable", stable},
+          {"forms", rows},
+          {"skipped_forms", skipped}};
+}
+
+std::string analyze_case_markdown(const json& a) {
+  std::ostringstream md;
+  md << "# keel analyze " << a["case"].get<std::string>() << "\n\n"
+     << a["description"].get<std::string>() << "\n\nSource: " << a["source"].get<std::string>()
+     << "; " << (a["sample_time"].get<double>() > 0 ? "discrete" : "continuous") << " loop"
+     << (a["sample_time"].get<double>() > 0 ? " (h = " + num(a["sample_time"]) + " s)" : "")
+     << ", plant order " << a["plant_order"].get<int>() << ", controller order "
+     << a["controller_order"].get<int>() << "; closed loop "
+     << (a["closed_loop_stable"].get<bool>() ? "stable" : "UNSTABLE") << ".\n\n"
+     << "| realization | Psi_total | r_R | at (rad/s) | r_C |\n|---|---|---|---|---|\n";
+  for (const json& f : a["forms"]) {
+    md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
+       << num(f["real_radius"]) << " | " << num(f["real_radius_frequency"]) << " | "
+       << num(f["complex_radius"]) << " |\n";
+  }
+  if (!a["skipped_forms"].empty()) {
+    md << "\nNot applicable:\n";
+    for (const json& s : a["skipped_forms"]) md << "- " << s.get<std::string>() << "\n";
+  }
+  md << "\nClosed-loop poles: ";
+  bool first = true;
+  for (const json& p : a["closed_loop_poles"]) {
+    const double im = p[1].get<double>();
+    if (im < 0.0) continue;
+    md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
+    first = false;
+  }
+  md << ".\n";
+  return md.str();
+}
+
+json realize_case(const CaseFile& c, const std::function<void(const std::string&)>& progress) {
+  const StateSpace& k = require_controller(c);
+  const std::vector<ControllerForm> forms = case_controller_forms(k);
+  json runs = json::array();
+  int task_index = 0, realize_tasks = 0;
+  for (const CaseTask& task : c.tasks) {
+    ++task_index;
+    const auto* t = std::get_if<RealizeTask>(&task);
+    if (!t) continue;
+    ++realize_tasks;
+    for (const RealizationObjective objective : t->objectives) {
+      RealizationSearchOptions o = t->options;
+      o.objective = objective;
+      const RealizationSearch search(c.plant, k, o);
+      for (const std::string& solver_name : t->solvers) {
+        const std::unique_ptr<Solver> solver = make_solver(solver_name);
+        json r = realize(c.name, search, *solver,
+                         realization_solver_options(solver_name, t->tolerance), forms);
+        r["task"] = task_index - 1;
+        if (progress) {
+          progress(r["objective"].get<std::string>() + " " + solver_name + ": " +
+                   (r["best"].is_null() ? "no accepted run" : "done"));
+        }
+        runs.push_back(std::move(r));
+      }
+    }
+  }
+  if (realize_tasks == 0) {
+    throw InvalidArgument(c.source + ": run: no realize task (add {\"task\": \"realize\"})");
+  }
+  return {{"case", c.name}, {"source", c.source}, {"runs", runs}};
+}
+
+std::string realize_case_text(const json& report) {
+  std::ostringstream os;
+  os << "case " << report["case"].get<std::string>() << " (" << report["source"].get<std::string>()
+     << ")\n";
+  for (const json& r : report["runs"]) {
+    os << "  " << r["objective"].get<std::string>() << " with " << r["solver"].get<std::string>()
+       << ": ";
+    if (r["best"].is_null()) {
+      os << "no accepted run\n";
+      continue;
+    }
+    const json& b = r["best"];
+    os << "Psi_total " << num(b["psi_total"]) << ", r_R " << num(b["real_radius"]) << " (from "
+       << b["start"].get<std::string>() << "; x" << num(b["psi_gain_over_best_standard"])
+       << " in Psi, x" << num(b["real_radius_gain_over_best_standard"])
+       << " in r_R over the best standard form)\n";
+  }
+  return os.str();
+}
+
+}  // namespace keel::cli

@@ -1,0 +1,48 @@
+// `keel analyze FILE` and `keel realize FILE`: the analysis and realization tasks of a case file
+// (problems/case_file.hpp, docs/case-format.md) on the loop it defines.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/report.hpp"
+#include "problems/case_file.hpp"
+
+namespace keel::cli {
+
+/// Standard realizations of any controller, in a fixed order: "given" (as in the file), "modal"
+/// (real Jordan), "normalized modal", "Schur" and "balanced" (stable controllers only). A form
+/// whose construction fails (e.g. a defective or unstable controller for the balanced form) is
+/// left out; its name and the reason are appended to `skipped` when given. A static controller
+/// (order 0) has only "given".
+std::vector<ControllerForm> case_controller_forms(const StateSpace& controller,
+                                                  std::vector<std::string>* skipped = nullptr);
+
+/// Fragility table of the case's loop (the "analyze" task). JSON with stable keys:
+///   {"case", "source", "description", "sample_time", "plant_order", "controller_order",
+///    "closed_loop_poles", "closed_loop_stable",
+///    "forms": [{"name", "psi_total", "real_radius", "real_radius_frequency", "complex_radius"}],
+///    "skipped_forms": [...]}
+/// psi_total with the case's fragility options; radii of the whole X; null where undefined.
+/// InvalidArgument when the case has no controller.
+nlohmann::json analyze_case(const CaseFile& c);
+
+/// Markdown rendering of analyze_case.
+std::string analyze_case_markdown(const nlohmann::json& analysis);
+
+/// Every realize task of the case: for each objective x solver, realize() (cli/realize.hpp) from
+/// all starts of the search, with the case's forms as the standard forms. JSON:
+///   {"case", "source", "runs": [<realize() JSON> + {"task": k}]}.
+/// `progress` (may be empty) gets one line per objective x solver.
+/// InvalidArgument when the case has no realize task.
+nlohmann::json realize_case(const CaseFile& c,
+                            const std::function<void(const std::string&)>& progress = {});
+
+/// Plain-text summary of realize_case: per run the best Psi_total / r_R and the gain over the
+/// best standard form.
+std::string realize_case_text(const nlohmann::json& report);
+
+}  // namespace keel::cli

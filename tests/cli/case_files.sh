@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Case files through the keel command (issue 7): every malformed file in tests/cases/bad gives,
+# for `keel analyze FILE` and `keel realize FILE`, exit code 2, exactly one line on stderr that
+# contains the expected JSON path and message (tests/cases/bad/expected.txt), and no output
+# folder; the example case file runs end to end.
+set -euo pipefail
+keel=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+bad="$src/tests/cases/bad"
+count=0
+while IFS=$'\t' read -r file field message; do
+  case "$file" in '#'* | '') continue ;; esac
+  for cmd in analyze realize; do
+    out="$tmp/out-$count-$cmd"
+    set +e
+    "$keel" "$cmd" "$bad/$file" --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+    rc=$?
+    set -e
+    test "$rc" -eq 2 || { echo "$cmd $file: expected exit 2, got $rc"; cat "$tmp/stderr.txt"; exit 1; }
+    test "$(wc -l < "$tmp/stderr.txt")" -eq 1 || { echo "$cmd $file: stderr is not one line"; exit 1; }
+    grep -qF -- "$file: $field: " "$tmp/stderr.txt" ||
+      { echo "$cmd $file: no '$field' in: $(cat "$tmp/stderr.txt")"; exit 1; }
+    grep -qF -- "$message" "$tmp/stderr.txt" ||
+      { echo "$cmd $file: no '$message' in: $(cat "$tmp/stderr.txt")"; exit 1; }
+    test ! -e "$out" || { echo "$cmd $file: wrote $out"; exit 1; }
+    test ! -s "$tmp/stdout.txt" || { echo "$cmd $file: printed to stdout"; exit 1; }
+  done
+  count=$((count + 1))
+done < "$bad/expected.txt"
+test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
+
+example="$src/problems/cases/example_lead_lag.json"
+"$keel" analyze "$example" --out "$tmp/good" > "$tmp/analyze.txt"
+grep -q "^| normalized modal |" "$tmp/analyze.txt"
+test -s "$tmp/good/analyze-example-lead-lag/table.json"
+"$keel" realize "$example" --objective psi --solver nlopt:slsqp --out "$tmp/good" \
+  > "$tmp/realize.txt" 2> /dev/null
+grep -q "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt"
+test -s "$tmp/good/realize-example-lead-lag/report.json"
+echo "case files: $count malformed files x 2 commands ok; example ok"
