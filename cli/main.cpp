@@ -1,3 +1,4 @@
+#include <algorithm>
 // keel command-line interface. With no subcommand it runs the built-in default, `keel uh60`.
 #include <cmath>
 #include <cstdio>
@@ -14,6 +15,8 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/bench_report.hpp"
+#include "cli/bench_suite.hpp"
 #include "cli/case_run.hpp"
 #include "cli/finite_precision.hpp"
 #include "cli/implementation_responses.hpp"
@@ -197,23 +200,46 @@ std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
   return solvers;
 }
 
-int run_bench(const std::string& case_name, int repetitions, const std::string& solvers_csv,
-              const std::string& out_dir, bool quiet) {
-  const auto variant = parse_case(case_name);
-  if (!variant) {
-    std::cerr << "keel: bench: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
-    return 2;
+// `keel bench SUITE|FILE`: every (case, problem, solver, start) entry of a suite or a case file,
+// on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME.
+int run_bench(const std::string& target, int repetitions, const std::string& solvers_csv, int jobs,
+              unsigned seed, const std::string& out_dir, bool quiet) {
+  if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
+  if (repetitions < 1) {
+    throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
+                                ", expected >= 1");
   }
-  const std::vector<std::string> solvers = parse_solver_list(solvers_csv);
-  const nlohmann::json bench =
-      keel::cli::bench_uh60(*variant, repetitions, solvers, [quiet](const std::string& line) {
-        if (!quiet) std::cerr << "bench: " << line << "\n";
-      });
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + case_name);
-  keel::cli::write_files_atomically(dir, {{"report.md", keel::cli::bench_markdown(bench)},
-                                          {"results.csv", keel::cli::bench_csv(bench)},
-                                          {"results.json", bench.dump(2) + "\n"}});
-  std::cout << "report: " << (dir / "report.md").string() << "\n";
+  std::vector<keel::cli::BenchCase> cases = is_case_file(target)
+                                                ? keel::cli::case_file_cases(target)
+                                                : keel::cli::suite_cases(target, seed);
+  if (solvers_csv != "all") {
+    const std::vector<std::string> keep = parse_solver_list(solvers_csv);
+    for (keel::cli::BenchCase& c : cases) {
+      for (keel::cli::BenchProblem& p : c.problems) {
+        std::vector<std::string> kept;
+        for (const std::string& s : p.solvers) {
+          if (std::find(keep.begin(), keep.end(), s) != keep.end()) kept.push_back(s);
+        }
+        p.solvers = kept;
+      }
+    }
+  }
+  keel::cli::BenchRunOptions o;
+  o.jobs = jobs;
+  o.repetitions = repetitions;
+  o.seed = seed;
+  o.suite = is_case_file(target) ? cases.front().name : target;
+  if (!quiet) o.progress = keel::cli::stderr_progress();
+  const nlohmann::json results = keel::cli::run_bench(cases, o);
+  const auto files = keel::cli::bench_report_files(results);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
+  keel::cli::write_files_atomically(dir, files);
+  std::size_t ok = 0;
+  for (const nlohmann::json& r : results["records"]) ok += keel::cli::is_success(r);
+  std::cout << "bench " << o.suite << ": " << results["records"].size() << " entries, " << ok
+            << " converged and validated, " << std::fixed << std::setprecision(1)
+            << results["total_time_s"].get<double>() << " s on " << jobs << " thread"
+            << (jobs == 1 ? "" : "s") << "\nreport: " << (dir / "report.md").string() << "\n";
   return 0;
 }
 
@@ -460,16 +486,23 @@ int main(int argc, char** argv) {
   realize->add_flag("--json", realize_json, "print the JSON report on stdout");
 
   CLI::App* bench = app.add_subcommand(
-      "bench", "every solver x objective x start on a built-in case; comparison report");
-  std::string bench_case = "uh60", bench_solvers = "all";
-  int repetitions = 10;
+      "bench",
+      "every (case, problem, solver, start) of a suite or a case file; solver comparison report");
+  std::string bench_case = "default", bench_solvers = "all";
+  int repetitions = 1, jobs = 1;
+  unsigned bench_seed = 1;
   bool quiet = false;
-  bench->add_option("case", bench_case, "uh60 or uh60-deg")->capture_default_str();
+  bench
+      ->add_option("suite", bench_case,
+                   "uh60, quadrotor, random, default (uh60 + quadrotor), all, or a case file")
+      ->capture_default_str();
+  bench->add_option("--jobs", jobs, "worker threads")->capture_default_str();
+  bench->add_option("--seed", bench_seed, "seed of the random suite")->capture_default_str();
   bench->add_option("--repetitions", repetitions, "solves per entry (median time)")
       ->capture_default_str();
   bench->add_option("--solvers", bench_solvers, "comma-separated solver names, or all")
       ->capture_default_str();
-  bench->add_flag("--quiet", quiet, "no progress lines on stderr");
+  bench->add_flag("--quiet", quiet, "no progress bar on stderr");
 
   CLI::App* simulate_fp = app.add_subcommand(
       "simulate",
@@ -602,7 +635,9 @@ int main(int argc, char** argv) {
       return run_realize(realize_case, objective, solver, random_starts, realize_h, out_dir,
                          realize_json);
     }
-    if (bench->parsed()) return run_bench(bench_case, repetitions, bench_solvers, out_dir, quiet);
+    if (bench->parsed()) {
+      return run_bench(bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir, quiet);
+    }
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
     if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);
     if (delay->parsed()) {

@@ -112,6 +112,10 @@ MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver
     total.objective_evaluations += r.objective_evaluations;
     total.gradient_evaluations += r.gradient_evaluations;
     total.wall_time_seconds += r.wall_time_seconds;
+    // History: the epigraph objective s over all rounds, best so far.
+    for (double v : r.history) {
+      total.history.push_back(total.history.empty() ? v : std::min(total.history.back(), v));
+    }
     total.status = r.status;
     total.raw_status = r.raw_status;
     if (!r.converged()) {
@@ -172,6 +176,25 @@ std::string sci(const json& v, int prec = 4) {
 }
 
 }  // namespace
+
+json realization_record(const RealizationSearch& search, const Solver& solver,
+                        const StartingPoint& start, const SolverOptions& options) {
+  const MultiStartResult ms = solve_all(search, solver, {start}, options);
+  const MultiStartRun& run = ms.runs.front();
+  json r = run_json(search, run);
+  r.erase("psi_start");
+  r.erase("raw_status");
+  r["solver"] = solver.name();
+  const SolverResult& res = run.result;
+  r["evaluation_time_s"] =
+      res.objective_evaluations > 0
+          ? json(res.wall_time_seconds / static_cast<double>(res.objective_evaluations))
+          : json(nullptr);
+  json history = json::array();
+  for (double v : res.history) history.push_back(number_or_null(v));
+  r["history"] = std::move(history);
+  return r;
+}
 
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options) {
@@ -292,121 +315,6 @@ std::string realize_text(const json& r) {
       for (const json& v : row) os << std::setw(14) << std::setprecision(6) << v.get<double>();
       os << "\n";
     }
-  }
-  return os.str();
-}
-
-json bench_uh60(models::Uh60Variant variant, int repetitions,
-                const std::vector<std::string>& solvers,
-                const std::function<void(const std::string&)>& progress) {
-  if (repetitions < 1) throw InvalidArgument("--repetitions must be >= 1");
-  json out;
-  out["case"] = models::uh60_variant_name(variant);
-  out["repetitions"] = repetitions;
-  out["entries"] = json::array();
-  for (const RealizationObjective obj :
-       {RealizationObjective::Psi, RealizationObjective::RealRadius, RealizationObjective::Mixed}) {
-    RealizationSearchOptions o;
-    o.objective = obj;
-    o.random_starts = 2;
-    const RealizationSearch search = uh60_realization_search(variant, 0.0, o);
-    o.variable_bound = 2.0;  // global methods: a box around the Schur/QR transform
-    const RealizationSearch boxed = uh60_realization_search(variant, 0.0, o);
-    if (!out.contains("standard_forms")) {
-      out["standard_forms"] = standard_forms(search, uh60_controller_forms());
-    }
-    for (const std::string& name : solvers) {
-      const std::unique_ptr<Solver> solver = make_solver(name);
-      const bool global = solver->capabilities().global;
-      const RealizationSearch& problem = global ? boxed : search;
-      SolverOptions so = realization_solver_options(name, 1e-10);
-      so.max_evaluations = 20000;
-      if (global) {
-        so.max_iterations = 20000;
-        so.time_limit = 2.0;
-      }
-      for (const StartingPoint& start : problem.starting_points()) {
-        std::vector<double> times;
-        MultiStartResult ms;
-        double spent = 0.0;
-        for (int k = 0; k < repetitions; ++k) {
-          ms = solve_all(problem, *solver, {start}, so);
-          times.push_back(ms.runs[0].result.wall_time_seconds);
-          spent += times.back();
-          if (ms.runs[0].result.status == SolverStatus::Refused || spent > 1.0) break;
-        }
-        std::sort(times.begin(), times.end());
-        const double median = times.size() % 2
-                                  ? times[times.size() / 2]
-                                  : 0.5 * (times[times.size() / 2 - 1] + times[times.size() / 2]);
-        json e = run_json(problem, ms.runs[0]);
-        e.erase("wall_time_s");
-        e["objective"] = to_string(obj);
-        e["objective_value"] = number_or_null(ms.runs[0].result.objective);
-        e["solver"] = name;
-        e["median_time_s"] = median;
-        e["repetitions"] = static_cast<int>(times.size());
-        out["entries"].push_back(e);
-        if (progress) {
-          std::ostringstream os;
-          os << to_string(obj) << " " << name << " " << start.name << ": " << e["status"] << ", "
-             << std::setprecision(3) << 1e3 * median << " ms";
-          progress(os.str());
-        }
-      }
-    }
-  }
-  return out;
-}
-
-std::string bench_markdown(const json& b) {
-  std::ostringstream os;
-  os << "# keel bench " << b["case"].get<std::string>() << "\n\n"
-     << "Every objective x solver x start on the continuous UH-60 loop (TF-form controller given). "
-        "Time: median wall time over up to "
-     << b["repetitions"].get<int>()
-     << " solves (fewer when the solves add up to more than 1 s; column reps). Status "
-        "`converged` means the backend's test passed AND the solver-independent validation "
-        "(cond(T), closed-loop eigenvalues, controller frequency response, recomputed "
-        "objective) passed.\n\n## Standard forms\n\n| form | Psi_total | r_R |\n|---|---|---|\n";
-  for (const json& f : b["standard_forms"]) {
-    os << "| " << f["name"].get<std::string>() << " | " << sci(f["psi_total"]) << " | "
-       << sci(f["real_radius"]) << " |\n";
-  }
-  std::string current;
-  for (const json& e : b["entries"]) {
-    if (e["objective"] != current) {
-      current = e["objective"];
-      os << "\n## objective " << current
-         << "\n\n| solver | start | status | Psi_total | r_R | iters | f evals | g evals | median "
-            "ms | reps |\n|---|---|---|---|---|---|---|---|---|---|\n";
-    }
-    if (e["status"] == "refused") {
-      os << "| " << e["solver"].get<std::string>() << " | " << e["start"].get<std::string>()
-         << " | refused: " << e["message"].get<std::string>() << " | | | | | | | |\n";
-      continue;
-    }
-    os << "| " << e["solver"].get<std::string>() << " | " << e["start"].get<std::string>() << " | "
-       << e["status"].get<std::string>() << " | " << sci(e["psi_total"]) << " | "
-       << sci(e["real_radius"]) << " | " << e["iterations"] << " | " << e["objective_evaluations"]
-       << " | " << e["gradient_evaluations"] << " | " << std::fixed << std::setprecision(3)
-       << 1e3 * e["median_time_s"].get<double>() << std::defaultfloat << " | " << e["repetitions"]
-       << " |\n";
-  }
-  return os.str();
-}
-
-std::string bench_csv(const json& b) {
-  std::ostringstream os;
-  os << "objective,solver,start,status,psi_total,real_radius,iterations,objective_evaluations,"
-        "gradient_evaluations,median_time_s,repetitions\n";
-  os << std::setprecision(10);
-  for (const json& e : b["entries"]) {
-    os << e["objective"].get<std::string>() << "," << e["solver"].get<std::string>() << ","
-       << e["start"].get<std::string>() << "," << e["status"].get<std::string>() << ","
-       << get_or_nan(e["psi_total"]) << "," << get_or_nan(e["real_radius"]) << ","
-       << e["iterations"] << "," << e["objective_evaluations"] << "," << e["gradient_evaluations"]
-       << "," << e["median_time_s"].get<double>() << "," << e["repetitions"] << "\n";
   }
   return os.str();
 }

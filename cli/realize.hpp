@@ -1,5 +1,5 @@
-// `keel realize` and `keel bench`: the realization search on a built-in case with a chosen
-// solver and several starts, and the comparison of every solver x objective x start.
+// `keel realize`: the realization search on a built-in case with a chosen solver and several
+// starts; and one benchmark record of a solver from one start (used by cli/bench_suite.hpp).
 #pragma once
 
 #include <functional>
@@ -48,23 +48,18 @@ nlohmann::json realize(const std::string& case_name, const RealizationSearch& se
                        const Solver& solver, const SolverOptions& options,
                        const std::vector<ControllerForm>& forms);
 
+/// One benchmark record of `solver` from one `start` of `search` (multi-start with the
+/// solver-independent validation; the epigraph exchange for gradient solvers on max r_R), in the
+/// record format of cli/bench_report.hpp without "case" and "problem": {"solver", "start",
+/// "status", "message", "accepted", "objective_start", "objective", "psi_total", "real_radius",
+/// "iterations", "objective_evaluations", "gradient_evaluations", "wall_time_s",
+/// "evaluation_time_s", "history"}; for the epigraph exchange the history is that of the
+/// epigraph objective s over all rounds (best so far). A solver that cannot take the problem
+/// gives status "refused" with the reason.
+nlohmann::json realization_record(const RealizationSearch& search, const Solver& solver,
+                                  const StartingPoint& start, const SolverOptions& options);
+
 /// Terminal rendering of realize().
 std::string realize_text(const nlohmann::json& report);
-
-/// `keel bench uh60`: for every objective (psi, rs, mix) x solver x start: status, objective
-/// before and after, Psi and r_R after, iterations, evaluations and the median wall time over
-/// `repetitions` solves (fewer when one solve takes more than 1 s: "repetitions" says how many).
-/// Refused pairs are listed once with the reason. `progress` (may be empty) gets one line per
-/// entry. JSON: {"case", "repetitions", "entries": [{"objective", "solver", "start", "status",
-/// "message", "objective_start", "objective", "psi_total", "real_radius", "iterations",
-/// "objective_evaluations", "gradient_evaluations", "median_time_s", "repetitions",
-/// "accepted"}], "standard_forms": [...]}.
-nlohmann::json bench_uh60(models::Uh60Variant variant, int repetitions,
-                          const std::vector<std::string>& solvers,
-                          const std::function<void(const std::string&)>& progress);
-
-/// Markdown and CSV renderings of bench_uh60.
-std::string bench_markdown(const nlohmann::json& bench);
-std::string bench_csv(const nlohmann::json& bench);
 
 }  // namespace keel::cli

@@ -41,7 +41,7 @@ double improvement(const LqrWeightTuning& problem, const LqrTunedDesign& d) {
              : d.real_radius / problem.nominal().real_radius;
 }
 
-SolverOptions tuning_solver_options(const std::string& solver) {
+SolverOptions tuning_solver_options_impl(const std::string& solver) {
   SolverOptions o;
   o.tolerance = 1e-8;
   o.max_iterations = 2000;
@@ -56,6 +56,31 @@ std::string json_number(const json& v, const char* f = "%.4g") {
 }
 
 }  // namespace
+
+SolverOptions lqr_tuning_solver_options(const std::string& solver) {
+  return tuning_solver_options_impl(solver);
+}
+
+ResultValidator lqr_tuning_validator(const LqrWeightTuning& problem) {
+  // Independent recomputation of a returned point (kernels, not the derivative code).
+  return [&problem](const Eigen::VectorXd& x) -> std::string {
+    const LqrTuningOptions& o = problem.options();
+    const double abscissa_limit = -problem.sigma_min() + 1e-6;
+    const double cost_limit = 1.0 + o.cost_margin + 1e-6;
+    const LqrTunedDesign d = problem.design(x);
+    if (d.spectral_abscissa > abscissa_limit) {
+      return "recomputed spectral abscissa " + fmt(d.spectral_abscissa) + " > " +
+             fmt(-problem.sigma_min());
+    }
+    if (d.cost_ratio > cost_limit) return "recomputed cost ratio " + fmt(d.cost_ratio) + " > limit";
+    const double f =
+        o.objective == LqrTuningObjective::Psi ? std::log(d.psi_total) : -std::log(d.real_radius);
+    if (std::abs(f - problem.objective(x)) > 1e-6 * std::max(1.0, std::abs(f))) {
+      return "recomputed objective " + fmt(f, "%.10g") + " differs";
+    }
+    return "";
+  };
+}
 
 LqrWeightTuning quadrotor_lqr_tuning(const LqrTuningOptions& options) {
   const models::QuadrotorParameters p;
@@ -78,23 +103,7 @@ json lqr_tuning_report(const std::string& case_name, const LqrWeightTuning& prob
                  {"nominal", design_json(problem.nominal())},
                  {"runs", json::array()},
                  {"best", nullptr}};
-  const double abscissa_limit = -problem.sigma_min() + 1e-6;
-  const double cost_limit = 1.0 + o.cost_margin + 1e-6;
-  // Independent recomputation of a returned point (kernels, not the derivative code).
-  const ResultValidator validate = [&](const Eigen::VectorXd& x) -> std::string {
-    const LqrTunedDesign d = problem.design(x);
-    if (d.spectral_abscissa > abscissa_limit) {
-      return "recomputed spectral abscissa " + fmt(d.spectral_abscissa) + " > " +
-             fmt(-problem.sigma_min());
-    }
-    if (d.cost_ratio > cost_limit) return "recomputed cost ratio " + fmt(d.cost_ratio) + " > limit";
-    const double f =
-        o.objective == LqrTuningObjective::Psi ? std::log(d.psi_total) : -std::log(d.real_radius);
-    if (std::abs(f - problem.objective(x)) > 1e-6 * std::max(1.0, std::abs(f))) {
-      return "recomputed objective " + fmt(f, "%.10g") + " differs";
-    }
-    return "";
-  };
+  const ResultValidator validate = lqr_tuning_validator(problem);
   double best_objective = std::numeric_limits<double>::infinity();
   for (const std::string& name : solvers) {
     const std::unique_ptr<Solver> solver = make_solver(name);
@@ -109,7 +118,7 @@ json lqr_tuning_report(const std::string& case_name, const LqrWeightTuning& prob
       continue;
     }
     const MultiStartResult ms = multi_start(*solver, problem, problem.starting_points(),
-                                            tuning_solver_options(name), validate);
+                                            lqr_tuning_solver_options(name), validate);
     for (const MultiStartRun& run : ms.runs) {
       const SolverResult& r = run.result;
       json j = {{"solver", name},

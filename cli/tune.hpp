@@ -8,6 +8,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solvers/multistart.hpp"
+#include "solvers/solver.hpp"
+
 #include "problems/lqr_tuning.hpp"
 
 namespace keel::cli {
@@ -33,6 +36,15 @@ LqrWeightTuning quadrotor_lqr_tuning(const LqrTuningOptions& options);
 nlohmann::json lqr_tuning_report(const std::string& case_name, const LqrWeightTuning& problem,
                                  const std::vector<std::string>& solvers,
                                  const std::function<void(const std::string&)>& progress);
+
+/// Solver options of the tuning runs: tolerance 1e-8, 2000 iterations, 20 s, NLopt initial
+/// step 0.5 (in log weight).
+SolverOptions lqr_tuning_solver_options(const std::string& solver);
+
+/// The independent check of a returned point used by lqr_tuning_report: the recomputed design
+/// meets both constraints to 1e-6 and reproduces the objective to 1e-6 relative; "" when it
+/// does, else the reason.
+ResultValidator lqr_tuning_validator(const LqrWeightTuning& problem);
 
 /// Markdown rendering (solver table, nominal vs tuned design).
 std::string lqr_tuning_markdown(const nlohmann::json& report);

@@ -25,6 +25,7 @@ target_link_libraries(keel_problems_tests PRIVATE keel_solvers)
 target_compile_definitions(keel_problems_tests PRIVATE KEEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 keel_add_test_folder(solvers keel_solvers)
 keel_add_test_folder(cli keel_cli keel_synthesis)
+target_compile_definitions(keel_cli_tests PRIVATE KEEL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # End-to-end run of the keel executable.
 add_test(NAME cli.smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh $<TARGET_FILE:keel>)

@@ -45,11 +45,26 @@ for args in "--solver nlopt:nosuch" "--objective psy" "--starts -1"; do
   test "$(wc -l < "$tmp/stderr3.txt")" -eq 1 || { cat "$tmp/stderr3.txt"; exit 1; }
   test ! -e "$tmp/rebad"
 done
-# bench on two solvers, one repetition: the three report files.
-"$keel" bench uh60 --solvers nlopt:lbfgs,nlopt:bobyqa --repetitions 1 --quiet --out "$tmp/be" \
-  > /dev/null
-for f in report.md results.csv results.json; do test -s "$tmp/be/bench-uh60/$f"; done
-grep -q "^psi,nlopt:lbfgs,schur-qr,converged" "$tmp/be/bench-uh60/results.csv"
+# bench on two solvers and two threads: the report, its data and its plots; an unknown suite
+# or --jobs 0: exit 2, one line, nothing written.
+"$keel" bench uh60 --solvers nlopt:lbfgs,nlopt:bobyqa --jobs 2 --quiet --out "$tmp/be" \
+  > "$tmp/bench.txt"
+grep -q "^bench uh60: 18 entries" "$tmp/bench.txt"
+for f in report.md results.csv results.json profiles.csv profile_time.png \
+  profile_evaluations.png convergence.png; do
+  test -s "$tmp/be/bench-uh60/$f"
+done
+grep -q "^uh60,min-psi,nlopt:lbfgs,schur-qr,converged,true" "$tmp/be/bench-uh60/results.csv"
+for args in "nowhere" "uh60 --jobs 0" "uh60 --solvers nlopt:nope"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" bench $args --out "$tmp/bebad" 2> "$tmp/stderr10.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "bench $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr10.txt")" -eq 1 || { cat "$tmp/stderr10.txt"; exit 1; }
+  test ! -e "$tmp/bebad"
+done
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
 "$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
 for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do

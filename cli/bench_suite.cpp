@@ -1,0 +1,448 @@
+#include "cli/bench_suite.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <thread>
+#include <variant>
+
+#include "cli/case_run.hpp"
+#include "cli/json_util.hpp"
+#include "cli/quadrotor_realize.hpp"
+#include "cli/realize.hpp"
+#include "cli/tune.hpp"
+#include "models/quadrotor.hpp"
+#include "models/quadrotor_control.hpp"
+#include "models/uh60.hpp"
+#include "problems/case_file.hpp"
+#include "solvers/multistart.hpp"
+#include "solvers/registry.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/error.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/stability_radius.hpp"
+
+#ifndef KEEL_GIT_COMMIT
+#define KEEL_GIT_COMMIT "unknown"
+#endif
+#ifndef KEEL_VERSION
+#define KEEL_VERSION "unknown"
+#endif
+
+namespace keel::cli {
+
+using json = nlohmann::json;
+using Eigen::MatrixXd;
+
+namespace {
+
+// Every registered solver that needs no finite box (global methods are left out of the suites:
+// their budgets, not their answers, decide the comparison).
+std::vector<std::string> local_solvers() {
+  std::vector<std::string> out;
+  for (const std::string& name : solver_names()) {
+    if (!make_solver(name)->capabilities().global) out.push_back(name);
+  }
+  return out;
+}
+
+const std::vector<std::string> kRadiusSolvers{"ipopt",       "nlopt:slsqp",  "nlopt:mma",
+                                              "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla"};
+
+BenchCase uh60_case() {
+  const StateSpace plant = models::uh60_plant();
+  const StateSpace controller = controllable_companion(models::uh60_pitch_controller());
+  BenchCase c{"uh60", "uh60",       plant, controller, {}, uh60_controller_forms(),
+              {},     std::nullopt, 5.0};
+  c.search.random_starts = 2;
+  c.problems = {{"min-psi", local_solvers()}, {"max-rs", kRadiusSolvers}};
+  return c;
+}
+
+BenchCase quadrotor_case() {
+  const RealizationSearch s = quadrotor_realization_search(0.0);
+  BenchCase c{
+      "quadrotor", "quadrotor",  s.plant(), s.controller(), {}, quadrotor_controller_forms(),
+      {},          std::nullopt, 5.0};
+  c.problems = {{"min-psi", local_solvers()},
+                {"max-rs", {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq"}},
+                {"lqr-psi", local_solvers()}};
+  const models::QuadrotorParameters p;
+  const StateSpace rot = models::rotational_subsystem(
+      models::linearize_quadrotor(models::QuadrotorState::Zero(), models::hover_input(p), p));
+  c.lqr = BenchLqr{rot,
+                   models::default_attitude_q().diagonal(),
+                   models::default_attitude_r().diagonal(),
+                   models::seed_initial_condition().tail(6),
+                   {}};
+  return c;
+}
+
+MatrixXd normal_matrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {
+  std::normal_distribution<double> nd(0.0, 1.0);
+  MatrixXd M(rows, cols);
+  for (Eigen::Index j = 0; j < cols; ++j)
+    for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = nd(rng);
+  return M;
+}
+
+// A stable random system: A scaled to spectral radius < 1 and shifted by -1.1 I.
+StateSpace random_stable(std::mt19937& rng, Eigen::Index n, double gain) {
+  MatrixXd A = normal_matrix(rng, n, n);
+  const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
+  A = A / (rho + 1e-3) - 1.1 * MatrixXd::Identity(n, n);
+  return StateSpace(A, normal_matrix(rng, n, 1), gain * normal_matrix(rng, 1, n),
+                    MatrixXd::Zero(1, 1));
+}
+
+std::vector<BenchCase> random_cases(unsigned seed) {
+  std::vector<BenchCase> out;
+  for (const int nc : {2, 3, 4, 6, 8, 10, 14, 20}) {
+    std::mt19937 rng(seed + static_cast<unsigned>(nc));
+    for (int attempt = 0;; ++attempt) {
+      if (attempt == 500) {
+        throw NumericalError("random suite: no stable loop of order " + std::to_string(nc));
+      }
+      const StateSpace plant = random_stable(rng, nc + 2, 1.0);
+      const StateSpace controller = random_stable(rng, nc, 0.3);
+      const Eigen::VectorXcd ev = form_closed_loop(plant, controller).A_cl().eigenvalues();
+      if (ev.real().maxCoeff() > -1e-3) continue;
+      BenchCase c{"random-" + std::to_string(nc),    "random", plant,        controller, {},
+                  case_controller_forms(controller), {},       std::nullopt, 10.0};
+      c.problems = {{"min-psi", {"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs"}}};
+      out.push_back(std::move(c));
+      break;
+    }
+  }
+  return out;
+}
+
+std::string objective_kind(RealizationObjective o) {
+  switch (o) {
+    case RealizationObjective::Psi:
+      return "min-psi";
+    case RealizationObjective::RealRadius:
+      return "max-rs";
+    case RealizationObjective::Mixed:
+      return "mix";
+  }
+  return "min-psi";
+}
+
+RealizationObjective kind_objective(const std::string& kind) {
+  if (kind == "max-rs") return RealizationObjective::RealRadius;
+  if (kind == "mix") return RealizationObjective::Mixed;
+  return RealizationObjective::Psi;
+}
+
+bool is_lqr(const std::string& kind) {
+  return kind.rfind("lqr-", 0) == 0;
+}
+
+LqrWeightTuning make_lqr(const BenchCase& c, const std::string& kind) {
+  LqrTuningOptions o = c.lqr->options;
+  o.objective = kind == "lqr-rs" ? LqrTuningObjective::RealRadius : LqrTuningObjective::Psi;
+  return LqrWeightTuning(c.lqr->plant, c.lqr->q, c.lqr->r, c.lqr->x0, o);
+}
+
+RealizationSearch make_search(const BenchCase& c, const std::string& kind) {
+  RealizationSearchOptions o = c.search;
+  o.objective = kind_objective(kind);
+  return RealizationSearch(c.plant, c.controller, o);
+}
+
+struct Entry {
+  std::size_t case_index;
+  std::string kind, solver, start;
+  std::size_t start_index;
+};
+
+std::mutex& ipopt_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+json lqr_record(const LqrWeightTuning& problem, const Solver& solver, const StartingPoint& start,
+                const SolverOptions& so) {
+  const MultiStartResult ms =
+      multi_start(solver, problem, {start}, so, lqr_tuning_validator(problem));
+  const MultiStartRun& run = ms.runs.front();
+  const SolverResult& r = run.result;
+  json psi = nullptr, rr = nullptr;
+  if (r.x.size() == problem.dimension() && r.x.allFinite() && r.status != SolverStatus::Refused) {
+    try {
+      const LqrTunedDesign d = problem.design(r.x);
+      psi = number_or_null(d.psi_total);
+      rr = number_or_null(d.real_radius);
+    } catch (const std::exception&) {
+    }
+  }
+  json history = json::array();
+  for (double v : r.history) history.push_back(number_or_null(v));
+  return {{"solver", solver.name()},
+          {"start", run.start},
+          {"status", to_string(r.status)},
+          {"message", r.message},
+          {"accepted", run.accepted},
+          {"objective_start", number_or_null(run.start_objective)},
+          {"objective", number_or_null(r.objective)},
+          {"psi_total", psi},
+          {"real_radius", rr},
+          {"iterations", r.iterations},
+          {"objective_evaluations", r.objective_evaluations},
+          {"gradient_evaluations", r.gradient_evaluations},
+          {"wall_time_s", r.wall_time_seconds},
+          {"evaluation_time_s",
+           r.objective_evaluations > 0
+               ? json(r.wall_time_seconds / static_cast<double>(r.objective_evaluations))
+               : json(nullptr)},
+          {"history", history}};
+}
+
+json run_entry(const BenchCase& c, const Entry& e, int repetitions) {
+  const std::unique_ptr<Solver> solver = make_solver(e.solver);
+  std::unique_lock<std::mutex> lock(ipopt_mutex(), std::defer_lock);
+  if (e.solver == "ipopt") lock.lock();
+  std::vector<double> times;
+  json rec;
+  double spent = 0.0;
+  for (int k = 0; k < repetitions; ++k) {
+    if (is_lqr(e.kind)) {
+      const LqrWeightTuning problem = make_lqr(c, e.kind);
+      SolverOptions so = lqr_tuning_solver_options(e.solver);
+      so.time_limit = std::min(so.time_limit, c.time_limit);
+      rec = lqr_record(problem, *solver, problem.starting_points()[e.start_index], so);
+    } else {
+      const RealizationSearch search = make_search(c, e.kind);
+      SolverOptions so = realization_solver_options(e.solver, 1e-10);
+      so.max_evaluations = 20000;
+      so.time_limit = c.time_limit;
+      rec = realization_record(search, *solver, search.starting_points()[e.start_index], so);
+    }
+    times.push_back(rec["wall_time_s"].get<double>());
+    spent += times.back();
+    if (rec["status"] == "refused" || spent > 1.0) break;
+  }
+  rec["wall_time_s"] = median(times);
+  rec["median_of"] = static_cast<int>(times.size());
+  const long evals = rec["objective_evaluations"].get<long>();
+  rec["evaluation_time_s"] =
+      evals > 0 ? json(rec["wall_time_s"].get<double>() / static_cast<double>(evals))
+                : json(nullptr);
+  json out = {{"case", c.name}, {"problem", e.kind}};
+  out.update(rec);
+  return out;
+}
+
+json case_json(const BenchCase& c) {
+  json forms = json::array();
+  const double h = c.plant.sample_time();
+  for (const ControllerForm& f : c.forms) {
+    const StateSpace k = f.system;
+    json psi = nullptr, rr = nullptr;
+    try {
+      const ClosedLoop cl = form_closed_loop(c.plant, k);
+      psi = number_or_null(psi_total(cl, c.search.fragility));
+      rr = number_or_null(real_stability_radius(cl, c.search.radius).radius);
+    } catch (const std::exception&) {
+    }
+    forms.push_back({{"name", f.name}, {"psi_total", psi}, {"real_radius", rr}});
+  }
+  return {{"name", c.name},
+          {"suite", c.suite},
+          {"controller_order", c.controller.order()},
+          {"plant_order", c.plant.order()},
+          {"sample_time", h},
+          {"realizations", forms}};
+}
+
+std::string cpu_name() {
+  std::ifstream in("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const std::size_t colon = line.find(':');
+      if (colon != std::string::npos) return line.substr(line.find_first_not_of(' ', colon + 1));
+    }
+  }
+  return "unknown";
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+}  // namespace
+
+std::vector<std::string> suite_names() {
+  return {"uh60", "quadrotor", "random", "default", "all"};
+}
+
+std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
+  if (suite == "uh60") return {uh60_case()};
+  if (suite == "quadrotor") return {quadrotor_case()};
+  if (suite == "random") return random_cases(seed);
+  if (suite == "default") return {uh60_case(), quadrotor_case()};
+  if (suite == "all") {
+    std::vector<BenchCase> out{uh60_case(), quadrotor_case()};
+    for (BenchCase& c : random_cases(seed)) out.push_back(std::move(c));
+    return out;
+  }
+  std::string known;
+  for (const std::string& n : suite_names()) known += (known.empty() ? "" : ", ") + n;
+  throw InvalidArgument("bench: unknown suite '" + suite + "' (known: " + known +
+                        ", or a case file FILE.json)");
+}
+
+std::vector<BenchCase> case_file_cases(const std::string& path) {
+  CaseFileOptions po;
+  po.known_solvers = local_solvers();
+  const CaseFile f = parse_case_file(path, po);
+  BenchCase c{f.name, "file",       f.plant, f.controller.value_or(f.plant), {}, {},
+              {},     std::nullopt, 5.0};
+  if (f.controller) c.forms = case_controller_forms(*f.controller);
+  for (const CaseTask& t : f.tasks) {
+    if (const auto* r = std::get_if<RealizeTask>(&t)) {
+      c.search = r->options;
+      for (const RealizationObjective o : r->objectives) {
+        c.problems.push_back({objective_kind(o), r->solvers});
+      }
+    } else if (const auto* q = std::get_if<LqrTuningTask>(&t)) {
+      if (!f.lqr || !f.continuous_plant) continue;  // the parser guarantees both
+      c.lqr = BenchLqr{*f.continuous_plant, f.lqr->q, f.lqr->r, f.lqr->x0, q->options};
+      c.problems.push_back(
+          {q->options.objective == LqrTuningObjective::RealRadius ? "lqr-rs" : "lqr-psi",
+           q->solvers});
+    }
+  }
+  if (c.problems.empty()) {
+    throw InvalidArgument(path + ": run: no realize or lqr_tuning task to benchmark");
+  }
+  return {c};
+}
+
+json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
+  if (o.jobs < 1) throw InvalidArgument("--jobs: " + std::to_string(o.jobs) + ", expected >= 1");
+  if (o.repetitions < 1) {
+    throw InvalidArgument("--repetitions: " + std::to_string(o.repetitions) + ", expected >= 1");
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<Entry> entries;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const BenchCase& c = cases[i];
+    for (const BenchProblem& p : c.problems) {
+      std::vector<std::string> starts;
+      if (is_lqr(p.kind)) {
+        if (!c.lqr)
+          throw InvalidArgument("bench: case " + c.name + ": " + p.kind + " without LQR data");
+        for (const StartingPoint& s : make_lqr(c, p.kind).starting_points())
+          starts.push_back(s.name);
+      } else {
+        for (const StartingPoint& s : make_search(c, p.kind).starting_points()) {
+          starts.push_back(s.name);
+        }
+      }
+      for (const std::string& solver : p.solvers) {
+        for (std::size_t k = 0; k < starts.size(); ++k) {
+          entries.push_back({i, p.kind, solver, starts[k], k});
+        }
+      }
+    }
+  }
+  std::vector<json> records(entries.size());
+  std::atomic<std::size_t> next{0}, done{0};
+  std::mutex progress_mutex;
+  std::exception_ptr failure;
+  auto worker = [&] {
+    for (;;) {
+      const std::size_t i = next.fetch_add(1);
+      if (i >= entries.size()) return;
+      const Entry& e = entries[i];
+      try {
+        records[i] = run_entry(cases[e.case_index], e, o.repetitions);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!failure) failure = std::current_exception();
+        next = entries.size();
+        return;
+      }
+      const std::size_t d = done.fetch_add(1) + 1;
+      if (o.progress) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        o.progress(d, entries.size(),
+                   cases[e.case_index].name + " " + e.kind + " " + e.solver + " " + e.start);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0;
+       j < std::min<int>(o.jobs, static_cast<int>(std::max<std::size_t>(1, entries.size()))); ++j) {
+    pool.emplace_back(worker);
+  }
+  for (std::thread& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+
+  json cases_json = json::array();
+  for (const BenchCase& c : cases) cases_json.push_back(case_json(c));
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return {{"suite", o.suite},
+          {"seed", o.seed},
+          {"jobs", o.jobs},
+          {"total_time_s", total},
+          {"machine",
+           {{"hostname", host_name()},
+            {"cores", static_cast<int>(std::thread::hardware_concurrency())},
+            {"cpu", cpu_name()}}},
+          {"commit", KEEL_GIT_COMMIT},
+          {"keel_version", KEEL_VERSION},
+          {"cases", cases_json},
+          {"records", records}};
+}
+
+std::function<void(std::size_t, std::size_t, const std::string&)> stderr_progress() {
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto last_decile = std::make_shared<std::size_t>(0);
+  return [tty, start, last_decile](std::size_t done, std::size_t total, const std::string& label) {
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (t < 1.0 && done < total) return;
+    if (tty) {
+      const int width = 30;
+      const int filled = static_cast<int>(width * done / std::max<std::size_t>(total, 1));
+      std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] "
+                << done << "/" << total << " " << std::fixed << std::setprecision(1) << t << " s "
+                << label.substr(0, 40) << "\033[K" << std::defaultfloat;
+      if (done == total) std::cerr << "\n";
+    } else {
+      const std::size_t decile = 10 * done / std::max<std::size_t>(total, 1);
+      if (decile > *last_decile || done == total) {
+        *last_decile = decile;
+        std::cerr << "bench: " << done << "/" << total << " entries, " << std::fixed
+                  << std::setprecision(1) << t << " s\n"
+                  << std::defaultfloat;
+      }
+    }
+  };
+}
+
+}  // namespace keel::cli

@@ -1,0 +1,82 @@
+// Benchmark suites and their runner (issue 7; docs/benchmarks.md): the cases of a suite (the
+// built-in UH-60 and quadrotor loops, a seeded family of random loops, or a case file), every
+// (case, problem, solver, start) entry solved on a pool of threads, and the results JSON that
+// cli/bench_report.hpp turns into the report.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <nlohmann/json.hpp>
+
+#include "cli/report.hpp"
+#include "problems/lqr_tuning.hpp"
+#include "problems/realization_search.hpp"
+
+namespace keel::cli {
+
+/// One problem kind of a case and the solvers to run on it. Kinds: "min-psi", "max-rs", "mix"
+/// (realization searches) and "lqr-psi", "lqr-rs" (LQR weight tuning).
+struct BenchProblem {
+  std::string kind;
+  std::vector<std::string> solvers;  ///< registry names
+};
+
+/// The data of an LQR weight-tuning problem (problems/lqr_tuning.hpp).
+struct BenchLqr {
+  StateSpace plant;  ///< continuous
+  Eigen::VectorXd q, r, x0;
+  LqrTuningOptions options;  ///< objective set per problem kind
+};
+
+/// One case of a suite.
+struct BenchCase {
+  std::string name, suite;
+  StateSpace plant, controller;  ///< the loop; the controller is the given realization
+  RealizationSearchOptions
+      search;  ///< fragility, radius, random starts and seed (objective set per kind)
+  std::vector<ControllerForm> forms;  ///< the realization table of the report
+  std::vector<BenchProblem> problems;
+  std::optional<BenchLqr> lqr;  ///< required by the lqr-* kinds
+  double time_limit = 5.0;      ///< s per solve
+};
+
+/// Suite names: "uh60", "quadrotor", "random", "default" (uh60 + quadrotor) and "all" (uh60 +
+/// quadrotor + random).
+std::vector<std::string> suite_names();
+
+/// The cases of a suite. "random": for each controller order in {2, 3, 4, 6, 8, 10, 14, 20}, a
+/// stable SISO plant of order n_c + 2 and a stable controller of order n_c with a stable closed
+/// loop, drawn from std::mt19937(seed + n_c) (deterministic for a seed and a standard library).
+/// InvalidArgument for an unknown suite.
+std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed = 1);
+
+/// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
+/// every non-global solver). Throws CaseFileError for an invalid file, InvalidArgument when it
+/// has neither task.
+std::vector<BenchCase> case_file_cases(const std::string& path);
+
+struct BenchRunOptions {
+  int jobs = 1;         ///< worker threads (>= 1); Ipopt solves are serialized (MUMPS is not
+                        ///< thread-safe)
+  int repetitions = 1;  ///< solves per entry; wall_time_s is their median (fewer when > 1 s)
+  unsigned seed = 1;    ///< recorded; the cases carry their own seeds
+  std::string suite;    ///< recorded name
+  /// Called (under a lock, from any thread) after each entry with (done, total, entry label).
+  std::function<void(std::size_t, std::size_t, const std::string&)> progress;
+};
+
+/// Runs every (case, problem, solver, start) entry and returns the results JSON of
+/// cli/bench_report.hpp (records in a fixed order: case, problem, solver, start, whatever the
+/// thread schedule; only the timing fields differ between runs with the same seed). The records
+/// add "median_of" (number of timed solves). InvalidArgument for jobs < 1 or repetitions < 1.
+nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& options);
+
+/// A progress bar on stderr for run_bench: silent for the first second; on a terminal one line
+/// redrawn in place, otherwise a line at every further 10%. Thread-safe (run_bench serializes).
+std::function<void(std::size_t, std::size_t, const std::string&)> stderr_progress();
+
+}  // namespace keel::cli

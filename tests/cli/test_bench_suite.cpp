@@ -1,0 +1,118 @@
+// The benchmark runner: the results it produces are valid report input, complete (one record per
+// case x problem x solver x start, in a fixed order) and deterministic: the same cases give the
+// same records, timings aside, whatever the number of threads.
+#include "cli/bench_suite.hpp"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <string>
+
+#include "cli/bench_report.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/error.hpp"
+
+namespace keel::cli {
+namespace {
+
+// A small, fast selection: the UH-60 case with two solvers on each problem.
+std::vector<BenchCase> small_cases() {
+  std::vector<BenchCase> cases = suite_cases("uh60");
+  cases[0].problems = {{"min-psi", {"nlopt:lbfgs", "nlopt:bobyqa"}},
+                       {"max-rs", {"nlopt:slsqp", "nlopt:lbfgs"}}};
+  return cases;
+}
+
+nlohmann::json without_timings(nlohmann::json r) {
+  r.erase("total_time_s");
+  r.erase("jobs");
+  for (auto& rec : r["records"]) {
+    rec.erase("wall_time_s");
+    rec.erase("evaluation_time_s");
+    // Time-limited solvers could stop at a different point; none of these hits its limit.
+    EXPECT_NE(rec["status"], "max_time");
+  }
+  return r;
+}
+
+TEST(BenchSuite, RecordsAreCompleteOrderedValidAndDeterministic) {
+  const std::vector<BenchCase> cases = small_cases();
+  BenchRunOptions o;
+  o.suite = "small";
+  o.jobs = 1;
+  const nlohmann::json one = run_bench(cases, o);
+  o.jobs = 2;
+  const nlohmann::json two = run_bench(cases, o);
+  EXPECT_NO_THROW(validate_bench_results(one));
+  EXPECT_EQ(without_timings(one), without_timings(two));
+
+  // One record per problem x solver x start, in that order.
+  const std::size_t starts = 6;  // identity, modal, balanced, schur-qr and 2 random
+  ASSERT_EQ(one["records"].size(), 2 * 2 * starts);
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < one["records"].size(); ++i) {
+    const auto& r = one["records"][i];
+    const std::string expected_problem = i < 2 * starts ? "min-psi" : "max-rs";
+    EXPECT_EQ(r["problem"], expected_problem) << i;
+    EXPECT_TRUE(seen.insert(r["problem"].get<std::string>() + r["solver"].get<std::string>() +
+                            r["start"].get<std::string>())
+                    .second);
+  }
+  // nlopt:lbfgs cannot take the max-r_R epigraph (inequality constraints): refused, with reason.
+  for (const auto& r : one["records"]) {
+    if (r["problem"] == "max-rs" && r["solver"] == "nlopt:lbfgs") {
+      EXPECT_EQ(r["status"], "refused");
+      EXPECT_FALSE(r["message"].get<std::string>().empty());
+      EXPECT_FALSE(r["accepted"].get<bool>());
+    }
+    // A success improved on its start (objectives are minimized).
+    if (is_success(r) && r["objective_start"].is_number()) {
+      EXPECT_LE(r["objective"].get<double>(), r["objective_start"].get<double>() + 1e-12);
+    }
+    // The best-so-far history is non-increasing and has one entry per evaluation.
+    const auto& h = r["history"];
+    EXPECT_EQ(h.size(), r["objective_evaluations"].get<std::size_t>());
+    for (std::size_t k = 1; k < h.size(); ++k) {
+      if (h[k].is_number() && h[k - 1].is_number()) {
+        EXPECT_LE(h[k].get<double>(), h[k - 1].get<double>());
+      }
+    }
+  }
+  EXPECT_EQ(one["cases"][0]["controller_order"], 3);
+  EXPECT_FALSE(one["machine"]["cpu"].get<std::string>().empty());
+}
+
+TEST(BenchSuite, RandomSuiteIsSeededAndStable) {
+  const std::vector<BenchCase> a = suite_cases("random", 1), b = suite_cases("random", 1),
+                               c = suite_cases("random", 2);
+  const std::vector<int> orders{2, 3, 4, 6, 8, 10, 14, 20};
+  ASSERT_EQ(a.size(), orders.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].controller.order(), orders[i]);
+    EXPECT_EQ(a[i].plant.order(), orders[i] + 2);
+    EXPECT_EQ(a[i].plant.A(), b[i].plant.A());
+    EXPECT_EQ(a[i].controller.B(), b[i].controller.B());
+    EXPECT_NE(a[i].plant.A(), c[i].plant.A());
+    const Eigen::VectorXcd ev = form_closed_loop(a[i].plant, a[i].controller).A_cl().eigenvalues();
+    EXPECT_LT(ev.real().maxCoeff(), -1e-3) << a[i].name;
+  }
+}
+
+TEST(BenchSuite, SuitesAndCaseFiles) {
+  EXPECT_EQ(suite_cases("default").size(), 2u);
+  EXPECT_EQ(suite_cases("all").size(), 10u);
+  EXPECT_THROW(suite_cases("nowhere"), InvalidArgument);
+  const std::vector<BenchCase> f =
+      case_file_cases(std::string(KEEL_SOURCE_DIR) + "/problems/cases/example_lead_lag.json");
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].name, "example-lead-lag");
+  ASSERT_EQ(f[0].problems.size(), 2u);
+  EXPECT_EQ(f[0].problems[0].kind, "min-psi");
+  EXPECT_EQ(f[0].problems[1].kind, "max-rs");
+  BenchRunOptions o;
+  o.jobs = 0;
+  EXPECT_THROW(run_bench(f, o), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace keel::cli
