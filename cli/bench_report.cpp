@@ -379,6 +379,15 @@ std::pair<std::size_t, std::size_t> layout(std::size_t n) {
   return {cols, (n + cols - 1) / cols};
 }
 
+// A gnuplot data-block name, e.g. "P1_2" (built with a stream: GCC 12 at -O3 warns falsely
+// (-Wrestrict) about "literal" + std::string).
+template <class A, class B>
+std::string block_name(const char* prefix, A a, B b) {
+  std::ostringstream os;
+  os << prefix << a << "_" << b;
+  return os.str();
+}
+
 // A gnuplot datablock ($name << EOD ... EOD) of (x, y) rows.
 void datablock(std::ostringstream& os, const std::string& name,
                const std::vector<std::pair<double, double>>& xy) {
@@ -449,7 +458,7 @@ void profile_plot(std::ostringstream& os, const std::vector<ProfilePanel>& panel
       std::vector<std::pair<double, double>> xy;
       for (std::size_t i = 0; i < p.taus.size(); ++i) xy.push_back({p.taus[i], p.rho[s][i]});
       xy.push_back({xmax, p.rho[s].back()});
-      datablock(os, "P" + std::to_string(k) + "_" + std::to_string(s), xy);
+      datablock(os, block_name("P", k, s), xy);
     }
     os << "plot ";
     for (std::size_t s = 0; s < p.solvers.size(); ++s) {
@@ -789,7 +798,7 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
       script << (positive ? "set logscale y\n" : "unset logscale y\n") << "set title "
              << gp(instance_label(pick)) << "\n";
       for (std::size_t c = 0; c < curves.size(); ++c) {
-        datablock(script, "C" + std::to_string(k) + "_" + std::to_string(c), curves[c].xy);
+        datablock(script, block_name("C", k, c), curves[c].xy);
       }
       script << "plot ";
       for (std::size_t c = 0; c < curves.size(); ++c) {
@@ -866,7 +875,7 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
             if (std::isfinite(med)) xy.push_back({static_cast<double>(order), med});
           }
           if (xy.empty()) continue;
-          datablock(script, "S" + std::to_string(metric) + "_" + std::to_string(b++), xy);
+          datablock(script, block_name("S", metric, b++), xy);
           names.push_back(s);
         }
         if (names.empty()) {

@@ -63,8 +63,8 @@ const std::vector<std::string> kRadiusSolvers{"ipopt",       "nlopt:slsqp",  "nl
 BenchCase uh60_case() {
   const StateSpace plant = models::uh60_plant();
   const StateSpace controller = controllable_companion(models::uh60_pitch_controller());
-  BenchCase c{"uh60", "uh60",       plant, controller, {}, uh60_controller_forms(),
-              {},     std::nullopt, 5.0};
+  BenchCase c("uh60", "uh60", plant, controller);
+  c.forms = uh60_controller_forms();
   c.search.random_starts = 2;
   c.problems = {{"min-psi", local_solvers()}, {"max-rs", kRadiusSolvers}};
   return c;
@@ -72,9 +72,8 @@ BenchCase uh60_case() {
 
 BenchCase quadrotor_case() {
   const RealizationSearch s = quadrotor_realization_search(0.0);
-  BenchCase c{
-      "quadrotor", "quadrotor",  s.plant(), s.controller(), {}, quadrotor_controller_forms(),
-      {},          std::nullopt, 5.0};
+  BenchCase c("quadrotor", "quadrotor", s.plant(), s.controller());
+  c.forms = quadrotor_controller_forms();
   c.problems = {{"min-psi", local_solvers()},
                 {"max-rs", {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq"}},
                 {"lqr-psi", local_solvers()}};
@@ -118,8 +117,9 @@ std::vector<BenchCase> random_cases(unsigned seed) {
       const StateSpace controller = random_stable(rng, nc, 0.3);
       const Eigen::VectorXcd ev = form_closed_loop(plant, controller).A_cl().eigenvalues();
       if (ev.real().maxCoeff() > -1e-3) continue;
-      BenchCase c{"random-" + std::to_string(nc),    "random", plant,        controller, {},
-                  case_controller_forms(controller), {},       std::nullopt, 10.0};
+      BenchCase c("random-" + std::to_string(nc), "random", plant, controller);
+      c.forms = case_controller_forms(controller);
+      c.time_limit = 10.0;
       c.problems = {{"min-psi", {"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs"}}};
       out.push_back(std::move(c));
       break;
@@ -294,13 +294,14 @@ std::string host_name() {
 }  // namespace
 
 std::vector<std::string> suite_names() {
-  return {"uh60", "quadrotor", "random", "default", "all"};
+  return {"uh60", "quadrotor", "random", "carex", "default", "all"};
 }
 
 std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
   if (suite == "uh60") return {uh60_case()};
   if (suite == "quadrotor") return {quadrotor_case()};
   if (suite == "random") return random_cases(seed);
+  if (suite == "carex") return {};  // Riccati solvers only: see suite_has_riccati
   if (suite == "default") return {uh60_case(), quadrotor_case()};
   if (suite == "all") {
     std::vector<BenchCase> out{uh60_case(), quadrotor_case()};
@@ -313,12 +314,15 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
                         ", or a case file FILE.json)");
 }
 
+bool suite_has_riccati(const std::string& suite) {
+  return suite == "carex" || suite == "all";
+}
+
 std::vector<BenchCase> case_file_cases(const std::string& path) {
   CaseFileOptions po;
   po.known_solvers = local_solvers();
   const CaseFile f = parse_case_file(path, po);
-  BenchCase c{f.name, "file",       f.plant, f.controller.value_or(f.plant), {}, {},
-              {},     std::nullopt, 5.0};
+  BenchCase c(f.name, "file", f.plant, f.controller.value_or(f.plant));
   if (f.controller) c.forms = case_controller_forms(*f.controller);
   for (const CaseTask& t : f.tasks) {
     if (const auto* r = std::get_if<RealizeTask>(&t)) {

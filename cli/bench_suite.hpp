@@ -7,6 +7,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -34,6 +35,11 @@ struct BenchLqr {
 
 /// One case of a suite.
 struct BenchCase {
+  BenchCase(std::string name_, std::string suite_, StateSpace plant_, StateSpace controller_)
+      : name(std::move(name_)),
+        suite(std::move(suite_)),
+        plant(std::move(plant_)),
+        controller(std::move(controller_)) {}
   std::string name, suite;
   StateSpace plant, controller;  ///< the loop; the controller is the given realization
   RealizationSearchOptions
@@ -44,8 +50,9 @@ struct BenchCase {
   double time_limit = 5.0;      ///< s per solve
 };
 
-/// Suite names: "uh60", "quadrotor", "random", "default" (uh60 + quadrotor) and "all" (uh60 +
-/// quadrotor + random).
+/// Suite names: "uh60", "quadrotor", "random", "carex" (the Riccati solvers on CAREX/DAREX,
+/// cli/bench_riccati.hpp; no solver records), "default" (uh60 + quadrotor) and "all" (uh60 +
+/// quadrotor + random + carex).
 std::vector<std::string> suite_names();
 
 /// The cases of a suite. "random": for each controller order in {2, 3, 4, 6, 8, 10, 14, 20}, a
@@ -53,6 +60,9 @@ std::vector<std::string> suite_names();
 /// loop, drawn from std::mt19937(seed + n_c) (deterministic for a seed and a standard library).
 /// InvalidArgument for an unknown suite.
 std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed = 1);
+
+/// True for the suites that include the Riccati (CAREX/DAREX) benchmark: "carex" and "all".
+bool suite_has_riccati(const std::string& suite);
 
 /// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
 /// every non-global solver). Throws CaseFileError for an invalid file, InvalidArgument when it

@@ -1,5 +1,6 @@
 #include <algorithm>
 // keel command-line interface. With no subcommand it runs the built-in default, `keel uh60`.
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 
 #include "cli/analyze.hpp"
 #include "cli/bench_report.hpp"
+#include "cli/bench_riccati.hpp"
 #include "cli/bench_suite.hpp"
 #include "cli/case_run.hpp"
 #include "cli/finite_precision.hpp"
@@ -230,8 +232,21 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
   if (!quiet) o.progress = keel::cli::stderr_progress();
-  const nlohmann::json results = keel::cli::run_bench(cases, o);
-  const auto files = keel::cli::bench_report_files(results);
+  nlohmann::json results = keel::cli::run_bench(cases, o);
+  nlohmann::json riccati;
+  if (!is_case_file(target) && keel::cli::suite_has_riccati(target)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    riccati = keel::cli::riccati_benchmark(5);
+    results["riccati"] = riccati;
+    results["total_time_s"] =
+        results["total_time_s"].get<double>() +
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  auto files = keel::cli::bench_report_files(results);
+  if (!riccati.is_null()) {
+    files["report.md"] += keel::cli::riccati_markdown(riccati);
+    files["riccati.csv"] = keel::cli::riccati_csv(riccati);
+  }
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
   keel::cli::write_files_atomically(dir, files);
   std::size_t ok = 0;
@@ -493,8 +508,9 @@ int main(int argc, char** argv) {
   unsigned bench_seed = 1;
   bool quiet = false;
   bench
-      ->add_option("suite", bench_case,
-                   "uh60, quadrotor, random, default (uh60 + quadrotor), all, or a case file")
+      ->add_option(
+          "suite", bench_case,
+          "uh60, quadrotor, random, carex, default (uh60 + quadrotor), all, or a case file")
       ->capture_default_str();
   bench->add_option("--jobs", jobs, "worker threads")->capture_default_str();
   bench->add_option("--seed", bench_seed, "seed of the random suite")->capture_default_str();

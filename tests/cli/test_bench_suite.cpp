@@ -5,10 +5,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 #include <string>
 
 #include "cli/bench_report.hpp"
+#include "cli/bench_riccati.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/error.hpp"
 
@@ -100,7 +102,7 @@ TEST(BenchSuite, RandomSuiteIsSeededAndStable) {
 
 TEST(BenchSuite, SuitesAndCaseFiles) {
   EXPECT_EQ(suite_cases("default").size(), 2u);
-  EXPECT_EQ(suite_cases("all").size(), 10u);
+  EXPECT_EQ(suite_cases("all").size(), 10u);  // uh60, quadrotor and 8 random loops
   EXPECT_THROW(suite_cases("nowhere"), InvalidArgument);
   const std::vector<BenchCase> f =
       case_file_cases(std::string(KEEL_SOURCE_DIR) + "/problems/cases/example_lead_lag.json");
@@ -112,6 +114,30 @@ TEST(BenchSuite, SuitesAndCaseFiles) {
   BenchRunOptions o;
   o.jobs = 0;
   EXPECT_THROW(run_bench(f, o), InvalidArgument);
+}
+
+// The carex suite solves every equation of the fixture to the accuracy the fixture itself
+// requires of keel (tol_P, set from the condition estimate) and reports it.
+TEST(BenchSuite, RiccatiBenchmarkMeetsTheFixtureTolerances) {
+  const nlohmann::json fixture = nlohmann::json::parse(riccati_fixture_json());
+  const nlohmann::json rows = riccati_benchmark(1);
+  ASSERT_EQ(rows.size(), fixture["care"].size() + fixture["dare"].size());
+  std::size_t i = 0;
+  for (const char* eq : {"care", "dare"}) {
+    for (const auto& c : fixture[eq]) {
+      const auto& r = rows[i++];
+      EXPECT_EQ(r["name"], c["name"]);
+      ASSERT_EQ(r["status"], "solved") << r["message"];
+      EXPECT_LE(r["error_vs_reference"].get<double>(), c["tol_P"].get<double>()) << c["name"];
+      EXPECT_LT(r["relative_residual"].get<double>(), 1e-10) << c["name"];
+      EXPECT_EQ(r["solves"], 1);
+    }
+  }
+  const std::string csv = riccati_csv(rows);
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), rows.size() + 1);
+  EXPECT_THROW(riccati_benchmark(0), InvalidArgument);
+  EXPECT_TRUE(suite_has_riccati("all"));
+  EXPECT_TRUE(suite_cases("carex").empty());
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 // A new problem defined only by a case file, run end to end through the case runner (issue 7):
-// a DC-motor position loop G(s) = 1/(s (s + 2)) under the lead controller
-// C(s) = 8 (s + 1)/(s + 6) with negative feedback, written to a temporary file by the test.
+// problems/cases/dc_motor_lead.json, the walk-through of docs/add-a-problem.md: a DC-motor
+// position loop G(s) = 1/(s (s + 2)) under the lead controller C(s) = 8 (s + 1)/(s + 6) with
+// negative feedback.
 #include "cli/case_run.hpp"
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include <complex>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "cli/json_util.hpp"
@@ -20,19 +22,19 @@ namespace {
 
 using cd = std::complex<double>;
 
+// The walk-through's case file (docs/add-a-problem.md), as committed; the sampled variant adds
+// "sample_time" and "discretization" to the same text.
 std::string motor_case(double sample_time) {
-  return R"({
-  "name": "dc-motor-lead",
-  "description": "DC motor position loop with a lead compensator",
-  "plant": {"type": "transfer_function", "num": [1], "den": [1, 2, 0]},
-  "controller": {"type": "transfer_function", "num": [8, 8], "den": [1, 6]},
-  "interconnection": {"feedback_sign": -1},
-  "sample_time": )" +
-         std::to_string(sample_time) + R"(,
-  "discretization": {"plant": "zoh", "controller": "tustin"},
-  "run": [{"task": "analyze"},
-          {"task": "realize", "objectives": ["psi"], "solvers": ["nlopt:slsqp"], "starts": 1}]
-})";
+  std::ifstream in(std::string(KEEL_SOURCE_DIR) + "/problems/cases/dc_motor_lead.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string s = text.str();
+  if (sample_time > 0.0) {
+    const std::size_t at = s.find("\"run\"");
+    s.insert(at, "\"sample_time\": " + std::to_string(sample_time) +
+                     ", \"discretization\": {\"plant\": \"zoh\", \"controller\": \"tustin\"},\n  ");
+  }
+  return s;
 }
 
 CaseFile write_and_parse(const std::string& text, const std::string& name) {
