@@ -320,7 +320,7 @@ bool suite_has_riccati(const std::string& suite) {
 
 std::vector<BenchCase> case_file_cases(const std::string& path) {
   CaseFileOptions po;
-  po.known_solvers = local_solvers();
+  po.known_solvers = solver_names();
   const CaseFile f = parse_case_file(path, po);
   BenchCase c(f.name, "file", f.plant, f.controller.value_or(f.plant));
   if (f.controller) c.forms = case_controller_forms(*f.controller);

@@ -65,7 +65,7 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed = 1);
 bool suite_has_riccati(const std::string& suite);
 
 /// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
-/// every non-global solver). Throws CaseFileError for an invalid file, InvalidArgument when it
+/// every registered solver, as for keel realize). Throws CaseFileError for an invalid file, InvalidArgument when it
 /// has neither task.
 std::vector<BenchCase> case_file_cases(const std::string& path);
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Case files through the keel command (issue 7): every malformed file in tests/cases/bad gives,
-# for `keel analyze FILE` and `keel realize FILE`, exit code 2, exactly one line on stderr that
+# for `keel analyze FILE`, `keel realize FILE` and `keel bench FILE`, exit code 2, exactly one line on stderr that
 # contains the expected JSON path and message (tests/cases/bad/expected.txt), and no output
 # folder; the example case file runs end to end.
 set -euo pipefail
@@ -12,7 +12,7 @@ bad="$src/tests/cases/bad"
 count=0
 while IFS=$'\t' read -r file field message; do
   case "$file" in '#'* | '') continue ;; esac
-  for cmd in analyze realize; do
+  for cmd in analyze realize bench; do
     out="$tmp/out-$count-$cmd"
     set +e
     "$keel" "$cmd" "$bad/$file" --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
@@ -39,4 +39,7 @@ test -s "$tmp/good/analyze-example-lead-lag/table.json"
   > "$tmp/realize.txt" 2> /dev/null
 grep -q "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt"
 test -s "$tmp/good/realize-example-lead-lag/report.json"
-echo "case files: $count malformed files x 2 commands ok; example ok"
+"$keel" bench "$example" --quiet --out "$tmp/good" > "$tmp/bench.txt"
+grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
+test -s "$tmp/good/bench-example-lead-lag/report.md"
+echo "case files: $count malformed files x 3 commands ok; example ok"
