@@ -9,10 +9,9 @@
 
 #include <nlohmann/json.hpp>
 
-namespace keel::cli {
+#include "cli/embedded_data.hpp"
 
-/// The fixture's text (compiled into keel_cli by cli/CMakeLists.txt).
-std::string_view riccati_fixture_json();
+namespace keel::cli {
 
 /// Every "care" and "dare" case of the fixture solved by solve_care / solve_dare. JSON:
 ///   [{"equation": "care"|"dare", "name", "source", "n", "m", "status": "solved"|"failed",

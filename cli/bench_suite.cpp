@@ -17,6 +17,7 @@
 #include <variant>
 
 #include "cli/case_run.hpp"
+#include "cli/embedded_data.hpp"
 #include "cli/json_util.hpp"
 #include "cli/quadrotor_realize.hpp"
 #include "cli/realize.hpp"
@@ -60,10 +61,18 @@ std::vector<std::string> local_solvers() {
 const std::vector<std::string> kRadiusSolvers{"ipopt",       "nlopt:slsqp",  "nlopt:mma",
                                               "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla"};
 
+// A built-in case file (compiled in), parsed as `keel analyze FILE` would.
+CaseFile builtin_case(const std::string& name) {
+  CaseFileOptions po;
+  po.known_solvers = solver_names();
+  return parse_case_json(std::string(builtin_case_json(name)), "problems/cases/" + name + ".json",
+                         po);
+}
+
 BenchCase uh60_case() {
-  const StateSpace plant = models::uh60_plant();
-  const StateSpace controller = controllable_companion(models::uh60_pitch_controller());
-  BenchCase c("uh60", "uh60", plant, controller);
+  const CaseFile f = builtin_case("uh60");
+  BenchCase c("uh60", "uh60", f.plant, *f.controller);
+  c.search.fragility = f.fragility;
   c.forms = uh60_controller_forms();
   c.search.random_starts = 2;
   c.problems = {{"min-psi", local_solvers()}, {"max-rs", kRadiusSolvers}};
@@ -71,20 +80,14 @@ BenchCase uh60_case() {
 }
 
 BenchCase quadrotor_case() {
-  const RealizationSearch s = quadrotor_realization_search(0.0);
-  BenchCase c("quadrotor", "quadrotor", s.plant(), s.controller());
+  const CaseFile f = builtin_case("quadrotor");
+  BenchCase c("quadrotor", "quadrotor", f.plant, *f.controller);
+  c.search.fragility = f.fragility;
   c.forms = quadrotor_controller_forms();
   c.problems = {{"min-psi", local_solvers()},
                 {"max-rs", {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq"}},
                 {"lqr-psi", local_solvers()}};
-  const models::QuadrotorParameters p;
-  const StateSpace rot = models::rotational_subsystem(
-      models::linearize_quadrotor(models::QuadrotorState::Zero(), models::hover_input(p), p));
-  c.lqr = BenchLqr{rot,
-                   models::default_attitude_q().diagonal(),
-                   models::default_attitude_r().diagonal(),
-                   models::seed_initial_condition().tail(6),
-                   {}};
+  c.lqr = BenchLqr{f.plant, f.lqr->q, f.lqr->r, f.lqr->x0, {}};
   return c;
 }
 

@@ -50,9 +50,10 @@ struct BenchCase {
   double time_limit = 5.0;      ///< s per solve
 };
 
-/// Suite names: "uh60", "quadrotor", "random", "carex" (the Riccati solvers on CAREX/DAREX,
-/// cli/bench_riccati.hpp; no solver records), "default" (uh60 + quadrotor) and "all" (uh60 +
-/// quadrotor + random + carex).
+/// Suite names (the uh60 and quadrotor cases are the built-in case files problems/cases/uh60.json
+/// and quadrotor.json, compiled in): "uh60", "quadrotor", "random", "carex" (the Riccati solvers on
+/// CAREX/DAREX, cli/bench_riccati.hpp; no solver records), "default" (uh60 + quadrotor) and "all"
+/// (uh60 + quadrotor + random + carex).
 std::vector<std::string> suite_names();
 
 /// The cases of a suite. "random": for each controller order in {2, 3, 4, 6, 8, 10, 14, 20}, a
@@ -65,8 +66,8 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed = 1);
 bool suite_has_riccati(const std::string& suite);
 
 /// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
-/// every registered solver, as for keel realize). Throws CaseFileError for an invalid file, InvalidArgument when it
-/// has neither task.
+/// every registered solver, as for keel realize). Throws CaseFileError for an invalid file,
+/// InvalidArgument when it has neither task.
 std::vector<BenchCase> case_file_cases(const std::string& path);
 
 struct BenchRunOptions {

@@ -11,7 +11,11 @@
 
 #include "cli/bench_report.hpp"
 #include "cli/bench_riccati.hpp"
+#include "cli/embedded_data.hpp"
+#include "models/uh60.hpp"
+#include "problems/case_file.hpp"
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
 #include "synthesis/error.hpp"
 
 namespace keel::cli {
@@ -98,6 +102,25 @@ TEST(BenchSuite, RandomSuiteIsSeededAndStable) {
     const Eigen::VectorXcd ev = form_closed_loop(a[i].plant, a[i].controller).A_cl().eigenvalues();
     EXPECT_LT(ev.real().maxCoeff(), -1e-3) << a[i].name;
   }
+}
+
+// The built-in suites are the committed case files: the same models as parsing the files in the
+// source tree, and the same as the C++ models (to the 17 digits the files keep).
+TEST(BenchSuite, BuiltInCasesAreTheCaseFiles) {
+  for (const std::string name : {"uh60", "quadrotor"}) {
+    const BenchCase b = suite_cases(name)[0];
+    const CaseFile f =
+        parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name + ".json");
+    EXPECT_EQ(b.plant.A(), f.plant.A()) << name;
+    EXPECT_EQ(b.plant.B(), f.plant.B()) << name;
+    EXPECT_EQ(b.controller.A(), f.controller->A()) << name;
+    EXPECT_EQ(b.controller.C(), f.controller->C()) << name;
+  }
+  const BenchCase u = suite_cases("uh60")[0];
+  EXPECT_LT((u.plant.A() - models::uh60_plant().A()).norm(), 1e-12);
+  const StateSpace tf = controllable_companion(models::uh60_pitch_controller());
+  EXPECT_LT((u.controller.A() - tf.A()).norm() + (u.controller.D() - tf.D()).norm(), 1e-12);
+  EXPECT_THROW(builtin_case_json("nowhere"), InvalidArgument);
 }
 
 TEST(BenchSuite, SuitesAndCaseFiles) {
