@@ -334,8 +334,11 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
         c.problems.push_back({objective_kind(o), r->solvers});
       }
     } else if (const auto* q = std::get_if<LqrTuningTask>(&t)) {
-      if (!f.lqr || !f.continuous_plant) continue;  // the parser guarantees both
-      c.lqr = BenchLqr{*f.continuous_plant, f.lqr->q, f.lqr->r, f.lqr->x0, q->options};
+      // The parser guarantees the "lqr" section and a continuous plant (the file's own, or its
+      // continuous version when the loop is sampled).
+      if (!f.lqr) throw InvalidArgument(path + ": lqr_tuning without an \"lqr\" section");
+      c.lqr =
+          BenchLqr{f.continuous_plant.value_or(f.plant), f.lqr->q, f.lqr->r, f.lqr->x0, q->options};
       c.problems.push_back(
           {q->options.objective == LqrTuningObjective::RealRadius ? "lqr-rs" : "lqr-psi",
            q->solvers});

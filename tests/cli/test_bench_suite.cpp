@@ -137,6 +137,19 @@ TEST(BenchSuite, SuitesAndCaseFiles) {
   BenchRunOptions o;
   o.jobs = 0;
   EXPECT_THROW(run_bench(f, o), InvalidArgument);
+  // A continuous case file with an lqr_tuning task: the tuning problem is benchmarked too, on the
+  // same plant and weights as the built-in quadrotor suite.
+  const std::vector<BenchCase> q =
+      case_file_cases(std::string(KEEL_SOURCE_DIR) + "/problems/cases/quadrotor.json");
+  ASSERT_EQ(q.size(), 1u);
+  bool has_lqr = false;
+  for (const BenchProblem& p : q[0].problems) has_lqr = has_lqr || p.kind == "lqr-psi";
+  EXPECT_TRUE(has_lqr);
+  ASSERT_TRUE(q[0].lqr.has_value());
+  const BenchCase builtin = suite_cases("quadrotor")[0];
+  EXPECT_EQ(q[0].lqr->plant.A(), builtin.lqr->plant.A());
+  EXPECT_EQ(q[0].lqr->q, builtin.lqr->q);
+  EXPECT_EQ(q[0].lqr->x0, builtin.lqr->x0);
 }
 
 // The carex suite solves every equation of the fixture to the accuracy the fixture itself
