@@ -4,8 +4,12 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -13,6 +17,48 @@
 #include "synthesis/state_space.hpp"
 
 namespace keel::test {
+
+/// The text of a file ("" if it cannot be read).
+inline std::string read_text_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// The walk-through check of docs/add-a-problem.md and docs/add-a-solver.md: the lines strictly
+/// between "// walkthrough:begin NAME" and "// walkthrough:end NAME" of `source_file`, with the
+/// indentation of the begin marker removed (a block inside a function is shown unindented), must
+/// appear verbatim as a ```cpp block of `doc_file` (both relative to the repository root, found
+/// from KEEL_FIXTURE_DIR). Returns "" when they do, else the reason.
+inline std::string walkthrough_mismatch(const std::string& source_file, const std::string& doc_file,
+                                        const std::string& name) {
+  const std::filesystem::path root =
+      std::filesystem::path(KEEL_FIXTURE_DIR).parent_path().parent_path();
+  const std::string doc = read_text_file(root / doc_file);
+  if (doc.empty()) return doc_file + " is missing or empty";
+  std::istringstream in(read_text_file(root / source_file));
+  std::string line, block, indent;
+  bool inside = false, closed = false;
+  while (!closed && std::getline(in, line)) {
+    const std::size_t first = line.find_first_not_of(' ');
+    const std::string text = first == std::string::npos ? "" : line.substr(first);
+    if (text == "// walkthrough:begin " + name) {
+      inside = true;
+      indent = line.substr(0, first);
+    } else if (text == "// walkthrough:end " + name) {
+      closed = inside;
+    } else if (inside) {
+      block +=
+          (line.compare(0, indent.size(), indent) == 0 ? line.substr(indent.size()) : line) + "\n";
+    }
+  }
+  if (!closed || block.empty()) return source_file + " has no block '" + name + "'";
+  if (doc.find("```cpp\n" + block + "```\n") == std::string::npos) {
+    return doc_file + " does not show the '" + name + "' block of " + source_file + " verbatim";
+  }
+  return "";
+}
 
 /// Deterministic normal(0,1) matrix.
 inline Eigen::MatrixXd random_matrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {

@@ -21,11 +21,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <limits>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -36,6 +33,7 @@
 #include "solvers/registry.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/riccati.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -224,47 +222,12 @@ TEST(WalkthroughProblem, ConstrainedOptimumLiesOnTheDampingBoundary) {
   }
 }
 
-// The lines strictly between "// walkthrough:begin NAME" and "// walkthrough:end NAME" in
-// `source`, with the indentation of the begin marker removed from each (a block inside a function
-// is shown unindented); empty if the markers are missing.
-std::string marked_block(const std::string& source, const std::string& name) {
-  std::istringstream in(source);
-  std::string line, block, indent;
-  bool inside = false;
-  while (std::getline(in, line)) {
-    const std::size_t first = line.find_first_not_of(' ');
-    const std::string text = first == std::string::npos ? "" : line.substr(first);
-    if (text == "// walkthrough:begin " + name) {
-      inside = true;
-      indent = line.substr(0, first);
-    } else if (text == "// walkthrough:end " + name) {
-      return block;
-    } else if (inside) {
-      block +=
-          (line.compare(0, indent.size(), indent) == 0 ? line.substr(indent.size()) : line) + "\n";
-    }
-  }
-  return "";
-}
-
 // Every marked block of this file appears unchanged in a ```cpp block of docs/add-a-problem.md.
 TEST(WalkthroughProblem, DocumentShowsThisCode) {
-  const std::filesystem::path root =
-      std::filesystem::path(KEEL_FIXTURE_DIR).parent_path().parent_path();
-  auto read = [](const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  };
-  const std::string source = read(root / "tests/problems/test_walkthrough_problem.cpp");
-  const std::string doc = read(root / "docs/add-a-problem.md");
-  ASSERT_FALSE(doc.empty());
   for (const std::string name : {"problem", "check", "solve"}) {
-    const std::string code = marked_block(source, name);
-    ASSERT_FALSE(code.empty()) << name;
-    EXPECT_NE(doc.find("```cpp\n" + code + "```\n"), std::string::npos)
-        << "docs/add-a-problem.md does not show the '" << name << "' block of this file verbatim";
+    EXPECT_EQ(test::walkthrough_mismatch("tests/problems/test_walkthrough_problem.cpp",
+                                         "docs/add-a-problem.md", name),
+              "");
   }
 }
 

@@ -14,10 +14,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <filesystem>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -29,6 +26,7 @@
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
 #include "synthesis/error.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -312,30 +310,12 @@ TEST(WalkthroughBackend, WorksWithMultiStart) {
   EXPECT_LT(result.best_run()->result.objective, 1e-8);
 }
 
-// Every line between the "walkthrough:begin backend" and "walkthrough:end backend" markers of
-// this file appears unchanged in docs/add-a-solver.md.
+// The backend class between the "walkthrough:begin backend" and "walkthrough:end backend"
+// markers of this file appears unchanged in a ```cpp block of docs/add-a-solver.md.
 TEST(WalkthroughBackend, DocumentShowsThisCode) {
-  const std::filesystem::path root =
-      std::filesystem::path(KEEL_FIXTURE_DIR).parent_path().parent_path();
-  auto read = [](const std::filesystem::path& path) {
-    std::ifstream in(path);
-    std::stringstream text;
-    text << in.rdbuf();
-    return text.str();
-  };
-  const std::string source = read(root / "tests/solvers/test_walkthrough_backend.cpp");
-  const std::string doc = read(root / "docs/add-a-solver.md");
-  ASSERT_FALSE(source.empty());
-  ASSERT_FALSE(doc.empty());
-  const std::string begin = "// walkthrough:begin backend\n";
-  const std::string end = "// walkthrough:end backend\n";
-  const std::size_t from = source.find(begin);
-  const std::size_t to = source.find(end);
-  ASSERT_NE(from, std::string::npos);
-  ASSERT_NE(to, std::string::npos);
-  const std::string code = source.substr(from + begin.size(), to - from - begin.size());
-  EXPECT_NE(doc.find("```cpp\n" + code + "```\n"), std::string::npos)
-      << "docs/add-a-solver.md does not show the backend class of this file verbatim";
+  EXPECT_EQ(test::walkthrough_mismatch("tests/solvers/test_walkthrough_backend.cpp",
+                                       "docs/add-a-solver.md", "backend"),
+            "");
 }
 
 }  // namespace
