@@ -112,10 +112,8 @@ MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver
     total.objective_evaluations += r.objective_evaluations;
     total.gradient_evaluations += r.gradient_evaluations;
     total.wall_time_seconds += r.wall_time_seconds;
-    // History: the epigraph objective s over all rounds, best so far.
-    for (double v : r.history) {
-      total.history.push_back(total.history.empty() ? v : std::min(total.history.back(), v));
-    }
+    // No history: the epigraph objective s is an auxiliary variable, and its values at the
+    // (infeasible) iterates are not values of -log r_R (a best-so-far of them runs far below).
     total.status = r.status;
     total.raw_status = r.raw_status;
     if (!r.converged()) {

@@ -53,9 +53,9 @@ nlohmann::json realize(const std::string& case_name, const RealizationSearch& se
 /// record format of cli/bench_report.hpp without "case" and "problem": {"solver", "start",
 /// "status", "message", "accepted", "objective_start", "objective", "psi_total", "real_radius",
 /// "iterations", "objective_evaluations", "gradient_evaluations", "wall_time_s",
-/// "evaluation_time_s", "history"}; for the epigraph exchange the history is that of the
-/// epigraph objective s over all rounds (best so far). A solver that cannot take the problem
-/// gives status "refused" with the reason.
+/// "evaluation_time_s", "history"}; the history is empty for the epigraph exchange, whose
+/// objective (an auxiliary bound) is not -log r_R at infeasible iterates. A solver that cannot
+/// take the problem gives status "refused" with the reason.
 nlohmann::json realization_record(const RealizationSearch& search, const Solver& solver,
                                   const StartingPoint& start, const SolverOptions& options);
 

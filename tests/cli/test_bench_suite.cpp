@@ -75,9 +75,11 @@ TEST(BenchSuite, RecordsAreCompleteOrderedValidAndDeterministic) {
     if (is_success(r) && r["objective_start"].is_number()) {
       EXPECT_LE(r["objective"].get<double>(), r["objective_start"].get<double>() + 1e-12);
     }
-    // The best-so-far history is non-increasing and has one entry per evaluation.
+    // The best-so-far history is non-increasing and has one entry per evaluation, except for the
+    // epigraph exchange (max-rs with a gradient solver), which records none.
     const auto& h = r["history"];
-    EXPECT_EQ(h.size(), r["objective_evaluations"].get<std::size_t>());
+    const bool epigraph = r["problem"] == "max-rs" && r["solver"] == "nlopt:slsqp";
+    EXPECT_EQ(h.size(), epigraph ? 0u : r["objective_evaluations"].get<std::size_t>());
     for (std::size_t k = 1; k < h.size(); ++k) {
       if (h[k].is_number() && h[k - 1].is_number()) {
         EXPECT_LE(h[k].get<double>(), h[k - 1].get<double>());
