@@ -76,21 +76,14 @@ std::vector<NamedRealization> uh60_discrete_standard_forms(double h) {
   return out;
 }
 
-std::vector<NamedRealization> uh60_implementation_forms(double h) {
+std::vector<NamedRealization> uh60_implementation_forms(double h, const std::string& solver) {
   std::vector<NamedRealization> out = uh60_discrete_standard_forms(h);
   const char* short_names[] = {"TF", "modal", "normalized modal", "balanced"};
   for (std::size_t i = 0; i < out.size(); ++i) out[i].name = short_names[i];
-  const RealizationSearch search =
-      uh60_realization_search(models::Uh60Variant::RadianConsistent, h, {});
-  const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");
-  const json r = realize("uh60", search, *solver, realization_solver_options("nlopt:lbfgs", 1e-10));
-  if (r["best"].is_null()) {
-    throw NumericalError("uh60_implementation_forms: the min-Psi search accepted no run");
-  }
-  const json& b = r["best"];
   out.push_back(
-      {"optimal (min Psi)", StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]),
-                                       matrix_from_json(b["C"]), matrix_from_json(b["D"]), h)});
+      {"optimal (min Psi)",
+       best_realization(uh60_realization_search(models::Uh60Variant::RadianConsistent, h, {}),
+                        solver, "uh60")});
   return out;
 }
 

@@ -27,9 +27,10 @@ std::vector<NamedRealization> uh60_discrete_standard_forms(double h);
 
 /// The UH-60 pitch-hold controller as the discrete realizations of the issue-6 tables (Tustin at
 /// h s of each continuous form): TF (controllable companion), modal (unscaled), normalized
-/// modal, balanced, and the min-Psi optimum of the discrete loop (realize() with nlopt:lbfgs
-/// over all starts; NumericalError if no run is accepted).
-std::vector<NamedRealization> uh60_implementation_forms(double h);
+/// modal, balanced, and the min-Psi optimum of the discrete loop (best_realization() with
+/// `solver` over all starts; NumericalError if no run is accepted).
+std::vector<NamedRealization> uh60_implementation_forms(double h,
+                                                        const std::string& solver = "nlopt:lbfgs");
 
 struct ImplementationResponseOptions {
   std::vector<int> word_lengths{10, 12, 16};  ///< fixed-point W (bits, sign included)

@@ -175,6 +175,20 @@ std::string sci(const json& v, int prec = 4) {
 
 }  // namespace
 
+StateSpace best_realization(const RealizationSearch& search, const std::string& solver_name,
+                            const std::string& label) {
+  const std::unique_ptr<Solver> solver = make_solver(solver_name);
+  const json r =
+      realize(label, search, *solver, realization_solver_options(solver_name, 1e-10), {});
+  if (r["best"].is_null()) {
+    throw NumericalError("the " + to_string(search.options().objective) + " search on the " +
+                         label + " loop accepted no run");
+  }
+  const json& b = r["best"];
+  return StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]), matrix_from_json(b["C"]),
+                    matrix_from_json(b["D"]), search.plant().sample_time());
+}
+
 json realization_record(const RealizationSearch& search, const Solver& solver,
                         const StartingPoint& start, const SolverOptions& options) {
   const MultiStartResult ms = solve_all(search, solver, {start}, options);

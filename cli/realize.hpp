@@ -48,6 +48,12 @@ nlohmann::json realize(const std::string& case_name, const RealizationSearch& se
                        const Solver& solver, const SolverOptions& options,
                        const std::vector<ControllerForm>& forms);
 
+/// The best accepted realization of realize() on `search` with `solver` (every start, tolerance
+/// 1e-10), as a model at the search's sample time. NumericalError naming `label` when no run is
+/// accepted.
+StateSpace best_realization(const RealizationSearch& search, const std::string& solver,
+                            const std::string& label);
+
 /// One benchmark record of `solver` from one `start` of `search` (multi-start with the
 /// solver-independent validation; the epigraph exchange for gradient solvers on max r_R), in the
 /// record format of cli/bench_report.hpp without "case" and "problem": {"solver", "start",

@@ -85,22 +85,6 @@ json measures(const std::string& name, const StateSpace& plant, const StateSpace
           {"real_radius", number_or_null(real_stability_radius(cl).radius)}};
 }
 
-// The min-Psi realization of the TF-form controller on the loop with `plant` (the delayed one).
-StateSpace min_psi_realization(const StateSpace& plant, const StateSpace& tf_controller,
-                               const std::string& solver_name, const std::string& label) {
-  const RealizationSearch search(plant, tf_controller, {});
-  const std::unique_ptr<Solver> solver = make_solver(solver_name);
-  const json r = realize(label, search, *solver, realization_solver_options(solver_name, 1e-10),
-                         uh60_controller_forms());
-  if (r["best"].is_null()) {
-    throw NumericalError("delay_report: the min-Psi search on the " + label +
-                         " loop accepted no run");
-  }
-  const json& b = r["best"];
-  return StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]), matrix_from_json(b["C"]),
-                    matrix_from_json(b["D"]), plant.sample_time());
-}
-
 // Smallest damping ratio -Re(s)/|s| of the slow closed-loop poles, s = log(z)/h, |z| >= 0.5
 // (faster poles decay by half or more per sample: the delay line's dead-beat modes, and the
 // computed copies of a defective eigenvalue 0, which spread to |z| ~ eps^(1/k)).
@@ -158,12 +142,9 @@ json delay_report(const DelayReportOptions& o) {
 
   const StateSpace P = models::uh60_plant();
   const StateSpace Pd = discretize(P, h);
-  const std::vector<NamedRealization> standard = uh60_discrete_standard_forms(h);
-  const StateSpace& K = standard.front().controller;  // TF form, Tustin
-  std::vector<NamedRealization> forms = standard;
-  const char* short_names[] = {"TF", "modal", "normalized modal", "balanced"};
-  for (std::size_t i = 0; i < forms.size(); ++i) forms[i].name = short_names[i];
-  forms.push_back({"optimal (d = 0)", min_psi_realization(Pd, K, o.solver, "uh60")});
+  std::vector<NamedRealization> forms = uh60_implementation_forms(h, o.solver);
+  forms.back().name = "optimal (d = 0)";
+  const StateSpace K = forms.front().controller;  // TF form, Tustin
 
   json report = {{"case", "uh60"}, {"sample_time", h}};
 
@@ -215,9 +196,9 @@ json delay_report(const DelayReportOptions& o) {
     if (rho < 1.0) {
       for (const NamedRealization& f : forms) real.push_back(measures(f.name, Pdel, f.controller));
       if (d > 0) {
-        real.push_back(
-            measures("optimal (this d)", Pdel,
-                     min_psi_realization(Pdel, K, o.solver, "uh60 delay " + std::to_string(d))));
+        real.push_back(measures("optimal (this d)", Pdel,
+                                best_realization(RealizationSearch(Pdel, K, {}), o.solver,
+                                                 "uh60 delay " + std::to_string(d))));
       } else {
         json again = real.back();
         again["name"] = "optimal (this d)";
