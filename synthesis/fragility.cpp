@@ -1,6 +1,7 @@
 #include "synthesis/fragility.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -68,10 +69,32 @@ EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
   const double smin = svd.singularValues()(N - 1);
   s.eigenvector_condition =
       smin > 0.0 ? svd.singularValues()(0) / smin : std::numeric_limits<double>::infinity();
+  s.eigenvector_error = std::numeric_limits<double>::infinity();
   s.well_defined = s.eigenvector_condition <= options.max_eigenvector_condition;
   if (!s.well_defined) return s;
   // Rows of V^-1 are the left eigenvectors y_k^H with y_k^H x_k = 1, so conj(y_k) = (row k)^T.
   const MatrixXcd Vinv = V.partialPivLu().inverse();
+  // A well-conditioned V does not make the sensitivities well defined: at a repeated
+  // semisimple eigenvalue every basis of the eigenspace is a valid V (and Psi differs between
+  // them), and rounding splits a Jordan block into two eigenvalues ~sqrt(eps) apart whose
+  // eigenvectors are not determined by the data. First order: a backward error E moves x_k by
+  // sum_{j != k} (y_j^H E x_k) / (lambda_k - lambda_j) x_j, so with ||E|| = eps ||A||_F the
+  // change is at most eps ||A||_F sum_{j != k} ||y_j|| / |lambda_k - lambda_j| (||x_j|| = 1).
+  const double backward = std::numeric_limits<double>::epsilon() * A.norm();
+  const Eigen::VectorXd kappa = Vinv.rowwise().norm();
+  double error = 0.0;
+  for (Index k = 0; k < N; ++k) {
+    double e = 0.0;
+    for (Index j = 0; j < N; ++j) {
+      if (j == k) continue;
+      const double gap = std::abs(s.eigenvalues[k] - s.eigenvalues[j]);
+      e += gap > 0.0 ? kappa[j] / gap : std::numeric_limits<double>::infinity();
+    }
+    error = std::isinf(e) ? e : std::max(error, backward * e);
+  }
+  s.eigenvector_error = error;
+  s.well_defined = !(error > options.max_eigenvector_error);
+  if (!s.well_defined) return s;
   s.a = loop.M1.transpose().cast<cd>() * Vinv.transpose();
   s.b = loop.M2.cast<cd>() * V;
   return s;
@@ -173,8 +196,8 @@ PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& o
     throw NumericalError(
         "PsiOfTransform: eigenvalue sensitivities are undefined at T = I "
         "(eigenvector condition " +
-        std::to_string(s_.eigenvector_condition) +
-        "; repeated or defective closed-loop eigenvalues)");
+        std::to_string(s_.eigenvector_condition) + ", eigenvector error bound " +
+        std::to_string(s_.eigenvector_error) + "; repeated or defective closed-loop eigenvalues)");
   }
   w_ = eigenvalue_weights(s_.eigenvalues, loop.sample_time, options);
   pa_head_ = s_.a.topRows(m_).cwiseAbs2();
@@ -214,8 +237,10 @@ double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* g
     const auto piv = lu.matrixLU().diagonal().cwiseAbs();
     const double ratio = piv.minCoeff() / piv.maxCoeff();
     if (!(ratio >= 1e-14)) {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.3e", ratio);
       throw NumericalError("PsiOfTransform: T is singular to working precision (LU pivot ratio " +
-                           std::to_string(ratio) + ")");
+                           std::string(buf) + " < 1e-14)");
     }
     Tinv = lu.inverse();
   }

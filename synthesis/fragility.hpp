@@ -49,6 +49,14 @@ struct FragilityOptions {
   /// 2-norm condition number of the unit-column eigenvector matrix exceeds this (repeated or
   /// defective closed-loop eigenvalues).
   double max_eigenvector_condition = 1e10;
+  /// ... or when EigenSensitivities::eigenvector_error exceeds this: a repeated eigenvalue with
+  /// a full set of eigenvectors (every basis of its eigenspace is a valid choice and Psi changes
+  /// with it: error +inf) or a defective one that rounding splits into two close eigenvalues
+  /// with nearly parallel eigenvectors (eigenvector condition ~1e8, below
+  /// max_eigenvector_condition; the bound is then of order one or more, since the split is
+  /// ~sqrt(eps ||A_cl||)). Well-separated loops sit far below: UH-60 TF form 6e-6 (the largest
+  /// of the shipped cases), quadrotor LQG 5e-11.
+  double max_eigenvector_error = 1e-3;
 };
 
 /// d lambda_k / dX = a_k b_k^T for every closed-loop eigenvalue (rank one), with
@@ -58,7 +66,14 @@ struct EigenSensitivities {
   Eigen::MatrixXcd a;                  ///< column k: a_k, size (m + n_c)
   Eigen::MatrixXcd b;                  ///< column k: b_k, size (p + n_c)
   double eigenvector_condition = 0.0;  ///< cond_2 of the eigenvector matrix, unit columns
-  bool well_defined = false;           ///< eigenvector_condition <= max_eigenvector_condition
+  /// First-order bound on the change of the unit eigenvectors under a backward error
+  /// eps ||A_cl||_F of the eigensolver: max_k eps ||A_cl||_F sum_{j != k} kappa_j /
+  /// |lambda_k - lambda_j|, kappa_j = ||y_j|| ||x_j|| (y_j^H x_j = 1); +inf for a repeated
+  /// eigenvalue. Computed only when eigenvector_condition passes (else +inf).
+  double eigenvector_error = 0.0;
+  /// eigenvector_condition <= max_eigenvector_condition and eigenvector_error <=
+  /// max_eigenvector_error.
+  bool well_defined = false;
   /// The full (m + n_c) x (p + n_c) sensitivity matrix of eigenvalue k.
   Eigen::MatrixXcd derivative(Eigen::Index k) const { return a.col(k) * b.col(k).transpose(); }
 };
@@ -88,7 +103,8 @@ double psi_total(const ClosedLoop& loop, const FragilityOptions& options = {});
 /// relative changes up to mu). `bits` is the implied word length: fractional bits f of a
 /// rounding fixed-point format (|error| <= 2^-(f+1) < mu) for additive perturbations, mantissa
 /// bits b of a floating-point format (relative error <= 2^-b < mu) for multiplicative ones.
-/// Options used: perturbation, parameter_weighting, max_eigenvector_condition.
+/// Options used: perturbation, parameter_weighting, max_eigenvector_condition,
+/// max_eigenvector_error.
 struct FwlStability {
   double mu = 0.0;                   ///< 0 for an unstable loop or undefined sensitivities
   int bits = 0;                      ///< implied word length (see above); -1 if mu == 0

@@ -339,6 +339,29 @@ bool all_stable(const Eigen::VectorXcd& ev, double h) {
   return true;
 }
 
+// Every eigenvalue of A farther from the stability boundary than its rounding error: the
+// first-order bound kappa_k eps ||A||_F (kappa_k = ||y_k|| ||x_k||, y_k^H x_k = 1), capped at
+// sqrt(eps) ||A||_F, the size of the rounding split of a double defective eigenvalue. A pole on
+// the boundary may be computed on its stable side (s = 0 as -8e-17); such a loop has r_R = r_C
+// = 0 within rounding, not the huge or infinite values its frequency response would give.
+bool clear_of_boundary(const MatrixXd& A, double h) {
+  if (A.rows() == 0) return true;
+  const Eigen::EigenSolver<MatrixXd> es(A, true);
+  if (es.info() != Eigen::Success) throw NumericalError("stability radius: eigensolver failed");
+  const Eigen::VectorXcd ev = es.eigenvalues();
+  MatrixXcd V = es.eigenvectors();
+  for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
+  const Eigen::VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
+  const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
+  for (Index k = 0; k < ev.size(); ++k) {
+    const double distance = h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
+    const double bound = std::isfinite(kappa[k]) ? std::min(kappa[k] * eps, std::sqrt(eps)) * norm
+                                                 : std::sqrt(eps) * norm;
+    if (!(distance > bound)) return false;
+  }
+  return true;
+}
+
 void check_options(const StabilityRadiusOptions& options) {
   if (options.grid_points < 10) {
     throw InvalidArgument("StabilityRadiusOptions.grid_points must be >= 10");
@@ -442,12 +465,16 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
                                           const StabilityRadiusOptions& options) {
   check_options(options);
   const LoopFrequencyResponse response(loop);
-  if (!all_stable(response.eigenvalues(), loop.sample_time)) return {};  // radius 0
+  if (!all_stable(response.eigenvalues(), loop.sample_time) ||
+      !clear_of_boundary(loop.A_cl(), loop.sample_time)) {
+    return {};  // radius 0
+  }
   const std::vector<double> grid =
       boundary_frequency_grid(response.eigenvalues(), loop.sample_time, options.grid_points);
   std::vector<MatrixXcd> G(grid.size());
   for (std::size_t i = 0; i < grid.size(); ++i) G[i] = response(grid[i]);
   const Peak peak = sup_real_mu(grid, G, response, options);
+  if (std::isnan(peak.mu)) throw NumericalError("real_stability_radius: mu_R is NaN on the grid");
   if (!(peak.mu > 0.0)) {
     RealStabilityRadius out;
     out.radius = std::numeric_limits<double>::infinity();
@@ -460,7 +487,8 @@ StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
                                                      const StabilityRadiusOptions& options)
     : nc_(loop.controller_order), options_(options), response_(loop) {
   check_options(options);
-  stable_ = all_stable(response_.eigenvalues(), loop.sample_time);
+  stable_ = all_stable(response_.eigenvalues(), loop.sample_time) &&
+            clear_of_boundary(loop.A_cl(), loop.sample_time);
   if (!stable_) return;
   grid_ = boundary_frequency_grid(response_.eigenvalues(), loop.sample_time, options.grid_points);
   G_.resize(grid_.size());
@@ -651,7 +679,7 @@ ComplexStabilityRadius complex_stability_radius(const ClosedLoop& loop) {
   ComplexStabilityRadius out;
   const StateSpace g(loop.A_cl(), loop.M1, loop.M2, MatrixXd::Zero(loop.M2.rows(), loop.M1.cols()),
                      loop.sample_time);
-  if (!g.is_stable()) return out;
+  if (!g.is_stable() || !clear_of_boundary(g.A(), loop.sample_time)) return out;
   const HinfNorm h = hinf_norm(g);
   out.radius = h.norm > 0.0 ? 1.0 / h.norm : std::numeric_limits<double>::infinity();
   out.frequency = h.frequency;

@@ -60,7 +60,9 @@ struct StabilityRadiusOptions {
   int refine_bits = 20;
 };
 struct RealStabilityRadius {
-  double radius = 0.0;     ///< r_R; 0 if the closed loop is not stable, +inf if mu_R == 0
+  /// r_R; 0 if the closed loop is not stable or has an eigenvalue within its rounding error
+  /// (kappa_k eps ||A_cl||_F, at most sqrt(eps) ||A_cl||_F) of the boundary; +inf if mu_R == 0.
+  double radius = 0.0;
   double frequency = 0.0;  ///< critical w in rad/s (boundary point s = jw or z = exp(jwh))
   double gamma = 1.0;      ///< minimizing gamma at the critical frequency
   /// A real (m + n_c) x (p + n_c) perturbation of X with ||Delta||_2 = r_R that puts a closed-loop
@@ -88,7 +90,7 @@ struct HinfNorm {
 HinfNorm hinf_norm(const StateSpace& sys, double tolerance = 1e-10);
 
 /// Complex stability radius r_C = 1 / ||G||_inf (unstructured complex perturbations of X),
-/// 0 for an unstable loop, +inf when G = 0.
+/// 0 for an unstable loop (or one within rounding of the boundary, as for r_R), +inf when G = 0.
 struct ComplexStabilityRadius {
   double radius = 0.0;
   double frequency = 0.0;
@@ -141,7 +143,7 @@ class StabilityRadiiOfTransform {
                                      const StabilityRadiusOptions& options = {});
 
   Eigen::Index controller_order() const { return nc_; }
-  /// False if the loop is not stable (every radius is then 0).
+  /// False if the loop is not stable or within rounding of the boundary (every radius is then 0).
   bool stable() const { return stable_; }
   /// r_R of the loop with controller realization T (the destabilizing perturbation is that of
   /// X_T = diag(I_m, T^-1) X diag(I_p, T)). Equals real_stability_radius of the transformed loop
