@@ -12,6 +12,23 @@ endif()
 option(KEEL_WERROR "Treat warnings in keel's own code as errors" ON)
 option(KEEL_BUILD_TESTS "Build the test suite" ON)
 option(KEEL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+option(KEEL_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+set(KEEL_SANITIZE "" CACHE STRING
+    "Sanitizers for the whole build, as for -fsanitize= (e.g. address,undefined); empty for none")
+
+# Sanitized builds (scripts/sanitize.sh): every target, third-party code linked as is. Any
+# sanitizer report aborts the process (no recovery), so a finding fails its test.
+if(KEEL_SANITIZE)
+  add_compile_options(-fsanitize=${KEEL_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${KEEL_SANITIZE})
+endif()
+if(KEEL_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "KEEL_BUILD_FUZZERS needs clang (libFuzzer): configure with CXX=clang++")
+  endif()
+  # Coverage instrumentation of keel's own code, so that the fuzzers are guided by it.
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
 
 # Warning flags for keel's own targets only (third-party headers come in as SYSTEM).
 add_library(keel_warnings INTERFACE)
@@ -39,3 +56,6 @@ if(KEEL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+# Fuzz targets: corpus/regression replay tests in every test build, libFuzzer binaries with
+# KEEL_BUILD_FUZZERS.
+add_subdirectory(fuzz)
