@@ -278,6 +278,9 @@ Peak sup_real_mu(const std::vector<double>& grid, const std::vector<MatrixXcd>& 
   for (std::size_t i = 1; i + 1 < n; ++i) {
     if (mu[i] == kNone || mu[i] < options.refine_fraction * best.mu) continue;
     if (above(i - 1, mu[i]) || above(i + 1, mu[i])) continue;
+    // A plateau (equal neighbours: a frequency-independent G, found by fuzzing) is refined at
+    // its first point only; refining every point of it cost ~400 Brent searches for nothing.
+    if (mu[i - 1] == mu[i]) continue;
     candidates.push_back(i);
   }
   std::sort(candidates.begin(), candidates.end(),
