@@ -89,7 +89,11 @@ inline StateSpace random_system(std::mt19937& rng, Eigen::Index n, Eigen::Index 
     A = A / (rho + 1e-3) - 1.1 * Eigen::MatrixXd::Identity(n, n);
   }
   Eigen::MatrixXd D = with_d ? random_matrix(rng, p, m) : Eigen::MatrixXd::Zero(p, m);
-  return StateSpace(A, random_matrix(rng, n, m), random_matrix(rng, p, n), D);
+  // Draws in sequence (C before B, the order GCC happened to use): the order of evaluation of
+  // function arguments is unspecified, and clang drew another loop from the same seed.
+  Eigen::MatrixXd C = random_matrix(rng, p, n);
+  Eigen::MatrixXd B = random_matrix(rng, n, m);
+  return StateSpace(A, B, C, D);
 }
 
 /// Relative difference ||a - b|| / max(||b||, tiny).

@@ -65,10 +65,13 @@ BENCHMARK(BM_ClosedLoopUh60)->Unit(benchmark::kNanosecond);
 void BM_ClosedLoopRandom(benchmark::State& state) {
   const Eigen::Index np = state.range(0), nc = np / 5 + 1;
   std::mt19937 rng(7);
-  const keel::StateSpace plant(random_matrix(rng, np, np), random_matrix(rng, np, 2),
-                               random_matrix(rng, 2, np), MatrixXd::Zero(2, 2));
-  const keel::StateSpace ctrl(random_matrix(rng, nc, nc), random_matrix(rng, nc, 2),
-                              random_matrix(rng, 2, nc), random_matrix(rng, 2, 2));
+  // Drawn in sequence (the order of evaluation of function arguments is unspecified).
+  const MatrixXd Ap = random_matrix(rng, np, np), Bp = random_matrix(rng, np, 2),
+                 Cp = random_matrix(rng, 2, np);
+  const MatrixXd Ac = random_matrix(rng, nc, nc), Bc = random_matrix(rng, nc, 2),
+                 Cc = random_matrix(rng, 2, nc), Dc = random_matrix(rng, 2, 2);
+  const keel::StateSpace plant(Ap, Bp, Cp, MatrixXd::Zero(2, 2));
+  const keel::StateSpace ctrl(Ac, Bc, Cc, Dc);
   for (auto _ : state) {
     const keel::ClosedLoop cl = keel::form_closed_loop(plant, ctrl);
     const MatrixXd A = cl.A_cl();

@@ -28,7 +28,9 @@ TEST(Quadrotor, AutodiffJacobiansMatchCentralDifferences) {
   double worst = 0.0;
   for (int trial = 0; trial < 20; ++trial) {
     const QuadrotorState X = random_state(rng);
-    const QuadrotorInput u = hover_input(p) + QuadrotorInput(du(rng), du(rng), du(rng), du(rng));
+    double d[4];  // drawn in sequence, last entry first (argument order is unspecified)
+    for (int k = 3; k >= 0; --k) d[k] = du(rng);
+    const QuadrotorInput u = hover_input(p) + QuadrotorInput(d[0], d[1], d[2], d[3]);
     const QuadrotorLinearization lin = linearize_quadrotor(X, u, p);
     const double h = 1e-6;
     for (int j = 0; j < 16; ++j) {

@@ -145,7 +145,8 @@ TEST(Circle, QuadrotorMimoSectorImpliesStableConstantGains) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ud(s.sector.lower, s.sector.upper);
   for (int i = 0; i < 20; ++i) {
-    const Eigen::Vector3d d(ud(rng), ud(rng), ud(rng));
+    Eigen::Vector3d d;  // drawn in sequence, last entry first (argument order is unspecified)
+    for (int k = 2; k >= 0; --k) d(k) = ud(rng);
     const StateSpace& K = lqg.controller;
     const StateSpace Kd(K.A(), K.B(), d.asDiagonal() * K.C(), d.asDiagonal() * K.D());
     EXPECT_TRUE(test::stable_with_margin(form_closed_loop(lqg.plant, Kd), 0.0)) << d.transpose();

@@ -298,7 +298,8 @@ TEST(ReducedMantissa, TwentyThreeBitsIsFloat) {
   std::uniform_real_distribution<double> ud(-1.0, 1.0);
   std::uniform_int_distribution<int> ed(-30, 30);
   for (int i = 0; i < 20000; ++i) {
-    const double v = std::ldexp(ud(rng), ed(rng));
+    const int e = ed(rng);  // drawn in sequence (argument order is unspecified)
+    const double v = std::ldexp(ud(rng), e);
     EXPECT_EQ(round_mantissa(v, 23), static_cast<double>(static_cast<float>(v))) << v;
   }
   EXPECT_EQ(round_mantissa(0.1, 52), 0.1);
