@@ -556,11 +556,66 @@ std::string bench_results_csv(const json& results) {
   return records_csv(parse_results(results).records);
 }
 
+const BenchTimingFields& bench_timing_fields() {
+  static const BenchTimingFields f{{"jobs", "total_time_s", "machine", "resumed_entries"},
+                                   {"wall_time_s", "evaluation_time_s", "median_of"},
+                                   {"solves", "median_time_s"}};
+  return f;
+}
+
+json bench_results_without_timings(const json& results) {
+  const BenchTimingFields& f = bench_timing_fields();
+  json out = results;
+  for (const std::string& k : f.top) out.erase(k);
+  if (out.contains("records") && out["records"].is_array()) {
+    for (json& r : out["records"]) {
+      for (const std::string& k : f.record) r.erase(k);
+    }
+  }
+  if (out.contains("riccati") && out["riccati"].is_array()) {
+    for (json& r : out["riccati"]) {
+      for (const std::string& k : f.riccati) r.erase(k);
+    }
+  }
+  return out;
+}
+
+json bench_timings(const json& results) {
+  const BenchTimingFields& f = bench_timing_fields();
+  json out = json::object();
+  for (const std::string& k : f.top) {
+    if (results.contains(k)) out[k] = results[k];
+  }
+  auto pick = [](const json& from, const std::vector<std::string>& ids,
+                 const std::vector<std::string>& keys) {
+    json row = json::object();
+    for (const std::vector<std::string>* list : {&ids, &keys}) {
+      for (const std::string& k : *list) {
+        if (from.contains(k)) row[k] = from[k];
+      }
+    }
+    return row;
+  };
+  json recs = json::array();
+  for (const json& r : results.value("records", json::array())) {
+    recs.push_back(pick(r, {"case", "problem", "solver", "start"}, f.record));
+  }
+  out["records"] = recs;
+  if (results.contains("riccati") && results["riccati"].is_array()) {
+    json rows = json::array();
+    for (const json& r : results["riccati"])
+      rows.push_back(pick(r, {"equation", "name"}, f.riccati));
+    out["riccati"] = rows;
+  }
+  return out;
+}
+
 std::map<std::string, std::string> bench_report_files(const json& results) {
   const Results res = parse_results(results);
   const std::vector<Record>& recs = res.records;
   std::map<std::string, std::string> files;
-  files["results.json"] = results.dump(2) + "\n";
+  files["results.json"] = bench_results_without_timings(results).dump(2) + "\n";
+  files["timings.json"] = bench_timings(results).dump(2) + "\n";
   files["results.csv"] = records_csv(recs);
 
   std::map<std::string, const Case*> case_by_name;

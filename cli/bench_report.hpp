@@ -102,13 +102,34 @@ void validate_bench_results(const nlohmann::json& results);
 /// line break are quoted, quotes doubled); null numbers are empty fields; numbers round-trip.
 std::string bench_results_csv(const nlohmann::json& results);
 
+/// The fields of the results that depend on the machine, the load and the schedule rather than
+/// on the seed and the build: at the top "jobs", "total_time_s", "machine" and "resumed_entries";
+/// in each record "wall_time_s", "evaluation_time_s" and "median_of"; in each "riccati" row
+/// "solves" and "median_time_s".
+struct BenchTimingFields {
+  std::vector<std::string> top, record, riccati;
+};
+const BenchTimingFields& bench_timing_fields();
+
+/// `results` without the timing fields: what results.json holds. Byte-identical (as dumped) for
+/// two runs of the same suite, seed and build, whatever --jobs, the machine load or an
+/// interrupted and resumed run (unless a solve hits its time limit, whose iterate depends on
+/// speed).
+nlohmann::json bench_results_without_timings(const nlohmann::json& results);
+
+/// The timing fields alone: what timings.json holds. {top fields..., "records": [{"case",
+/// "problem", "solver", "start", record timing fields...}], "riccati": [{"equation", "name",
+/// riccati timing fields...}] (when present)}, records in the order of results.records.
+nlohmann::json bench_timings(const nlohmann::json& results);
+
 /// The report as files (name -> contents), a pure function of `results` apart from running
 /// gnuplot for the PNGs:
 ///   report.md     header (suite, seed, machine, commit, jobs, total time); per case the
 ///                 realization table; per problem kind the solver table (successes / attempts,
 ///                 refusals, median time and evaluations of successes, other outcomes) and the
 ///                 best objective per case; the performance profiles; convergence; scaling
-///   results.json  `results`, pretty-printed
+///   results.json  bench_results_without_timings(results), pretty-printed
+///   timings.json  bench_timings(results), pretty-printed
 ///   results.csv   bench_results_csv
 ///   profiles.csv  metric,problems,solver,instances,tau,rho: every profile drawn ("(all)" = all
 ///                 problems together, else one problem kind)

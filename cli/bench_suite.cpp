@@ -4,8 +4,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -14,6 +19,7 @@
 #include <random>
 #include <sstream>
 #include <thread>
+#include <unordered_map>
 #include <variant>
 
 #include "cli/case_run.hpp"
@@ -104,8 +110,11 @@ StateSpace random_stable(std::mt19937& rng, Eigen::Index n, double gain) {
   MatrixXd A = normal_matrix(rng, n, n);
   const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
   A = A / (rho + 1e-3) - 1.1 * MatrixXd::Identity(n, n);
-  return StateSpace(A, normal_matrix(rng, n, 1), gain * normal_matrix(rng, 1, n),
-                    MatrixXd::Zero(1, 1));
+  // Draws in sequence (C before B, the order GCC happened to use): the order of evaluation of
+  // function arguments is unspecified, and clang drew another loop from the same seed.
+  const MatrixXd C = gain * normal_matrix(rng, 1, n);
+  const MatrixXd B = normal_matrix(rng, n, 1);
+  return StateSpace(A, B, C, MatrixXd::Zero(1, 1));
 }
 
 std::vector<BenchCase> random_cases(unsigned seed) {
@@ -169,7 +178,107 @@ struct Entry {
   std::size_t case_index;
   std::string kind, solver, start;
   std::size_t start_index;
+  std::string key;  ///< results-cache key (compact JSON)
 };
+
+// 64-bit FNV-1a over the bytes of the doubles and strings that define an entry.
+class Fingerprint {
+ public:
+  void add(const std::string& s) {
+    bytes(s.data(), s.size());
+    bytes("\0", 1);
+  }
+  void add(double v) { bytes(&v, sizeof v); }
+  void add(const Eigen::Ref<const MatrixXd>& M) {
+    add(static_cast<double>(M.rows()));
+    add(static_cast<double>(M.cols()));
+    for (Eigen::Index j = 0; j < M.cols(); ++j)
+      for (Eigen::Index i = 0; i < M.rows(); ++i) add(M(i, j));
+  }
+  void add(const StateSpace& s) {
+    add(s.A());
+    add(s.B());
+    add(s.C());
+    add(s.D());
+    add(s.sample_time());
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ c[i]) * 0x100000001b3ULL;
+  }
+  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+// The objective at a start, for the fingerprint (NaN when it cannot be evaluated).
+double start_objective(const Problem& problem, const StartingPoint& s) {
+  try {
+    return problem.objective(s.x);
+  } catch (const std::exception&) {
+    return std::nan("");
+  }
+}
+
+// The appending side of the results cache: one JSON line per finished entry, flushed at once so
+// that a killed process loses at most the entry being written.
+class CacheWriter {
+ public:
+  explicit CacheWriter(const std::string& path) {
+    if (path.empty()) return;
+    const std::filesystem::path p(path);
+    std::error_code ec;
+    if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
+    // A line cut short by a kill would swallow the next record: start on a fresh line.
+    bool needs_newline = false;
+    if (std::FILE* in = std::fopen(path.c_str(), "rb")) {
+      if (std::fseek(in, -1, SEEK_END) == 0) needs_newline = std::fgetc(in) != '\n';
+      std::fclose(in);
+    }
+    f_ = std::fopen(path.c_str(), "ab");
+    if (!f_) {
+      throw InvalidArgument("bench: results cache " + path +
+                            ": cannot open for appending: " + std::strerror(errno));
+    }
+    if (needs_newline) std::fputc('\n', f_);
+  }
+  CacheWriter(const CacheWriter&) = delete;
+  CacheWriter& operator=(const CacheWriter&) = delete;
+  ~CacheWriter() {
+    if (f_) std::fclose(f_);
+  }
+  void append(const std::string& key, const json& record) {
+    if (!f_) return;
+    const std::string line = json{{"key", json::parse(key)}, {"record", record}}.dump() + "\n";
+    std::fwrite(line.data(), 1, line.size(), f_);
+    std::fflush(f_);
+  }
+
+ private:
+  std::FILE* f_ = nullptr;
+};
+
+// The readable records of a results cache, by key (a later line wins).
+std::unordered_map<std::string, json> read_cache(const std::string& path) {
+  std::unordered_map<std::string, json> out;
+  if (path.empty()) return out;
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line)) {
+    const json j = json::parse(line, nullptr, false);
+    if (j.is_discarded() || !j.is_object() || !j.contains("key") || !j.contains("record") ||
+        !j["record"].is_object()) {
+      continue;
+    }
+    out[j["key"].dump()] = j["record"];
+  }
+  return out;
+}
 
 std::mutex& ipopt_mutex() {
   static std::mutex m;
@@ -360,56 +469,91 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const BenchCase& c = cases[i];
     for (const BenchProblem& p : c.problems) {
-      std::vector<std::string> starts;
+      std::vector<StartingPoint> starts;
+      std::vector<double> f0;
       if (is_lqr(p.kind)) {
         if (!c.lqr)
           throw InvalidArgument("bench: case " + c.name + ": " + p.kind + " without LQR data");
-        for (const StartingPoint& s : make_lqr(c, p.kind).starting_points())
-          starts.push_back(s.name);
+        const LqrWeightTuning problem = make_lqr(c, p.kind);
+        starts = problem.starting_points();
+        for (const StartingPoint& s : starts) f0.push_back(start_objective(problem, s));
       } else {
-        for (const StartingPoint& s : make_search(c, p.kind).starting_points()) {
-          starts.push_back(s.name);
-        }
+        const RealizationSearch problem = make_search(c, p.kind);
+        starts = problem.starting_points();
+        for (const StartingPoint& s : starts) f0.push_back(start_objective(problem, s));
       }
       for (const std::string& solver : p.solvers) {
         for (std::size_t k = 0; k < starts.size(); ++k) {
-          entries.push_back({i, p.kind, solver, starts[k], k});
+          Fingerprint fp;
+          fp.add(c.plant);
+          fp.add(c.controller);
+          if (c.lqr) fp.add(c.lqr->plant);
+          fp.add(starts[k].x);
+          fp.add(f0[k]);
+          fp.add(c.time_limit);
+          fp.add(static_cast<double>(o.repetitions));
+          const json key = {{"case", c.name},          {"problem", p.kind},
+                            {"solver", solver},        {"start", starts[k].name},
+                            {"version", KEEL_VERSION}, {"commit", KEEL_GIT_COMMIT},
+                            {"fingerprint", fp.hex()}};
+          entries.push_back({i, p.kind, solver, starts[k].name, k, key.dump()});
         }
       }
     }
   }
   std::vector<json> records(entries.size());
+  std::vector<std::size_t> todo;
+  {
+    const std::unordered_map<std::string, json> cached = read_cache(o.cache_path);
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      const auto it = cached.find(entries[i].key);
+      if (it != cached.end()) {
+        records[i] = it->second;
+      } else {
+        todo.push_back(i);
+      }
+    }
+  }
+  const std::size_t resumed = entries.size() - todo.size();
+  CacheWriter cache(o.cache_path);
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex progress_mutex;
   std::exception_ptr failure;
+  auto stopped = [&] { return o.stop != nullptr && o.stop->load(); };
   auto worker = [&] {
     for (;;) {
-      const std::size_t i = next.fetch_add(1);
-      if (i >= entries.size()) return;
+      if (stopped()) return;
+      const std::size_t t = next.fetch_add(1);
+      if (t >= todo.size()) return;
+      const std::size_t i = todo[t];
       const Entry& e = entries[i];
+      json rec;
       try {
-        records[i] = run_entry(cases[e.case_index], e, o.repetitions);
+        rec = run_entry(cases[e.case_index], e, o.repetitions);
       } catch (...) {
         std::lock_guard<std::mutex> lock(progress_mutex);
         if (!failure) failure = std::current_exception();
-        next = entries.size();
+        next = todo.size();
         return;
       }
       const std::size_t d = done.fetch_add(1) + 1;
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      cache.append(e.key, rec);
+      records[i] = std::move(rec);
       if (o.progress) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        o.progress(d, entries.size(),
+        o.progress(d, todo.size(),
                    cases[e.case_index].name + " " + e.kind + " " + e.solver + " " + e.start);
       }
     }
   };
   std::vector<std::thread> pool;
   for (int j = 0;
-       j < std::min<int>(o.jobs, static_cast<int>(std::max<std::size_t>(1, entries.size()))); ++j) {
+       j < std::min<int>(o.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))); ++j) {
     pool.emplace_back(worker);
   }
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
+  if (done.load() < todo.size()) throw BenchInterrupted(resumed + done.load(), entries.size());
 
   json cases_json = json::array();
   for (const BenchCase& c : cases) cases_json.push_back(case_json(c));
@@ -424,6 +568,7 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
             {"cpu", cpu_name()}}},
           {"commit", KEEL_GIT_COMMIT},
           {"keel_version", KEEL_VERSION},
+          {"resumed_entries", resumed},
           {"cases", cases_json},
           {"records", records}};
 }

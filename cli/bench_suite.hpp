@@ -4,8 +4,11 @@
 // cli/bench_report.hpp turns into the report.
 #pragma once
 
+#include <atomic>
+#include <cstddef>
 #include <functional>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -76,14 +79,42 @@ struct BenchRunOptions {
   int repetitions = 1;  ///< solves per entry; wall_time_s is their median (fewer when > 1 s)
   unsigned seed = 1;    ///< recorded; the cases carry their own seeds
   std::string suite;    ///< recorded name
-  /// Called (under a lock, from any thread) after each entry with (done, total, entry label).
+  /// Called (under a lock, from any thread) after each entry with (done, total, entry label);
+  /// total counts the entries to solve in this run (cached ones excluded).
   std::function<void(std::size_t, std::size_t, const std::string&)> progress;
+  /// Results cache (JSON lines, appended and flushed after every finished entry; empty = none).
+  /// Entries whose key is in the file are taken from it instead of being solved again. The key
+  /// is (case, problem, solver, start, keel version, commit, fingerprint), the fingerprint a
+  /// 64-bit FNV-1a hash of the plant and controller matrices, the start's x and objective
+  /// value, the time limit and the repetitions, so a changed case, start or build never reuses
+  /// a stale record. Unreadable lines (a line cut short by a killed process) are ignored.
+  std::string cache_path;
+  /// When set and true, no further entry is started (running ones finish and are cached) and
+  /// run_bench throws BenchInterrupted. Set it from a signal handler (lock-free atomic).
+  const std::atomic<bool>* stop = nullptr;
+};
+
+/// Thrown by run_bench when BenchRunOptions::stop was raised before every entry was done.
+class BenchInterrupted : public std::runtime_error {
+ public:
+  BenchInterrupted(std::size_t done, std::size_t total)
+      : std::runtime_error("interrupted after " + std::to_string(done) + " of " +
+                           std::to_string(total) + " entries"),
+        done_(done),
+        total_(total) {}
+  std::size_t done() const { return done_; }    ///< entries with a record (cached included)
+  std::size_t total() const { return total_; }  ///< entries of the run
+
+ private:
+  std::size_t done_, total_;
 };
 
 /// Runs every (case, problem, solver, start) entry and returns the results JSON of
 /// cli/bench_report.hpp (records in a fixed order: case, problem, solver, start, whatever the
-/// thread schedule; only the timing fields differ between runs with the same seed). The records
-/// add "median_of" (number of timed solves). InvalidArgument for jobs < 1 or repetitions < 1.
+/// thread schedule; only the timing fields, bench_timing_fields(), differ between runs with the
+/// same seed, unless a solve hits its time limit). The records add "median_of" (number of timed
+/// solves); the results add "resumed_entries" (records taken from the cache). InvalidArgument for
+/// jobs < 1 or repetitions < 1; BenchInterrupted when options.stop was raised.
 nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& options);
 
 /// A progress bar on stderr for run_bench: silent for the first second; on a terminal one line

@@ -1,7 +1,11 @@
+#include <unistd.h>
+
 #include <algorithm>
+#include <atomic>
 // keel command-line interface. With no subcommand it runs the built-in default, `keel uh60`.
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -202,10 +206,24 @@ std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
   return solvers;
 }
 
+// Raised by SIGINT/SIGTERM during `keel bench`: no new entry starts, the running ones finish
+// into the results cache, and no report is written.
+std::atomic<bool> bench_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+void on_bench_signal(int sig) {
+  bench_stop.store(true);
+  static const char msg[] =
+      "\nkeel bench: interrupted: finishing the running entries (again to quit at once)\n";
+  [[maybe_unused]] const ssize_t n = write(STDERR_FILENO, msg, sizeof msg - 1);
+  std::signal(sig, SIG_DFL);  // a second signal ends the process
+}
+
 // `keel bench SUITE|FILE`: every (case, problem, solver, start) entry of a suite or a case file,
-// on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME.
+// on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME. Each
+// finished entry goes to out/bench-NAME.cache.jsonl at once, so an interrupted run resumes.
 int run_bench(const std::string& target, int repetitions, const std::string& solvers_csv, int jobs,
-              unsigned seed, const std::string& out_dir, bool quiet) {
+              unsigned seed, const std::string& out_dir, bool quiet, bool fresh) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
@@ -232,7 +250,28 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
   if (!quiet) o.progress = keel::cli::stderr_progress();
-  nlohmann::json results = keel::cli::run_bench(cases, o);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
+  o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
+  if (fresh) std::filesystem::remove(o.cache_path);
+  o.stop = &bench_stop;
+  bench_stop.store(false);
+  std::signal(SIGINT, on_bench_signal);
+  std::signal(SIGTERM, on_bench_signal);
+  nlohmann::json results;
+  try {
+    results = keel::cli::run_bench(cases, o);
+  } catch (const keel::cli::BenchInterrupted& e) {
+    std::cerr << "keel bench: " << e.what() << "; no report written; the finished entries are in "
+              << o.cache_path << ": rerun the same command to resume\n";
+    return 130;
+  }
+  std::signal(SIGINT, SIG_DFL);
+  std::signal(SIGTERM, SIG_DFL);
+  const std::size_t resumed = results["resumed_entries"].get<std::size_t>();
+  if (resumed > 0) {  // also with --quiet: the report mixes earlier solves in
+    std::cerr << "keel bench: " << resumed << " of " << results["records"].size()
+              << " entries from the results cache " << o.cache_path << " (--fresh to redo them)\n";
+  }
   nlohmann::json riccati;
   if (!is_case_file(target) && keel::cli::suite_has_riccati(target)) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -247,7 +286,6 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
     files["report.md"] += keel::cli::riccati_markdown(riccati);
     files["riccati.csv"] = keel::cli::riccati_csv(riccati);
   }
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
   keel::cli::write_files_atomically(dir, files);
   std::size_t ok = 0;
   for (const nlohmann::json& r : results["records"]) ok += keel::cli::is_success(r);
@@ -506,7 +544,7 @@ int main(int argc, char** argv) {
   std::string bench_case = "default", bench_solvers = "all";
   int repetitions = 1, jobs = 1;
   unsigned bench_seed = 1;
-  bool quiet = false;
+  bool quiet = false, fresh = false;
   bench
       ->add_option(
           "suite", bench_case,
@@ -519,6 +557,9 @@ int main(int argc, char** argv) {
   bench->add_option("--solvers", bench_solvers, "comma-separated solver names, or all")
       ->capture_default_str();
   bench->add_flag("--quiet", quiet, "no progress bar on stderr");
+  bench->add_flag(
+      "--fresh", fresh,
+      "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
 
   CLI::App* simulate_fp = app.add_subcommand(
       "simulate",
@@ -652,7 +693,8 @@ int main(int argc, char** argv) {
                          realize_json);
     }
     if (bench->parsed()) {
-      return run_bench(bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir, quiet);
+      return run_bench(bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir, quiet,
+                       fresh);
     }
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
     if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);

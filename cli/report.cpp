@@ -1,5 +1,8 @@
 #include "cli/report.hpp"
 
+#include <fcntl.h>
+#include <stdio.h>
+
 #include <chrono>
 #include <cmath>
 #include <complex>
@@ -201,8 +204,15 @@ void write_files_atomically(const std::filesystem::path& dir,
       f.close();
       if (!f) throw std::runtime_error((tmp / name).string() + ": write failed");
     }
-    const fs::path old = sibling(".old-");
     const bool had_old = fs::exists(target);
+    // Linux: swap the two folders in one step, so that `dir` always holds a complete report
+    // (the old or the new one), even if the process is killed right here.
+    if (had_old &&
+        renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(tmp, ec);  // now the previous report
+      return;
+    }
+    const fs::path old = sibling(".old-");
     if (had_old) fs::rename(target, old);
     try {
       fs::rename(tmp, target);

@@ -41,8 +41,10 @@ std::string uh60_overview_markdown(const nlohmann::json& overview);
 std::string uh60_overview_text(const nlohmann::json& overview);
 
 /// Writes each (file name -> contents) into `dir` atomically: everything is first written to a
-/// fresh sibling directory, which then replaces `dir` by rename, so an interrupted or failed
-/// run never leaves a partial report. Throws std::runtime_error with the path on I/O failure.
+/// fresh hidden sibling directory, which then replaces `dir` (an atomic exchange by
+/// renameat2(RENAME_EXCHANGE) when `dir` exists, else a rename), so an interrupted, killed or
+/// failed run never leaves a partial report: `dir` holds the old report or the new one. Throws
+/// std::runtime_error with the path on I/O failure.
 void write_files_atomically(const std::filesystem::path& dir,
                             const std::map<std::string, std::string>& files);
 

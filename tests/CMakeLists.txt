@@ -31,3 +31,7 @@ target_compile_definitions(keel_cli_tests PRIVATE KEEL_SOURCE_DIR="${PROJECT_SOU
 add_test(NAME cli.smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh $<TARGET_FILE:keel>)
 add_test(NAME cli.case_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
          $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
+# keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache (issue 8).
+add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
+         $<TARGET_FILE:keel>)
+set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT 900)

@@ -363,8 +363,8 @@ TEST(BenchReport, WritesEveryFileAndTheCsvParsesBack) {
   const json res = full_results();
   const auto files = bench_report_files(res);
   for (const char* f :
-       {"report.md", "results.json", "results.csv", "profiles.csv", "plots.gp", "profile_time.png",
-        "profile_evaluations.png", "convergence.png", "scaling.png"}) {
+       {"report.md", "results.json", "timings.json", "results.csv", "profiles.csv", "plots.gp",
+        "profile_time.png", "profile_evaluations.png", "convergence.png", "scaling.png"}) {
     ASSERT_TRUE(files.count(f)) << f;
     EXPECT_FALSE(files.at(f).empty()) << f;
   }
@@ -372,7 +372,14 @@ TEST(BenchReport, WritesEveryFileAndTheCsvParsesBack) {
        {"profile_time.png", "profile_evaluations.png", "convergence.png", "scaling.png"}) {
     EXPECT_EQ(files.at(png).substr(0, 4), "\x89PNG") << png;
   }
-  EXPECT_EQ(json::parse(files.at("results.json")), res);
+  // results.json: everything but the timing fields; timings.json: those fields alone.
+  const json det = json::parse(files.at("results.json")), t = json::parse(files.at("timings.json"));
+  EXPECT_EQ(det, bench_results_without_timings(res));
+  EXPECT_EQ(t, bench_timings(res));
+  EXPECT_FALSE(det.contains("total_time_s"));
+  EXPECT_FALSE(det["records"][0].contains("wall_time_s"));
+  EXPECT_EQ(t["total_time_s"], res["total_time_s"]);
+  EXPECT_EQ(t["records"][0]["wall_time_s"], res["records"][0]["wall_time_s"]);
 
   // results.csv: a header and one record per result, 17 fields each, values round-trip.
   const auto rows = parse_csv(files.at("results.csv"));

@@ -29,16 +29,12 @@ std::vector<BenchCase> small_cases() {
   return cases;
 }
 
-nlohmann::json without_timings(nlohmann::json r) {
-  r.erase("total_time_s");
-  r.erase("jobs");
-  for (auto& rec : r["records"]) {
-    rec.erase("wall_time_s");
-    rec.erase("evaluation_time_s");
+nlohmann::json without_timings(const nlohmann::json& results) {
+  for (const auto& rec : results["records"]) {
     // Time-limited solvers could stop at a different point; none of these hits its limit.
     EXPECT_NE(rec["status"], "max_time");
   }
-  return r;
+  return bench_results_without_timings(results);
 }
 
 TEST(BenchSuite, RecordsAreCompleteOrderedValidAndDeterministic) {
