@@ -1,6 +1,6 @@
 // Runs a fuzz target's LLVMFuzzerTestOneInput once on each file named on the command line (or
-// on every file of a named directory), without libFuzzer: the corpus and regression replay used
-// by ctest in every build, with any compiler.
+// on every non-hidden file of a named directory), without libFuzzer: the corpus and regression
+// replay used by ctest in every build, with any compiler.
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -19,7 +19,8 @@ int main(int argc, char** argv) {
     const std::filesystem::path p(argv[i]);
     if (std::filesystem::is_directory(p)) {
       for (const auto& e : std::filesystem::directory_iterator(p)) {
-        if (e.is_regular_file()) files.insert(e.path());
+        // Hidden files (.gitkeep: git keeps no empty folder) are not inputs.
+        if (e.is_regular_file() && e.path().filename().string()[0] != '.') files.insert(e.path());
       }
     } else if (std::filesystem::is_regular_file(p)) {
       files.insert(p);
