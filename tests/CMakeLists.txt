@@ -1,6 +1,13 @@
 # One GoogleTest executable per source folder (tests/ mirrors the source layout).
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Per-test time limit: sanitized builds run the Eigen-heavy tests 5-20x slower (the slowest,
+# RealStabilityRadius.Uh60LoopsAgreeWithFullScanAndFineGrid, takes 150-180 s under ASan + UBSan).
+if(KEEL_SANITIZE OR KEEL_BUILD_FUZZERS)
+  set(KEEL_TEST_TIMEOUT 1200)
+else()
+  set(KEEL_TEST_TIMEOUT 300)
+endif()
 
 function(keel_add_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
@@ -14,7 +21,7 @@ function(keel_add_test_folder folder)
                                           keel_warnings)
   target_compile_definitions(${target} PRIVATE
     KEEL_FIXTURE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fixtures")
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
 endfunction()
 
 keel_add_test_folder(synthesis keel_synthesis keel_models)
@@ -34,4 +41,4 @@ add_test(NAME cli.case_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.
 # keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache (issue 8).
 add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
          $<TARGET_FILE:keel>)
-set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT 900)
+set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
