@@ -216,6 +216,16 @@ class Fingerprint {
   std::uint64_t h_ = 0xcbf29ce484222325ULL;
 };
 
+// What the problem itself fixes beyond its starts: variable and constraint bounds (they carry
+// e.g. the LQR log range, the decay and cost limits, max_condition).
+void add_problem(Fingerprint& fp, const Problem& problem) {
+  fp.add(problem.name());
+  fp.add(problem.lower_bounds());
+  fp.add(problem.upper_bounds());
+  fp.add(problem.constraint_lower_bounds());
+  fp.add(problem.constraint_upper_bounds());
+}
+
 // The objective at a start, for the fingerprint (NaN when it cannot be evaluated).
 double start_objective(const Problem& problem, const StartingPoint& s) {
   try {
@@ -471,20 +481,23 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
     for (const BenchProblem& p : c.problems) {
       std::vector<StartingPoint> starts;
       std::vector<double> f0;
+      Fingerprint base;
       if (is_lqr(p.kind)) {
         if (!c.lqr)
           throw InvalidArgument("bench: case " + c.name + ": " + p.kind + " without LQR data");
         const LqrWeightTuning problem = make_lqr(c, p.kind);
         starts = problem.starting_points();
         for (const StartingPoint& s : starts) f0.push_back(start_objective(problem, s));
+        add_problem(base, problem);
       } else {
         const RealizationSearch problem = make_search(c, p.kind);
         starts = problem.starting_points();
         for (const StartingPoint& s : starts) f0.push_back(start_objective(problem, s));
+        add_problem(base, problem);
       }
       for (const std::string& solver : p.solvers) {
         for (std::size_t k = 0; k < starts.size(); ++k) {
-          Fingerprint fp;
+          Fingerprint fp = base;
           fp.add(c.plant);
           fp.add(c.controller);
           if (c.lqr) fp.add(c.lqr->plant);

@@ -85,9 +85,10 @@ struct BenchRunOptions {
   /// Results cache (JSON lines, appended and flushed after every finished entry; empty = none).
   /// Entries whose key is in the file are taken from it instead of being solved again. The key
   /// is (case, problem, solver, start, keel version, commit, fingerprint), the fingerprint a
-  /// 64-bit FNV-1a hash of the plant and controller matrices, the start's x and objective
-  /// value, the time limit and the repetitions, so a changed case, start or build never reuses
-  /// a stale record. Unreadable lines (a line cut short by a killed process) are ignored.
+  /// 64-bit FNV-1a hash of the plant and controller matrices, the problem's variable and
+  /// constraint bounds, the start's x and objective value, the time limit and the repetitions,
+  /// so a changed case, option, start or build never reuses a stale record. Unreadable lines (a
+  /// line cut short by a killed process) are ignored.
   std::string cache_path;
   /// When set and true, no further entry is started (running ones finish and are cached) and
   /// run_bench throws BenchInterrupted. Set it from a signal handler (lock-free atomic).

@@ -106,7 +106,7 @@ TEST(BenchCache, StopBeforeTheFirstEntrySolvesNothing) {
   EXPECT_EQ(line_count(o.cache_path), 0u);
 }
 
-TEST(BenchCache, ChangedCaseOrStartDoesNotReuseRecords) {
+TEST(BenchCache, ChangedCaseOrOptionDoesNotReuseRecords) {
   const TempDir dir;
   BenchRunOptions o;
   o.cache_path = (dir.path / "cache.jsonl").string();
@@ -123,6 +123,11 @@ TEST(BenchCache, ChangedCaseOrStartDoesNotReuseRecords) {
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 12);
   cases[0].time_limit = 7.0;
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 0);
+  // So does an option that only moves a constraint bound (same starts, same objective values).
+  cases = small_cases();
+  cases[0].search.max_condition = 1e6;
+  EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 0);
+  EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 12);
 }
 
 TEST(BenchCache, TimingsAndResultsSplitExactly) {
