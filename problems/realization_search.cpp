@@ -102,35 +102,21 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
     throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
   }
   {
-    // Stable, and certifiably so: a computed eigenvalue is within kappa_k eps ||A_cl||_F of the
-    // exact one (first order, kappa_k = ||y_k|| ||x_k|| with y_k^H x_k = 1), so one closer than
-    // that to the boundary may be a pole on it (s = 0 came out as -8e-17 in a test).
-    const MatrixXd A = loop_.A_cl();
-    const Eigen::EigenSolver<MatrixXd> es(A, true);
-    const Eigen::VectorXcd ev = es.eigenvalues();
-    Eigen::MatrixXcd V = es.eigenvectors();
-    for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
-    const VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
-    const double backward = std::numeric_limits<double>::epsilon() * A.norm();
-    const double sqrt_eps_norm = std::sqrt(std::numeric_limits<double>::epsilon()) * A.norm();
-    for (Index k = 0; k < ev.size(); ++k) {
-      const std::string lambda = std::to_string(ev[k].real()) + (ev[k].imag() < 0 ? "" : "+") +
-                                 std::to_string(ev[k].imag()) + "j";
-      if (!is_stable_eigenvalue(ev[k], loop_.sample_time)) {
+    // Stable, and certifiably so (boundary_clearance: each eigenvalue farther from the boundary
+    // than its rounding error bound).
+    const BoundaryClearance c = boundary_clearance(loop_.A_cl(), loop_.sample_time);
+    if (!c.clear) {
+      const std::string lambda = std::to_string(c.eigenvalue.real()) +
+                                 (c.eigenvalue.imag() < 0 ? "" : "+") +
+                                 std::to_string(c.eigenvalue.imag()) + "j";
+      if (c.unstable) {
         throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
                               lambda + ")");
       }
-      const double distance = loop_.sample_time > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
-      // Capped at sqrt(eps) ||A_cl||_F, the rounding split of a double defective eigenvalue
-      // (as in synthesis/stability_radius.cpp).
-      const double bound =
-          std::isfinite(kappa[k]) ? std::min(kappa[k] * backward, sqrt_eps_norm) : sqrt_eps_norm;
-      if (!(distance > bound)) {
-        throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
-                              lambda + " is " + sci(distance) +
-                              " from the stability boundary, within its rounding error bound " +
-                              sci(bound) + ")");
-      }
+      throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
+                            lambda + " is " + sci(c.distance) +
+                            " from the stability boundary, within its rounding error bound " +
+                            sci(c.bound) + ")");
     }
   }
   psi_ = std::make_unique<PsiOfTransform>(loop_, options.fragility);

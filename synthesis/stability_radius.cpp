@@ -342,27 +342,8 @@ bool all_stable(const Eigen::VectorXcd& ev, double h) {
   return true;
 }
 
-// Every eigenvalue of A farther from the stability boundary than its rounding error: the
-// first-order bound kappa_k eps ||A||_F (kappa_k = ||y_k|| ||x_k||, y_k^H x_k = 1), capped at
-// sqrt(eps) ||A||_F, the size of the rounding split of a double defective eigenvalue. A pole on
-// the boundary may be computed on its stable side (s = 0 as -8e-17); such a loop has r_R = r_C
-// = 0 within rounding, not the huge or infinite values its frequency response would give.
 bool clear_of_boundary(const MatrixXd& A, double h) {
-  if (A.rows() == 0) return true;
-  const Eigen::EigenSolver<MatrixXd> es(A, true);
-  if (es.info() != Eigen::Success) throw NumericalError("stability radius: eigensolver failed");
-  const Eigen::VectorXcd ev = es.eigenvalues();
-  MatrixXcd V = es.eigenvectors();
-  for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
-  const Eigen::VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
-  const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
-  for (Index k = 0; k < ev.size(); ++k) {
-    const double distance = h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
-    const double bound = std::isfinite(kappa[k]) ? std::min(kappa[k] * eps, std::sqrt(eps)) * norm
-                                                 : std::sqrt(eps) * norm;
-    if (!(distance > bound)) return false;
-  }
-  return true;
+  return boundary_clearance(A, h).clear;
 }
 
 void check_options(const StabilityRadiusOptions& options) {
@@ -378,6 +359,41 @@ void check_options(const StabilityRadiusOptions& options) {
 }
 
 }  // namespace
+
+BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
+  BoundaryClearance out;
+  if (A.rows() == 0) return out;
+  const Eigen::EigenSolver<MatrixXd> es(A, true);
+  if (es.info() != Eigen::Success)
+    throw NumericalError("stability boundary test: eigensolver failed");
+  const Eigen::VectorXcd ev = es.eigenvalues();
+  MatrixXcd V = es.eigenvectors();
+  for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
+  const Eigen::VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
+  const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
+  auto distance = [&](Index k) { return h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real(); };
+  for (Index k = 0; k < ev.size(); ++k) {
+    if (!is_stable_eigenvalue(ev[k], h)) {
+      out.clear = false;
+      out.unstable = true;
+      out.eigenvalue = ev[k];
+      out.distance = distance(k);
+      return out;
+    }
+  }
+  for (Index k = 0; k < ev.size(); ++k) {
+    const double bound = std::isfinite(kappa[k]) ? std::min(kappa[k] * eps, std::sqrt(eps)) * norm
+                                                 : std::sqrt(eps) * norm;
+    if (!(distance(k) > bound)) {
+      out.clear = false;
+      out.eigenvalue = ev[k];
+      out.distance = distance(k);
+      out.bound = bound;
+      return out;
+    }
+  }
+  return out;
+}
 
 LoopFrequencyResponse::LoopFrequencyResponse(const ClosedLoop& loop) : h_(loop.sample_time) {
   const MatrixXd A = loop.A_cl();

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <complex>
 #include <vector>
 
 #include "synthesis/closed_loop.hpp"
@@ -35,6 +36,23 @@ struct RealMuGradient {
   Eigen::MatrixXcd Z;  ///< same size as M
 };
 RealMuGradient real_mu_gradient(const Eigen::Ref<const Eigen::MatrixXcd>& M);
+
+/// Whether every eigenvalue of A is certifiably on the stable side: farther from the stability
+/// boundary than its rounding error, the first-order bound kappa_k eps ||A||_F (kappa_k =
+/// ||y_k|| ||x_k|| with y_k^H x_k = 1), capped at sqrt(eps) ||A||_F, the size of the rounding
+/// split of a double defective eigenvalue. A pole on the boundary may be computed on its stable
+/// side (s = 0 came out as -8e-17); r_R, r_C and the realization search treat such a loop as not
+/// stable. Distances are signed: -Re(lambda) (continuous) or 1 - |lambda| (discrete, h > 0).
+struct BoundaryClearance {
+  bool clear = true;      ///< every eigenvalue is farther than its bound on the stable side
+  bool unstable = false;  ///< the reported eigenvalue is not stable (is_stable_eigenvalue)
+  std::complex<double> eigenvalue{};  ///< the first offending eigenvalue (when !clear)
+  double distance = 0.0;              ///< its signed distance to the boundary
+  double bound = 0.0;                 ///< its rounding bound (0 when unstable)
+};
+/// An unstable eigenvalue is reported in preference to one within its bound. NumericalError if
+/// the eigensolver fails.
+BoundaryClearance boundary_clearance(const Eigen::MatrixXd& A, double sample_time);
 
 struct StabilityRadiusOptions {
   /// Points of the initial frequency grid, log-spaced: over [1e-3, 1e2] x the range of closed-loop
