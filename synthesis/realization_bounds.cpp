@@ -1,0 +1,135 @@
+#include "synthesis/realization_bounds.hpp"
+
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <vector>
+
+#include "synthesis/error.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace keel {
+
+using Eigen::Index;
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+PsiLowerBound psi_lower_bound(const ClosedLoop& loop, const FragilityOptions& options) {
+  PsiLowerBound out;
+  if (options.perturbation != Perturbation::Additive) {
+    out.reason =
+        "multiplicative perturbation: the weights are the entries of X_T, which depend on T; no "
+        "realization-independent bound";
+    return out;
+  }
+  if (options.parameter_weighting != ParameterWeighting::All) {
+    out.reason =
+        "entries 0 or +-1 skipped: the mask is the given realization's, not invariant "
+        "under T; no bound";
+    return out;
+  }
+  if (options.sensitivity_of != SensitivityOf::Eigenvalue) {
+    out.reason =
+        "sensitivity of the stability distance: Re(u_k a_k b_k^T) is not rank one; the bound "
+        "holds for d lambda_k / dX only";
+    return out;
+  }
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
+  if (!s.well_defined) {
+    out.reason = "Psi_total is undefined (repeated or defective closed-loop eigenvalue)";
+    return out;
+  }
+  const Index nc = loop.controller_order;
+  const Index m = s.a.rows() - nc, p = s.b.rows() - nc;
+  const Index N = s.eigenvalues.size();
+  out.weights = eigenvalue_weights(s.eigenvalues, loop.sample_time, options);
+  out.per_eigenvalue.resize(N);
+  for (Index k = 0; k < N; ++k) {
+    const double alpha = s.a.col(k).head(m).norm(), beta = s.b.col(k).head(p).norm();
+    // y_kc^H x_kc = conj(y_kc)^T x_kc = a_kc^T b_kc (plain transpose).
+    const double t = std::abs(s.a.col(k).tail(nc).dot(s.b.col(k).tail(nc).conjugate()));
+    out.per_eigenvalue[k] = (alpha * beta + t) * (alpha * beta + t);
+  }
+  out.value = out.weights.dot(out.per_eigenvalue);
+  out.valid = std::isfinite(out.value);
+  if (!out.valid) out.reason = "the bound is not finite";
+  return out;
+}
+
+RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
+  RadiusUpperBound out;
+  const Index nc = loop.controller_order, N = loop.M0.rows();
+  const Index m = loop.X.rows() - nc, p = loop.X.cols() - nc;
+  if (nc == 0) {
+    out.reason = "static controller (n_c = 0): no realization to vary";
+    return out;
+  }
+  const MatrixXd A = loop.A_cl();
+  if (!boundary_clearance(A, loop.sample_time).clear) {
+    out.valid = true;
+    out.value = 0.0;
+    out.reason = "";
+    out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);
+    return out;
+  }
+  const bool discrete = loop.sample_time > 0.0;
+  double best_lambda = 0.0;
+  bool found = false, singular = false;
+  for (const double s0 : discrete ? std::vector<double>{1.0, -1.0} : std::vector<double>{0.0}) {
+    MatrixXd E = -A;
+    E.diagonal().array() += s0;
+    const Eigen::PartialPivLU<MatrixXd> lu(E);
+    // Reciprocal condition estimate: refuse a (numerically) singular s0 I - A_cl.
+    if (!(lu.rcond() > 1e-14)) {
+      singular = true;
+      continue;
+    }
+    MatrixXd rhs = MatrixXd::Zero(N, nc);
+    rhs.bottomRows(nc).setIdentity();
+    const MatrixXd Gcc = lu.solve(rhs).bottomRows(nc);
+    const Eigen::EigenSolver<MatrixXd> es(Gcc, true);
+    if (es.info() != Eigen::Success) throw NumericalError("r_R bound: eigensolver failed");
+    const Eigen::VectorXcd ev = es.eigenvalues();
+    const double scale = Gcc.norm();
+    for (Index k = 0; k < ev.size(); ++k) {
+      // A real matrix gives exactly real eigenvalues for real ones (Eigen's real Schur form
+      // returns a 1x1 block); a complex pair has a nonzero imaginary part.
+      if (ev[k].imag() != 0.0 || !(std::abs(ev[k].real()) > 1e-14 * scale)) continue;
+      if (std::abs(ev[k].real()) > std::abs(best_lambda)) {
+        best_lambda = ev[k].real();
+        found = true;
+        out.boundary_point = s0;
+        Eigen::VectorXd v = es.eigenvectors().col(k).real();
+        v.normalize();
+        out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);
+        out.destabilizing_perturbation.bottomRightCorner(nc, nc) = v * v.transpose() / ev[k].real();
+      }
+    }
+  }
+  if (!found) {
+    out.reason = singular ? "s0 I - A_cl is singular to working precision"
+                          : "no real eigenvalue of G_cc at the real boundary point(s)";
+    out.destabilizing_perturbation.resize(0, 0);
+    return out;
+  }
+  out.valid = true;
+  out.eigenvalue = best_lambda;
+  out.value = 1.0 / std::abs(best_lambda);
+  return out;
+}
+
+double psi_gap(double psi_found, const PsiLowerBound& bound) {
+  if (!bound.valid || !std::isfinite(psi_found) || !(bound.value > 0.0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return psi_found / bound.value - 1.0;
+}
+
+double radius_ratio(double radius_found, const RadiusUpperBound& bound) {
+  if (!bound.valid || !std::isfinite(radius_found) || !(bound.value > 0.0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return radius_found / bound.value;
+}
+
+}  // namespace keel
