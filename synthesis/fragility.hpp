@@ -54,9 +54,11 @@ struct FragilityOptions {
   /// with it: error +inf) or a defective one that rounding splits into two close eigenvalues
   /// with nearly parallel eigenvectors (eigenvector condition ~1e8, below
   /// max_eigenvector_condition; the bound is then of order one or more, since the split is
-  /// ~sqrt(eps ||A_cl||)). Well-separated loops sit far below: UH-60 TF form 6e-6 (the largest
-  /// of the shipped cases), quadrotor LQG 5e-11.
-  double max_eigenvector_error = 1e-3;
+  /// ~sqrt(eps ||A_cl||)); the split Jordan block of docs/edge-cases.md gives 37. Distinct
+  /// eigenvalues sit below: UH-60 unscaled modal form 0.054 (eigenvector condition 1.1e7, Psi
+  /// 9.8e10, a poor but defined figure), TF form 6e-6, quadrotor LQG 5e-11. (Was 1e-3, which
+  /// made the unscaled modal form's Psi undefined.)
+  double max_eigenvector_error = 0.5;
 };
 
 /// d lambda_k / dX = a_k b_k^T for every closed-loop eigenvalue (rank one), with

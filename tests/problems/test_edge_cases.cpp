@@ -158,6 +158,30 @@ TEST(EdgeCases, RepeatedSemisimpleEigenvalueMakesPsiUndefined) {
 // -3/2 with a single eigenvector (A_cl + 3/2 I = [-1/2 -1/4; 1 1/2] != 0 has rank 1). The
 // computed eigenvalues are split by ~1e-8, so the eigenvector matrix has condition ~1e8, below
 // max_eigenvector_condition (1e10).
+// Distinct but badly conditioned eigenvalues are not an edge case: the UH-60 loop with the
+// unscaled modal (real Jordan) controller has eigenvector condition ~1e7 and an eigenvector error
+// bound ~0.05, far below the split Jordan block's 37 and below max_eigenvector_error; its Psi is
+// a (poor) value, and PsiOfTransform at T = I and a similar realization give the same.
+TEST(EdgeCases, IllConditionedDistinctEigenvaluesKeepAFinitePsi) {
+  const StateSpace tf = controllable_companion(models::uh60_pitch_controller());
+  const StateSpace modal = modal_form(tf).system;
+  const ClosedLoop cl = form_closed_loop(models::uh60_plant(), modal);
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(cl);
+  EXPECT_TRUE(s.well_defined);
+  EXPECT_GT(s.eigenvector_condition, 1e6);
+  EXPECT_GT(s.eigenvector_error, 1e-3);
+  EXPECT_LT(s.eigenvector_error, FragilityOptions{}.max_eigenvector_error);
+  const double psi = psi_total(cl);
+  ASSERT_TRUE(std::isfinite(psi));
+  EXPECT_GT(psi, 1e10);
+  const PsiOfTransform of_t(cl);
+  EXPECT_NEAR(of_t.value(MatrixXd::Identity(3, 3)), psi, 1e-9 * psi);
+  // Psi is a function of the realization: the TF-form loop's PsiOfTransform at the modal
+  // transform gives the same value to the eigenvector error bound.
+  const PsiOfTransform from_tf(form_closed_loop(models::uh60_plant(), tf));
+  EXPECT_NEAR(from_tf.value(modal_form(tf).T), psi, 2 * s.eigenvector_error * psi);
+}
+
 TEST(EdgeCases, DefectiveEigenvalueSplitByRoundingIsUndefined) {
   for (double h : {0.0, 0.1}) {
     SCOPED_TRACE(h);
@@ -183,7 +207,7 @@ TEST(EdgeCases, DefectiveEigenvalueSplitByRoundingIsUndefined) {
               << s.eigenvector_error << ", Psi with the condition test only " << psi_condition_only
               << "\n";
     if (std::isfinite(psi_condition_only)) {
-      EXPECT_GT(s.eigenvector_error, 1e-3);
+      EXPECT_GT(s.eigenvector_error, FragilityOptions{}.max_eigenvector_error);
     }
     EXPECT_TRUE(std::isinf(psi_total(cl)));
     EXPECT_THROW(PsiOfTransform{cl}, NumericalError);
