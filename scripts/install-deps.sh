@@ -12,6 +12,7 @@ PACKAGES=(
   libceres-dev
   libsuitesparse-dev
   libboost-dev
+  libgmp-dev
   libcli11-dev
   nlohmann-json3-dev
   libgtest-dev libgmock-dev
