@@ -1,5 +1,6 @@
 #include "cli/analyze.hpp"
 
+#include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/report.hpp"
 
@@ -34,6 +35,18 @@ std::string cell(const json& v, int width, int prec = 4) {
   return os.str();
 }
 
+// A ratio in [0, 1] as a fixed-point number ("undef" for null).
+std::string ratio_cell(const json& v, int width) {
+  std::ostringstream os;
+  os << std::setw(width);
+  if (v.is_null()) {
+    os << "undef";
+  } else {
+    os << std::fixed << std::setprecision(4) << v.get<double>();
+  }
+  return os.str();
+}
+
 }  // namespace
 
 json uh60_fragility_table(models::Uh60Variant variant, double h) {
@@ -63,21 +76,28 @@ json uh60_fragility_table(models::Uh60Variant variant, double h) {
   for (const bool discrete : {false, true}) {
     const StateSpace p = discrete ? discretize(plant, h) : plant;
     json rows = json::array();
+    // Bounds over all realizations: the same for every form (they are realizations of one
+    // controller; Tustin keeps them similar), so computed from the first.
+    json bounds;
     for (const ControllerForm& f : forms) {
       const StateSpace k = discrete ? discretize(f.system, h, Discretization::Tustin) : f.system;
       const ClosedLoop cl = form_closed_loop(p, k);
+      if (bounds.is_null()) bounds = realization_bounds_json(cl, defaults);
       const RealStabilityRadius rr = real_stability_radius(cl);
       const FwlStability fwl = fwl_stability_measure(cl);
-      rows.push_back({{"name", f.name},
-                      {"psi_total", number_or_null(psi_total(cl, defaults))},
-                      {"psi_total_skip_trivial", number_or_null(psi_total(cl, skip))},
-                      {"real_radius", number_or_null(rr.radius)},
-                      {"real_radius_frequency", rr.frequency},
-                      {"complex_radius", number_or_null(complex_stability_radius(cl).radius)},
-                      {"fwl_mu", number_or_null(fwl.mu)},
-                      {"fwl_bits", fwl.bits}});
+      json row = {{"name", f.name},
+                  {"psi_total", number_or_null(psi_total(cl, defaults))},
+                  {"psi_total_skip_trivial", number_or_null(psi_total(cl, skip))},
+                  {"real_radius", number_or_null(rr.radius)},
+                  {"real_radius_frequency", rr.frequency},
+                  {"complex_radius", number_or_null(complex_stability_radius(cl).radius)},
+                  {"fwl_mu", number_or_null(fwl.mu)},
+                  {"fwl_bits", fwl.bits}};
+      row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
+      rows.push_back(std::move(row));
     }
-    loops.push_back({{"loop", discrete ? "discrete" : "continuous"}, {"forms", rows}});
+    loops.push_back(
+        {{"loop", discrete ? "discrete" : "continuous"}, {"bounds", bounds}, {"forms", rows}});
   }
   out["loops"] = loops;
   return out;
@@ -94,14 +114,18 @@ std::string fragility_table_text(const json& t) {
     os << "\n"
        << std::left << std::setw(54) << "form" << std::right << std::setw(12) << "Psi_total"
        << std::setw(12) << "Psi(skip)" << std::setw(12) << "r_R" << std::setw(12) << "r_C"
-       << std::setw(12) << "mu" << std::setw(6) << "bits"
+       << std::setw(12) << "mu" << std::setw(6) << "bits" << std::setw(12) << "Psi/bnd-1"
+       << std::setw(10) << "r_R/bnd"
        << "\n";
     for (const auto& r : loop["forms"]) {
       os << std::left << std::setw(54) << r["name"].get<std::string>() << std::right
          << cell(r["psi_total"], 12, 3) << cell(r["psi_total_skip_trivial"], 12, 3)
          << cell(r["real_radius"], 12, 3) << cell(r["complex_radius"], 12, 3)
-         << cell(r["fwl_mu"], 12, 3) << cell(r["fwl_bits"], 6) << "\n";
+         << cell(r["fwl_mu"], 12, 3) << cell(r["fwl_bits"], 6)
+         << cell(r["psi_certified_gap"], 12, 3) << ratio_cell(r["real_radius_certified_ratio"], 10)
+         << "\n";
     }
+    os << bounds_text(loop["bounds"]) << "\n";
   }
   os << "\nseed (section 4; weights, units and sampling not stated):\n";
   for (const auto& s : t["seed_reference"]) {

@@ -17,9 +17,12 @@ namespace keel::cli {
 /// that are exactly 0 or +-1, the real and complex stability radii (2-norm of the perturbation
 /// of X), the first-order FWL margin mu and its word length (fractional bits). JSON keys:
 ///   {"case", "sample_time", "options", "seed_reference": [...],
-///    "loops": [{"loop": "continuous"|"discrete", "forms": [{"name", "psi_total",
-///     "psi_total_skip_trivial", "real_radius", "real_radius_frequency", "complex_radius",
-///     "fwl_mu", "fwl_bits"}]}]}
+///    "loops": [{"loop": "continuous"|"discrete", "bounds": {...}, "forms": [{"name",
+///     "psi_total", "psi_total_skip_trivial", "real_radius", "real_radius_frequency",
+///     "complex_radius", "fwl_mu", "fwl_bits", "psi_certified_gap",
+///     "real_radius_certified_ratio"}]}]}
+/// "bounds" (cli/bounds.hpp): the Psi_total lower bound and r_R upper bound over every
+/// realization of the loop; the gaps are Psi / bound - 1 and r_R / bound.
 /// Undefined values (defective eigenvalues) are null.
 nlohmann::json uh60_fragility_table(models::Uh60Variant variant, double sample_time);
 

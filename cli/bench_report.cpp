@@ -9,6 +9,7 @@
 #include <tuple>
 #include <utility>
 
+#include "cli/bounds.hpp"
 #include "cli/gnuplot.hpp"
 #include "synthesis/error.hpp"
 
@@ -154,7 +155,21 @@ struct Case {
   long long controller_order = 0, plant_order = 0;
   double sample_time = 0.0;
   std::vector<Realization> realizations;
+  bool has_bounds = false;
+  double psi_bound = kNaN, radius_bound = kNaN;  ///< bounds over all realizations (NaN: none)
+  json bounds;                                   ///< as given, for the text
 };
+
+// Psi / bound - 1 and r_R / bound of a realization problem's record (NaN without a bound).
+double psi_gap_of(const Case* c, double psi) {
+  return c && std::isfinite(c->psi_bound) && c->psi_bound > 0.0 ? psi / c->psi_bound - 1.0 : kNaN;
+}
+double radius_ratio_of(const Case* c, double r) {
+  return c && std::isfinite(c->radius_bound) && c->radius_bound > 0.0 ? r / c->radius_bound : kNaN;
+}
+bool is_realization_problem(const std::string& kind) {
+  return kind.rfind("lqr", 0) != 0;
+}
 
 struct Results {
   std::string suite, commit, keel_version, hostname, cpu;
@@ -201,6 +216,15 @@ Results parse_results(const json& j) {
       c.realizations.push_back({get_string(real[k], q, "name"),
                                 get_number(real[k], q, "psi_total", true, false),
                                 get_number(real[k], q, "real_radius", true, false)});
+    }
+    if (cases[i].contains("bounds")) {
+      const std::string bpath = p + ".bounds";
+      const json& b = cases[i]["bounds"];
+      expect_object(b, bpath);
+      c.has_bounds = true;
+      c.psi_bound = get_number(b, bpath, "psi_lower_bound", true, true);
+      c.radius_bound = get_number(b, bpath, "real_radius_upper_bound", true, true);
+      c.bounds = b;
     }
     r.cases.push_back(std::move(c));
   }
@@ -533,19 +557,23 @@ void validate_bench_results(const json& results) {
 
 namespace {
 
-std::string records_csv(const std::vector<Record>& records) {
+std::string records_csv(const std::vector<Record>& records, const std::vector<Case>& cases) {
+  std::map<std::string, const Case*> case_by_name;
+  for (const Case& c : cases) case_by_name[c.name] = &c;
   std::ostringstream os;
   os << "case,problem,solver,start,status,accepted,objective_start,objective,psi_total,"
         "real_radius,iterations,objective_evaluations,gradient_evaluations,wall_time_s,"
-        "evaluation_time_s,history_length,message\n";
+        "evaluation_time_s,psi_certified_gap,real_radius_certified_ratio,history_length,message\n";
   for (const Record& r : records) {
+    const Case* c = is_realization_problem(r.problem) ? case_by_name.at(r.case_name) : nullptr;
     os << csv_field(r.case_name) << "," << csv_field(r.problem) << "," << csv_field(r.solver) << ","
        << csv_field(r.start) << "," << csv_field(r.status) << "," << (r.accepted ? "true" : "false")
        << "," << exact(r.objective_start) << "," << exact(r.objective) << "," << exact(r.psi_total)
        << "," << exact(r.real_radius) << "," << r.iterations << "," << r.objective_evaluations
        << "," << r.gradient_evaluations << "," << exact(r.wall_time_s) << ","
-       << exact(r.evaluation_time_s) << "," << r.history.size() << "," << csv_field(r.message)
-       << "\n";
+       << exact(r.evaluation_time_s) << "," << exact(psi_gap_of(c, r.psi_total)) << ","
+       << exact(radius_ratio_of(c, r.real_radius)) << "," << r.history.size() << ","
+       << csv_field(r.message) << "\n";
   }
   return os.str();
 }
@@ -553,7 +581,8 @@ std::string records_csv(const std::vector<Record>& records) {
 }  // namespace
 
 std::string bench_results_csv(const json& results) {
-  return records_csv(parse_results(results).records);
+  const Results r = parse_results(results);
+  return records_csv(r.records, r.cases);
 }
 
 const BenchTimingFields& bench_timing_fields() {
@@ -616,7 +645,7 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
   std::map<std::string, std::string> files;
   files["results.json"] = bench_results_without_timings(results).dump(2) + "\n";
   files["timings.json"] = bench_timings(results).dump(2) + "\n";
-  files["results.csv"] = records_csv(recs);
+  files["results.csv"] = records_csv(recs, res.cases);
 
   std::map<std::string, const Case*> case_by_name;
   for (const Case& c : res.cases) case_by_name[c.name] = &c;
@@ -657,11 +686,51 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
       m << "No realization table.\n\n";
       continue;
     }
-    m << "| realization | Psi_total | r_R |\n|---|---|---|\n";
+    m << "| realization | Psi_total | r_R | Psi / bound - 1 | r_R / bound "
+         "|\n|---|---|---|---|---|\n";
     for (const Realization& r : c.realizations) {
-      m << "| " << md(r.name) << " | " << fmt(r.psi_total) << " | " << fmt(r.real_radius) << " |\n";
+      m << "| " << md(r.name) << " | " << fmt(r.psi_total) << " | " << fmt(r.real_radius) << " | "
+        << fmt(psi_gap_of(&c, r.psi_total)) << " | " << fmt(radius_ratio_of(&c, r.real_radius))
+        << " |\n";
     }
     m << "\n";
+    if (c.has_bounds) m << md(bounds_text(c.bounds)) << " (docs/certificates.md).\n\n";
+  }
+
+  // Certified gaps: the best accepted result per case and realization problem against the
+  // bounds over all realizations.
+  {
+    std::ostringstream g;
+    std::size_t rows = 0;
+    for (const Case& c : res.cases) {
+      if (!c.has_bounds) continue;
+      for (const std::string& kind : kinds) {
+        if (!is_realization_problem(kind)) continue;
+        double best_psi = kInf, best_rr = 0.0;
+        std::size_t accepted = 0;
+        for (const Record& r : recs) {
+          if (r.case_name != c.name || r.problem != kind || !r.accepted) continue;
+          ++accepted;
+          if (std::isfinite(r.psi_total)) best_psi = std::min(best_psi, r.psi_total);
+          if (std::isfinite(r.real_radius)) best_rr = std::max(best_rr, r.real_radius);
+        }
+        if (accepted == 0) continue;
+        ++rows;
+        g << "| " << md(c.name) << " | " << md(kind) << " | " << accepted << " | "
+          << fmt(c.psi_bound) << " | " << fmt(best_psi) << " | " << fmt(psi_gap_of(&c, best_psi))
+          << " | " << fmt(c.radius_bound) << " | " << fmt(best_rr) << " | "
+          << fmt(radius_ratio_of(&c, best_rr)) << " |\n";
+      }
+    }
+    if (rows > 0) {
+      m << "## Certified gaps\n\n"
+           "Best accepted result per case and realization problem against the bounds over every "
+           "realization of the controller (docs/certificates.md): Psi_total / bound - 1 (0 = no "
+           "realization can do better) and r_R / bound (1 = optimal).\n\n"
+           "| case | problem | accepted runs | Psi bound | best Psi_total | Psi / bound - 1 | "
+           "r_R bound | best r_R | r_R / bound |\n|---|---|---|---|---|---|---|---|---|\n"
+        << g.str() << "\n";
+    }
   }
 
   // Solvers by problem kind.

@@ -9,7 +9,9 @@
 //    "cases": [{"name": string, "suite": string, "controller_order": integer,
 //               "plant_order": integer, "sample_time": number >= 0 (0 = continuous),
 //               "realizations": [{"name": string, "psi_total": number (or null),
-//                                 "real_radius": number (or null)}]}],
+//                                 "real_radius": number (or null)}],
+//               "bounds" (optional): {"psi_lower_bound": number (or null),
+//                                     "real_radius_upper_bound": number (or null), ...}}],
 //    "records": [{"case": string (a name in "cases"), "problem": string, "solver": string,
 //                 "start": string, "status": string, "message": string, "accepted": boolean,
 //                 "objective_start", "objective", "psi_total", "real_radius": number (or null),
@@ -98,8 +100,11 @@ void validate_bench_results(const nlohmann::json& results);
 /// CSV of the records, one row per record (history left out, its length in "history_length"),
 /// header: case,problem,solver,start,status,accepted,objective_start,objective,psi_total,
 /// real_radius,iterations,objective_evaluations,gradient_evaluations,wall_time_s,
-/// evaluation_time_s,history_length,message. RFC 4180 quoting (fields with a comma, a quote or a
-/// line break are quoted, quotes doubled); null numbers are empty fields; numbers round-trip.
+/// evaluation_time_s,psi_certified_gap,real_radius_certified_ratio,history_length,message. The
+/// certified gaps (psi_total / bound - 1, real_radius / bound, against the case's "bounds") are
+/// given for realization problems only (not lqr-*, which change the loop). RFC 4180 quoting (fields
+/// with a comma, a quote or a line break are quoted, quotes doubled); null numbers are empty
+/// fields; numbers round-trip.
 std::string bench_results_csv(const nlohmann::json& results);
 
 /// The fields of the results that depend on the machine, the load and the schedule rather than

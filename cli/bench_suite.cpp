@@ -22,6 +22,7 @@
 #include <unordered_map>
 #include <variant>
 
+#include "cli/bounds.hpp"
 #include "cli/case_run.hpp"
 #include "cli/embedded_data.hpp"
 #include "cli/json_util.hpp"
@@ -387,12 +388,19 @@ json case_json(const BenchCase& c) {
     }
     forms.push_back({{"name", f.name}, {"psi_total", psi}, {"real_radius", rr}});
   }
-  return {{"name", c.name},
-          {"suite", c.suite},
-          {"controller_order", c.controller.order()},
-          {"plant_order", c.plant.order()},
-          {"sample_time", h},
-          {"realizations", forms}};
+  json out = {{"name", c.name},
+              {"suite", c.suite},
+              {"controller_order", c.controller.order()},
+              {"plant_order", c.plant.order()},
+              {"sample_time", h},
+              {"realizations", forms}};
+  try {
+    out["bounds"] =
+        realization_bounds_json(form_closed_loop(c.plant, c.controller), c.search.fragility);
+  } catch (const std::exception&) {
+    // no loop to bound (the case defines only an LQR problem on another plant): no "bounds"
+  }
+  return out;
 }
 
 std::string cpu_name() {

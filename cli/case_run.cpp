@@ -6,6 +6,7 @@
 #include <sstream>
 #include <variant>
 
+#include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "problems/realization_search.hpp"
@@ -63,6 +64,7 @@ json analyze_case(const CaseFile& c) {
   const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
   bool stable = true;
   for (const auto& z : poles) stable = stable && is_stable_eigenvalue(z, c.sample_time);
+  const json bounds = realization_bounds_json(loop, c.fragility);
   json rows = json::array();
   for (const ControllerForm& f : forms) {
     const ClosedLoop cl = form_closed_loop(c.plant, f.system);
@@ -74,11 +76,13 @@ json analyze_case(const CaseFile& c) {
     }
     const RealStabilityRadius rr =
         real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
-    rows.push_back({{"name", f.name},
-                    {"psi_total", psi},
-                    {"real_radius", number_or_null(rr.radius)},
-                    {"real_radius_frequency", number_or_null(rr.frequency)},
-                    {"complex_radius", number_or_null(complex_stability_radius(cl).radius)}});
+    json row = {{"name", f.name},
+                {"psi_total", psi},
+                {"real_radius", number_or_null(rr.radius)},
+                {"real_radius_frequency", number_or_null(rr.frequency)},
+                {"complex_radius", number_or_null(complex_stability_radius(cl).radius)}};
+    row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
+    rows.push_back(std::move(row));
   }
   return {{"case", c.name},
           {"source", c.source},
@@ -88,6 +92,7 @@ json analyze_case(const CaseFile& c) {
           {"controller_order", k.order()},
           {"closed_loop_poles", poles_json(poles)},
           {"closed_loop_stable", stable},
+          {"bounds", bounds},
           {"forms", rows},
           {"skipped_forms", skipped}};
 }
@@ -101,12 +106,15 @@ std::string analyze_case_markdown(const json& a) {
      << ", plant order " << a["plant_order"].get<int>() << ", controller order "
      << a["controller_order"].get<int>() << "; closed loop "
      << (a["closed_loop_stable"].get<bool>() ? "stable" : "UNSTABLE") << ".\n\n"
-     << "| realization | Psi_total | r_R | at (rad/s) | r_C |\n|---|---|---|---|---|\n";
+     << "| realization | Psi_total | r_R | at (rad/s) | r_C | Psi / bound - 1 | r_R / bound "
+        "|\n|---|---|---|---|---|---|---|\n";
   for (const json& f : a["forms"]) {
     md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
        << num(f["real_radius"]) << " | " << num(f["real_radius_frequency"]) << " | "
-       << num(f["complex_radius"]) << " |\n";
+       << num(f["complex_radius"]) << " | " << num(f["psi_certified_gap"]) << " | "
+       << num(f["real_radius_certified_ratio"]) << " |\n";
   }
+  md << "\n" << bounds_text(a["bounds"]) << " (docs/certificates.md).\n";
   if (!a["skipped_forms"].empty()) {
     md << "\nNot applicable:\n";
     for (const json& s : a["skipped_forms"]) md << "- " << s.get<std::string>() << "\n";
@@ -171,7 +179,9 @@ std::string realize_case_text(const json& report) {
     os << "Psi_total " << num(b["psi_total"]) << ", r_R " << num(b["real_radius"]) << " (from "
        << b["start"].get<std::string>() << "; x" << num(b["psi_gain_over_best_standard"])
        << " in Psi, x" << num(b["real_radius_gain_over_best_standard"])
-       << " in r_R over the best standard form)\n";
+       << " in r_R over the best standard form; certified: Psi / bound - 1 = "
+       << num(b["psi_certified_gap"]) << ", r_R / bound = " << num(b["real_radius_certified_ratio"])
+       << ")\n";
   }
   return os.str();
 }

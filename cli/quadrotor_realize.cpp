@@ -6,7 +6,6 @@
 #include <iomanip>
 #include <limits>
 #include <memory>
-#include <numbers>
 #include <sstream>
 
 #include "cli/json_util.hpp"
@@ -18,6 +17,7 @@
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
+#include "synthesis/realization_bounds.hpp"
 #include "synthesis/sensitivity_balancing.hpp"
 #include "synthesis/stability_radius.hpp"
 
@@ -144,36 +144,14 @@ json row(const std::string& name, const std::string& kind, const std::string& so
           {"condition", condition(T)}};
 }
 
-// T-independent bounds over every realization (shared/REFERENCES.md section 3b), for the default
-// measures (additive perturbations, every entry and eigenvalue weighted 1):
-//   min_T Psi_total >= sum_k (|a_p,k| |b_p,k| + |a_c,k^T b_c,k|)^2 (Cauchy-Schwarz), and
-//   r_R(T) <= 1 / max |lambda| over the real eigenvalues lambda of the controller block of
-//   G(s0) = M2 (s0 I - A_cl)^-1 M1 at the real boundary points s0 (s = 0; z = +1 and z = -1).
+// T-independent bounds over every realization (synthesis/realization_bounds.hpp), for the default
+// measures (additive perturbations, every entry and eigenvalue weighted 1); null where none.
 json certificates(const StateSpace& plant, const StateSpace& controller) {
   const ClosedLoop cl = form_closed_loop(plant, controller);
-  const EigenSensitivities s = closed_loop_eigen_sensitivity(cl);
-  const Eigen::Index m = plant.inputs(), p = plant.outputs(), nc = controller.order();
-  double psi_lower = 0.0;
-  for (Eigen::Index k = 0; k < s.eigenvalues.size(); ++k) {
-    const double ab = s.a.col(k).head(m).norm() * s.b.col(k).head(p).norm();
-    const double cc = std::abs((s.a.col(k).tail(nc).transpose() * s.b.col(k).tail(nc))(0, 0));
-    psi_lower += (ab + cc) * (ab + cc);
-  }
-  std::vector<double> boundary{0.0};
-  if (plant.is_discrete()) boundary.push_back(std::numbers::pi / plant.sample_time());  // z = -1
-  double lambda_max = 0.0;
-  for (double w : boundary) {
-    const Eigen::MatrixXd Gcc = loop_frequency_response(cl, w).bottomRightCorner(nc, nc).real();
-    const Eigen::VectorXcd ev = Gcc.eigenvalues();
-    for (Eigen::Index i = 0; i < ev.size(); ++i) {
-      if (std::abs(ev[i].imag()) <= 1e-10 * std::abs(ev[i])) {
-        lambda_max = std::max(lambda_max, std::abs(ev[i].real()));
-      }
-    }
-  }
-  return {
-      {"psi_lower", number_or_null(psi_lower)},
-      {"real_radius_upper", lambda_max > 0.0 ? number_or_null(1.0 / lambda_max) : json(nullptr)}};
+  const PsiLowerBound pb = psi_lower_bound(cl);
+  const RadiusUpperBound rb = real_radius_upper_bound(cl);
+  return {{"psi_lower", pb.valid ? number_or_null(pb.value) : json(nullptr)},
+          {"real_radius_upper", rb.valid ? number_or_null(rb.value) : json(nullptr)}};
 }
 
 std::string sci(const json& v, int prec = 4) {

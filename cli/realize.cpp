@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/report.hpp"
 #include "solvers/multistart.hpp"
@@ -244,11 +245,13 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   out["case"] = case_name;
   out["objective"] = to_string(search.options().objective);
   out["solver"] = solver.name();
+  out["sample_time"] = search.plant().sample_time();
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
   out["given"] = {{"psi_total", number_or_null(search.psi(I))},
                   {"real_radius", number_or_null(search.real_radius(I))}};
   out["standard_forms"] = standard_forms(search, forms);
+  out["bounds"] = realization_bounds_json(search.loop(), search.options().fragility);
   const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
   out["runs"] = json::array();
   for (const MultiStartRun& r : ms.runs) out["runs"].push_back(run_json(search, r));
@@ -280,6 +283,8 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
                    {"frequency_response_error", v.frequency_response_error}}},
                  {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
                  {"real_radius_gain_over_best_standard", number_or_null(v.real_radius / best_rr)}};
+  out["best"].update(
+      certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
   return out;
 }
 
@@ -317,6 +322,10 @@ std::string realize_text(const json& r) {
      << "\n  best standard Psi / this Psi = " << std::setprecision(4)
      << get_or_nan(b["psi_gain_over_best_standard"])
      << ", this r_R / best standard r_R = " << get_or_nan(b["real_radius_gain_over_best_standard"])
+     << "\n"
+     << bounds_text(r["bounds"])
+     << "\ncertified gap: Psi_total / bound - 1 = " << get_or_nan(b["psi_certified_gap"])
+     << ", r_R / bound = " << get_or_nan(b["real_radius_certified_ratio"])
      << "\nvalidated: cond(T) " << sci(b["validation"]["condition"], 2) << ", eigenvalues moved "
      << sci(b["validation"]["eigenvalue_error"], 1) << ", frequency response changed "
      << sci(b["validation"]["frequency_response_error"], 1) << "\n";

@@ -27,18 +27,22 @@ SolverOptions realization_solver_options(const std::string& solver, double toler
 
 /// Runs `solver` from every start of `search` (multi_start with validate_realization) and
 /// reports, as JSON with stable keys:
-///   {"case", "objective", "solver", "given": {"psi_total", "real_radius"},
+///   {"case", "objective", "solver", "sample_time" (s, 0 = continuous),
+///    "given": {"psi_total", "real_radius"},
 ///    "standard_forms": [{"name", "psi_total", "real_radius"}],
 ///    "runs": [{"start", "psi_start", "status", "raw_status", "message", "objective_start",
 ///    "objective",
 ///              "psi_total", "real_radius", "iterations", "objective_evaluations",
 ///              "gradient_evaluations", "wall_time_s", "accepted"}],
+///    "bounds": {...} (cli/bounds.hpp: Psi_total lower and r_R upper bound over every realization),
 ///    "best": null | {"start", "psi_total", "real_radius", "T", "A", "B", "C", "D",
 ///                    "validation": {"condition", "eigenvalue_error",
 ///                                   "frequency_response_error"},
-///                    "psi_gain_over_best_standard", "real_radius_gain_over_best_standard"}}
+///                    "psi_gain_over_best_standard", "real_radius_gain_over_best_standard",
+///                    "psi_certified_gap", "real_radius_certified_ratio"}}
 /// Standard forms: those of uh60_controller_forms() (same options as the search). Gains are
-/// (best standard Psi) / (found Psi) and (found r_R) / (best standard r_R).
+/// (best standard Psi) / (found Psi) and (found r_R) / (best standard r_R); the certified gaps
+/// are (found Psi) / bound - 1 and (found r_R) / bound (null where there is no bound).
 nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
                        const Solver& solver, const SolverOptions& options);
 /// realize() with the standard forms given: realizations of the search's controller; continuous

@@ -68,7 +68,13 @@ json test_case(const std::string& name, int controller_order) {
           {"sample_time", 0.0},
           {"realizations",
            json::array({{{"name", "TF"}, {"psi_total", 1.6e8}, {"real_radius", 4e-6}},
-                        {{"name", "modal"}, {"psi_total", nullptr}, {"real_radius", 0.1}}})}};
+                        {{"name", "modal"}, {"psi_total", nullptr}, {"real_radius", 0.1}}})},
+          {"bounds",
+           {{"psi_lower_bound", 50.0},
+            {"psi_lower_bound_note", ""},
+            {"real_radius_upper_bound", 0.5},
+            {"real_radius_upper_bound_note", ""},
+            {"real_radius_bound_point", 0.0}}}};
 }
 
 // Three solvers A, B, C on four instances p1..p4 (case c1, problem min-psi, starts p1..p4):
@@ -381,16 +387,20 @@ TEST(BenchReport, WritesEveryFileAndTheCsvParsesBack) {
   EXPECT_EQ(t["total_time_s"], res["total_time_s"]);
   EXPECT_EQ(t["records"][0]["wall_time_s"], res["records"][0]["wall_time_s"]);
 
-  // results.csv: a header and one record per result, 17 fields each, values round-trip.
+  // results.csv: a header and one record per result, 19 fields each, values round-trip; the
+  // certified gaps are psi_total / 50 - 1 and real_radius / 0.5 (the cases' bounds).
   const auto rows = parse_csv(files.at("results.csv"));
   const json& recs = res["records"];
   ASSERT_EQ(rows.size(), recs.size() + 1);
-  ASSERT_EQ(rows[0].size(), 17u);
+  ASSERT_EQ(rows[0].size(), 19u);
   EXPECT_EQ(rows[0][0], "case");
-  EXPECT_EQ(rows[0][16], "message");
+  EXPECT_EQ(rows[0][15], "psi_certified_gap");
+  EXPECT_EQ(rows[0][16], "real_radius_certified_ratio");
+  EXPECT_EQ(rows[0][18], "message");
+  int gaps = 0;
   for (std::size_t i = 0; i < recs.size(); ++i) {
     const auto& row = rows[i + 1];
-    ASSERT_EQ(row.size(), 17u) << i;
+    ASSERT_EQ(row.size(), 19u) << i;
     const json& r = recs[i];
     EXPECT_EQ(row[0], r["case"].get<std::string>());
     EXPECT_EQ(row[2], r["solver"].get<std::string>());
@@ -402,9 +412,20 @@ TEST(BenchReport, WritesEveryFileAndTheCsvParsesBack) {
     }
     EXPECT_EQ(std::strtod(row[13].c_str(), nullptr), r["wall_time_s"].get<double>());
     EXPECT_EQ(std::stoll(row[11]), r["objective_evaluations"].get<long long>());
-    EXPECT_EQ(std::stoul(row[15]), r["history"].size());
-    EXPECT_EQ(row[16], r["message"].get<std::string>());
+    EXPECT_EQ(std::stoul(row[17]), r["history"].size());
+    EXPECT_EQ(row[18], r["message"].get<std::string>());
+    EXPECT_EQ(row[15].empty(), !r["psi_total"].is_number()) << i;
+    if (r["psi_total"].is_number()) {
+      EXPECT_DOUBLE_EQ(std::strtod(row[15].c_str(), nullptr),
+                       r["psi_total"].get<double>() / 50 - 1);
+      ++gaps;
+    }
+    if (r["real_radius"].is_number()) {
+      EXPECT_DOUBLE_EQ(std::strtod(row[16].c_str(), nullptr), r["real_radius"].get<double>() / 0.5);
+    }
   }
+  EXPECT_GT(gaps, 0);
+  EXPECT_NE(files.at("report.md").find("## Certified gaps"), std::string::npos);
   EXPECT_EQ(bench_results_csv(res), files.at("results.csv"));
 
   // profiles.csv: the all-problems profiles and one per problem kind, each row as computed.
