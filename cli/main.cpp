@@ -24,6 +24,7 @@
 #include "cli/bench_riccati.hpp"
 #include "cli/bench_suite.hpp"
 #include "cli/case_run.hpp"
+#include "cli/certify.hpp"
 #include "cli/finite_precision.hpp"
 #include "cli/implementation_responses.hpp"
 #include "cli/quadrotor.hpp"
@@ -488,6 +489,40 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
   return report["best"].is_null() ? 1 : 0;
 }
 
+// `keel certify CASE [--bits N] [--realization FILE]`: exact stability of the implemented loop.
+int run_certify(const std::string& case_name, double h, int bits,
+                const std::string& realization_file, const std::string& out_dir, bool json_stdout) {
+  const auto load = [&]() -> keel::cli::CertifyCase {
+    if (!is_case_file(case_name)) return keel::cli::builtin_certify_case(case_name);
+    const keel::CaseFile f = load_case_file(case_name);
+    if (!f.controller) throw keel::InvalidArgument(case_name + ": the case defines no controller");
+    // A discrete case keeps its own sample time; a continuous one is discretized at --h with
+    // the case's methods (the realization forms are those of the discretized controller).
+    if (f.sample_time > 0.0) h = f.sample_time;
+    const auto [plant, controller] = keel::case_models_at(f, h);
+    return {f.name, plant, keel::cli::case_controller_forms(controller)};
+  };
+  keel::cli::CertifyCase c = load();
+  if (!realization_file.empty()) {
+    c.forms = {
+        {"file " + realization_file, keel::cli::read_realization_file(realization_file), 0.0}};
+  }
+  const nlohmann::json report = keel::cli::certify_report(c, h, bits);
+  const std::string md = keel::cli::certify_markdown(report);
+  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("certify-" + c.name);
+  keel::cli::write_files_atomically(dir,
+                                    {{"report.md", md}, {"report.json", report.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << report.dump(2) << "\n";
+  } else {
+    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
+  }
+  bool all_stable = true;
+  for (const nlohmann::json& r : report["rows"])
+    all_stable = all_stable && r["verdict"] == "stable";
+  return all_stable ? 0 : 1;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -585,6 +620,28 @@ int main(int argc, char** argv) {
   finite->add_option("--solver", finite_solver, "solver of the min-Psi search")
       ->capture_default_str();
   finite->add_flag("--json", finite_json, "print the JSON report on stdout");
+
+  CLI::App* certify = app.add_subcommand(
+      "certify",
+      "exact stability of the implemented (quantized) loop: rational Jury / Routh test and a "
+      "rigorous eigenvalue margin per realization");
+  std::string certify_case = "uh60", certify_realization;
+  double certify_h = 0.01;
+  int certify_bits = 0;
+  bool certify_json = false;
+  certify->add_option("case", certify_case, "uh60, uh60-deg, quadrotor or a case file (FILE.json)")
+      ->capture_default_str();
+  certify->add_option("--h", certify_h, "sample time, s (0 = continuous loop, Routh-Hurwitz)")
+      ->capture_default_str();
+  certify
+      ->add_option("--bits", certify_bits,
+                   "fixed-point word length of the controller coefficients (0 = doubles)")
+      ->capture_default_str();
+  certify->add_option(
+      "--realization", certify_realization,
+      "one realization to certify instead of the standard forms: {A,B,C,D,sample_time} JSON or "
+      "a keel realize report.json");
+  certify->add_flag("--json", certify_json, "print the JSON report on stdout");
 
   keel::cli::StabilityAnalysisOptions stability_options;
   CLI::App* nyquist = app.add_subcommand(
@@ -695,6 +752,10 @@ int main(int argc, char** argv) {
     if (bench->parsed()) {
       return run_bench(bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir, quiet,
                        fresh);
+    }
+    if (certify->parsed()) {
+      return run_certify(certify_case, certify_h, certify_bits, certify_realization, out_dir,
+                         certify_json);
     }
     if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
     if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);

@@ -140,4 +140,33 @@ set -e
 test "$rc" -eq 2 || { echo "delay --delays 0,-1: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr9.txt")" -eq 1
 test ! -e "$tmp/dbad"
+# certify: exact verdicts of every UH-60 form as doubles, a realize report as --realization, and
+# a 4-bit implementation (unstable: exit 1, report still written); bad --bits / file: exit 2,
+# one line, nothing written.
+"$keel" certify uh60 --out "$tmp/ce" > "$tmp/ce.txt"
+grep -q "| transfer-function (controllable companion) | stable (exact) |" "$tmp/ce.txt"
+test -s "$tmp/ce/certify-uh60/report.json"
+"$keel" certify uh60 --realization "$tmp/re/realize-uh60-psi/report.json" --h 0 \
+  --out "$tmp/cf" > "$tmp/cf.txt"
+grep -q "stable (exact)" "$tmp/cf.txt"
+grep -q "Routh-Hurwitz" "$tmp/cf/certify-uh60/report.json"
+set +e
+"$keel" certify uh60 --bits 4 --out "$tmp/c4" > "$tmp/c4.txt"
+rc=$?
+set -e
+test "$rc" -eq 1 || { echo "certify --bits 4: expected exit 1 (unstable), got $rc"; exit 1; }
+grep -q "unstable (exact)" "$tmp/c4.txt"
+echo '{"A": [[1, 2], [3]], "B": [[1], [1]], "C": [[1, 0]], "D": [[0]]}' > "$tmp/ragged.json"
+for args in "--bits 40" "--bits 12 --h 0" "--realization $tmp/nowhere.json" \
+  "--realization $tmp/ragged.json"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" certify uh60 $args --out "$tmp/cebad" 2> "$tmp/stderr11.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "certify $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr11.txt")" -eq 1 || { cat "$tmp/stderr11.txt"; exit 1; }
+  test ! -e "$tmp/cebad"
+done
+grep -q "A: row 1 is not an array of 2 numbers" "$tmp/stderr11.txt"
 echo "cli smoke: ok"
