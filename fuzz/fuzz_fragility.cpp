@@ -8,6 +8,10 @@
 //   - only keel::InvalidArgument / keel::NumericalError may be thrown;
 //   - Psi_total >= 0; an unstable loop has r_R = r_C = 0; 0 <= r_C <= r_R (complex perturbations
 //     include the real ones) up to 1e-6 relative;
+//   - the bounds over all realizations hold for the given one: psi_lower_bound <= Psi_total and
+//     r_R <= real_radius_upper_bound (up to 1e-8 / 1e-6 relative);
+//   - the exact stability test (rational Jury / Routh) never contradicts its rigorous
+//     floating-point enclosure: when the enclosure decides, the verdicts agree;
 //   - for a stable loop with a dynamic controller, the realization search's Psi(T) at T = I
 //     equals psi_total of the loop, and its objective is never NaN.
 #include <cmath>
@@ -22,7 +26,9 @@
 #include "problems/realization_search.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/error.hpp"
+#include "synthesis/exact_stability.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/realization_bounds.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace {
@@ -83,6 +89,25 @@ void run(Reader& in) {
   if (!is_stable && (rr != 0.0 || rc != 0.0))
     finding("unstable loop with a positive radius", rr, rc);
   if (rc > rr * (1.0 + 1e-6) + 1e-300) finding("r_C above r_R", rc, rr);
+  if (std::isfinite(psi)) {
+    const keel::PsiLowerBound pb = keel::psi_lower_bound(loop);
+    if (pb.valid && !(pb.value <= psi * (1.0 + 1e-8)))
+      finding("Psi bound above Psi", pb.value, psi);
+  }
+  const keel::RadiusUpperBound rb = keel::real_radius_upper_bound(loop);
+  if (rb.valid && !(rr <= rb.value * (1.0 + 1e-6))) finding("r_R above its bound", rr, rb.value);
+
+  keel::StabilityCertificate cert;
+  try {
+    cert = keel::certify_closed_loop(loop);
+  } catch (const keel::NumericalError& e) {
+    std::fprintf(stderr, "fuzz_fragility: certify_closed_loop: %s\n", e.what());
+    std::abort();
+  }
+  if (cert.floating_point_decides && cert.stable != (cert.margin_lower_bound > 0.0)) {
+    finding("exact verdict contradicts the rigorous enclosure", cert.stable,
+            cert.margin_lower_bound);
+  }
 
   if (!is_stable || nc == 0 || !std::isfinite(psi)) return;
   keel::RealizationSearchOptions so;
