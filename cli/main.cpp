@@ -66,6 +66,18 @@ int run_uh60(const std::string& variant_name, const std::string& out_dir, bool j
   return 0;
 }
 
+// Writes report.md and the JSON (as json_name) into dir atomically, then prints the JSON
+// (--json) or the Markdown followed by the report's path.
+void write_report(const std::filesystem::path& dir, const std::string& md, const nlohmann::json& j,
+                  bool json_stdout, const std::string& json_name = "report.json") {
+  keel::cli::write_files_atomically(dir, {{"report.md", md}, {json_name, j.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << j.dump(2) << "\n";
+  } else {
+    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
+  }
+}
+
 std::optional<keel::models::Uh60Variant> parse_case(const std::string& name) {
   if (name == "uh60") return keel::models::Uh60Variant::RadianConsistent;
   if (name == "uh60-deg") return keel::models::Uh60Variant::Tabulated;
@@ -90,12 +102,7 @@ int run_analyze_file(const std::string& path, const std::string& out_dir, bool j
   const nlohmann::json a = keel::cli::analyze_case(c);
   const std::string md = keel::cli::analyze_case_markdown(a);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + c.name);
-  keel::cli::write_files_atomically(dir, {{"report.md", md}, {"table.json", a.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << a.dump(2) << "\n";
-  } else {
-    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir, md, a, json_stdout, "table.json");
   return 0;
 }
 
@@ -406,13 +413,7 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
   const std::string md = keel::cli::uh60_finite_precision_markdown(report);
   const std::filesystem::path dir =
       std::filesystem::path(out_dir) / ("finite-precision-" + case_name);
-  keel::cli::write_files_atomically(dir,
-                                    {{"report.md", md}, {"report.json", report.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << report.dump(2) << "\n";
-  } else {
-    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir, md, report, json_stdout);
   return 0;
 }
 
@@ -510,13 +511,7 @@ int run_certify(const std::string& case_name, double h, int bits,
   const nlohmann::json report = keel::cli::certify_report(c, h, bits);
   const std::string md = keel::cli::certify_markdown(report);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("certify-" + c.name);
-  keel::cli::write_files_atomically(dir,
-                                    {{"report.md", md}, {"report.json", report.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << report.dump(2) << "\n";
-  } else {
-    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir, md, report, json_stdout);
   bool all_stable = true;
   for (const nlohmann::json& r : report["rows"])
     all_stable = all_stable && r["verdict"] == "stable";
