@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Case files through the keel command (issue 7): every malformed file in tests/cases/bad gives,
-# for `keel analyze FILE`, `keel realize FILE` and `keel bench FILE`, exit code 2, exactly one line on stderr that
+# for `keel analyze FILE`, `keel realize FILE`, `keel bench FILE` and `keel certify FILE`, exit code 2, exactly one line on stderr that
 # contains the expected JSON path and message (tests/cases/bad/expected.txt), and no output
 # folder; the example case file runs end to end.
 set -euo pipefail
@@ -12,7 +12,7 @@ bad="$src/tests/cases/bad"
 count=0
 while IFS=$'\t' read -r file field message; do
   case "$file" in '#'* | '') continue ;; esac
-  for cmd in analyze realize bench; do
+  for cmd in analyze realize bench certify; do
     out="$tmp/out-$count-$cmd"
     set +e
     "$keel" "$cmd" "$bad/$file" --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
@@ -32,6 +32,8 @@ done < "$bad/expected.txt"
 test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
 
 example="$src/problems/cases/example_lead_lag.json"
+"$keel" certify "$example" --out "$tmp/good" > "$tmp/certify.txt"
+grep -q "^| given | stable (exact) |" "$tmp/certify.txt"
 "$keel" analyze "$example" --out "$tmp/good" > "$tmp/analyze.txt"
 grep -q "^| normalized modal |" "$tmp/analyze.txt"
 test -s "$tmp/good/analyze-example-lead-lag/table.json"
@@ -42,4 +44,4 @@ test -s "$tmp/good/realize-example-lead-lag/report.json"
 "$keel" bench "$example" --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
-echo "case files: $count malformed files x 3 commands ok; example ok"
+echo "case files: $count malformed files x 4 commands ok; example ok"
