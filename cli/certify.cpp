@@ -94,9 +94,15 @@ StateSpace read_realization_file(const std::string& path) {
     }
     h = hs["sample_time"].get<double>();
   }
-  const Eigen::MatrixXd A = matrix_field(r, where, "A"), B = matrix_field(r, where, "B"),
-                        C = matrix_field(r, where, "C"), D = matrix_field(r, where, "D");
+  const Eigen::MatrixXd A = matrix_field(r, where, "A"), D = matrix_field(r, where, "D");
+  Eigen::MatrixXd B = matrix_field(r, where, "B"), C = matrix_field(r, where, "C");
   const Eigen::Index n = A.rows();
+  // A static gain (no states): JSON cannot give the sizes of the empty B (0 x inputs) and C
+  // (outputs x 0), so they come from D.
+  if (n == 0 && B.size() == 0 && C.size() == 0) {
+    B.resize(0, D.cols());
+    C.resize(D.rows(), 0);
+  }
   if (A.cols() != n) throw InvalidArgument(where + ": A: not square");
   if (B.rows() != n && n > 0) {
     throw InvalidArgument(where + ": B: " + std::to_string(B.rows()) + " rows, A has " +

@@ -130,6 +130,13 @@ TEST(Certify, RealizationFileRoundTripAndErrors) {
     }
     return std::string("no error");
   };
+  // A static gain: the empty B and C take their sizes from D.
+  const std::string gain = (dir / "gain.json").string();
+  std::ofstream(gain) << R"({"A": [], "B": [], "C": [], "D": [[0.5, 1]], "sample_time": 0.01})";
+  const StateSpace g = read_realization_file(gain);
+  EXPECT_EQ(g.order(), 0);
+  EXPECT_EQ(g.inputs(), 2);
+  EXPECT_EQ(g.outputs(), 1);
   EXPECT_NE(message("[1, 2]").find("not a JSON object"), std::string::npos);
   EXPECT_NE(message(R"({"A": [[1]], "B": [[1]], "C": [[1]]})").find("D: missing"),
             std::string::npos);
