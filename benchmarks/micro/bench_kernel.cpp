@@ -1,10 +1,12 @@
 // Kernel micro-benchmarks: CARE by the ordered Schur method at n = 10, 50, 200, closed-loop
 // formation (A_cl = M0 + M1 X M2), Psi_total(T) with its analytic gradient vs central
-// differences, and the real and complex stability radii of the UH-60 loop. Run:
+// differences and against the controller order, and the real and complex stability radii of the
+// UH-60 loop. Run:
 //   build/benchmarks/keel_bench_kernel --benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <random>
 
 #include "models/quadrotor.hpp"
@@ -127,6 +129,34 @@ void BM_PsiCentralDifferenceUh60(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_PsiCentralDifferenceUh60)->Unit(benchmark::kNanosecond);
+
+// Psi_total(T) with its analytic gradient against the controller order n_c (issue 10): a random
+// stable 4-state SISO plant and a random stable controller of order n_c (A_c = -2 I + R /
+// sqrt(n_c), R with N(0, 1) entries, so its eigenvalues lie near the disc |s + 2| <= 1; B_c, C_c
+// scaled by 0.3 / sqrt(n_c)), T = I + 0.1 R' / sqrt(n_c). One evaluation is O(N (m + p + n_c) n_c)
+// plus one n_c x n_c LU (synthesis/fragility.hpp), N = 4 + n_c. Counters: n_c and N.
+void BM_PsiGradientOrder(benchmark::State& state) {
+  const Eigen::Index nc = state.range(0), np = 4;
+  std::mt19937 rng(static_cast<unsigned>(nc));
+  const double s = 1.0 / std::sqrt(static_cast<double>(nc));
+  const MatrixXd Ap = -2.0 * MatrixXd::Identity(np, np) + 0.5 * random_matrix(rng, np, np);
+  const MatrixXd Bp = random_matrix(rng, np, 1), Cp = random_matrix(rng, 1, np);
+  const MatrixXd Ac = -2.0 * MatrixXd::Identity(nc, nc) + s * random_matrix(rng, nc, nc);
+  const MatrixXd Bc = 0.3 * s * random_matrix(rng, nc, 1);
+  const MatrixXd Cc = 0.3 * s * random_matrix(rng, 1, nc);
+  const keel::ClosedLoop cl =
+      keel::form_closed_loop(keel::StateSpace(Ap, Bp, Cp, MatrixXd::Zero(1, 1)),
+                             keel::StateSpace(Ac, Bc, Cc, MatrixXd::Zero(1, 1)));
+  const keel::PsiOfTransform psi(cl);
+  const MatrixXd T = MatrixXd::Identity(nc, nc) + 0.1 * s * random_matrix(rng, nc, nc);
+  MatrixXd g;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(psi.value_and_gradient(T, g));
+  }
+  state.counters["n_c"] = static_cast<double>(nc);
+  state.counters["N"] = static_cast<double>(np + nc);
+}
+BENCHMARK(BM_PsiGradientOrder)->Arg(3)->Arg(10)->Arg(30)->Arg(100)->Unit(benchmark::kMicrosecond);
 
 // Real stability radius r_R of the UH-60 loop. Arg 0: TF-form controller, arg 1: balanced
 // controller; continuous loop (this benchmark) and the discrete loop at h = 0.01 s (next one).
