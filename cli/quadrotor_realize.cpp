@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "models/quadrotor_lqg.hpp"
@@ -17,7 +18,6 @@
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
-#include "synthesis/realization_bounds.hpp"
 #include "synthesis/sensitivity_balancing.hpp"
 #include "synthesis/stability_radius.hpp"
 
@@ -144,16 +144,6 @@ json row(const std::string& name, const std::string& kind, const std::string& so
           {"condition", condition(T)}};
 }
 
-// T-independent bounds over every realization (synthesis/realization_bounds.hpp), for the default
-// measures (additive perturbations, every entry and eigenvalue weighted 1); null where none.
-json certificates(const StateSpace& plant, const StateSpace& controller) {
-  const ClosedLoop cl = form_closed_loop(plant, controller);
-  const PsiLowerBound pb = psi_lower_bound(cl);
-  const RadiusUpperBound rb = real_radius_upper_bound(cl);
-  return {{"psi_lower", pb.valid ? number_or_null(pb.value) : json(nullptr)},
-          {"real_radius_upper", rb.valid ? number_or_null(rb.value) : json(nullptr)}};
-}
-
 std::string sci(const json& v, int prec = 4) {
   if (!v.is_number()) return "";
   std::ostringstream os;
@@ -225,10 +215,13 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
     rows.push_back(row(f.name, "standard", "", f.system, f.T, plant, given, h, {}));
   }
   out["skipped_forms"] = skipped;
-  out["certificates"] = {{"continuous", certificates(plant, given)}};
+  // Bounds over every realization for the default measures (cli/bounds.hpp).
+  out["certificates"] = {
+      {"continuous", realization_bounds_json(form_closed_loop(plant, given), FragilityOptions{})}};
   if (h > 0.0) {
-    out["certificates"]["discrete"] =
-        certificates(discretize(plant, h), discretize(given, h, Discretization::Tustin));
+    out["certificates"]["discrete"] = realization_bounds_json(
+        form_closed_loop(discretize(plant, h), discretize(given, h, Discretization::Tustin)),
+        FragilityOptions{});
   }
 
   struct Objective {
@@ -342,12 +335,10 @@ std::string quadrotor_realization_markdown(const json& t) {
       md << "\n- " << r["name"].get<std::string>() << ": " << r["source"].get<std::string>();
     }
   }
-  md << "\n\nBounds over every realization (shared/REFERENCES.md section 3b): ";
+  md << "\n\nBounds over every realization (docs/certificates.md):";
   for (const char* loop : {"continuous", "discrete"}) {
     if (!t["certificates"].contains(loop)) continue;
-    const json& c = t["certificates"][loop];
-    md << loop << " loop Psi_total >= " << sci(c["psi_lower"]) << ", r_R <= "
-       << (c["real_radius_upper"].is_number() ? sci(c["real_radius_upper"]) : "(none)") << "; ";
+    md << "\n- " << loop << " loop: " << bounds_text(t["certificates"][loop]);
   }
   if (!t["skipped_forms"].empty()) {
     md << "\n\nForms not built:";

@@ -53,7 +53,7 @@ struct QuadrotorRealizeOptions {
 ///              "condition", "source"}],
 ///    "searches": [{"loop" ("continuous" | "discrete"), "objective", "solver", "runs": [...]
 ///                  (as cli::realize), "best": null | {"start", "psi_total", "real_radius"}}],
-///    "certificates": {"continuous", "discrete"?: {"psi_lower", "real_radius_upper"}},
+///    "certificates": {"continuous", "discrete"?: realization_bounds_json (cli/bounds.hpp)},
 ///    "skipped_forms": [...], "skipped_starts": [...]}
 /// Psi and r_R of every row are recomputed from its own realization and closed loop (no T);
 /// discrete values are those of the Tustin discretization of the row's continuous realization

@@ -68,7 +68,6 @@ RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
   if (!boundary_clearance(A, loop.sample_time).clear) {
     out.valid = true;
     out.value = 0.0;
-    out.reason = "";
     out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);
     return out;
   }
@@ -109,7 +108,6 @@ RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
   if (!found) {
     out.reason = singular ? "s0 I - A_cl is singular to working precision"
                           : "no real eigenvalue of G_cc at the real boundary point(s)";
-    out.destabilizing_perturbation.resize(0, 0);
     return out;
   }
   out.valid = true;

@@ -178,10 +178,10 @@ TEST(QuadrotorRealization, TableOptimaDominateEveryStandardRow) {
   }
   EXPECT_EQ(standard, 9);
   // No realization beats the T-independent bounds (REFERENCES.md 3b).
-  const double psi_lo = t["certificates"]["continuous"]["psi_lower"].get<double>();
-  const double rr_hi = t["certificates"]["continuous"]["real_radius_upper"].get<double>();
-  const double psi_lo_d = t["certificates"]["discrete"]["psi_lower"].get<double>();
-  const double rr_hi_d = t["certificates"]["discrete"]["real_radius_upper"].get<double>();
+  const double psi_lo = t["certificates"]["continuous"]["psi_lower_bound"].get<double>();
+  const double rr_hi = t["certificates"]["continuous"]["real_radius_upper_bound"].get<double>();
+  const double psi_lo_d = t["certificates"]["discrete"]["psi_lower_bound"].get<double>();
+  const double rr_hi_d = t["certificates"]["discrete"]["real_radius_upper_bound"].get<double>();
   for (const auto& r : rows) {
     EXPECT_GE(r["psi_total"].get<double>(), psi_lo * (1 - 1e-9)) << r["name"];
     EXPECT_LE(r["real_radius"].get<double>(), rr_hi * (1 + 1e-9)) << r["name"];
