@@ -11,6 +11,7 @@ PACKAGES=(
   libnlopt-cxx-dev
   libceres-dev
   libsuitesparse-dev
+  libspectra-dev
   libboost-dev
   libgmp-dev
   libcli11-dev

@@ -502,6 +502,57 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
   return finish_real_radius(loop_frequency_response(loop, peak.w), peak.w);
 }
 
+RealStabilityRadius real_stability_radius_on_grid(const std::vector<double>& grid,
+                                                  const std::vector<MatrixXcd>& G,
+                                                  const std::function<MatrixXcd(double)>& at,
+                                                  const StabilityRadiusOptions& options) {
+  check_options(options);
+  if (grid.size() != G.size()) {
+    throw InvalidArgument("real_stability_radius_on_grid: " + std::to_string(G.size()) +
+                          " responses for " + std::to_string(grid.size()) + " frequencies");
+  }
+  const Peak peak = sup_real_mu(grid, G, at, options);
+  if (std::isnan(peak.mu)) throw NumericalError("real_stability_radius: mu_R is NaN on the grid");
+  if (!(peak.mu > 0.0)) {
+    RealStabilityRadius out;
+    out.radius = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  return finish_real_radius(at(peak.w), peak.w);
+}
+
+ComplexStabilityRadius complex_stability_radius_on_grid(const std::vector<double>& grid,
+                                                        const std::vector<MatrixXcd>& G,
+                                                        const std::function<MatrixXcd(double)>& at,
+                                                        const StabilityRadiusOptions& options) {
+  check_options(options);
+  const std::size_t n = grid.size();
+  if (G.size() != n) {
+    throw InvalidArgument("complex_stability_radius_on_grid: " + std::to_string(G.size()) +
+                          " responses for " + std::to_string(n) + " frequencies");
+  }
+  std::vector<double> s(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    s[i] = sigma_max_small(G[i]);
+    if (std::isnan(s[i])) throw NumericalError("complex_stability_radius: sigma_max is NaN");
+  }
+  double best = -1.0, best_w = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (s[i] > best) best = s[i], best_w = grid[i];
+  }
+  for (std::size_t i = 1; i + 1 < n; ++i) {
+    if (s[i] < s[i - 1] || s[i] < s[i + 1] || s[i] < options.refine_fraction * best) continue;
+    boost::uintmax_t iters = 100;
+    const auto [wr, negs] = boost::math::tools::brent_find_minima(
+        [&](double x) { return -sigma_max_small(at(x)); }, grid[i - 1], grid[i + 1], 40, iters);
+    if (-negs > best) best = -negs, best_w = wr;
+  }
+  ComplexStabilityRadius out;
+  out.radius = best > 0.0 ? 1.0 / best : std::numeric_limits<double>::infinity();
+  out.frequency = best_w;
+  return out;
+}
+
 StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
                                                      const StabilityRadiusOptions& options)
     : nc_(loop.controller_order), options_(options), response_(loop) {
@@ -562,32 +613,14 @@ RealStabilityRadius StabilityRadiiOfTransform::real(const Eigen::Ref<const Matri
 ComplexStabilityRadius StabilityRadiiOfTransform::complex(
     const Eigen::Ref<const MatrixXd>& T_in) const {
   const MatrixXd Tinv = checked_inverse(T_in, nc_, "StabilityRadiiOfTransform::complex");
-  ComplexStabilityRadius out;
-  if (!stable_) return out;
+  if (!stable_) return {};
   const MatrixXd T = T_in;
-  auto sv = [&](double w) {
+  auto at = [&](double w) {
     MatrixXcd g = response_(w);
     transform_frequency_response(g, T, Tinv);
-    return sigma_max_small(g);
+    return g;
   };
-  const std::vector<MatrixXcd> G = transformed_grid(T, Tinv);
-  const std::size_t n = grid_.size();
-  std::vector<double> s(n);
-  for (std::size_t i = 0; i < n; ++i) s[i] = sigma_max_small(G[i]);
-  double best = -1.0, best_w = 0.0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (s[i] > best) best = s[i], best_w = grid_[i];
-  }
-  for (std::size_t i = 1; i + 1 < n; ++i) {
-    if (s[i] < s[i - 1] || s[i] < s[i + 1] || s[i] < options_.refine_fraction * best) continue;
-    boost::uintmax_t iters = 100;
-    const auto [wr, negs] = boost::math::tools::brent_find_minima(
-        [&](double x) { return -sv(x); }, grid_[i - 1], grid_[i + 1], 40, iters);
-    if (-negs > best) best = -negs, best_w = wr;
-  }
-  out.radius = best > 0.0 ? 1.0 / best : std::numeric_limits<double>::infinity();
-  out.frequency = best_w;
-  return out;
+  return complex_stability_radius_on_grid(grid_, transformed_grid(T, Tinv), at, options_);
 }
 
 namespace {

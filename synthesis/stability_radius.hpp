@@ -9,6 +9,7 @@
 
 #include <Eigen/Dense>
 #include <complex>
+#include <functional>
 #include <vector>
 
 #include "synthesis/closed_loop.hpp"
@@ -150,6 +151,21 @@ void transform_frequency_response(Eigen::MatrixXcd& G, const Eigen::MatrixXd& T,
 /// continuous).
 std::vector<double> boundary_frequency_grid(const Eigen::VectorXcd& eigenvalues, double h,
                                             int grid_points);
+
+/// The scan and refinement behind real_stability_radius for any evaluator of G: G[i] = G(grid[i])
+/// on a sorted grid (rad/s), at(w) = G(w) elsewhere (Brent refinement). The caller has checked
+/// stability; r_R = +inf when mu_R vanishes on the grid. NumericalError if mu_R is NaN.
+RealStabilityRadius real_stability_radius_on_grid(const std::vector<double>& grid,
+                                                  const std::vector<Eigen::MatrixXcd>& G,
+                                                  const std::function<Eigen::MatrixXcd(double)>& at,
+                                                  const StabilityRadiusOptions& options);
+
+/// r_C = 1 / sup sigma_1(G) from G on the grid with Brent refinement (40 bits in w) of the
+/// local maxima within options.refine_fraction of the best: a lower bound on the supremum (an
+/// upper bound on r_C) that is exact once the grid brackets the peak.
+ComplexStabilityRadius complex_stability_radius_on_grid(
+    const std::vector<double>& grid, const std::vector<Eigen::MatrixXcd>& G,
+    const std::function<Eigen::MatrixXcd(double)>& at, const StabilityRadiusOptions& options);
 
 /// r_R and r_C as functions of a similarity T of the controller (A_c -> T^-1 A_c T,
 /// B_c -> T^-1 B_c, C_c -> C_c T; the same convention as PsiOfTransform). The closed-loop poles

@@ -1,0 +1,371 @@
+#include "synthesis/sparse_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/UmfPackSupport>
+
+#include "synthesis/error.hpp"
+#include "synthesis/nyquist.hpp"
+
+namespace keel {
+
+namespace {
+
+using cd = std::complex<double>;
+using Eigen::Index;
+using Eigen::MatrixXcd;
+using Eigen::MatrixXd;
+using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
+using Triplets = std::vector<Eigen::Triplet<double, int>>;
+
+void add_block(Triplets& t, const SparseMatrixD& M, Index r0, Index c0, double scale = 1.0) {
+  for (int j = 0; j < M.outerSize(); ++j) {
+    for (SparseMatrixD::InnerIterator it(M, j); it; ++it) {
+      t.emplace_back(static_cast<int>(r0 + it.row()), static_cast<int>(c0 + it.col()),
+                     scale * it.value());
+    }
+  }
+}
+
+// Positions of the diagonal entries in a compressed column-major matrix whose pattern contains
+// the whole diagonal.
+std::vector<int> diagonal_positions(const SparseMatrixC& M) {
+  std::vector<int> pos(static_cast<std::size_t>(M.cols()));
+  for (int j = 0; j < M.cols(); ++j) {
+    const int* begin = M.innerIndexPtr() + M.outerIndexPtr()[j];
+    const int* end = M.innerIndexPtr() + M.outerIndexPtr()[j + 1];
+    const int* it = std::lower_bound(begin, end, j);
+    if (it == end || *it != j) throw NumericalError("sparse loop: diagonal missing in pattern");
+    pos[static_cast<std::size_t>(j)] = static_cast<int>(it - M.innerIndexPtr());
+  }
+  return pos;
+}
+
+// -M + 0 I as a complex compressed matrix with the whole diagonal in its pattern.
+SparseMatrixC negated_with_diagonal(const SparseMatrixD& M) {
+  Triplets t;
+  t.reserve(static_cast<std::size_t>(M.nonZeros() + M.rows()));
+  add_block(t, M, 0, 0, -1.0);
+  for (int i = 0; i < M.rows(); ++i) t.emplace_back(i, i, 0.0);
+  SparseMatrixD R(M.rows(), M.cols());
+  R.setFromTriplets(t.begin(), t.end());  // sums duplicates, keeps the explicit zeros
+  R.makeCompressed();
+  SparseMatrixC C = R.cast<cd>();
+  C.makeCompressed();
+  return C;
+}
+
+// sI + base with base = -M: a factorization whose symbolic analysis is done once.
+class ShiftedLu {
+ public:
+  explicit ShiftedLu(const SparseMatrixD& M) : base_(negated_with_diagonal(M)), work_(base_) {
+    diag_ = diagonal_positions(work_);
+    if (work_.rows() > 0) lu_.analyzePattern(work_);
+  }
+  // Numeric factorization of sI - M; false if UMFPACK reports it singular.
+  bool factor(cd s) {
+    std::copy(base_.valuePtr(), base_.valuePtr() + base_.nonZeros(), work_.valuePtr());
+    for (int p : diag_) work_.valuePtr()[p] += s;
+    if (work_.rows() == 0) return true;
+    lu_.factorize(work_);
+    return lu_.info() == Eigen::Success;
+  }
+  MatrixXcd solve(const MatrixXcd& rhs) const {
+    if (work_.rows() == 0) return MatrixXcd(0, rhs.cols());
+    MatrixXcd x = lu_.solve(rhs);
+    if (!x.allFinite()) throw NumericalError("sparse loop: UMFPACK solve gave non-finite values");
+    return x;
+  }
+
+ private:
+  SparseMatrixC base_, work_;
+  std::vector<int> diag_;
+  Eigen::UmfPackLU<SparseMatrixC> lu_;
+};
+
+void check_frequency(double w, const char* who) {
+  if (!std::isfinite(w) || w < 0.0) {
+    throw InvalidArgument(std::string(who) + ": frequency " + std::to_string(w) +
+                          " rad/s, expected a finite value >= 0");
+  }
+}
+
+}  // namespace
+
+SparseClosedLoop form_sparse_closed_loop(const SparseStateSpace& plant,
+                                         const StateSpace& controller) {
+  if (!plant.D().isZero(0.0)) {
+    throw InvalidArgument("form_sparse_closed_loop: plant D must be zero (strictly proper plant)");
+  }
+  if (controller.inputs() != plant.outputs()) {
+    throw InvalidArgument("form_sparse_closed_loop: controller has " +
+                          std::to_string(controller.inputs()) + " inputs, expected " +
+                          std::to_string(plant.outputs()) + " (plant outputs)");
+  }
+  if (controller.outputs() != plant.inputs()) {
+    throw InvalidArgument("form_sparse_closed_loop: controller has " +
+                          std::to_string(controller.outputs()) + " outputs, expected " +
+                          std::to_string(plant.inputs()) + " (plant inputs)");
+  }
+  if (controller.sample_time() != plant.sample_time()) {
+    throw InvalidArgument("form_sparse_closed_loop: controller sample_time " +
+                          std::to_string(controller.sample_time()) + " differs from plant's " +
+                          std::to_string(plant.sample_time()));
+  }
+  const Index np = plant.order(), nc = controller.order();
+  SparseClosedLoop cl{plant, controller,         controller_matrix(controller), SparseMatrixD(), np,
+                      nc,    plant.sample_time()};
+  const SparseMatrixD Dc = controller.D().sparseView(), Cc = controller.C().sparseView(),
+                      Bc = controller.B().sparseView(), Ac = controller.A().sparseView();
+  const SparseMatrixD BDC = SparseMatrixD(plant.B() * Dc) * plant.C();
+  const SparseMatrixD BCc = plant.B() * Cc;
+  const SparseMatrixD BcC = Bc * plant.C();
+  Triplets t;
+  t.reserve(static_cast<std::size_t>(plant.A().nonZeros() + BDC.nonZeros() + BCc.nonZeros() +
+                                     BcC.nonZeros() + Ac.nonZeros()));
+  add_block(t, plant.A(), 0, 0);
+  add_block(t, BDC, 0, 0);
+  add_block(t, BCc, 0, np);
+  add_block(t, BcC, np, 0);
+  add_block(t, Ac, np, np);
+  cl.A_cl.resize(np + nc, np + nc);
+  cl.A_cl.setFromTriplets(t.begin(), t.end());
+  cl.A_cl.prune(0.0, 0.0);
+  cl.A_cl.makeCompressed();
+  return cl;
+}
+
+ClosedLoop to_dense(const SparseClosedLoop& loop) {
+  return form_closed_loop(loop.plant.to_dense(), loop.controller);
+}
+
+struct SparseLoopResponse::Impl {
+  explicit Impl(const SparseClosedLoop& loop)
+      : s11(SparseMatrixD(loop.A_cl.topLeftCorner(loop.plant_order, loop.plant_order))),
+        A_cl(loop.A_cl),
+        Bp(MatrixXd(loop.plant.B()).cast<cd>()),
+        Cp(loop.plant.C().cast<cd>()),
+        Ac(loop.controller.A()),
+        Bc(loop.controller.B()),
+        Cc(loop.controller.C()),
+        Dc(loop.controller.D()),
+        np(loop.plant_order),
+        nc(loop.controller_order) {}
+  ShiftedLu s11;       // sI - A_p - B_p D_c C_p
+  SparseMatrixD A_cl;  // for the bordered fallback
+  std::unique_ptr<ShiftedLu> bordered;
+  MatrixXcd Bp;
+  Eigen::SparseMatrix<cd, Eigen::ColMajor, int> Cp;
+  MatrixXd Ac, Bc, Cc, Dc;
+  Index np, nc;
+  MatrixXcd W;  // C_p S11^-1 B_p at the last factored point
+};
+
+SparseLoopResponse::SparseLoopResponse(const SparseClosedLoop& loop)
+    : impl_(std::make_shared<Impl>(loop)), h_(loop.sample_time) {}
+
+cd SparseLoopResponse::point(double w) const {
+  return h_ > 0.0 ? std::exp(cd(0.0, w * h_)) : cd(0.0, w);
+}
+
+bool SparseLoopResponse::factor_s11(cd s) {
+  Impl& d = *impl_;
+  if (!d.s11.factor(s)) return false;
+  d.W = d.Cp * d.s11.solve(d.Bp);
+  return d.W.allFinite();
+}
+
+MatrixXcd SparseLoopResponse::bordered(cd s) {
+  Impl& d = *impl_;
+  if (!d.bordered) d.bordered = std::make_unique<ShiftedLu>(d.A_cl);
+  if (!d.bordered->factor(s)) {
+    throw NumericalError("SparseLoopResponse: sI - A_cl is singular at s = (" +
+                         std::to_string(s.real()) + ", " + std::to_string(s.imag()) + ")");
+  }
+  ++bordered_solves_;
+  const Index m = d.Bp.cols(), p = d.Cp.rows(), n = d.np + d.nc;
+  MatrixXcd M1 = MatrixXcd::Zero(n, m + d.nc);
+  M1.topLeftCorner(d.np, m) = d.Bp;
+  M1.bottomRightCorner(d.nc, d.nc).setIdentity();
+  const MatrixXcd Z = d.bordered->solve(M1);
+  MatrixXcd G(p + d.nc, m + d.nc);
+  G.topRows(p) = d.Cp * Z.topRows(d.np);
+  G.bottomRows(d.nc) = Z.bottomRows(d.nc);
+  return G;
+}
+
+MatrixXcd SparseLoopResponse::operator()(double w) {
+  check_frequency(w, "SparseLoopResponse");
+  const cd s = point(w);
+  if (!factor_s11(s)) return bordered(s);
+  const Impl& d = *impl_;
+  const Index m = d.W.cols(), p = d.W.rows(), nc = d.nc;
+  MatrixXcd G(p + nc, m + nc);
+  if (nc == 0) {
+    G = d.W;
+    return G;
+  }
+  MatrixXcd Sc = -(d.Ac.cast<cd>() + d.Bc.cast<cd>() * d.W * d.Cc.cast<cd>());
+  Sc.diagonal().array() += s;
+  const Eigen::FullPivLU<MatrixXcd> lu(Sc);
+  if (!lu.isInvertible()) return bordered(s);
+  const MatrixXcd Sinv = lu.inverse();
+  const MatrixXcd WC = d.W * d.Cc.cast<cd>();          // p x nc
+  const MatrixXcd SBW = Sinv * d.Bc.cast<cd>() * d.W;  // nc x m
+  G.topLeftCorner(p, m) = d.W + WC * SBW;
+  G.topRightCorner(p, nc) = WC * Sinv;
+  G.bottomLeftCorner(nc, m) = SBW;
+  G.bottomRightCorner(nc, nc) = Sinv;
+  // A real system has a real G at real s (w = 0, and w = pi/h for discrete loops).
+  if (s.imag() == 0.0 || (h_ > 0.0 && std::abs(s.imag()) <= 1e-15)) G = G.real().cast<cd>();
+  return G;
+}
+
+MatrixXcd SparseLoopResponse::plant(double w) {
+  check_frequency(w, "SparseLoopResponse::plant");
+  const cd s = point(w);
+  if (!factor_s11(s)) {
+    throw NumericalError(
+        "SparseLoopResponse::plant: pole on the boundary at w = " + std::to_string(w) + " rad/s");
+  }
+  const Impl& d = *impl_;
+  if (d.Dc.isZero(0.0)) return d.W;
+  MatrixXcd I_WD = d.W * d.Dc.cast<cd>();  // p x p
+  I_WD.diagonal().array() += 1.0;
+  const Eigen::FullPivLU<MatrixXcd> lu(I_WD);
+  if (!lu.isInvertible()) {
+    throw NumericalError(
+        "SparseLoopResponse::plant: pole on the boundary at w = " + std::to_string(w) + " rad/s");
+  }
+  return lu.solve(d.W);
+}
+
+MatrixXcd SparseLoopResponse::loop_transfer(double w) {
+  const MatrixXcd P = plant(w);
+  const Impl& d = *impl_;
+  MatrixXcd K = d.Dc.cast<cd>();
+  if (d.nc > 0) {
+    MatrixXcd E = -d.Ac.cast<cd>();
+    E.diagonal().array() += point(w);
+    const Eigen::FullPivLU<MatrixXcd> lu(E);
+    if (!lu.isInvertible()) {
+      throw NumericalError(
+          "SparseLoopResponse::loop_transfer: controller pole on the boundary "
+          "at w = " +
+          std::to_string(w) + " rad/s");
+    }
+    K += d.Cc.cast<cd>() * lu.solve(d.Bc.cast<cd>());
+  }
+  return -(K * P);
+}
+
+namespace {
+
+// The grid of boundary_frequency_grid from the eigenvalues found, with their modulus range
+// extended to [smallest_modulus, modulus_bound] (two real negative stand-ins, damping 1, that only
+// widen the log range).
+std::vector<double> sparse_grid(const SparseSpectrum& sp, double h, int grid_points) {
+  Eigen::VectorXcd ev(sp.eigenvalues.size() + 2);
+  ev.head(sp.eigenvalues.size()) = sp.eigenvalues;
+  const double lo = sp.smallest_modulus > 0.0 ? sp.smallest_modulus : 1.0;
+  const double hi = std::max(sp.modulus_bound, lo);
+  if (h > 0.0) {
+    ev[ev.size() - 2] = std::exp(-lo * h);
+    ev[ev.size() - 1] = std::exp(-std::min(hi, 700.0 / h) * h);
+  } else {
+    ev[ev.size() - 2] = -lo;
+    ev[ev.size() - 1] = -hi;
+  }
+  return boundary_frequency_grid(ev, h, grid_points);
+}
+
+struct SparseGrid {
+  bool clear = false;
+  std::vector<double> grid;
+  std::vector<MatrixXcd> G;
+};
+
+SparseGrid sample_loop(const SparseClosedLoop& loop, SparseLoopResponse& response,
+                       const StabilityRadiusOptions& options, const SparseSpectrumOptions& so) {
+  SparseGrid g;
+  const SparseSpectrum sp = sparse_boundary_spectrum(loop.A_cl, loop.sample_time, so);
+  if (!sp.clear) return g;
+  g.clear = true;
+  g.grid = sparse_grid(sp, loop.sample_time, std::max(options.grid_points, 10));
+  g.G.resize(g.grid.size());
+  for (std::size_t i = 0; i < g.grid.size(); ++i) g.G[i] = response(g.grid[i]);
+  return g;
+}
+
+}  // namespace
+
+RealStabilityRadius real_stability_radius(const SparseClosedLoop& loop,
+                                          const StabilityRadiusOptions& options,
+                                          const SparseSpectrumOptions& spectrum) {
+  SparseLoopResponse response(loop);
+  const SparseGrid g = sample_loop(loop, response, options, spectrum);
+  if (!g.clear) return {};
+  return real_stability_radius_on_grid(
+      g.grid, g.G, [&](double w) { return response(w); }, options);
+}
+
+ComplexStabilityRadius complex_stability_radius(const SparseClosedLoop& loop,
+                                                const StabilityRadiusOptions& options,
+                                                const SparseSpectrumOptions& spectrum) {
+  SparseLoopResponse response(loop);
+  const SparseGrid g = sample_loop(loop, response, options, spectrum);
+  if (!g.clear) return {};
+  return complex_stability_radius_on_grid(
+      g.grid, g.G, [&](double w) { return response(w); }, options);
+}
+
+namespace {
+
+template <class LoopAt>
+NyquistSweep sweep(const std::vector<double>& frequencies, LoopAt&& loop_at, const char* who) {
+  NyquistSweep out;
+  out.frequencies = frequencies;
+  out.det.reserve(frequencies.size());
+  out.loop.reserve(frequencies.size());
+  out.min_abs_det = std::numeric_limits<double>::infinity();
+  for (double w : frequencies) {
+    check_frequency(w, who);
+    MatrixXcd L = loop_at(w);
+    MatrixXcd M = L;
+    M.diagonal().array() += 1.0;
+    const cd det = M.rows() == 1 ? M(0, 0) : M.partialPivLu().determinant();
+    if (std::abs(det) < out.min_abs_det)
+      out.min_abs_det = std::abs(det), out.min_abs_det_frequency = w;
+    out.det.push_back(det);
+    out.loop.push_back(std::move(L));
+  }
+  return out;
+}
+
+}  // namespace
+
+NyquistSweep nyquist_sweep(const SparseClosedLoop& loop, const std::vector<double>& frequencies) {
+  SparseLoopResponse response(loop);
+  return sweep(
+      frequencies, [&](double w) { return response.loop_transfer(w); }, "nyquist_sweep");
+}
+
+NyquistSweep nyquist_sweep(const StateSpace& plant, const StateSpace& controller,
+                           const std::vector<double>& frequencies) {
+  (void)form_closed_loop(plant, controller);  // validates sizes, D_p = 0, sample times
+  const double h = plant.sample_time();
+  return sweep(
+      frequencies,
+      [&](double w) {
+        return keel::loop_transfer(plant, controller,
+                                   h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w));
+      },
+      "nyquist_sweep");
+}
+
+}  // namespace keel

@@ -1,0 +1,153 @@
+// Closed loops of a large sparse plant and a small dense controller (issue 10;
+// docs/large-plants.md). Same conventions as synthesis/closed_loop.hpp: u = D_c y + C_c x_c
+// is ADDED to the plant input, X = [D_c C_c; B_c A_c], closed-loop state [x_p; x_c],
+//   A_cl = [A_p + B_p D_c C_p, B_p C_c; B_c C_p, A_c],
+//   G(s) = M2 (sI - A_cl)^-1 M1, M1 = [B_p 0; 0 I], M2 = [C_p 0; 0 I]   ((p + n_c) x (m + n_c)).
+// Frequency responses use a complex sparse LU of UMFPACK (SuiteSparse) whose symbolic analysis
+// is computed once and reused at every frequency; the controller part is folded in by a Schur
+// complement of n_c x n_c, never by factoring the bordered matrix (except as a fallback, below).
+// The eigenvalues that decide stability come from Arnoldi (Spectra) on operators applied through
+// UMFPACK factorizations; the whole spectrum of a large A_cl is never computed.
+#pragma once
+
+#include <complex>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCore>
+
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/sparse_state_space.hpp"
+#include "synthesis/stability_radius.hpp"
+#include "synthesis/state_space.hpp"
+
+namespace keel {
+
+/// A sparse plant (D_p = 0) in feedback with a dense controller.
+struct SparseClosedLoop {
+  SparseStateSpace plant;
+  StateSpace controller;
+  Eigen::MatrixXd X;   ///< [D_c C_c; B_c A_c]
+  SparseMatrixD A_cl;  ///< (n_p + n_c) square, sparse (the controller blocks are n_c wide)
+  Eigen::Index plant_order = 0, controller_order = 0;
+  double sample_time = 0.0;  ///< s; 0 = continuous
+};
+
+/// Forms the loop. Requirements (InvalidArgument otherwise, as form_closed_loop): plant D = 0,
+/// controller inputs == plant outputs, controller outputs == plant inputs, equal sample times.
+SparseClosedLoop form_sparse_closed_loop(const SparseStateSpace& plant,
+                                         const StateSpace& controller);
+
+/// The dense ClosedLoop of the same plant and controller (for moderate n only).
+ClosedLoop to_dense(const SparseClosedLoop& loop);
+
+/// Frequency responses of a sparse loop at boundary points s = jw (continuous) or z = exp(jwh)
+/// (discrete), w in rad/s. Per frequency: one numeric UMFPACK factorization of
+/// S11 = sI - A_p - B_p D_c C_p (symbolic analysis from the constructor), m solves,
+/// W = C_p S11^-1 B_p (p x m), and the n_c x n_c Schur complement Sc = sI - A_c - B_c W C_c:
+///   G = [W + W C_c Sc^-1 B_c W, W C_c Sc^-1; Sc^-1 B_c W, Sc^-1],   P = (I + W D_c)^-1 W.
+/// Where S11 is singular (a pole of the plant with the static part D_c closed, on the boundary)
+/// G comes from an LU of the whole bordered sI - A_cl instead (counted in bordered_solves()).
+/// Not thread-safe (the factorization is reused); use one object per thread.
+class SparseLoopResponse {
+ public:
+  explicit SparseLoopResponse(const SparseClosedLoop& loop);
+  /// G(w) = M2 (sI - A_cl)^-1 M1. NumericalError if sI - A_cl is singular.
+  Eigen::MatrixXcd operator()(double w);
+  /// P(w) = C_p (sI - A_p)^-1 B_p of the plant alone (p x m). NumericalError at a plant pole.
+  Eigen::MatrixXcd plant(double w);
+  /// L(w) = -K(w) P(w) (m x m), the loop transfer of synthesis/nyquist.hpp.
+  Eigen::MatrixXcd loop_transfer(double w);
+  double sample_time() const { return h_; }
+  /// Evaluations that fell back to the bordered LU (S11 singular).
+  int bordered_solves() const { return bordered_solves_; }
+
+ private:
+  bool factor_s11(std::complex<double> s);  // false if singular
+  Eigen::MatrixXcd bordered(std::complex<double> s);
+  std::complex<double> point(double w) const;
+
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+  double h_ = 0.0;
+  int bordered_solves_ = 0;
+};
+
+/// Options of the partial eigenvalue computations.
+struct SparseSpectrumOptions {
+  /// Eigenvalues wanted nearest each shift (at most N - 2).
+  int count = 12;
+  /// Shifts on the boundary besides s = 0: continuous, j w_k for w_k log-spaced over
+  /// [smallest |lambda| found at s = 0, ||A||_1]; discrete, exp(j pi k / shifts), k = 0..shifts.
+  int shifts = 8;
+  /// At most this order, the dense eigensolver (Eigen) is used instead of Arnoldi.
+  Eigen::Index dense_limit = 200;
+  int max_iterations = 300;  ///< Arnoldi restarts per shift
+  double tolerance = 1e-10;  ///< Spectra's relative tolerance on the Ritz values
+};
+
+/// The eigenvalues of a (large, sparse) A nearest the stability boundary, by shift-invert
+/// Arnoldi (Spectra GenEigsComplexShiftSolver, operator Re{(A - sigma I)^-1} applied through a
+/// complex UMFPACK factorization per shift): the `count` eigenvalues nearest each shift sigma on
+/// the boundary (continuous: 0 and j w_k; discrete: points of the unit circle), merged. Up to
+/// dense_limit, every eigenvalue (Eigen's EigenSolver).
+///
+/// A PARTIAL spectrum above dense_limit: the verdict `stable` says that no eigenvalue found is
+/// unstable. An unstable eigenvalue far from every shift relative to its neighbours can be
+/// missed; the lightly damped modes of a structure, which sit along the boundary, are what the
+/// shifts find. NumericalError when Arnoldi does not converge at a shift (never reported as
+/// stable) at the first shift (s = 0 or z = 1); at the others, the Ritz values that converged are
+/// kept and the shift is counted in unconverged_shifts. A shift that is itself an eigenvalue (A -
+/// sigma I singular) is reported as one.
+struct SparseSpectrum {
+  Eigen::VectorXcd eigenvalues;   ///< those found (every eigenvalue at most dense_limit)
+  double smallest_modulus = 0.0;  ///< min |lambda| over those found
+  double modulus_bound = 0.0;     ///< ||A||_1 >= spectral radius
+  bool stable = false;            ///< no eigenvalue found outside the stability region
+  /// Stable and each found eigenvalue farther than 1e4 eps ||A||_F from the boundary: the
+  /// rounding bound kappa eps ||A||_F of boundary_clearance with the eigenvector condition kappa
+  /// taken as 1e4 (not computed here; a worse-conditioned eigenvalue within its own bound is not
+  /// rejected). The dense path (dense_limit) uses the computed kappa.
+  bool clear = false;
+  /// Largest signed distance to the boundary: max Re lambda (continuous) or max |lambda| - 1
+  /// (discrete); negative = stable.
+  double boundary_distance = 0.0;
+  std::string method;                        ///< "dense" or "shift-invert-arnoldi"
+  std::vector<std::complex<double>> shifts;  ///< the shifts used (Arnoldi only)
+  int arnoldi_operations = 0;                ///< operator applications (0 for dense)
+  int unconverged_shifts = 0;                ///< shifts where not all `count` Ritz values converged
+};
+SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double sample_time,
+                                        const SparseSpectrumOptions& options = {});
+
+/// r_R of a sparse loop: the scan and refinement of real_stability_radius on the grid of
+/// boundary_frequency_grid built from the eigenvalues of sparse_boundary_spectrum (their range
+/// extended to [smallest_modulus, modulus_bound]), with G from SparseLoopResponse. 0 when the
+/// spectrum is not clear of the boundary.
+RealStabilityRadius real_stability_radius(const SparseClosedLoop& loop,
+                                          const StabilityRadiusOptions& options = {},
+                                          const SparseSpectrumOptions& spectrum = {});
+
+/// r_C = 1 / sup_w sigma_max(G(w)) of a sparse loop on the same grid with Brent refinement of
+/// the local maxima (complex_radius_on_grid); 0 when not clear of the boundary.
+ComplexStabilityRadius complex_stability_radius(const SparseClosedLoop& loop,
+                                                const StabilityRadiusOptions& options = {},
+                                                const SparseSpectrumOptions& spectrum = {});
+
+/// det(I + L) and L = -K P at given frequencies (rad/s, finite, >= 0): the Nyquist sweep.
+struct NyquistSweep {
+  std::vector<double> frequencies;
+  std::vector<std::complex<double>> det;  ///< det(I + L(w))
+  std::vector<Eigen::MatrixXcd> loop;     ///< L(w), m x m
+  double min_abs_det = 0.0;               ///< min |det(I + L)| over the sweep
+  double min_abs_det_frequency = 0.0;     ///< rad/s
+};
+/// Sparse path: P from SparseLoopResponse::plant. InvalidArgument for a bad frequency.
+NyquistSweep nyquist_sweep(const SparseClosedLoop& loop, const std::vector<double>& frequencies);
+/// Dense path: loop_transfer (synthesis/nyquist.hpp), a dense LU of sI - A_p per frequency.
+NyquistSweep nyquist_sweep(const StateSpace& plant, const StateSpace& controller,
+                           const std::vector<double>& frequencies);
+
+}  // namespace keel

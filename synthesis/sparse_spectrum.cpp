@@ -1,0 +1,178 @@
+// sparse_boundary_spectrum (synthesis/sparse_loop.hpp): Arnoldi by Spectra on operators applied
+// through UMFPACK factorizations.
+//
+// GCC 12 reports -Wuse-after-free inside Spectra's UpperHessenbergEigen (an Eigen temporary
+// resized in a loop, Spectra/LinAlg/UpperHessenbergEigen.h:194) although no freed pointer is
+// used: a known false positive of that warning with inlined Eigen code. It is silenced for this
+// file only, which holds no other code.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wuse-after-free"
+#endif
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <Spectra/GenEigsComplexShiftSolver.h>
+#include <Eigen/UmfPackSupport>
+
+#include "synthesis/error.hpp"
+#include "synthesis/sparse_loop.hpp"
+
+namespace keel {
+
+using cd = std::complex<double>;
+using Eigen::Index;
+using Eigen::MatrixXd;
+using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
+
+namespace {
+
+// Eigenvector condition number assumed by the clearance test (see SparseSpectrum::clear).
+constexpr double kClearanceCondition = 1e4;
+
+// y = Re{(A - sigma I)^-1 x} for a complex shift sigma (Spectra's complex shift-solve
+// interface), through a complex UMFPACK factorization.
+class UmfpackComplexShiftSolve {
+ public:
+  using Scalar = double;
+  explicit UmfpackComplexShiftSolve(const SparseMatrixD& A) : A_(A.cast<cd>()) {}
+  Index rows() const { return A_.rows(); }
+  Index cols() const { return A_.cols(); }
+  void set_shift(double sr, double si) {
+    SparseMatrixC I(A_.rows(), A_.cols());
+    I.setIdentity();
+    M_ = A_ - cd(sr, si) * I;
+    M_.makeCompressed();
+    lu_.compute(M_);
+    if (lu_.info() != Eigen::Success) {
+      throw NumericalError("sparse spectrum: A - sigma I is singular (sigma = " +
+                           std::to_string(sr) + " + " + std::to_string(si) + "i)");
+    }
+  }
+  void perform_op(const double* x, double* y) const {
+    const Eigen::VectorXcd xc = Eigen::Map<const Eigen::VectorXd>(x, A_.rows()).cast<cd>();
+    Eigen::Map<Eigen::VectorXd>(y, A_.rows()) = lu_.solve(xc).real();
+  }
+
+ private:
+  SparseMatrixC A_, M_;
+  Eigen::UmfPackLU<SparseMatrixC> lu_;
+};
+
+// The converged Ritz values; all `nev` of them required when `required` (else NumericalError),
+// otherwise whatever converged (a shift far from every eigenvalue sees a cluster and may not
+// converge; counted in unconverged_shifts).
+template <class Solver>
+Eigen::VectorXcd run_arnoldi(Solver& eigs, const SparseSpectrumOptions& o, const std::string& what,
+                             bool required, SparseSpectrum& out) {
+  eigs.init();
+  eigs.compute(Spectra::SortRule::LargestMagn, o.max_iterations, o.tolerance);
+  out.arnoldi_operations += static_cast<int>(eigs.num_operations());
+  if (eigs.info() != Spectra::CompInfo::Successful) {
+    if (required) {
+      throw NumericalError("sparse spectrum: Arnoldi (" + what + ") did not converge in " +
+                           std::to_string(o.max_iterations) + " restarts");
+    }
+    ++out.unconverged_shifts;
+  }
+  return eigs.eigenvalues();
+}
+
+// Appends the eigenvalues in v not yet in `all` (relative distance 1e-8).
+void merge(std::vector<cd>& all, const Eigen::VectorXcd& v) {
+  for (Index k = 0; k < v.size(); ++k) {
+    bool seen = false;
+    for (const cd& a : all) {
+      if (std::abs(a - v[k]) <= 1e-8 * std::max(1.0, std::abs(a))) seen = true;
+    }
+    if (!seen) all.push_back(v[k]);
+  }
+}
+
+}  // namespace
+
+SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
+                                        const SparseSpectrumOptions& o) {
+  if (A.rows() != A.cols()) throw InvalidArgument("sparse_boundary_spectrum: A is not square");
+  if (o.count < 1 || o.shifts < 1 || o.max_iterations < 1 || !(o.tolerance > 0.0)) {
+    throw InvalidArgument(
+        "SparseSpectrumOptions: count, shifts, max_iterations and tolerance must be positive");
+  }
+  SparseSpectrum out;
+  const Index n = A.rows();
+  for (int j = 0; j < A.outerSize(); ++j) {
+    double col = 0.0;
+    for (SparseMatrixD::InnerIterator it(A, j); it; ++it) col += std::abs(it.value());
+    out.modulus_bound = std::max(out.modulus_bound, col);
+  }
+  const double eps = std::numeric_limits<double>::epsilon();
+  const double margin = kClearanceCondition * eps * A.norm();
+  const Index nev = std::min<Index>(o.count, n - 2);
+  if (n <= o.dense_limit || nev < 1) {
+    out.method = "dense";
+    if (n > 0) {
+      const Eigen::EigenSolver<MatrixXd> es(MatrixXd(A), false);
+      if (es.info() != Eigen::Success) {
+        throw NumericalError("sparse_boundary_spectrum: eigensolver failed");
+      }
+      out.eigenvalues = es.eigenvalues();
+    }
+  } else {
+    out.method = "shift-invert-arnoldi";
+    const Index ncv = std::min<Index>(n, std::max<Index>(2 * nev + 1, 20));
+    std::vector<cd> found;
+    UmfpackComplexShiftSolve op(A);
+    auto at_shift = [&](cd sigma, bool required) {
+      try {
+        Spectra::GenEigsComplexShiftSolver<UmfpackComplexShiftSolve> eigs(
+            op, nev, ncv, sigma.real(), sigma.imag());
+        merge(found, run_arnoldi(eigs, o,
+                                 "shift " + std::to_string(sigma.real()) + " + " +
+                                     std::to_string(sigma.imag()) + "i",
+                                 required, out));
+      } catch (const NumericalError& e) {
+        // A - sigma I singular: sigma itself is an eigenvalue, on the boundary.
+        if (std::string(e.what()).find("singular") == std::string::npos) throw;
+        merge(found, Eigen::VectorXcd::Constant(1, sigma));
+      }
+      out.shifts.push_back(sigma);
+    };
+    if (h > 0.0) {
+      const double pi = std::acos(-1.0);
+      for (int k = 0; k <= o.shifts; ++k) at_shift(std::polar(1.0, pi * k / o.shifts), k == 0);
+    } else {
+      at_shift(0.0, true);
+      double lo = std::numeric_limits<double>::infinity();
+      for (const cd& l : found) lo = std::min(lo, std::abs(l));
+      const double hi = std::max(out.modulus_bound, lo);
+      if (lo > 0.0 && hi > lo) {
+        for (int k = 1; k <= o.shifts; ++k) {
+          at_shift(cd(0.0, lo * std::pow(hi / lo, static_cast<double>(k) / o.shifts)), false);
+        }
+      }
+    }
+    out.eigenvalues =
+        Eigen::Map<const Eigen::VectorXcd>(found.data(), static_cast<Index>(found.size()));
+  }
+  out.boundary_distance = -std::numeric_limits<double>::infinity();
+  out.stable = true;
+  out.clear = true;
+  out.smallest_modulus = std::numeric_limits<double>::infinity();
+  for (Index k = 0; k < out.eigenvalues.size(); ++k) {
+    const cd l = out.eigenvalues[k];
+    const double d = h > 0.0 ? std::abs(l) - 1.0 : l.real();
+    out.boundary_distance = std::max(out.boundary_distance, d);
+    if (!is_stable_eigenvalue(l, h)) out.stable = false;
+    if (!(-d > margin)) out.clear = false;
+    out.smallest_modulus = std::min(out.smallest_modulus, std::abs(l));
+  }
+  if (!std::isfinite(out.smallest_modulus)) out.smallest_modulus = 0.0;
+  if (!out.stable) out.clear = false;
+  return out;
+}
+
+}  // namespace keel
