@@ -1,0 +1,83 @@
+// Google Benchmark timings of the sparse path against the dense one on the `large` loops
+// (models/large_plants.hpp; issue 10, docs/large-plants.md): r_R and a 1,000-frequency Nyquist
+// sweep for the mass-spring chain and the heat rod at n = 10^2, 10^3, 10^4 plant states. The
+// dense path runs up to n = 10^3 (at 10^4 one dense r_R needs the eigen-decomposition of a
+// 10^4 x 10^4 matrix, and the dense Nyquist sweep 1,000 dense complex LUs of that size).
+// Arguments: {family (0 chain, 1 heat), n, path (0 dense, 1 sparse)}.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <vector>
+
+#include "models/large_plants.hpp"
+#include "synthesis/nyquist.hpp"
+#include "synthesis/sparse_loop.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace {
+
+using namespace keel;
+
+models::LargeLoop make_loop(long family, long n) {
+  for (models::LargeLoop& l : models::large_suite_loops({n}, 3)) {
+    if ((family == 0) == (l.family == "chain")) return l;
+  }
+  throw std::runtime_error("no such loop");
+}
+
+std::vector<double> sweep_frequencies() {
+  std::vector<double> w(1000);
+  for (int i = 0; i < 1000; ++i) w[i] = 1e-3 * std::pow(10.0, 5.0 * i / 999.0);
+  return w;
+}
+
+void label(benchmark::State& state, const models::LargeLoop& l, bool sparse) {
+  state.SetLabel(l.name + (sparse ? " sparse" : " dense"));
+  state.counters["n"] = static_cast<double>(l.plant.order());
+}
+
+void BM_LargeRealRadius(benchmark::State& state) {
+  const models::LargeLoop l = make_loop(state.range(0), state.range(1));
+  const bool sparse = state.range(2) == 1;
+  const SparseClosedLoop sl = form_sparse_closed_loop(l.plant, l.controller);
+  const ClosedLoop dl = sparse ? ClosedLoop{} : to_dense(sl);
+  double r = 0.0;
+  for (auto _ : state) {
+    r = sparse ? real_stability_radius(sl).radius : real_stability_radius(dl).radius;
+    benchmark::DoNotOptimize(r);
+  }
+  label(state, l, sparse);
+  state.counters["r_R"] = r;
+}
+
+void BM_LargeNyquist(benchmark::State& state) {
+  const models::LargeLoop l = make_loop(state.range(0), state.range(1));
+  const bool sparse = state.range(2) == 1;
+  const SparseClosedLoop sl = form_sparse_closed_loop(l.plant, l.controller);
+  const StateSpace dense_plant =
+      sparse ? StateSpace::gain(Eigen::MatrixXd::Zero(1, 1)) : l.plant.to_dense();
+  const std::vector<double> w = sweep_frequencies();
+  double m = 0.0;
+  for (auto _ : state) {
+    m = sparse ? nyquist_sweep(sl, w).min_abs_det
+               : nyquist_sweep(dense_plant, l.controller, w).min_abs_det;
+    benchmark::DoNotOptimize(m);
+  }
+  label(state, l, sparse);
+  state.counters["min_abs_det"] = m;
+}
+
+void large_args(benchmark::internal::Benchmark* b) {
+  for (long family : {0L, 1L}) {
+    for (long n : {100L, 1000L, 10000L}) {
+      b->Args({family, n, 1});
+      if (n <= 1000) b->Args({family, n, 0});
+    }
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_LargeRealRadius)->Apply(large_args)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LargeNyquist)->Apply(large_args)->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();
