@@ -1,18 +1,18 @@
 # keel_synthesis: the LTI kernel (state space, transfer functions, realizations,
 # discretization, Lyapunov/Riccati, fragility). Depends on Eigen, LAPACK(E) and Boost headers,
 # and on GMP (gmp + gmpxx, exact rational arithmetic of exact_stability.cpp; private: no public
-# header includes it), on UMFPACK (SuiteSparse: complex sparse LU of sparse_loop.cpp) and on the
+# header includes it), on KLU (SuiteSparse: complex sparse LU of sparse_loop.cpp and sparse_spectrum.cpp) and on the
 # header-only Spectra (Arnoldi), both private.
 pkg_check_modules(GMP REQUIRED IMPORTED_TARGET gmp gmpxx)
 file(GLOB KEEL_SYNTHESIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_library(keel_synthesis ${KEEL_SYNTHESIS_SOURCES})
-find_path(KEEL_UMFPACK_INCLUDE_DIR umfpack.h PATH_SUFFIXES suitesparse REQUIRED)
-find_library(KEEL_UMFPACK_LIBRARY umfpack REQUIRED)
+find_path(KEEL_KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(KEEL_KLU_LIBRARY klu REQUIRED)
 find_path(KEEL_SPECTRA_INCLUDE_DIR Spectra/GenEigsSolver.h REQUIRED)
 target_include_directories(keel_synthesis PUBLIC ${PROJECT_SOURCE_DIR})
-target_include_directories(keel_synthesis SYSTEM PRIVATE ${KEEL_UMFPACK_INCLUDE_DIR}
+target_include_directories(keel_synthesis SYSTEM PRIVATE ${KEEL_KLU_INCLUDE_DIR}
                            ${KEEL_SPECTRA_INCLUDE_DIR})
 target_link_libraries(keel_synthesis
   PUBLIC Eigen3::Eigen
   PRIVATE keel_warnings Boost::headers PkgConfig::LAPACKE LAPACK::LAPACK PkgConfig::GMP
-          ${KEEL_UMFPACK_LIBRARY})
+          ${KEEL_KLU_LIBRARY})

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/UmfPackSupport>
+#include <Eigen/KLUSupport>
 
 #include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
@@ -67,7 +67,7 @@ class ShiftedLu {
     diag_ = diagonal_positions(work_);
     if (work_.rows() > 0) lu_.analyzePattern(work_);
   }
-  // Numeric factorization of sI - M; false if UMFPACK reports it singular.
+  // Numeric factorization of sI - M; false if KLU reports it singular.
   bool factor(cd s) {
     std::copy(base_.valuePtr(), base_.valuePtr() + base_.nonZeros(), work_.valuePtr());
     for (int p : diag_) work_.valuePtr()[p] += s;
@@ -78,14 +78,14 @@ class ShiftedLu {
   MatrixXcd solve(const MatrixXcd& rhs) const {
     if (work_.rows() == 0) return MatrixXcd(0, rhs.cols());
     MatrixXcd x = lu_.solve(rhs);
-    if (!x.allFinite()) throw NumericalError("sparse loop: UMFPACK solve gave non-finite values");
+    if (!x.allFinite()) throw NumericalError("sparse loop: KLU solve gave non-finite values");
     return x;
   }
 
  private:
   SparseMatrixC base_, work_;
   std::vector<int> diag_;
-  Eigen::UmfPackLU<SparseMatrixC> lu_;
+  Eigen::KLU<SparseMatrixC> lu_;
 };
 
 void check_frequency(double w, const char* who) {

@@ -3,11 +3,11 @@
 // is ADDED to the plant input, X = [D_c C_c; B_c A_c], closed-loop state [x_p; x_c],
 //   A_cl = [A_p + B_p D_c C_p, B_p C_c; B_c C_p, A_c],
 //   G(s) = M2 (sI - A_cl)^-1 M1, M1 = [B_p 0; 0 I], M2 = [C_p 0; 0 I]   ((p + n_c) x (m + n_c)).
-// Frequency responses use a complex sparse LU of UMFPACK (SuiteSparse) whose symbolic analysis
-// is computed once and reused at every frequency; the controller part is folded in by a Schur
-// complement of n_c x n_c, never by factoring the bordered matrix (except as a fallback, below).
-// The eigenvalues that decide stability come from Arnoldi (Spectra) on operators applied through
-// UMFPACK factorizations; the whole spectrum of a large A_cl is never computed.
+// Frequency responses use a complex sparse LU of KLU (SuiteSparse) whose symbolic analysis (BTF
+// and AMD ordering) is computed once and reused at every frequency; the controller part is folded
+// in by a Schur complement of n_c x n_c, never by factoring the bordered matrix (except as a
+// fallback, below). The eigenvalues that decide stability come from Arnoldi (Spectra) on operators
+// applied through KLU factorizations; the whole spectrum of a large A_cl is never computed.
 #pragma once
 
 #include <complex>
@@ -44,7 +44,7 @@ SparseClosedLoop form_sparse_closed_loop(const SparseStateSpace& plant,
 ClosedLoop to_dense(const SparseClosedLoop& loop);
 
 /// Frequency responses of a sparse loop at boundary points s = jw (continuous) or z = exp(jwh)
-/// (discrete), w in rad/s. Per frequency: one numeric UMFPACK factorization of
+/// (discrete), w in rad/s. Per frequency: one numeric KLU factorization of
 /// S11 = sI - A_p - B_p D_c C_p (symbolic analysis from the constructor), m solves,
 /// W = C_p S11^-1 B_p (p x m), and the n_c x n_c Schur complement Sc = sI - A_c - B_c W C_c:
 ///   G = [W + W C_c Sc^-1 B_c W, W C_c Sc^-1; Sc^-1 B_c W, Sc^-1],   P = (I + W D_c)^-1 W.
@@ -90,7 +90,7 @@ struct SparseSpectrumOptions {
 
 /// The eigenvalues of a (large, sparse) A nearest the stability boundary, by shift-invert
 /// Arnoldi (Spectra GenEigsComplexShiftSolver, operator Re{(A - sigma I)^-1} applied through a
-/// complex UMFPACK factorization per shift): the `count` eigenvalues nearest each shift sigma on
+/// complex KLU factorization per shift): the `count` eigenvalues nearest each shift sigma on
 /// the boundary (continuous: 0 and j w_k; discrete: points of the unit circle), merged. Up to
 /// dense_limit, every eigenvalue (Eigen's EigenSolver).
 ///

@@ -1,5 +1,5 @@
 // sparse_boundary_spectrum (synthesis/sparse_loop.hpp): Arnoldi by Spectra on operators applied
-// through UMFPACK factorizations.
+// through KLU factorizations.
 //
 // GCC 12 reports -Wuse-after-free inside Spectra's UpperHessenbergEigen (an Eigen temporary
 // resized in a loop, Spectra/LinAlg/UpperHessenbergEigen.h:194) although no freed pointer is
@@ -17,7 +17,7 @@
 #include <vector>
 
 #include <Spectra/GenEigsComplexShiftSolver.h>
-#include <Eigen/UmfPackSupport>
+#include <Eigen/KLUSupport>
 
 #include "synthesis/error.hpp"
 #include "synthesis/sparse_loop.hpp"
@@ -35,11 +35,11 @@ namespace {
 constexpr double kClearanceCondition = 1e4;
 
 // y = Re{(A - sigma I)^-1 x} for a complex shift sigma (Spectra's complex shift-solve
-// interface), through a complex UMFPACK factorization.
-class UmfpackComplexShiftSolve {
+// interface), through a complex KLU factorization.
+class KluComplexShiftSolve {
  public:
   using Scalar = double;
-  explicit UmfpackComplexShiftSolve(const SparseMatrixD& A) : A_(A.cast<cd>()) {}
+  explicit KluComplexShiftSolve(const SparseMatrixD& A) : A_(A.cast<cd>()) {}
   Index rows() const { return A_.rows(); }
   Index cols() const { return A_.cols(); }
   void set_shift(double sr, double si) {
@@ -60,7 +60,7 @@ class UmfpackComplexShiftSolve {
 
  private:
   SparseMatrixC A_, M_;
-  Eigen::UmfPackLU<SparseMatrixC> lu_;
+  Eigen::KLU<SparseMatrixC> lu_;
 };
 
 // The converged Ritz values; all `nev` of them required when `required` (else NumericalError),
@@ -125,11 +125,11 @@ SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
     out.method = "shift-invert-arnoldi";
     const Index ncv = std::min<Index>(n, std::max<Index>(2 * nev + 1, 20));
     std::vector<cd> found;
-    UmfpackComplexShiftSolve op(A);
+    KluComplexShiftSolve op(A);
     auto at_shift = [&](cd sigma, bool required) {
       try {
-        Spectra::GenEigsComplexShiftSolver<UmfpackComplexShiftSolve> eigs(
-            op, nev, ncv, sigma.real(), sigma.imag());
+        Spectra::GenEigsComplexShiftSolver<KluComplexShiftSolve> eigs(op, nev, ncv, sigma.real(),
+                                                                      sigma.imag());
         merge(found, run_arnoldi(eigs, o,
                                  "shift " + std::to_string(sigma.real()) + " + " +
                                      std::to_string(sigma.imag()) + "i",
