@@ -13,6 +13,7 @@ option(KEEL_WERROR "Treat warnings in keel's own code as errors" ON)
 option(KEEL_BUILD_TESTS "Build the test suite" ON)
 option(KEEL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(KEEL_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+option(KEEL_WITH_MPI "keel bench distributed over MPI ranks (Open MPI; cli/bench_mpi.hpp)" OFF)
 set(KEEL_SANITIZE "" CACHE STRING
     "Sanitizers for the whole build, as for -fsanitize= (e.g. address,undefined); empty for none")
 
@@ -42,6 +43,9 @@ pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # header-only parts: Boost.Math (Brent minimization)
+if(KEEL_WITH_MPI)
+  find_package(MPI REQUIRED COMPONENTS C)  # libopenmpi-dev
+endif()
 
 # Every source folder is one library; arrows as in docs/design.md:
 #   cli -> benchmarks -> {problems, solvers}; problems -> synthesis; models -> synthesis.

@@ -1,11 +1,26 @@
-# keel_cli: report builders used by the `keel` command (every .cpp here except main.cpp); the
-# executable itself is main.cpp.
+# keel_cli: report builders used by the `keel` command (every .cpp here except main.cpp and
+# bench_mpi.cpp); the executable itself is main.cpp.
 file(GLOB KEEL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-list(REMOVE_ITEM KEEL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp)
+list(REMOVE_ITEM KEEL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/bench_mpi.cpp)
 add_library(keel_cli ${KEEL_CLI_SOURCES})
 target_link_libraries(keel_cli PUBLIC keel_models keel_problems keel_solvers
                                       nlohmann_json::nlohmann_json
                                PRIVATE keel_synthesis keel_warnings)
+
+# `mpirun -np N keel bench` (cli/bench_mpi.hpp): a library of its own, so that only
+# bench_mpi.cpp sees MPI (KEEL_WITH_MPI=1, Open MPI's headers and libraries) when KEEL_WITH_MPI is
+# ON; without it, the same file makes every run a single process.
+add_library(keel_cli_mpi STATIC ${CMAKE_CURRENT_SOURCE_DIR}/bench_mpi.cpp)
+target_link_libraries(keel_cli_mpi PUBLIC keel_problems nlohmann_json::nlohmann_json
+                                   PRIVATE keel_warnings)
+if(KEEL_WITH_MPI)
+  target_link_libraries(keel_cli_mpi PRIVATE MPI::MPI_C)
+  # The C API only: no C++ bindings (mpi.h would pull them in, and libmpi_cxx with them).
+  target_compile_definitions(keel_cli_mpi PRIVATE KEEL_WITH_MPI=1 OMPI_SKIP_MPICXX=1
+                                                  MPICH_SKIP_MPICXX=1)
+endif()
+target_link_libraries(keel_cli PUBLIC keel_cli_mpi)
 
 add_executable(keel main.cpp)
 target_link_libraries(keel PRIVATE keel_cli CLI11::CLI11 keel_warnings)

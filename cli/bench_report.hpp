@@ -108,7 +108,8 @@ void validate_bench_results(const nlohmann::json& results);
 std::string bench_results_csv(const nlohmann::json& results);
 
 /// The fields of the results that depend on the machine, the load and the schedule rather than
-/// on the seed and the build: at the top "jobs", "total_time_s", "machine" and "resumed_entries";
+/// on the seed and the build: at the top "jobs", "total_time_s", "machine", "resumed_entries" and
+/// "mpi_ranks" (processes of a distributed run, cli/bench_mpi.hpp);
 /// in each record "wall_time_s", "evaluation_time_s" and "median_of"; in each "riccati" row
 /// "solves" and "median_time_s".
 struct BenchTimingFields {

@@ -537,43 +537,55 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   }
   const std::size_t resumed = entries.size() - todo.size();
   CacheWriter cache(o.cache_path);
-  std::atomic<std::size_t> next{0}, done{0};
+  std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
-  std::exception_ptr failure;
   auto stopped = [&] { return o.stop != nullptr && o.stop->load(); };
-  auto worker = [&] {
-    for (;;) {
-      if (stopped()) return;
-      const std::size_t t = next.fetch_add(1);
-      if (t >= todo.size()) return;
-      const std::size_t i = todo[t];
-      const Entry& e = entries[i];
-      json rec;
-      try {
-        rec = run_entry(cases[e.case_index], e, o.repetitions);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(progress_mutex);
-        if (!failure) failure = std::current_exception();
-        next = todo.size();
-        return;
-      }
-      const std::size_t d = done.fetch_add(1) + 1;
-      std::lock_guard<std::mutex> lock(progress_mutex);
-      cache.append(e.key, rec);
-      records[i] = std::move(rec);
-      if (o.progress) {
-        o.progress(d, todo.size(),
-                   cases[e.case_index].name + " " + e.kind + " " + e.solver + " " + e.start);
-      }
+  auto solve = [&](std::size_t i) {
+    return run_entry(cases[entries[i].case_index], entries[i], o.repetitions);
+  };
+  auto store = [&](std::size_t i, json rec) {
+    const Entry& e = entries[i];
+    const std::size_t d = done.fetch_add(1) + 1;
+    std::lock_guard<std::mutex> lock(progress_mutex);
+    cache.append(e.key, rec);
+    records[i] = std::move(rec);
+    if (o.progress) {
+      o.progress(d, todo.size(),
+                 cases[e.case_index].name + " " + e.kind + " " + e.solver + " " + e.start);
     }
   };
-  std::vector<std::thread> pool;
-  for (int j = 0;
-       j < std::min<int>(o.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))); ++j) {
-    pool.emplace_back(worker);
+  if (o.distribute) {
+    std::vector<std::string> keys;
+    for (const Entry& e : entries) keys.push_back(e.key);
+    if (!o.distribute(keys, todo, o.jobs, solve, store, stopped)) return nullptr;
+  } else {
+    std::atomic<std::size_t> next{0};
+    std::exception_ptr failure;
+    auto worker = [&] {
+      for (;;) {
+        if (stopped()) return;
+        const std::size_t t = next.fetch_add(1);
+        if (t >= todo.size()) return;
+        json rec;
+        try {
+          rec = solve(todo[t]);
+        } catch (...) {
+          std::lock_guard<std::mutex> lock(progress_mutex);
+          if (!failure) failure = std::current_exception();
+          next = todo.size();
+          return;
+        }
+        store(todo[t], std::move(rec));
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int j = 0;
+         j < std::min<int>(o.jobs, static_cast<int>(std::max<std::size_t>(1, todo.size()))); ++j) {
+      pool.emplace_back(worker);
+    }
+    for (std::thread& t : pool) t.join();
+    if (failure) std::rethrow_exception(failure);
   }
-  for (std::thread& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
   if (done.load() < todo.size()) throw BenchInterrupted(resumed + done.load(), entries.size());
 
   json cases_json = json::array();
@@ -590,6 +602,7 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
           {"commit", KEEL_GIT_COMMIT},
           {"keel_version", KEEL_VERSION},
           {"resumed_entries", resumed},
+          {"mpi_ranks", o.mpi_ranks},
           {"cases", cases_json},
           {"records", records}};
 }

@@ -73,6 +73,25 @@ bool suite_has_riccati(const std::string& suite);
 /// InvalidArgument when it has neither task.
 std::vector<BenchCase> case_file_cases(const std::string& path);
 
+/// A way to share out the entries of run_bench among processes (cli/bench_mpi.hpp spreads them
+/// over MPI ranks). run_bench calls it once, on the calling thread, after reading the results
+/// cache, with:
+///   keys      the cache key of every entry, in the fixed record order (equal in every process of
+///             a run, so a distributor can check that they all built the same entries)
+///   todo      the indices (into keys) of the entries to solve, in order (cached ones excluded)
+///   jobs      BenchRunOptions::jobs
+///   solve(i)  solves entry i and returns its record (thread-safe; throws what the solver threw)
+///   store(i, record)   hands over a finished record: cached, kept and reported (thread-safe)
+///   stopped() true once BenchRunOptions::stop was raised
+/// It returns true in the process that holds the results: run_bench then requires a stored record
+/// for every todo entry (BenchInterrupted otherwise) and returns the results. It returns false in
+/// a helper process, whose run_bench then returns null. Failures propagate as exceptions.
+using BenchDistributor =
+    std::function<bool(const std::vector<std::string>& keys, const std::vector<std::size_t>& todo,
+                       int jobs, const std::function<nlohmann::json(std::size_t)>& solve,
+                       const std::function<void(std::size_t, nlohmann::json)>& store,
+                       const std::function<bool()>& stopped)>;
+
 struct BenchRunOptions {
   int jobs = 1;         ///< worker threads (>= 1); Ipopt solves are serialized (MUMPS is not
                         ///< thread-safe)
@@ -93,6 +112,10 @@ struct BenchRunOptions {
   /// When set and true, no further entry is started (running ones finish and are cached) and
   /// run_bench throws BenchInterrupted. Set it from a signal handler (lock-free atomic).
   const std::atomic<bool>* stop = nullptr;
+  /// When set, the entries to solve go to it instead of the local pool of jobs threads.
+  BenchDistributor distribute;
+  /// Recorded as "mpi_ranks" (a timing field, bench_timing_fields(): left out of results.json).
+  int mpi_ranks = 1;
 };
 
 /// Thrown by run_bench when BenchRunOptions::stop was raised before every entry was done.
@@ -114,8 +137,9 @@ class BenchInterrupted : public std::runtime_error {
 /// cli/bench_report.hpp (records in a fixed order: case, problem, solver, start, whatever the
 /// thread schedule; only the timing fields, bench_timing_fields(), differ between runs with the
 /// same seed, unless a solve hits its time limit). The records add "median_of" (number of timed
-/// solves); the results add "resumed_entries" (records taken from the cache). InvalidArgument for
-/// jobs < 1 or repetitions < 1; BenchInterrupted when options.stop was raised.
+/// solves); the results add "resumed_entries" (records taken from the cache) and "mpi_ranks".
+/// InvalidArgument for jobs < 1 or repetitions < 1; BenchInterrupted when options.stop was raised.
+/// With options.distribute, null in the helper processes (see BenchDistributor).
 nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& options);
 
 /// A progress bar on stderr for run_bench: silent for the first second; on a terminal one line

@@ -20,6 +20,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli/analyze.hpp"
+#include "cli/bench_mpi.hpp"
 #include "cli/bench_report.hpp"
 #include "cli/bench_riccati.hpp"
 #include "cli/bench_suite.hpp"
@@ -230,8 +231,11 @@ void on_bench_signal(int sig) {
 // `keel bench SUITE|FILE`: every (case, problem, solver, start) entry of a suite or a case file,
 // on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME. Each
 // finished entry goes to out/bench-NAME.cache.jsonl at once, so an interrupted run resumes.
-int run_bench(const std::string& target, int repetitions, const std::string& solvers_csv, int jobs,
-              unsigned seed, const std::string& out_dir, bool quiet, bool fresh) {
+// Under mpirun the entries are shared among the ranks (cli/bench_mpi.hpp): only rank 0 touches
+// the cache, prints and writes the report.
+int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int repetitions,
+              const std::string& solvers_csv, int jobs, unsigned seed, const std::string& out_dir,
+              bool quiet, bool fresh) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
@@ -257,10 +261,14 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
   o.repetitions = repetitions;
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
-  if (!quiet) o.progress = keel::cli::stderr_progress();
+  const bool root = mpi.rank() == 0;
+  if (!quiet && root) o.progress = keel::cli::stderr_progress();
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
   o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
-  if (fresh) std::filesystem::remove(o.cache_path);
+  if (!root) o.cache_path.clear();
+  if (fresh && root) std::filesystem::remove(o.cache_path);
+  o.distribute = mpi.distributor();
+  o.mpi_ranks = mpi.size();
   o.stop = &bench_stop;
   bench_stop.store(false);
   std::signal(SIGINT, on_bench_signal);
@@ -269,12 +277,14 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
   try {
     results = keel::cli::run_bench(cases, o);
   } catch (const keel::cli::BenchInterrupted& e) {
+    if (!root) return 130;
     std::cerr << "keel bench: " << e.what() << "; no report written; the finished entries are in "
               << o.cache_path << ": rerun the same command to resume\n";
     return 130;
   }
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
+  if (!root) return 0;  // rank 0 has the results
   const std::size_t resumed = results["resumed_entries"].get<std::size_t>();
   if (resumed > 0) {  // also with --quiet: the report mixes earlier solves in
     std::cerr << "keel bench: " << resumed << " of " << results["records"].size()
@@ -300,7 +310,9 @@ int run_bench(const std::string& target, int repetitions, const std::string& sol
   std::cout << "bench " << o.suite << ": " << results["records"].size() << " entries, " << ok
             << " converged and validated, " << std::fixed << std::setprecision(1)
             << results["total_time_s"].get<double>() << " s on " << jobs << " thread"
-            << (jobs == 1 ? "" : "s") << "\nreport: " << (dir / "report.md").string() << "\n";
+            << (jobs == 1 ? "" : "s");
+  if (mpi.size() > 1) std::cout << " x " << mpi.size() << " MPI ranks";
+  std::cout << "\nreport: " << (dir / "report.md").string() << "\n";
   return 0;
 }
 
@@ -521,6 +533,10 @@ int run_certify(const std::string& case_name, double h, int bits,
 }  // namespace
 
 int main(int argc, char** argv) {
+  const keel::cli::BenchMpi mpi(&argc, &argv);
+  if (mpi.launched_without_mpi()) {
+    return mpi.fail("keel: started by an MPI launcher, but built without -DKEEL_WITH_MPI=ON", 2);
+  }
   CLI::App app{"keel: non-fragile controller synthesis"};
   app.require_subcommand(0, 1);
   app.fallthrough();  // `keel analyze uh60 --out DIR` as well as `keel --out DIR analyze uh60`
@@ -728,10 +744,14 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
+    if (mpi.rank() != 0) return e.get_exit_code() == 0 ? 0 : 2;  // every rank parsed the same
     const int rc = app.exit(e);  // prints help, or the one-line parse error
     return rc == 0 ? 0 : 2;
   }
   try {
+    if (mpi.size() > 1 && !bench->parsed()) {
+      return mpi.fail("keel: only `keel bench` runs under mpirun with more than one process", 2);
+    }
     if (analyze->parsed()) return run_analyze(analyze_case, sample_time, out_dir, analyze_json);
     if (realize->parsed() && is_case_file(realize_case)) {
       return run_realize_file(
@@ -745,8 +765,8 @@ int main(int argc, char** argv) {
                          realize_json);
     }
     if (bench->parsed()) {
-      return run_bench(bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir, quiet,
-                       fresh);
+      return run_bench(mpi, bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir,
+                       quiet, fresh);
     }
     if (certify->parsed()) {
       return run_certify(certify_case, certify_h, certify_bits, certify_realization, out_dir,
@@ -771,10 +791,8 @@ int main(int argc, char** argv) {
     }
     return run_uh60(variant, out_dir, json_stdout);
   } catch (const keel::InvalidArgument& e) {
-    std::cerr << "keel: " << e.what() << "\n";
-    return 2;
+    return mpi.fail("keel: " + std::string(e.what()), 2);
   } catch (const std::exception& e) {
-    std::cerr << "keel: error: " << e.what() << "\n";
-    return 1;
+    return mpi.fail("keel: error: " + std::string(e.what()), 1);
   }
 }
