@@ -18,6 +18,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   gnuplot-nox
+  libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev
 )
 

@@ -42,3 +42,9 @@ add_test(NAME cli.case_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.
 add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
          $<TARGET_FILE:keel>)
 set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+# mpirun -np 2 keel bench: the same report as one process, with the results cache (issue 10).
+if(KEEL_WITH_MPI)
+  add_test(NAME cli.bench_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_mpi.sh
+           $<TARGET_FILE:keel> ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(cli.bench_mpi PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+endif()

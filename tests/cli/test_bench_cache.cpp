@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
 
 #include "cli/bench_report.hpp"
@@ -151,6 +152,49 @@ TEST(BenchCache, TimingsAndResultsSplitExactly) {
     }
   }
   EXPECT_EQ(merged, r);
+}
+
+// BenchRunOptions::distribute (what cli/bench_mpi.cpp plugs in): a distributor that solves the
+// todo entries in reverse order gets the results of the thread pool; the cache keys it sees are
+// those of every entry; a helper process (false) gets null; a missing record is an interrupt.
+TEST(BenchCache, DistributorGetsTheSameResultsAsThePool) {
+  const std::vector<BenchCase> cases = small_cases();
+  BenchRunOptions o;
+  const nlohmann::json reference = run_bench(cases, o);
+  std::size_t seen_keys = 0, seen_todo = 0;
+  o.distribute = [&](const std::vector<std::string>& keys, const std::vector<std::size_t>& todo,
+                     int jobs, const std::function<nlohmann::json(std::size_t)>& solve,
+                     const std::function<void(std::size_t, nlohmann::json)>& store,
+                     const std::function<bool()>& stopped) {
+    EXPECT_EQ(jobs, 1);
+    EXPECT_FALSE(stopped());
+    seen_keys = keys.size();
+    seen_todo = todo.size();
+    for (auto it = todo.rbegin(); it != todo.rend(); ++it) store(*it, solve(*it));
+    return true;
+  };
+  o.mpi_ranks = 3;
+  const nlohmann::json distributed = run_bench(cases, o);
+  EXPECT_EQ(seen_keys, 12u);
+  EXPECT_EQ(seen_todo, 12u);
+  EXPECT_EQ(distributed["mpi_ranks"], 3);
+  EXPECT_EQ(reference["mpi_ranks"], 1);
+  EXPECT_EQ(bench_results_without_timings(distributed).dump(2),
+            bench_results_without_timings(reference).dump(2));
+
+  o.distribute = [](const std::vector<std::string>&, const std::vector<std::size_t>&, int,
+                    const std::function<nlohmann::json(std::size_t)>&,
+                    const std::function<void(std::size_t, nlohmann::json)>&,
+                    const std::function<bool()>&) { return false; };
+  EXPECT_TRUE(run_bench(cases, o).is_null());
+  o.distribute = [](const std::vector<std::string>&, const std::vector<std::size_t>& todo, int,
+                    const std::function<nlohmann::json(std::size_t)>& solve,
+                    const std::function<void(std::size_t, nlohmann::json)>& store,
+                    const std::function<bool()>&) {
+    store(todo[0], solve(todo[0]));  // one record only
+    return true;
+  };
+  EXPECT_THROW(run_bench(cases, o), BenchInterrupted);
 }
 
 }  // namespace

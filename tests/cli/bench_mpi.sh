@@ -1,0 +1,132 @@
+#!/usr/bin/env bash
+# `mpirun -np 2 keel bench` (issue 10, cli/bench_mpi.hpp): the report of the distributed run equals
+# that of the single-process run, timings aside; the results cache works under mpirun (a rerun
+# takes everything from it, a partial cache is completed without solving cached entries again);
+# a bad argument gives one error line, a non-zero status, no output and no hanging rank.
+# Compared: results.json byte for byte (it holds no timing field); results.csv without its
+# wall_time_s and evaluation_time_s columns; report.md without its timing lines (the header rows
+# "jobs" and "total time", the closing "Total time" line) and with its time columns masked (median
+# time of the solver tables, the wall-time profile columns, the scaling table's times);
+# profiles.csv without its wall_time_s rows. The PNGs are not compared. The comparison is checked
+# to catch a changed record.
+# Usage: bench_mpi.sh KEEL_BINARY [MPIEXEC]
+set -euo pipefail
+keel=$1
+mpiexec=${2:-mpirun}
+work=$(mktemp -d)
+cleanup() { [ -n "${KEEL_KEEP_WORK:-}" ] || rm -rf "$work"; }
+trap cleanup EXIT
+fail() {
+  echo "FAIL: $*"
+  exit 1
+}
+
+# Open MPI on one machine, possibly as root in a container without network: shared memory
+# between the ranks (self,vader), no cross-memory attach (often blocked in containers).
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none
+mpi=("$mpiexec" -q --oversubscribe -np 2)
+# Min-Psi only, quick solves far inside their time limit (deterministic records).
+args=(bench uh60 --solvers nlopt:lbfgs,ceres:lbfgs,ceres:bfgs,ceres:ncg --jobs 1 --quiet)
+
+# What must agree between two reports (directories $1 and $2); prints what differs.
+csv_cut() {  # results.csv without the timing columns (found by name in the header)
+  local cols
+  cols=$(head -1 "$1" | tr ',' '\n' | grep -nvxE 'wall_time_s|evaluation_time_s' | cut -d: -f1 |
+    paste -sd,)
+  cut -d, -f"$cols" "$1"
+}
+md_cut() {  # report.md without the timing lines, the time columns of its tables masked
+  awk -F'|' -v OFS='|' '
+    /^\| (jobs \(threads\)|total time) \|/ || /^Total time of the run/ { next }
+    /^\| / && !/^\|---/ {
+      if ($0 ~ /median time of successes/) { lo = 6; hi = 6 }         # solver tables
+      else if ($0 ~ /^\| solver \| time: 1 /) { lo = 3; hi = 6 }     # profile table
+      else if ($0 ~ /^\| controller order \|/) { lo = 5; hi = 6 }     # scaling table
+      else if (!in_table) { lo = 0; hi = -1 }
+      for (k = lo; k <= hi; ++k) $k = " T "
+      in_table = 1; print; next
+    }
+    /^\|---/ { print; next }
+    { in_table = 0; lo = 0; hi = -1; print }' "$1"
+}
+same_report() {
+  cmp "$1/results.json" "$2/results.json" || return 1
+  diff <(csv_cut "$1/results.csv") <(csv_cut "$2/results.csv") > /dev/null || {
+    echo "results.csv differs"
+    return 1
+  }
+  diff <(md_cut "$1/report.md") <(md_cut "$2/report.md") || {
+    echo "report.md differs"
+    return 1
+  }
+  diff <(grep -v '^wall_time_s,' "$1/profiles.csv") <(grep -v '^wall_time_s,' "$2/profiles.csv") ||
+    {
+      echo "profiles.csv differs"
+      return 1
+    }
+}
+
+# 1. Reference: single process (MPI build, no launcher: no MPI at all).
+"$keel" "${args[@]}" --out "$work/single" > "$work/single.out"
+total=$(sed -n 's/^bench uh60: \([0-9]*\) entries.*/\1/p' "$work/single.out")
+[ -n "$total" ] && [ "$total" -ge 20 ] || fail "single run: no entry count in $(cat "$work/single.out")"
+single="$work/single/bench-uh60"
+! grep -q '"status": "max_time"' "$single/results.json" || fail "a solve hit its time limit"
+grep -q '"mpi_ranks": 1' "$single/timings.json" || fail "single run: no mpi_ranks 1 in timings.json"
+
+# 2. Two ranks: same report, one summary line, nothing else on stdout or stderr.
+timeout 300 "${mpi[@]}" "$keel" "${args[@]}" --out "$work/mpi" > "$work/mpi.out" 2> "$work/mpi.err" ||
+  fail "mpirun -np 2: exit status $? ($(cat "$work/mpi.err"))"
+grep -q "^bench uh60: $total entries, .* x 2 MPI ranks$" "$work/mpi.out" ||
+  fail "mpirun -np 2: summary: $(cat "$work/mpi.out")"
+[ "$(wc -l < "$work/mpi.out")" -eq 2 ] || fail "mpirun -np 2: stdout: $(cat "$work/mpi.out")"
+[ ! -s "$work/mpi.err" ] || fail "mpirun -np 2: stderr: $(cat "$work/mpi.err")"
+dist="$work/mpi/bench-uh60"
+grep -q '"mpi_ranks": 2' "$dist/timings.json" || fail "no mpi_ranks 2 in timings.json"
+same_report "$single" "$dist" || fail "the 2-rank report differs from the single-process one"
+cache="$work/mpi/bench-uh60.cache.jsonl"
+[ "$(grep -c . "$cache")" -eq "$total" ] || fail "cache: $(grep -c . "$cache") lines, expected $total"
+
+# 3. The comparison catches a changed record (here one iteration count).
+cp -r "$dist" "$work/changed"
+sed -i '0,/"iterations": [0-9]*/s//"iterations": 999999/' "$work/changed/results.json"
+! cmp -s "$dist/results.json" "$work/changed/results.json" || fail "the edit changed nothing"
+! same_report "$single" "$work/changed" > /dev/null 2>&1 || fail "a changed record went unnoticed"
+cp "$dist/results.json" "$work/changed/results.json"
+sed -i '2s/,converged,/,failed,/' "$work/changed/results.csv"
+! same_report "$single" "$work/changed" > /dev/null 2>&1 || fail "a changed CSV row went unnoticed"
+
+# 4. Rerun under mpirun: every entry from the cache (rank 0 reads it), nothing solved or
+# appended, same report.
+timeout 300 "${mpi[@]}" "$keel" "${args[@]}" --out "$work/mpi" > /dev/null 2> "$work/again.err" ||
+  fail "cached rerun: exit status $?"
+grep -qx "keel bench: $total of $total entries from the results cache $cache (--fresh to redo them)" \
+  "$work/again.err" || fail "cached rerun: $(cat "$work/again.err")"
+[ "$(grep -c . "$cache")" -eq "$total" ] || fail "cached rerun appended to the cache"
+same_report "$single" "$dist" || fail "the cached 2-rank report differs"
+
+# 5. A partial cache: the kept entries are not solved again by any rank (each solve appends one
+# line, so the cache ends with exactly one line per entry), the rest are, same report.
+keep=$((total / 2))
+head -n "$keep" "$cache" > "$work/half" && mv "$work/half" "$cache"
+timeout 300 "${mpi[@]}" "$keel" "${args[@]}" --out "$work/mpi" > /dev/null 2> "$work/half.err" ||
+  fail "partial-cache rerun: exit status $?"
+grep -q "^keel bench: $keep of $total entries from the results cache" "$work/half.err" ||
+  fail "partial-cache rerun: $(cat "$work/half.err")"
+[ "$(grep -c . "$cache")" -eq "$total" ] || fail "partial-cache rerun: $(grep -c . "$cache") lines"
+same_report "$single" "$dist" || fail "the resumed 2-rank report differs"
+
+# 6. A bad argument: one error line (from rank 0), non-zero status, no output, no hang.
+set +e
+timeout 60 "${mpi[@]}" "$keel" bench no-such-suite --out "$work/bad" > "$work/bad.out" 2> "$work/bad.err"
+rc=$?
+set -e
+[ "$rc" -ne 124 ] || fail "bad suite: mpirun hung"
+[ "$rc" -ne 0 ] || fail "bad suite: exit status 0"
+[ "$(grep -c . "$work/bad.err")" -eq 1 ] && grep -q "^keel: bench: unknown suite 'no-such-suite'" "$work/bad.err" ||
+  fail "bad suite: stderr: $(cat "$work/bad.err")"
+[ ! -s "$work/bad.out" ] && [ ! -e "$work/bad" ] || fail "bad suite: output written"
+
+echo "bench_mpi: $total entries; 2-rank report equals the single-process one; cached and" \
+  "half-cached reruns equal; bad suite: status $rc, one line"
