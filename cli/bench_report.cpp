@@ -586,9 +586,10 @@ std::string bench_results_csv(const json& results) {
 }
 
 const BenchTimingFields& bench_timing_fields() {
-  static const BenchTimingFields f{{"jobs", "total_time_s", "machine", "resumed_entries", "mpi_ranks"},
-                                   {"wall_time_s", "evaluation_time_s", "median_of"},
-                                   {"solves", "median_time_s"}};
+  static const BenchTimingFields f{
+      {"jobs", "total_time_s", "machine", "resumed_entries", "mpi_ranks"},
+      {"wall_time_s", "evaluation_time_s", "median_of", "mpi_rank"},
+      {"solves", "median_time_s"}};
   return f;
 }
 

@@ -109,9 +109,9 @@ std::string bench_results_csv(const nlohmann::json& results);
 
 /// The fields of the results that depend on the machine, the load and the schedule rather than
 /// on the seed and the build: at the top "jobs", "total_time_s", "machine", "resumed_entries" and
-/// "mpi_ranks" (processes of a distributed run, cli/bench_mpi.hpp);
-/// in each record "wall_time_s", "evaluation_time_s" and "median_of"; in each "riccati" row
-/// "solves" and "median_time_s".
+/// "mpi_ranks" (processes of a distributed run, cli/bench_mpi.hpp); in each record "wall_time_s",
+/// "evaluation_time_s", "median_of" and "mpi_rank" (the rank that solved it); in each "riccati"
+/// row "solves" and "median_time_s".
 struct BenchTimingFields {
   std::vector<std::string> top, record, riccati;
 };

@@ -541,7 +541,9 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   std::mutex progress_mutex;
   auto stopped = [&] { return o.stop != nullptr && o.stop->load(); };
   auto solve = [&](std::size_t i) {
-    return run_entry(cases[entries[i].case_index], entries[i], o.repetitions);
+    json rec = run_entry(cases[entries[i].case_index], entries[i], o.repetitions);
+    rec["mpi_rank"] = o.mpi_rank;
+    return rec;
   };
   auto store = [&](std::size_t i, json rec) {
     const Entry& e = entries[i];

@@ -116,6 +116,8 @@ struct BenchRunOptions {
   BenchDistributor distribute;
   /// Recorded as "mpi_ranks" (a timing field, bench_timing_fields(): left out of results.json).
   int mpi_ranks = 1;
+  /// Recorded in every record solved here as "mpi_rank" (a timing field: which process solved it).
+  int mpi_rank = 0;
 };
 
 /// Thrown by run_bench when BenchRunOptions::stop was raised before every entry was done.
@@ -137,9 +139,9 @@ class BenchInterrupted : public std::runtime_error {
 /// cli/bench_report.hpp (records in a fixed order: case, problem, solver, start, whatever the
 /// thread schedule; only the timing fields, bench_timing_fields(), differ between runs with the
 /// same seed, unless a solve hits its time limit). The records add "median_of" (number of timed
-/// solves); the results add "resumed_entries" (records taken from the cache) and "mpi_ranks".
-/// InvalidArgument for jobs < 1 or repetitions < 1; BenchInterrupted when options.stop was raised.
-/// With options.distribute, null in the helper processes (see BenchDistributor).
+/// solves) and "mpi_rank"; the results add "resumed_entries" (records taken from the cache) and
+/// "mpi_ranks". InvalidArgument for jobs < 1 or repetitions < 1; BenchInterrupted when options.stop
+/// was raised. With options.distribute, null in the helper processes (see BenchDistributor).
 nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& options);
 
 /// A progress bar on stderr for run_bench: silent for the first second; on a terminal one line

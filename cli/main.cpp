@@ -269,6 +269,7 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
   if (fresh && root) std::filesystem::remove(o.cache_path);
   o.distribute = mpi.distributor();
   o.mpi_ranks = mpi.size();
+  o.mpi_rank = mpi.rank();
   o.stop = &bench_stop;
   bench_stop.store(false);
   std::signal(SIGINT, on_bench_signal);

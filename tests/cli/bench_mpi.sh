@@ -27,7 +27,9 @@ export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none
 mpi=("$mpiexec" -q --oversubscribe -np 2)
 # Min-Psi only, quick solves far inside their time limit (deterministic records).
-args=(bench uh60 --solvers nlopt:lbfgs,ceres:lbfgs,ceres:bfgs,ceres:ncg --jobs 1 --quiet)
+# --repetitions 5: entries long enough (a few ms) for both ranks to get some.
+args=(bench uh60 --solvers nlopt:lbfgs,ceres:lbfgs,ceres:bfgs,ceres:ncg --repetitions 5 --jobs 1
+  --quiet)
 
 # What must agree between two reports (directories $1 and $2); prints what differs.
 csv_cut() {  # results.csv without the timing columns (found by name in the header)
@@ -85,6 +87,9 @@ grep -q "^bench uh60: $total entries, .* x 2 MPI ranks$" "$work/mpi.out" ||
 dist="$work/mpi/bench-uh60"
 grep -q '"mpi_ranks": 2' "$dist/timings.json" || fail "no mpi_ranks 2 in timings.json"
 same_report "$single" "$dist" || fail "the 2-rank report differs from the single-process one"
+# Both ranks solved entries (timings.json says which rank solved each record).
+grep -q '"mpi_rank": 1' "$dist/timings.json" || fail "rank 1 solved no entry"
+grep -q '"mpi_rank": 0' "$dist/timings.json" || fail "rank 0 solved no entry"
 cache="$work/mpi/bench-uh60.cache.jsonl"
 [ "$(grep -c . "$cache")" -eq "$total" ] || fail "cache: $(grep -c . "$cache") lines, expected $total"
 
