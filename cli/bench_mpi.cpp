@@ -97,9 +97,9 @@ bool distribute(int rank, int size, int provided, const std::vector<std::string>
   std::uint64_t root[3] = {mine[0], mine[1], mine[2]};
   MPI_Bcast(root, 3, MPI_UINT64_T, 0, MPI_COMM_WORLD);
   if (root[0] != mine[0] || root[1] != mine[1]) {
-    throw std::runtime_error("bench: rank " + std::to_string(rank) + " built " +
-                             std::to_string(keys.size()) + " entries, rank 0 built " +
-                             std::to_string(root[1]) + (root[1] == mine[1] ? " other ones" : "") +
+    throw std::runtime_error("bench: this rank built " + std::to_string(keys.size()) +
+                             " entries, rank 0 built " + std::to_string(root[1]) +
+                             (root[1] == mine[1] ? " other ones" : "") +
                              " (different builds or input files?)");
   }
 
@@ -271,15 +271,19 @@ BenchDistributor BenchMpi::distributor() const {
 
 int BenchMpi::fail(const std::string& line, int code) const {
   if (size_ <= 1) {
-    if (rank_ == 0) std::cerr << line << std::endl;  // launched_without_mpi: rank 0 only
+    if (rank_ == 0 && !line.empty()) std::cerr << line << std::endl;  // rank: see the constructor
     return code;
   }
 #if KEEL_WITH_MPI
   if (rank_ != 0) {
     std::this_thread::sleep_for(std::chrono::seconds(3));
-    std::cerr << "rank " << rank_ << ": ";
+    const std::string keel = "keel: ";
+    const bool prefixed = line.rfind(keel, 0) == 0;
+    std::cerr << keel << "rank " << rank_ << ": " << (prefixed ? line.substr(keel.size()) : line)
+              << std::endl;
+  } else if (!line.empty()) {
+    std::cerr << line << std::endl;
   }
-  std::cerr << line << std::endl;
   MPI_Abort(MPI_COMM_WORLD, code);
 #endif
   return code;

@@ -42,11 +42,13 @@ class BenchMpi {
   /// Needs MPI_THREAD_MULTIPLE from the library when jobs > 1 (InvalidArgument otherwise).
   BenchDistributor distributor() const;
 
-  /// Reports a fatal error `line` (one line, no newline) and ends the run with status `code`. In
-  /// a single process: prints it on stderr and returns code. With several ranks: rank 0 prints it
+  /// Reports a fatal error `line` (one line, no newline; empty: already printed) and ends the run
+  /// with status `code`; every non-zero exit under mpirun goes through here, since a rank that
+  /// ends in MPI_Finalize would wait there for ranks still working. In a single process: prints
+  /// it on stderr and returns code. With several ranks: rank 0 prints it
   /// and calls MPI_Abort (which ends every rank: none is left waiting); another rank first waits
   /// 3 s, so that an error every rank hits (a bad argument) is printed once, by rank 0, before
-  /// the abort ends it, then prints "rank R: " + line and aborts.
+  /// the abort ends it, then prints the line with "rank R: " after its "keel: " and aborts.
   int fail(const std::string& line, int code) const;
 
  private:

@@ -219,12 +219,15 @@ std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
 // into the results cache, and no report is written.
 std::atomic<bool> bench_stop{false};
 static_assert(std::atomic<bool>::is_always_lock_free);
+bool bench_signal_quiet = false;  // no message (under mpirun; set before the handler)
 
 void on_bench_signal(int sig) {
   bench_stop.store(true);
   static const char msg[] =
       "\nkeel bench: interrupted: finishing the running entries (again to quit at once)\n";
-  [[maybe_unused]] const ssize_t n = write(STDERR_FILENO, msg, sizeof msg - 1);
+  if (!bench_signal_quiet) {
+    [[maybe_unused]] const ssize_t n = write(STDERR_FILENO, msg, sizeof msg - 1);
+  }
   std::signal(sig, SIG_DFL);  // a second signal ends the process
 }
 
@@ -272,6 +275,9 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
   o.mpi_rank = mpi.rank();
   o.stop = &bench_stop;
   bench_stop.store(false);
+  // Under mpirun a stop also comes as the SIGTERM of an MPI_Abort, or from mpirun forwarding
+  // Ctrl-C to every rank: no message then (rank 0 reports the interrupt if it gets that far).
+  bench_signal_quiet = mpi.size() > 1;
   std::signal(SIGINT, on_bench_signal);
   std::signal(SIGTERM, on_bench_signal);
   nlohmann::json results;
@@ -745,9 +751,11 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (mpi.rank() != 0) return e.get_exit_code() == 0 ? 0 : 2;  // every rank parsed the same
+    if (mpi.rank() != 0) {  // the same arguments on every rank, usually: rank 0 prints
+      return e.get_exit_code() == 0 ? 0 : mpi.fail("keel: " + std::string(e.what()), 2);
+    }
     const int rc = app.exit(e);  // prints help, or the one-line parse error
-    return rc == 0 ? 0 : 2;
+    return rc == 0 ? 0 : mpi.fail("", 2);
   }
   try {
     if (mpi.size() > 1 && !bench->parsed()) {

@@ -2,7 +2,8 @@
 # `mpirun -np 2 keel bench` (issue 10, cli/bench_mpi.hpp): the report of the distributed run equals
 # that of the single-process run, timings aside; the results cache works under mpirun (a rerun
 # takes everything from it, a partial cache is completed without solving cached entries again);
-# a bad argument gives one error line, a non-zero status, no output and no hanging rank.
+# a bad argument, or a failure on rank 1 alone, gives one error line, a non-zero status, no report
+# and no hanging rank.
 # Compared: results.json byte for byte (it holds no timing field); results.csv without its
 # wall_time_s and evaluation_time_s columns; report.md without its timing lines (the header rows
 # "jobs" and "total time", the closing "Total time" line) and with its time columns masked (median
@@ -133,5 +134,20 @@ set -e
   fail "bad suite: stderr: $(cat "$work/bad.err")"
 [ ! -s "$work/bad.out" ] && [ ! -e "$work/bad" ] || fail "bad suite: output written"
 
+# 7. A failure on rank 1 only (an MPMD launch where rank 1 has other solvers, so other entries):
+# one line naming the rank, non-zero status, no report, no hang.
+set +e
+odd=(bench uh60 --solvers nlopt:lbfgs --repetitions 5 --jobs 1 --quiet --out "$work/odd")
+timeout 60 "$mpiexec" -q --oversubscribe -np 1 "$keel" "${args[@]}" --out "$work/odd" : \
+  -np 1 "$keel" "${odd[@]}" > "$work/odd.out" 2> "$work/odd.err"
+rc=$?
+set -e
+[ "$rc" -ne 124 ] || fail "rank-1 failure: mpirun hung"
+[ "$rc" -ne 0 ] || fail "rank-1 failure: exit status 0"
+[ "$(grep -c . "$work/odd.err")" -eq 1 ] &&
+  grep -q "^keel: rank 1: error: bench: this rank built 6 entries, rank 0 built $total" \
+    "$work/odd.err" || fail "rank-1 failure: stderr: $(cat "$work/odd.err")"
+[ ! -e "$work/odd/bench-uh60" ] || fail "rank-1 failure: a report was written"
+
 echo "bench_mpi: $total entries; 2-rank report equals the single-process one; cached and" \
-  "half-cached reruns equal; bad suite: status $rc, one line"
+  "half-cached reruns equal; bad suite and rank-1 failure: one line, non-zero status"
