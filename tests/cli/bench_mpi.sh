@@ -3,7 +3,7 @@
 # that of the single-process run, timings aside; the results cache works under mpirun (a rerun
 # takes everything from it, a partial cache is completed without solving cached entries again);
 # a bad argument, or a failure on rank 1 alone, gives one error line, a non-zero status, no report
-# and no hanging rank.
+# and no hanging rank; SIGINT to rank 0 stops every rank with status 130 and the rerun resumes.
 # Compared: results.json byte for byte (it holds no timing field); results.csv without its
 # wall_time_s and evaluation_time_s columns; report.md without its timing lines (the header rows
 # "jobs" and "total time", the closing "Total time" line) and with its time columns masked (median
@@ -15,7 +15,11 @@ set -euo pipefail
 keel=$1
 mpiexec=${2:-mpirun}
 work=$(mktemp -d)
-cleanup() { [ -n "${KEEL_KEEP_WORK:-}" ] || rm -rf "$work"; }
+pid=
+cleanup() {
+  if [ -n "$pid" ]; then kill -KILL "$pid" 2> /dev/null || true; fi
+  [ -n "${KEEL_KEEP_WORK:-}" ] || rm -rf "$work"
+}
 trap cleanup EXIT
 fail() {
   echo "FAIL: $*"
@@ -149,5 +153,47 @@ set -e
     "$work/odd.err" || fail "rank-1 failure: stderr: $(cat "$work/odd.err")"
 [ ! -e "$work/odd/bench-uh60" ] || fail "rank-1 failure: a report was written"
 
+# 8. SIGINT to rank 0 during a run (all uh60 solvers: long enough to interrupt): the running
+# entries finish into the cache, status 130 from every rank, one line, no report; the rerun
+# under mpirun resumes every cached entry.
+run="$work/int"
+icache="$run/bench-uh60.cache.jsonl"
+"${mpi[@]}" "$keel" bench uh60 --jobs 1 --quiet --out "$run" > "$work/int.out" 2> "$work/int.err" &
+pid=$!
+rank0=
+for _ in $(seq 1 3000); do
+  if [ -z "$rank0" ]; then
+    for c in $(ps --ppid "$pid" -o pid= 2> /dev/null); do
+      if tr '\0' '\n' < "/proc/$c/environ" 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=0'; then
+        rank0=$c
+      fi
+    done
+  fi
+  if [ -n "$rank0" ] && [ -f "$icache" ] && [ "$(grep -c . "$icache")" -ge 3 ]; then break; fi
+  kill -0 "$pid" 2> /dev/null || fail "interrupt: the run ended before it could be interrupted"
+  sleep 0.02
+done
+[ -n "$rank0" ] || fail "interrupt: rank 0 not found among the children of mpirun"
+kill -INT "$rank0"
+timeout 120 tail --pid="$pid" -f /dev/null || fail "interrupt: still running 120 s after SIGINT"
+set +e
+wait "$pid"
+rc=$?
+set -e
+pid=
+[ "$rc" -eq 130 ] || fail "interrupt: exit status $rc, expected 130 ($(cat "$work/int.err"))"
+[ "$(grep -c . "$work/int.err")" -eq 1 ] || fail "interrupt: stderr: $(cat "$work/int.err")"
+kept=$(sed -n 's/^keel bench: interrupted after \([0-9]*\) of \([0-9]*\) entries; no report.*/\1/p' \
+  "$work/int.err")
+[ -n "$kept" ] && [ "$kept" -eq "$(grep -c . "$icache")" ] ||
+  fail "interrupt: '$(cat "$work/int.err")' against $(grep -c . "$icache") cached lines"
+[ ! -e "$run/bench-uh60" ] || fail "interrupt: a report was written"
+timeout 300 "${mpi[@]}" "$keel" bench uh60 --jobs 1 --quiet --out "$run" > /dev/null \
+  2> "$work/resume.err" || fail "interrupt: resume: exit status $?"
+grep -q "^keel bench: $kept of [0-9]* entries from the results cache" "$work/resume.err" ||
+  fail "interrupt: resume: $(cat "$work/resume.err")"
+[ -s "$run/bench-uh60/results.json" ] || fail "interrupt: resume wrote no report"
+
 echo "bench_mpi: $total entries; 2-rank report equals the single-process one; cached and" \
-  "half-cached reruns equal; bad suite and rank-1 failure: one line, non-zero status"
+  "half-cached reruns equal; bad suite and rank-1 failure: one line, non-zero status;" \
+  "SIGINT to rank 0 after $kept entries: status 130, resumed"
