@@ -163,7 +163,9 @@ pid=$!
 rank0=
 for _ in $(seq 1 3000); do
   if [ -z "$rank0" ]; then
-    for c in $(ps --ppid "$pid" -o pid= 2> /dev/null); do
+    for stat in /proc/[0-9]*/stat; do  # the children of mpirun (no procps needed)
+      read -r c _ _ ppid _ < "$stat" 2> /dev/null || continue
+      [ "$ppid" = "$pid" ] || continue
       if tr '\0' '\n' < "/proc/$c/environ" 2> /dev/null | grep -qx 'OMPI_COMM_WORLD_RANK=0'; then
         rank0=$c
       fi
