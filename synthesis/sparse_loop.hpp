@@ -84,7 +84,10 @@ struct SparseSpectrumOptions {
   int shifts = 8;
   /// At most this order, the dense eigensolver (Eigen) is used instead of Arnoldi.
   Eigen::Index dense_limit = 200;
-  int max_iterations = 300;  ///< Arnoldi restarts per shift
+  int max_iterations = 300;  ///< Arnoldi restarts at the first shift (s = 0 or z = 1)
+  /// Arnoldi restarts at each other shift: one that sees a cluster stops here and keeps what
+  /// converged (most of the cost of a large spectrum otherwise).
+  int secondary_iterations = 40;
   double tolerance = 1e-10;  ///< Spectra's relative tolerance on the Ritz values
 };
 

@@ -70,7 +70,8 @@ template <class Solver>
 Eigen::VectorXcd run_arnoldi(Solver& eigs, const SparseSpectrumOptions& o, const std::string& what,
                              bool required, SparseSpectrum& out) {
   eigs.init();
-  eigs.compute(Spectra::SortRule::LargestMagn, o.max_iterations, o.tolerance);
+  eigs.compute(Spectra::SortRule::LargestMagn, required ? o.max_iterations : o.secondary_iterations,
+               o.tolerance);
   out.arnoldi_operations += static_cast<int>(eigs.num_operations());
   if (eigs.info() != Spectra::CompInfo::Successful) {
     if (required) {
@@ -98,9 +99,10 @@ void merge(std::vector<cd>& all, const Eigen::VectorXcd& v) {
 SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
                                         const SparseSpectrumOptions& o) {
   if (A.rows() != A.cols()) throw InvalidArgument("sparse_boundary_spectrum: A is not square");
-  if (o.count < 1 || o.shifts < 1 || o.max_iterations < 1 || !(o.tolerance > 0.0)) {
+  if (o.count < 1 || o.shifts < 1 || o.max_iterations < 1 || o.secondary_iterations < 1 ||
+      !(o.tolerance > 0.0)) {
     throw InvalidArgument(
-        "SparseSpectrumOptions: count, shifts, max_iterations and tolerance must be positive");
+        "SparseSpectrumOptions: count, shifts, iterations and tolerance must be positive");
   }
   SparseSpectrum out;
   const Index n = A.rows();
