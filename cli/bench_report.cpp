@@ -589,7 +589,8 @@ const BenchTimingFields& bench_timing_fields() {
   static const BenchTimingFields f{
       {"jobs", "total_time_s", "machine", "resumed_entries", "mpi_ranks"},
       {"wall_time_s", "evaluation_time_s", "median_of", "mpi_rank"},
-      {"solves", "median_time_s"}};
+      {"solves", "median_time_s"},
+      {"median_time_s", "runs"}};
   return f;
 }
 
@@ -605,6 +606,11 @@ json bench_results_without_timings(const json& results) {
   if (out.contains("riccati") && out["riccati"].is_array()) {
     for (json& r : out["riccati"]) {
       for (const std::string& k : f.riccati) r.erase(k);
+    }
+  }
+  if (out.contains("scaling") && out["scaling"].is_array()) {
+    for (json& r : out["scaling"]) {
+      for (const std::string& k : f.scaling) r.erase(k);
     }
   }
   return out;
@@ -636,6 +642,12 @@ json bench_timings(const json& results) {
     for (const json& r : results["riccati"])
       rows.push_back(pick(r, {"equation", "name"}, f.riccati));
     out["riccati"] = rows;
+  }
+  if (results.contains("scaling") && results["scaling"].is_array()) {
+    json rows = json::array();
+    for (const json& r : results["scaling"])
+      rows.push_back(pick(r, {"name", "path", "measure"}, f.scaling));
+    out["scaling"] = rows;
   }
   return out;
 }

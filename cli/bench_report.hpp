@@ -111,9 +111,10 @@ std::string bench_results_csv(const nlohmann::json& results);
 /// on the seed and the build: at the top "jobs", "total_time_s", "machine", "resumed_entries" and
 /// "mpi_ranks" (processes of a distributed run, cli/bench_mpi.hpp); in each record "wall_time_s",
 /// "evaluation_time_s", "median_of" and "mpi_rank" (the rank that solved it); in each "riccati"
-/// row "solves" and "median_time_s".
+/// row "solves" and "median_time_s"; in each "scaling" row (the large suite,
+/// cli/bench_scaling.hpp) "median_time_s" and "runs".
 struct BenchTimingFields {
-  std::vector<std::string> top, record, riccati;
+  std::vector<std::string> top, record, riccati, scaling;
 };
 const BenchTimingFields& bench_timing_fields();
 
@@ -125,7 +126,8 @@ nlohmann::json bench_results_without_timings(const nlohmann::json& results);
 
 /// The timing fields alone: what timings.json holds. {top fields..., "records": [{"case",
 /// "problem", "solver", "start", record timing fields...}], "riccati": [{"equation", "name",
-/// riccati timing fields...}] (when present)}, records in the order of results.records.
+/// riccati timing fields...}] and "scaling": [{"name", "path", "measure", scaling timing
+/// fields...}] (when present)}, records in the order of results.records.
 nlohmann::json bench_timings(const nlohmann::json& results);
 
 /// The report as files (name -> contents), a pure function of `results` apart from running

@@ -424,7 +424,7 @@ std::string host_name() {
 }  // namespace
 
 std::vector<std::string> suite_names() {
-  return {"uh60", "quadrotor", "random", "carex", "default", "all"};
+  return {"uh60", "quadrotor", "random", "carex", "large", "default", "all"};
 }
 
 std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
@@ -432,6 +432,7 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
   if (suite == "quadrotor") return {quadrotor_case()};
   if (suite == "random") return random_cases(seed);
   if (suite == "carex") return {};  // Riccati solvers only: see suite_has_riccati
+  if (suite == "large") return {};  // scaling measurements only: see suite_has_scaling
   if (suite == "default") return {uh60_case(), quadrotor_case()};
   if (suite == "all") {
     std::vector<BenchCase> out{uh60_case(), quadrotor_case()};
@@ -446,6 +447,10 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
 
 bool suite_has_riccati(const std::string& suite) {
   return suite == "carex" || suite == "all";
+}
+
+bool suite_has_scaling(const std::string& suite) {
+  return suite == "large";
 }
 
 std::vector<BenchCase> case_file_cases(const std::string& path) {

@@ -55,8 +55,9 @@ struct BenchCase {
 
 /// Suite names (the uh60 and quadrotor cases are the built-in case files problems/cases/uh60.json
 /// and quadrotor.json, compiled in): "uh60", "quadrotor", "random", "carex" (the Riccati solvers on
-/// CAREX/DAREX, cli/bench_riccati.hpp; no solver records), "default" (uh60 + quadrotor) and "all"
-/// (uh60 + quadrotor + random + carex).
+/// CAREX/DAREX, cli/bench_riccati.hpp; no solver records), "large" (sparse/dense scaling of r_R
+/// and a Nyquist sweep, cli/bench_scaling.hpp; no solver records), "default" (uh60 + quadrotor)
+/// and "all" (uh60 + quadrotor + random + carex).
 std::vector<std::string> suite_names();
 
 /// The cases of a suite. "random": for each controller order in {2, 3, 4, 6, 8, 10, 14, 20}, a
@@ -67,6 +68,10 @@ std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed = 1);
 
 /// True for the suites that include the Riccati (CAREX/DAREX) benchmark: "carex" and "all".
 bool suite_has_riccati(const std::string& suite);
+
+/// True for the suite with the sparse/dense scaling measurements (cli/bench_scaling.hpp):
+/// "large" (not part of "all": its dense runs at n = 1000 take minutes).
+bool suite_has_scaling(const std::string& suite);
 
 /// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
 /// every registered solver, as for keel realize). Throws CaseFileError for an invalid file,

@@ -23,6 +23,7 @@
 #include "cli/bench_mpi.hpp"
 #include "cli/bench_report.hpp"
 #include "cli/bench_riccati.hpp"
+#include "cli/bench_scaling.hpp"
 #include "cli/bench_suite.hpp"
 #include "cli/case_run.hpp"
 #include "cli/certify.hpp"
@@ -238,7 +239,8 @@ void on_bench_signal(int sig) {
 // the cache, prints and writes the report.
 int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int repetitions,
               const std::string& solvers_csv, int jobs, unsigned seed, const std::string& out_dir,
-              bool quiet, bool fresh) {
+              bool quiet, bool fresh, const keel::cli::ScalingOptions& scaling_options,
+              const std::string& sizes_csv) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
@@ -306,11 +308,22 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
         results["total_time_s"].get<double>() +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
+  nlohmann::json scaling;
+  if (!is_case_file(target) && keel::cli::suite_has_scaling(target)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!quiet) std::cerr << "bench: large suite, sizes " << sizes_csv << "\n";
+    scaling = keel::cli::scaling_benchmark(scaling_options);
+    results["scaling"] = scaling;
+    results["total_time_s"] =
+        results["total_time_s"].get<double>() +
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   auto files = keel::cli::bench_report_files(results);
   if (!riccati.is_null()) {
     files["report.md"] += keel::cli::riccati_markdown(riccati);
     files["riccati.csv"] = keel::cli::riccati_csv(riccati);
   }
+  if (!scaling.is_null()) files["report.md"] += keel::cli::scaling_markdown(scaling, files);
   keel::cli::write_files_atomically(dir, files);
   std::size_t ok = 0;
   for (const nlohmann::json& r : results["records"]) ok += keel::cli::is_success(r);
@@ -601,7 +614,8 @@ int main(int argc, char** argv) {
   bench
       ->add_option(
           "suite", bench_case,
-          "uh60, quadrotor, random, carex, default (uh60 + quadrotor), all, or a case file")
+          "uh60, quadrotor, random, carex, large, default (uh60 + quadrotor), all, or a case "
+          "file")
       ->capture_default_str();
   bench->add_option("--jobs", jobs, "worker threads")->capture_default_str();
   bench->add_option("--seed", bench_seed, "seed of the random suite")->capture_default_str();
@@ -609,6 +623,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bench->add_option("--solvers", bench_solvers, "comma-separated solver names, or all")
       ->capture_default_str();
+  std::string bench_sizes = "100,400,1000,4000,10000";
+  long dense_limit = 1000, nyquist_dense_limit = 400;
+  CLI::Option* sizes_option =
+      bench->add_option("--sizes", bench_sizes, "large suite: plant orders, comma-separated")
+          ->capture_default_str();
+  CLI::Option* dense_limit_option =
+      bench
+          ->add_option("--dense-limit", dense_limit,
+                       "large suite: the dense r_R runs up to this plant order")
+          ->capture_default_str();
+  CLI::Option* nyquist_dense_option =
+      bench
+          ->add_option("--nyquist-dense-limit", nyquist_dense_limit,
+                       "large suite: the dense Nyquist sweep runs up to this plant order")
+          ->capture_default_str();
   bench->add_flag("--quiet", quiet, "no progress bar on stderr");
   bench->add_flag(
       "--fresh", fresh,
@@ -774,8 +803,27 @@ int main(int argc, char** argv) {
                          realize_json);
     }
     if (bench->parsed()) {
+      keel::cli::ScalingOptions scaling;
+      if (sizes_option->count() || dense_limit_option->count() || nyquist_dense_option->count()) {
+        if (is_case_file(bench_case) || !keel::cli::suite_has_scaling(bench_case)) {
+          throw keel::InvalidArgument(
+              "--sizes, --dense-limit and --nyquist-dense-limit apply to the large suite only");
+        }
+      }
+      scaling.sizes.clear();
+      for (int n : parse_int_list(bench_sizes, "--sizes", 4, 1000000)) scaling.sizes.push_back(n);
+      if (dense_limit < 0) {
+        throw keel::InvalidArgument("--dense-limit: " + std::to_string(dense_limit) +
+                                    ", expected >= 0 states");
+      }
+      if (nyquist_dense_limit < 0) {
+        throw keel::InvalidArgument("--nyquist-dense-limit: " +
+                                    std::to_string(nyquist_dense_limit) + ", expected >= 0 states");
+      }
+      scaling.dense_limit = dense_limit;
+      scaling.nyquist_dense_limit = nyquist_dense_limit;
       return run_bench(mpi, bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir,
-                       quiet, fresh);
+                       quiet, fresh, scaling, bench_sizes);
     }
     if (certify->parsed()) {
       return run_certify(certify_case, certify_h, certify_bits, certify_realization, out_dir,

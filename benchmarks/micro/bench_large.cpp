@@ -1,8 +1,8 @@
 // Google Benchmark timings of the sparse path against the dense one on the `large` loops
 // (models/large_plants.hpp; issue 10, docs/large-plants.md): r_R and a 1,000-frequency Nyquist
-// sweep for the mass-spring chain and the heat rod at n = 10^2, 10^3, 10^4 plant states. The
-// dense path runs up to n = 10^3 (at 10^4 one dense r_R needs the eigen-decomposition of a
-// 10^4 x 10^4 matrix, and the dense Nyquist sweep 1,000 dense complex LUs of that size).
+// sweep for the mass-spring chain and the heat rod at n = 10^2, 400, 10^3, 10^4 plant states.
+// The dense r_R runs up to n = 10^3 (at 10^4 it needs the eigen-decomposition of a 10^4 x 10^4
+// matrix), the dense Nyquist sweep up to 400 (1,000 dense complex LUs of sI - A_p, O(n^3) each).
 // Arguments: {family (0 chain, 1 heat), n, path (0 dense, 1 sparse)}.
 #include <benchmark/benchmark.h>
 
@@ -67,17 +67,27 @@ void BM_LargeNyquist(benchmark::State& state) {
   state.counters["min_abs_det"] = m;
 }
 
-void large_args(benchmark::internal::Benchmark* b) {
+// Sparse at every size; dense r_R up to 1000, dense Nyquist up to 400 (one sweep is ~60 s there).
+void radius_args(benchmark::internal::Benchmark* b) {
   for (long family : {0L, 1L}) {
-    for (long n : {100L, 1000L, 10000L}) {
+    for (long n : {100L, 400L, 1000L, 10000L}) {
       b->Args({family, n, 1});
       if (n <= 1000) b->Args({family, n, 0});
     }
   }
 }
 
+void nyquist_args(benchmark::internal::Benchmark* b) {
+  for (long family : {0L, 1L}) {
+    for (long n : {100L, 400L, 1000L, 10000L}) {
+      b->Args({family, n, 1});
+      if (n <= 400) b->Args({family, n, 0});
+    }
+  }
+}
+
 }  // namespace
 
-BENCHMARK(BM_LargeRealRadius)->Apply(large_args)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LargeNyquist)->Apply(large_args)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LargeRealRadius)->Apply(radius_args)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LargeNyquist)->Apply(nyquist_args)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

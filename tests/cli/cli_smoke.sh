@@ -65,6 +65,40 @@ for args in "nowhere" "uh60 --jobs 0" "uh60 --solvers nlopt:nope"; do
   test "$(wc -l < "$tmp/stderr10.txt")" -eq 1 || { cat "$tmp/stderr10.txt"; exit 1; }
   test ! -e "$tmp/bebad"
 done
+# bench large (small sizes): the scaling table and plot; sparse and dense values agree to 1e-8
+# wherever both ran; timings only in timings.json; bad sizes or limits: exit 2, nothing written.
+"$keel" bench large --sizes 40,80 --dense-limit 80 --nyquist-dense-limit 40 --quiet \
+  --out "$tmp/bl" > "$tmp/large.txt"
+grep -q "^bench large: 0 entries" "$tmp/large.txt"
+grep -q "^## Scaling: sparse and dense paths" "$tmp/bl/bench-large/report.md"
+grep -q "^| heat-80 | 80 |" "$tmp/bl/bench-large/report.md"
+head -c 4 "$tmp/bl/bench-large/scaling.png" | grep -q PNG
+grep -q '"scaling"' "$tmp/bl/bench-large/results.json"
+! grep -q median_time_s "$tmp/bl/bench-large/results.json"
+grep -q median_time_s "$tmp/bl/bench-large/timings.json"
+awk -F, 'NR > 1 { v[$2 "," $4 "," $5] = $6 }
+  END {
+    pairs = 0
+    for (k in v) {
+      split(k, a, ",")
+      if (a[3] != "dense") continue
+      s = v[a[1] "," a[2] ",sparse"]; d = v[k]; pairs++
+      r = (s - d) / d; if (r < 0) r = -r
+      if (r > 1e-8) { print "sparse/dense differ: " k " " s " " d; exit 1 }
+    }
+    if (pairs != 6) { print "expected 6 sparse/dense pairs, got " pairs; exit 1 }
+  }' "$tmp/bl/bench-large/scaling.csv"
+for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
+  "large --nyquist-dense-limit -1"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" bench $args --out "$tmp/blbad" 2> "$tmp/stderr11.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "bench $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr11.txt")" -eq 1 || { cat "$tmp/stderr11.txt"; exit 1; }
+  test ! -e "$tmp/blbad"
+done
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
 "$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
 for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
