@@ -157,7 +157,9 @@ std::string scaling_markdown(const json& rows, std::map<std::string, std::string
       }
       if (sp.empty()) continue;
       std::string wins = "not at any size measured";
-      for (const auto& [n, c] : sp) {
+      for (const auto& entry : sp) {
+        const long n = entry.first;
+        const Cell& c = entry.second;
         const auto d = std::find_if(de.begin(), de.end(), [&](auto& x) { return x.first == n; });
         if (d == de.end()) {
           wins = "from n = " + std::to_string(n) + " at the latest (no dense run there)";
