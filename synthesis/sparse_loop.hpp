@@ -19,6 +19,7 @@
 #include <Eigen/SparseCore>
 
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/fragility.hpp"
 #include "synthesis/sparse_state_space.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "synthesis/state_space.hpp"
@@ -138,6 +139,27 @@ RealStabilityRadius real_stability_radius(const SparseClosedLoop& loop,
 ComplexStabilityRadius complex_stability_radius(const SparseClosedLoop& loop,
                                                 const StabilityRadiusOptions& options = {},
                                                 const SparseSpectrumOptions& spectrum = {});
+
+/// Psi_total of a sparse loop as a PARTIAL sum: the terms w_k ||(d q_k / dX) .* W||_F^2 of
+/// psi_total (synthesis/fragility.hpp, same options) over the eigenvalues of
+/// sparse_boundary_spectrum only (those nearest the stability boundary; every eigenvalue up to
+/// dense_limit, where it equals psi_total), completed by conjugation. Right and left eigenvectors
+/// of each eigenvalue lambda come from two steps of inverse iteration with KLU factorizations of
+/// A_cl - sigma I and A_cl^T - sigma I, sigma = lambda + 1e-9 max(1, |lambda|) (the left ones from
+/// the transposed problem). InvalidArgument for EigenvalueWeighting::User (the set is not known
+/// in advance).
+struct SparsePsi {
+  double psi = 0.0;              ///< the partial sum (+inf when not well defined)
+  Eigen::VectorXcd eigenvalues;  ///< the eigenvalues included
+  Eigen::VectorXd terms;         ///< their terms (weights included), same order
+  /// Largest relative eigenpair residual ||A x - lambda x|| / (||A||_1 ||x||) over the right and
+  /// left vectors; above 1e-8 (or a near-zero y^H x) the sum is not well defined.
+  double max_residual = 0.0;
+  bool well_defined = true;
+  std::string method;  ///< of the spectrum: "dense" or "shift-invert-arnoldi"
+};
+SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions& options = {},
+                            const SparseSpectrumOptions& spectrum = {});
 
 /// det(I + L) and L = -K P at given frequencies (rad/s, finite, >= 0): the Nyquist sweep.
 struct NyquistSweep {

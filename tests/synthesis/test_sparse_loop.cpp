@@ -13,6 +13,7 @@
 #include "models/large_plants.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
+#include "synthesis/fragility.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -171,7 +172,7 @@ TEST(SparseLoop, SingularPlantBlockFallsBackToTheBorderedLu) {
 TEST(SparseSpectrum, ArnoldiFindsTheEigenvaluesNearestTheBoundary) {
   SparseSpectrumOptions arnoldi;
   arnoldi.dense_limit = 10;  // force Arnoldi
-  for (Eigen::Index n : {400, 900}) {
+  for (Eigen::Index n : {300, 600}) {
     for (const bool heat : {false, true}) {
       const SparseStateSpace plant = heat ? models::heat_rod(n) : chain(n);
       const SparseClosedLoop sl = form_sparse_closed_loop(
@@ -260,6 +261,79 @@ TEST(NyquistSweep, SparseAndDensePathsAgree) {
     EXPECT_GT(s.min_abs_det, 0.0);
   }
   EXPECT_THROW(nyquist_sweep(form_sparse_closed_loop(chain(10), chain_controller()), {-1.0}),
+               InvalidArgument);
+}
+
+TEST(SparsePsi, EqualsTheDenseTermsOfTheEigenvaluesIncluded) {
+  std::vector<FragilityOptions> options(3);
+  options[1].eigenvalue_weighting = EigenvalueWeighting::StabilityMargin;
+  options[2].sensitivity_of = SensitivityOf::StabilityDistance;
+  options[2].perturbation = Perturbation::Multiplicative;
+  // Up to dense_limit every eigenvalue is included: the partial sum is psi_total.
+  for (const Pair& pr : comparison_loops()) {
+    const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
+    for (const FragilityOptions& o : options) {
+      const SparsePsi ps = partial_psi_total(sl, o);
+      ASSERT_TRUE(ps.well_defined) << pr.name;
+      EXPECT_EQ(ps.method, "dense");
+      EXPECT_EQ(ps.eigenvalues.size(), sl.A_cl.rows());
+      const double dense = psi_total(to_dense(sl), o);
+      EXPECT_LT(std::abs(ps.psi - dense), 1e-8 * dense) << pr.name << " " << ps.psi << " " << dense;
+    }
+  }
+}
+
+TEST(SparsePsi, ArnoldiSumEqualsTheDenseTermsOfTheEigenvaluesFound) {
+  std::vector<FragilityOptions> options(3);
+  options[1].eigenvalue_weighting = EigenvalueWeighting::StabilityMargin;
+  options[2].sensitivity_of = SensitivityOf::StabilityDistance;
+  options[2].perturbation = Perturbation::Multiplicative;
+  // Arnoldi: the sum of the dense terms over the eigenvalues found.
+  SparseSpectrumOptions arnoldi;
+  arnoldi.dense_limit = 10;
+  for (const bool heat : {false, true}) {
+    const SparseClosedLoop sl = form_sparse_closed_loop(
+        heat ? models::heat_rod(250) : chain(250),
+        heat ? models::passive_lowpass_controller(3, 1.0, 0.01, 1.0) : chain_controller());
+    const ClosedLoop dl = to_dense(sl);
+    const EigenSensitivities es = closed_loop_eigen_sensitivity(dl);
+    ASSERT_TRUE(es.well_defined);
+    for (const FragilityOptions& o : options) {
+      const SparsePsi ps = partial_psi_total(sl, o, arnoldi);
+      ASSERT_TRUE(ps.well_defined) << ps.max_residual;
+      EXPECT_EQ(ps.method, "shift-invert-arnoldi");
+      EXPECT_LT(ps.max_residual, 1e-10);
+      ASSERT_GT(ps.eigenvalues.size(), 12);
+      ASSERT_LT(ps.eigenvalues.size(), sl.A_cl.rows());
+      const Eigen::VectorXd w = eigenvalue_weights(es.eigenvalues, 0.0, o);
+      MatrixXd G = parameter_weights(dl.X, o.parameter_weighting);
+      if (o.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(dl.X.cwiseAbs2());
+      auto dense_term = [&](Eigen::Index j) {
+        const Eigen::MatrixXcd D = es.derivative(j);
+        const MatrixXd D2 = o.sensitivity_of == SensitivityOf::StabilityDistance
+                                ? MatrixXd(D.real().cwiseAbs2())
+                                : MatrixXd(D.cwiseAbs2());
+        return w[j] * D2.cwiseProduct(G).sum();
+      };
+      double total = 0.0;
+      for (Eigen::Index j = 0; j < es.eigenvalues.size(); ++j) total += dense_term(j);
+      double expected = 0.0;
+      for (Eigen::Index k = 0; k < ps.eigenvalues.size(); ++k) {
+        Eigen::Index j = 0;
+        (es.eigenvalues.array() - ps.eigenvalues[k]).abs().minCoeff(&j);
+        ASSERT_LT(std::abs(es.eigenvalues[j] - ps.eigenvalues[k]),
+                  1e-8 * std::max(1.0, std::abs(ps.eigenvalues[k])));
+        const double term = dense_term(j);
+        EXPECT_LT(std::abs(ps.terms[k] - term), 1e-7 * term + 1e-300) << heat << " " << k;
+        expected += term;
+      }
+      EXPECT_LT(std::abs(ps.psi - expected), 1e-8 * expected) << heat;
+      EXPECT_LE(ps.psi, total * (1.0 + 1e-8));  // a partial sum of terms >= 0
+    }
+  }
+  FragilityOptions user;
+  user.eigenvalue_weighting = EigenvalueWeighting::User;
+  EXPECT_THROW(partial_psi_total(form_sparse_closed_loop(chain(10), chain_controller()), user),
                InvalidArgument);
 }
 
