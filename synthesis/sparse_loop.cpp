@@ -99,27 +99,16 @@ void check_frequency(double w, const char* who) {
 
 SparseClosedLoop form_sparse_closed_loop(const SparseStateSpace& plant,
                                          const StateSpace& controller) {
-  if (!plant.D().isZero(0.0)) {
-    throw InvalidArgument("form_sparse_closed_loop: plant D must be zero (strictly proper plant)");
-  }
-  if (controller.inputs() != plant.outputs()) {
-    throw InvalidArgument("form_sparse_closed_loop: controller has " +
-                          std::to_string(controller.inputs()) + " inputs, expected " +
-                          std::to_string(plant.outputs()) + " (plant outputs)");
-  }
-  if (controller.outputs() != plant.inputs()) {
-    throw InvalidArgument("form_sparse_closed_loop: controller has " +
-                          std::to_string(controller.outputs()) + " outputs, expected " +
-                          std::to_string(plant.inputs()) + " (plant inputs)");
-  }
-  if (controller.sample_time() != plant.sample_time()) {
-    throw InvalidArgument("form_sparse_closed_loop: controller sample_time " +
-                          std::to_string(controller.sample_time()) + " differs from plant's " +
-                          std::to_string(plant.sample_time()));
-  }
+  // The requirements of form_closed_loop (D_p = 0, matching sizes and sample times), checked
+  // by it on a plant with the same D and sample time and no states.
+  (void)form_closed_loop(StateSpace(MatrixXd(0, 0), MatrixXd(0, plant.inputs()),
+                                    MatrixXd(plant.outputs(), 0), plant.D(), plant.sample_time()),
+                         controller);
   const Index np = plant.order(), nc = controller.order();
-  SparseClosedLoop cl{plant, controller,         controller_matrix(controller), SparseMatrixD(), np,
-                      nc,    plant.sample_time()};
+  SparseClosedLoop cl{plant, controller, controller_matrix(controller), SparseMatrixD()};
+  cl.plant_order = np;
+  cl.controller_order = nc;
+  cl.sample_time = plant.sample_time();
   const SparseMatrixD Dc = controller.D().sparseView(), Cc = controller.C().sparseView(),
                       Bc = controller.B().sparseView(), Ac = controller.A().sparseView();
   const SparseMatrixD BDC = SparseMatrixD(plant.B() * Dc) * plant.C();

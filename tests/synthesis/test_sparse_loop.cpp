@@ -345,6 +345,13 @@ TEST(SparseLoop, FormRejectsMismatchedSizes) {
   const StateSpace c = chain_controller();
   const StateSpace disc(c.A(), c.B(), c.C(), c.D(), 0.1);
   EXPECT_THROW(form_sparse_closed_loop(p, disc), InvalidArgument);
+  const SparseStateSpace with_d(p.A(), p.B(), p.C(), MatrixXd::Ones(1, 1));
+  try {
+    form_sparse_closed_loop(with_d, c);
+    ADD_FAILURE() << "D_p != 0 accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("plant D must be zero"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
