@@ -208,9 +208,10 @@ TEST(SparseSpectrum, ArnoldiFindsTheEigenvaluesNearestTheBoundary) {
 
 TEST(SparseStabilityRadius, RealAndComplexRadiiAgreeWithTheDensePath) {
   std::vector<Pair> loops = comparison_loops();
-  loops.push_back({"chain-400", chain(400), chain_controller()});
+  // Above dense_limit (200): the Arnoldi spectrum.
+  loops.push_back({"chain-250", chain(250), chain_controller()});
   loops.push_back(
-      {"heat-400", models::heat_rod(400), models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
+      {"heat-250", models::heat_rod(250), models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
   for (const Pair& pr : loops) {
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
     const ClosedLoop dl = to_dense(sl);
