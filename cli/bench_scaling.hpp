@@ -34,10 +34,10 @@ struct ScalingOptions {
 /// InvalidArgument for an empty or bad size list, frequencies < 2 or repetitions < 1.
 nlohmann::json scaling_benchmark(const ScalingOptions& options = {});
 
-/// "## Scaling: sparse and dense paths" with the time table, the sparse/dense agreement of the
-/// values, where the sparse path starts to win, its growth per decade of n, and the plot
-/// scaling.png (added to `files` with scaling.csv and scaling.gp). `timings` are the rows with
-/// their timing fields (the results.json copy has them removed).
+/// "## Scaling: sparse and dense paths": the time table, the sparse/dense agreement of the
+/// values, where the sparse path starts to win and its growth exponent in n, and the plot
+/// scaling.png (added to `files` with scaling.csv and scaling.gp). `rows` as returned by
+/// scaling_benchmark, timing fields included. std::runtime_error if gnuplot fails.
 std::string scaling_markdown(const nlohmann::json& rows, std::map<std::string, std::string>& files);
 
 }  // namespace keel::cli
