@@ -76,12 +76,7 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
   const SparseMatrixC At = SparseMatrixC(A.transpose());
   const SparseMatrixC Bt = SparseMatrixD(loop.plant.B().transpose()).cast<cd>();
   const SparseMatrixC Cp = loop.plant.C().cast<cd>();
-  double anorm = 0.0;
-  for (int j = 0; j < loop.A_cl.outerSize(); ++j) {
-    double col = 0.0;
-    for (SparseMatrixD::InnerIterator it(loop.A_cl, j); it; ++it) col += std::abs(it.value());
-    anorm = std::max(anorm, col);
-  }
+  const double anorm = sp.modulus_bound;  // ||A_cl||_1
   // Every eigenvalue of the set, in order (pairs as lambda, conj(lambda)), for the weights.
   std::vector<cd> all;
   for (std::size_t i = 0; i < reps.size(); ++i) {

@@ -601,13 +601,7 @@ RealStabilityRadius StabilityRadiiOfTransform::real(const Eigen::Ref<const Matri
     transform_frequency_response(g, T, Tinv);
     return g;
   };
-  const Peak peak = sup_real_mu(grid_, transformed_grid(T, Tinv), at, options_);
-  if (!(peak.mu > 0.0)) {
-    RealStabilityRadius out;
-    out.radius = std::numeric_limits<double>::infinity();
-    return out;
-  }
-  return finish_real_radius(at(peak.w), peak.w);
+  return real_stability_radius_on_grid(grid_, transformed_grid(T, Tinv), at, options_);
 }
 
 ComplexStabilityRadius StabilityRadiiOfTransform::complex(
