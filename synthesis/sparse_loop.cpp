@@ -7,10 +7,9 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/KLUSupport>
-
 #include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
+#include "synthesis/sparse_lu.hpp"
 
 namespace keel {
 
@@ -31,62 +30,6 @@ void add_block(Triplets& t, const SparseMatrixD& M, Index r0, Index c0, double s
     }
   }
 }
-
-// Positions of the diagonal entries in a compressed column-major matrix whose pattern contains
-// the whole diagonal.
-std::vector<int> diagonal_positions(const SparseMatrixC& M) {
-  std::vector<int> pos(static_cast<std::size_t>(M.cols()));
-  for (int j = 0; j < M.cols(); ++j) {
-    const int* begin = M.innerIndexPtr() + M.outerIndexPtr()[j];
-    const int* end = M.innerIndexPtr() + M.outerIndexPtr()[j + 1];
-    const int* it = std::lower_bound(begin, end, j);
-    if (it == end || *it != j) throw NumericalError("sparse loop: diagonal missing in pattern");
-    pos[static_cast<std::size_t>(j)] = static_cast<int>(it - M.innerIndexPtr());
-  }
-  return pos;
-}
-
-// -M + 0 I as a complex compressed matrix with the whole diagonal in its pattern.
-SparseMatrixC negated_with_diagonal(const SparseMatrixD& M) {
-  Triplets t;
-  t.reserve(static_cast<std::size_t>(M.nonZeros() + M.rows()));
-  add_block(t, M, 0, 0, -1.0);
-  for (int i = 0; i < M.rows(); ++i) t.emplace_back(i, i, 0.0);
-  SparseMatrixD R(M.rows(), M.cols());
-  R.setFromTriplets(t.begin(), t.end());  // sums duplicates, keeps the explicit zeros
-  R.makeCompressed();
-  SparseMatrixC C = R.cast<cd>();
-  C.makeCompressed();
-  return C;
-}
-
-// sI + base with base = -M: a factorization whose symbolic analysis is done once.
-class ShiftedLu {
- public:
-  explicit ShiftedLu(const SparseMatrixD& M) : base_(negated_with_diagonal(M)), work_(base_) {
-    diag_ = diagonal_positions(work_);
-    if (work_.rows() > 0) lu_.analyzePattern(work_);
-  }
-  // Numeric factorization of sI - M; false if KLU reports it singular.
-  bool factor(cd s) {
-    std::copy(base_.valuePtr(), base_.valuePtr() + base_.nonZeros(), work_.valuePtr());
-    for (int p : diag_) work_.valuePtr()[p] += s;
-    if (work_.rows() == 0) return true;
-    lu_.factorize(work_);
-    return lu_.info() == Eigen::Success;
-  }
-  MatrixXcd solve(const MatrixXcd& rhs) const {
-    if (work_.rows() == 0) return MatrixXcd(0, rhs.cols());
-    MatrixXcd x = lu_.solve(rhs);
-    if (!x.allFinite()) throw NumericalError("sparse loop: KLU solve gave non-finite values");
-    return x;
-  }
-
- private:
-  SparseMatrixC base_, work_;
-  std::vector<int> diag_;
-  Eigen::KLU<SparseMatrixC> lu_;
-};
 
 void check_frequency(double w, const char* who) {
   if (!std::isfinite(w) || w < 0.0) {
@@ -145,9 +88,9 @@ struct SparseLoopResponse::Impl {
         Dc(loop.controller.D()),
         np(loop.plant_order),
         nc(loop.controller_order) {}
-  ShiftedLu s11;       // sI - A_p - B_p D_c C_p
-  SparseMatrixD A_cl;  // for the bordered fallback
-  std::unique_ptr<ShiftedLu> bordered;
+  ShiftedSparseLu s11;  // sI - A_p - B_p D_c C_p
+  SparseMatrixD A_cl;   // for the bordered fallback
+  std::unique_ptr<ShiftedSparseLu> bordered;
   MatrixXcd Bp;
   Eigen::SparseMatrix<cd, Eigen::ColMajor, int> Cp;
   MatrixXd Ac, Bc, Cc, Dc;
@@ -171,7 +114,7 @@ bool SparseLoopResponse::factor_s11(cd s) {
 
 MatrixXcd SparseLoopResponse::bordered(cd s) {
   Impl& d = *impl_;
-  if (!d.bordered) d.bordered = std::make_unique<ShiftedLu>(d.A_cl);
+  if (!d.bordered) d.bordered = std::make_unique<ShiftedSparseLu>(d.A_cl);
   if (!d.bordered->factor(s)) {
     throw NumericalError("SparseLoopResponse: sI - A_cl is singular at s = (" +
                          std::to_string(s.real()) + ", " + std::to_string(s.imag()) + ")");

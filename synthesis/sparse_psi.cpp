@@ -1,5 +1,6 @@
 // partial_psi_total (synthesis/sparse_loop.hpp): Psi_total over the eigenvalues nearest the
-// stability boundary of a sparse loop, eigenvectors by inverse iteration through KLU.
+// stability boundary of a sparse loop, eigenvectors by inverse iteration through KLU
+// (synthesis/sparse_lu.hpp).
 #include <algorithm>
 #include <cmath>
 #include <complex>
@@ -7,10 +8,9 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/KLUSupport>
-
 #include "synthesis/error.hpp"
 #include "synthesis/sparse_loop.hpp"
+#include "synthesis/sparse_lu.hpp"
 
 namespace keel {
 
@@ -23,22 +23,18 @@ using Eigen::VectorXcd;
 using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
 
 // A unit eigenvector of M for the eigenvalue near sigma: two steps of inverse iteration from a
-// fixed start. NumericalError if M - sigma I is singular to KLU.
-VectorXcd inverse_iteration(const SparseMatrixC& M, cd sigma) {
-  SparseMatrixC I(M.rows(), M.cols());
-  I.setIdentity();
-  SparseMatrixC S = M - sigma * I;
-  S.makeCompressed();
-  Eigen::KLU<SparseMatrixC> lu(S);
-  if (lu.info() != Eigen::Success) {
+// fixed start, (sigma I - M)^-1 (the sign drops out in the normalization). NumericalError if
+// sigma I - M is singular to KLU.
+VectorXcd inverse_iteration(ShiftedSparseLu& lu, cd sigma) {
+  if (!lu.factor(sigma)) {
     throw NumericalError("partial_psi_total: A - sigma I is singular at sigma = " +
                          std::to_string(sigma.real()) + " + " + std::to_string(sigma.imag()) + "i");
   }
-  VectorXcd x(M.rows());
+  VectorXcd x(lu.rows());
   for (Index i = 0; i < x.size(); ++i)
     x[i] = cd(1.0 + 0.1 * std::sin(1.0 + i), 0.3 * std::cos(2.0 * i));
   for (int step = 0; step < 2; ++step) {
-    x = VectorXcd(lu.solve(x));
+    x = lu.solve(x).col(0);
     x /= x.norm();
   }
   return x;
@@ -77,6 +73,8 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
   const SparseMatrixC Bt = SparseMatrixD(loop.plant.B().transpose()).cast<cd>();
   const SparseMatrixC Cp = loop.plant.C().cast<cd>();
   const double anorm = sp.modulus_bound;  // ||A_cl||_1
+  // One symbolic analysis each for A_cl and A_cl^T; a numeric factorization per eigenvalue.
+  ShiftedSparseLu lu_A(loop.A_cl), lu_At(SparseMatrixD(loop.A_cl.transpose()));
   // Every eigenvalue of the set, in order (pairs as lambda, conj(lambda)), for the weights.
   std::vector<cd> all;
   for (std::size_t i = 0; i < reps.size(); ++i) {
@@ -93,9 +91,9 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
   for (std::size_t i = 0; i < reps.size(); ++i) {
     const cd l = reps[i];
     const cd sigma = l + 1e-9 * std::max(1.0, std::abs(l));
-    const VectorXcd x = inverse_iteration(A, sigma);
+    const VectorXcd x = inverse_iteration(lu_A, sigma);
     // Left: y^H A = l y^H <=> A^T conj(y) = l conj(y); z = conj(y) is a right eigenvector of A^T.
-    const VectorXcd z = inverse_iteration(At, sigma);
+    const VectorXcd z = inverse_iteration(lu_At, sigma);
     out.max_residual = std::max({out.max_residual, (A * x - l * x).norm() / std::max(anorm, 1e-300),
                                  (At * z - l * z).norm() / std::max(anorm, 1e-300)});
     const cd yx = z.transpose() * x;  // y^H x with y = conj(z)

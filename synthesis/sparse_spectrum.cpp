@@ -1,5 +1,5 @@
 // sparse_boundary_spectrum (synthesis/sparse_loop.hpp): Arnoldi by Spectra on operators applied
-// through KLU factorizations.
+// through KLU factorizations (synthesis/sparse_lu.hpp).
 //
 // GCC 12 reports -Wuse-after-free inside Spectra's UpperHessenbergEigen (an Eigen temporary
 // resized in a loop, Spectra/LinAlg/UpperHessenbergEigen.h:194) although no freed pointer is
@@ -17,50 +17,43 @@
 #include <vector>
 
 #include <Spectra/GenEigsComplexShiftSolver.h>
-#include <Eigen/KLUSupport>
 
 #include "synthesis/error.hpp"
 #include "synthesis/sparse_loop.hpp"
+#include "synthesis/sparse_lu.hpp"
 
 namespace keel {
 
 using cd = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXd;
-using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
 
 namespace {
 
 // Eigenvector condition number assumed by the clearance test (see SparseSpectrum::clear).
 constexpr double kClearanceCondition = 1e4;
 
-// y = Re{(A - sigma I)^-1 x} for a complex shift sigma (Spectra's complex shift-solve
-// interface), through a complex KLU factorization.
+// y = Re{(A - sigma I)^-1 x} = -Re{(sigma I - A)^-1 x} for a complex shift sigma (Spectra's
+// complex shift-solve interface), one numeric KLU factorization per shift.
 class KluComplexShiftSolve {
  public:
   using Scalar = double;
-  explicit KluComplexShiftSolve(const SparseMatrixD& A) : A_(A.cast<cd>()) {}
-  Index rows() const { return A_.rows(); }
-  Index cols() const { return A_.cols(); }
+  explicit KluComplexShiftSolve(const SparseMatrixD& A) : lu_(A) {}
+  Index rows() const { return lu_.rows(); }
+  Index cols() const { return lu_.rows(); }
   void set_shift(double sr, double si) {
-    SparseMatrixC I(A_.rows(), A_.cols());
-    I.setIdentity();
-    M_ = A_ - cd(sr, si) * I;
-    M_.makeCompressed();
-    lu_.compute(M_);
-    if (lu_.info() != Eigen::Success) {
+    if (!lu_.factor(cd(sr, si))) {
       throw NumericalError("sparse spectrum: A - sigma I is singular (sigma = " +
                            std::to_string(sr) + " + " + std::to_string(si) + "i)");
     }
   }
   void perform_op(const double* x, double* y) const {
-    const Eigen::VectorXcd xc = Eigen::Map<const Eigen::VectorXd>(x, A_.rows()).cast<cd>();
-    Eigen::Map<Eigen::VectorXd>(y, A_.rows()) = lu_.solve(xc).real();
+    const Eigen::MatrixXcd xc = Eigen::Map<const Eigen::VectorXd>(x, rows()).cast<cd>();
+    Eigen::Map<Eigen::VectorXd>(y, rows()) = -lu_.solve(xc).col(0).real();
   }
 
  private:
-  SparseMatrixC A_, M_;
-  Eigen::KLU<SparseMatrixC> lu_;
+  ShiftedSparseLu lu_;
 };
 
 // The converged Ritz values; all `nev` of them required when `required` (else NumericalError),

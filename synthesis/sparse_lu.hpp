@@ -1,0 +1,33 @@
+// The complex sparse LU shared by the sparse path (synthesis/sparse_loop.hpp): sI - M for a real
+// sparse M at many complex points s, with KLU (SuiteSparse). The symbolic analysis (block
+// triangular form, AMD ordering) is done once in the constructor; each factor(s) is a numeric
+// factorization only.
+#pragma once
+
+#include <complex>
+#include <memory>
+
+#include <Eigen/Dense>
+
+#include "synthesis/sparse_state_space.hpp"
+
+namespace keel {
+
+class ShiftedSparseLu {
+ public:
+  explicit ShiftedSparseLu(const SparseMatrixD& M);
+  ~ShiftedSparseLu();
+  ShiftedSparseLu(ShiftedSparseLu&&) noexcept;
+  ShiftedSparseLu& operator=(ShiftedSparseLu&&) noexcept;
+  /// Numeric factorization of sI - M; false if KLU finds it singular.
+  bool factor(std::complex<double> s);
+  /// (sI - M)^-1 rhs for the last factored s. NumericalError for a non-finite result.
+  Eigen::MatrixXcd solve(const Eigen::MatrixXcd& rhs) const;
+  Eigen::Index rows() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace keel
