@@ -139,22 +139,35 @@ VectorXd eigenvalue_weights(const VectorXcd& ev, double sample_time,
   return VectorXd::Ones(N);
 }
 
-double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
-  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
-  if (!s.well_defined) return std::numeric_limits<double>::infinity();
-  const VectorXd w = eigenvalue_weights(s.eigenvalues, loop.sample_time, options);
-  MatrixXd G = parameter_weights(loop.X, options.parameter_weighting);
-  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs2());
+VectorXd psi_terms(const EigenSensitivities& s, const MatrixXd& X, double sample_time,
+                   const FragilityOptions& options) {
+  if (!s.well_defined) {
+    throw NumericalError("psi_terms: the eigenvalue sensitivities are not well defined");
+  }
+  if (s.a.rows() != X.rows() || s.b.rows() != X.cols()) {
+    throw InvalidArgument("psi_terms: sensitivities of " + std::to_string(s.a.rows()) + " + " +
+                          std::to_string(s.b.rows()) + " rows do not match X (" +
+                          std::to_string(X.rows()) + " x " + std::to_string(X.cols()) + ")");
+  }
+  const VectorXd w = eigenvalue_weights(s.eigenvalues, sample_time, options);
+  MatrixXd G = parameter_weights(X, options.parameter_weighting);
+  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(X.cwiseAbs2());
   const bool distance = options.sensitivity_of == SensitivityOf::StabilityDistance;
-  const VectorXcd u = distance ? distance_factors(s.eigenvalues, loop.sample_time)
+  const VectorXcd u = distance ? distance_factors(s.eigenvalues, sample_time)
                                : VectorXcd::Ones(s.eigenvalues.size());
-  double total = 0.0;
+  VectorXd terms(s.eigenvalues.size());
   for (Index k = 0; k < s.eigenvalues.size(); ++k) {
     const MatrixXd D2 = distance ? MatrixXd((u[k] * s.derivative(k)).real().cwiseAbs2())
                                  : MatrixXd(s.derivative(k).cwiseAbs2());
-    total += w[k] * D2.cwiseProduct(G).sum();
+    terms[k] = w[k] * D2.cwiseProduct(G).sum();
   }
-  return total;
+  return terms;
+}
+
+double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
+  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
+  if (!s.well_defined) return std::numeric_limits<double>::infinity();
+  return psi_terms(s, loop.X, loop.sample_time, options).sum();
 }
 
 FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOptions& options) {
@@ -185,13 +198,18 @@ FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOption
 }
 
 PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& options)
-    : m_(loop.M1.cols() - loop.controller_order),
-      p_(loop.M2.rows() - loop.controller_order),
-      nc_(loop.controller_order),
+    : PsiOfTransform(closed_loop_eigen_sensitivity(loop, options), loop.X, loop.controller_order,
+                     loop.sample_time, options) {}
+
+PsiOfTransform::PsiOfTransform(const EigenSensitivities& s, const MatrixXd& X, Index nc,
+                               double sample_time, const FragilityOptions& options)
+    : m_(X.rows() - nc),
+      p_(X.cols() - nc),
+      nc_(nc),
       perturbation_(options.perturbation),
-      W_(parameter_weights(loop.X, options.parameter_weighting)),
-      X0_(loop.X),
-      s_(closed_loop_eigen_sensitivity(loop, options)) {
+      W_(parameter_weights(X, options.parameter_weighting)),
+      X0_(X),
+      s_(s) {
   if (!s_.well_defined) {
     throw NumericalError(
         "PsiOfTransform: eigenvalue sensitivities are undefined at T = I "
@@ -199,12 +217,19 @@ PsiOfTransform::PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& o
         std::to_string(s_.eigenvector_condition) + ", eigenvector error bound " +
         std::to_string(s_.eigenvector_error) + "; repeated or defective closed-loop eigenvalues)");
   }
-  w_ = eigenvalue_weights(s_.eigenvalues, loop.sample_time, options);
+  if (nc < 0 || m_ < 0 || p_ < 0 || s_.a.rows() != X.rows() || s_.b.rows() != X.cols() ||
+      s_.a.cols() != s_.eigenvalues.size() || s_.b.cols() != s_.eigenvalues.size()) {
+    throw InvalidArgument("PsiOfTransform: sensitivities of " + std::to_string(s_.a.rows()) +
+                          " + " + std::to_string(s_.b.rows()) + " rows do not match X (" +
+                          std::to_string(X.rows()) + " x " + std::to_string(X.cols()) +
+                          ") and n_c = " + std::to_string(nc));
+  }
+  w_ = eigenvalue_weights(s_.eigenvalues, sample_time, options);
   pa_head_ = s_.a.topRows(m_).cwiseAbs2();
   qb_head_ = s_.b.topRows(p_).cwiseAbs2();
   stability_distance_ = options.sensitivity_of == SensitivityOf::StabilityDistance;
   if (stability_distance_) {
-    ua_ = s_.a * distance_factors(s_.eigenvalues, loop.sample_time).asDiagonal();
+    ua_ = s_.a * distance_factors(s_.eigenvalues, sample_time).asDiagonal();
     uac_re_ = ua_.bottomRows(nc_).real();
     uac_im_ = ua_.bottomRows(nc_).imag();
   }

@@ -98,6 +98,12 @@ Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double s
 /// +inf when the sensitivities are not well defined.
 double psi_total(const ClosedLoop& loop, const FragilityOptions& options = {});
 
+/// The terms of Psi_total, one per eigenvalue of `s` (same order), weights included, for the
+/// controller parameters X = [D_c C_c; B_c A_c] and sample time h (0 = continuous): psi_total is
+/// their sum when s holds every eigenvalue. NumericalError if s is not well defined.
+Eigen::VectorXd psi_terms(const EigenSensitivities& s, const Eigen::MatrixXd& X, double sample_time,
+                          const FragilityOptions& options = {});
+
 /// First-order finite-word-length stability measure (max-norm perturbations of X):
 ///   mu = min_k dist(lambda_k, boundary) / sum_ij W_ij s_ij |d lambda_k / d X_ij|,
 /// dist = -Re lambda_k (continuous) or 1 - |lambda_k| (discrete); s_ij = 1 (additive: every
@@ -121,6 +127,14 @@ FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOption
 class PsiOfTransform {
  public:
   PsiOfTransform(const ClosedLoop& loop, const FragilityOptions& options = {});
+  /// The same from sensitivities computed elsewhere: `s` for the loop's eigenvalues (all of them,
+  /// or a subset such as partial_eigen_sensitivities of a sparse loop, which makes Psi the partial
+  /// sum over that subset), X = [D_c C_c; B_c A_c] at T = I, n_c the controller order and h the
+  /// sample time (0 = continuous). Throws NumericalError if s is not well defined,
+  /// InvalidArgument if the sizes of s and X disagree with n_c.
+  PsiOfTransform(const EigenSensitivities& s, const Eigen::MatrixXd& X,
+                 Eigen::Index controller_order, double sample_time,
+                 const FragilityOptions& options = {});
 
   Eigen::Index controller_order() const { return nc_; }
   /// Psi_total(T). Throws InvalidArgument for a wrong size, NumericalError for a singular T.

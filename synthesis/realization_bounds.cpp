@@ -14,35 +14,51 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-PsiLowerBound psi_lower_bound(const ClosedLoop& loop, const FragilityOptions& options) {
-  PsiLowerBound out;
+namespace {
+
+// Why the options admit no realization-independent bound ("" when they do).
+std::string psi_bound_unavailable(const FragilityOptions& options) {
   if (options.perturbation != Perturbation::Additive) {
-    out.reason =
-        "multiplicative perturbation: the weights are the entries of X_T, which depend on T; no "
-        "realization-independent bound";
-    return out;
+    return "multiplicative perturbation: the weights are the entries of X_T, which depend on T; "
+           "no realization-independent bound";
   }
   if (options.parameter_weighting != ParameterWeighting::All) {
-    out.reason =
-        "entries 0 or +-1 skipped: the mask is the given realization's, not invariant "
-        "under T; no bound";
-    return out;
+    return "entries 0 or +-1 skipped: the mask is the given realization's, not invariant under "
+           "T; no bound";
   }
   if (options.sensitivity_of != SensitivityOf::Eigenvalue) {
-    out.reason =
-        "sensitivity of the stability distance: Re(u_k a_k b_k^T) is not rank one; the bound "
-        "holds for d lambda_k / dX only";
+    return "sensitivity of the stability distance: Re(u_k a_k b_k^T) is not rank one; the bound "
+           "holds for d lambda_k / dX only";
+  }
+  return "";
+}
+
+}  // namespace
+
+PsiLowerBound psi_lower_bound(const ClosedLoop& loop, const FragilityOptions& options) {
+  if (const std::string why = psi_bound_unavailable(options); !why.empty()) {
+    PsiLowerBound out;
+    out.reason = why;
     return out;
   }
-  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
+  return psi_lower_bound(closed_loop_eigen_sensitivity(loop, options), loop.controller_order,
+                         loop.sample_time, options);
+}
+
+PsiLowerBound psi_lower_bound(const EigenSensitivities& s, Index nc, double sample_time,
+                              const FragilityOptions& options) {
+  PsiLowerBound out;
+  if (const std::string why = psi_bound_unavailable(options); !why.empty()) {
+    out.reason = why;
+    return out;
+  }
   if (!s.well_defined) {
     out.reason = "Psi_total is undefined (repeated or defective closed-loop eigenvalue)";
     return out;
   }
-  const Index nc = loop.controller_order;
   const Index m = s.a.rows() - nc, p = s.b.rows() - nc;
   const Index N = s.eigenvalues.size();
-  out.weights = eigenvalue_weights(s.eigenvalues, loop.sample_time, options);
+  out.weights = eigenvalue_weights(s.eigenvalues, sample_time, options);
   out.per_eigenvalue.resize(N);
   for (Index k = 0; k < N; ++k) {
     const double alpha = s.a.col(k).head(m).norm(), beta = s.b.col(k).head(p).norm();
@@ -57,35 +73,57 @@ PsiLowerBound psi_lower_bound(const ClosedLoop& loop, const FragilityOptions& op
 }
 
 RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
-  RadiusUpperBound out;
   const Index nc = loop.controller_order, N = loop.M0.rows();
   const Index m = loop.X.rows() - nc, p = loop.X.cols() - nc;
-  if (nc == 0) {
-    out.reason = "static controller (n_c = 0): no realization to vary";
-    return out;
-  }
+  if (nc == 0) return real_radius_upper_bound_from({}, m, p, nc, true);
   const MatrixXd A = loop.A_cl();
   if (!boundary_clearance(A, loop.sample_time).clear) {
-    out.valid = true;
-    out.value = 0.0;
-    out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);
-    return out;
+    return real_radius_upper_bound_from({}, m, p, nc, false);
   }
-  const bool discrete = loop.sample_time > 0.0;
-  double best_lambda = 0.0;
-  bool found = false, singular = false;
-  for (const double s0 : discrete ? std::vector<double>{1.0, -1.0} : std::vector<double>{0.0}) {
+  std::vector<ControllerBlockAt> blocks;
+  for (const double s0 :
+       loop.sample_time > 0.0 ? std::vector<double>{1.0, -1.0} : std::vector<double>{0.0}) {
     MatrixXd E = -A;
     E.diagonal().array() += s0;
     const Eigen::PartialPivLU<MatrixXd> lu(E);
     // Reciprocal condition estimate: refuse a (numerically) singular s0 I - A_cl.
     if (!(lu.rcond() > 1e-14)) {
-      singular = true;
+      blocks.push_back({s0, std::nullopt});
       continue;
     }
     MatrixXd rhs = MatrixXd::Zero(N, nc);
     rhs.bottomRows(nc).setIdentity();
-    const MatrixXd Gcc = lu.solve(rhs).bottomRows(nc);
+    blocks.push_back({s0, MatrixXd(lu.solve(rhs).bottomRows(nc))});
+  }
+  return real_radius_upper_bound_from(blocks, m, p, nc, true);
+}
+
+RadiusUpperBound real_radius_upper_bound_from(const std::vector<ControllerBlockAt>& blocks, Index m,
+                                              Index p, Index nc, bool clear) {
+  RadiusUpperBound out;
+  if (nc == 0) {
+    out.reason = "static controller (n_c = 0): no realization to vary";
+    return out;
+  }
+  if (!clear) {
+    out.valid = true;
+    out.value = 0.0;
+    out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);
+    return out;
+  }
+  double best_lambda = 0.0;
+  bool found = false, singular = false;
+  for (const ControllerBlockAt& b : blocks) {
+    if (!b.Gcc) {
+      singular = true;
+      continue;
+    }
+    const MatrixXd& Gcc = *b.Gcc;
+    if (Gcc.rows() != nc || Gcc.cols() != nc) {
+      throw InvalidArgument("real_radius_upper_bound_from: G_cc is " + std::to_string(Gcc.rows()) +
+                            " x " + std::to_string(Gcc.cols()) +
+                            ", expected n_c x n_c with n_c = " + std::to_string(nc));
+    }
     const Eigen::EigenSolver<MatrixXd> es(Gcc, true);
     if (es.info() != Eigen::Success) throw NumericalError("r_R bound: eigensolver failed");
     const Eigen::VectorXcd ev = es.eigenvalues();
@@ -97,7 +135,7 @@ RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
       if (std::abs(ev[k].real()) > std::abs(best_lambda)) {
         best_lambda = ev[k].real();
         found = true;
-        out.boundary_point = s0;
+        out.boundary_point = b.point;
         Eigen::VectorXd v = es.eigenvectors().col(k).real();
         v.normalize();
         out.destabilizing_perturbation = MatrixXd::Zero(m + nc, p + nc);

@@ -7,7 +7,9 @@
 
 #include <Eigen/Dense>
 #include <limits>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
@@ -33,6 +35,11 @@ struct PsiLowerBound {
   Eigen::VectorXd weights;         ///< w_k
 };
 PsiLowerBound psi_lower_bound(const ClosedLoop& loop, const FragilityOptions& options = {});
+/// The same from sensitivities computed elsewhere (n_c the controller order, h the sample time,
+/// 0 = continuous). With a subset of the eigenvalues (partial_eigen_sensitivities of a sparse
+/// loop) it bounds the partial sum over that subset, which is also invariant under T.
+PsiLowerBound psi_lower_bound(const EigenSensitivities& s, Eigen::Index controller_order,
+                              double sample_time, const FragilityOptions& options = {});
 
 /// Upper bound on r_R(T) (unstructured real perturbation of the whole X, 2-norm) over every
 /// realization. At a real boundary point s0 (s0 = 0 for continuous loops; z0 = 1 and z0 = -1 for
@@ -56,6 +63,19 @@ struct RadiusUpperBound {
   Eigen::MatrixXd destabilizing_perturbation;
 };
 RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop);
+
+/// G_cc(s0) = [(s0 I - A_cl)^-1]_cc at one real boundary point s0 (n_c x n_c, real), or nullopt
+/// where s0 I - A_cl is singular.
+struct ControllerBlockAt {
+  double point = 0.0;
+  std::optional<Eigen::MatrixXd> Gcc;
+};
+/// The bound from G_cc computed by the caller (e.g. with a sparse LU): `blocks` at every real
+/// boundary point, m and p the plant inputs and outputs, n_c the controller order, `clear` false
+/// when the loop is not stable and clear of the boundary (the bound is then 0).
+RadiusUpperBound real_radius_upper_bound_from(const std::vector<ControllerBlockAt>& blocks,
+                                              Eigen::Index m, Eigen::Index p,
+                                              Eigen::Index controller_order, bool clear);
 
 /// Certified gaps of a realization's figures against the bounds: Psi_found / bound - 1 (>= 0; 0 =
 /// no realization can do better) and r_R_found / bound (<= 1; 1 = optimal). NaN when the bound

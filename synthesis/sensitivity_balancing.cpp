@@ -48,7 +48,16 @@ MatrixXd gramian_factor(const MatrixXcd& F, const VectorXd& s, bool& regularized
 
 SensitivityBalancing sensitivity_balancing_transform(const ClosedLoop& loop,
                                                      const SensitivityBalancingOptions& options) {
-  const Index nc = loop.controller_order;
+  if (loop.controller_order == 0) {
+    throw InvalidArgument("sensitivity_balancing_transform: static controller (n_c = 0)");
+  }
+  return sensitivity_balancing_transform(closed_loop_eigen_sensitivity(loop, options.fragility),
+                                         loop.controller_order, loop.sample_time, options);
+}
+
+SensitivityBalancing sensitivity_balancing_transform(const EigenSensitivities& s, Index nc,
+                                                     double sample_time,
+                                                     const SensitivityBalancingOptions& options) {
   if (nc == 0) {
     throw InvalidArgument("sensitivity_balancing_transform: static controller (n_c = 0)");
   }
@@ -56,13 +65,12 @@ SensitivityBalancing sensitivity_balancing_transform(const ClosedLoop& loop,
     throw InvalidArgument("SensitivityBalancingOptions.passes must be >= 1, got " +
                           std::to_string(options.passes));
   }
-  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options.fragility);
   if (!s.well_defined) {
     throw NumericalError(
         "sensitivity_balancing_transform: eigen-sensitivities undefined (eigenvector condition " +
         std::to_string(s.eigenvector_condition) + ")");
   }
-  const VectorXd w = eigenvalue_weights(s.eigenvalues, loop.sample_time, options.fragility);
+  const VectorXd w = eigenvalue_weights(s.eigenvalues, sample_time, options.fragility);
   const Index N = s.eigenvalues.size();
   const Index m = s.a.rows() - nc, p = s.b.rows() - nc;
   const MatrixXcd ac = s.a.bottomRows(nc), bc = s.b.bottomRows(nc);

@@ -46,5 +46,11 @@ struct SensitivityBalancing {
 /// InvalidArgument for passes < 1 or a static controller (n_c = 0).
 SensitivityBalancing sensitivity_balancing_transform(
     const ClosedLoop& loop, const SensitivityBalancingOptions& options = {});
+/// The same from sensitivities computed elsewhere (n_c the controller order, h the sample time,
+/// 0 = continuous), e.g. partial_eigen_sensitivities of a sparse loop: the balancing then weighs
+/// only the eigenvalues of that subset.
+SensitivityBalancing sensitivity_balancing_transform(
+    const EigenSensitivities& s, Eigen::Index controller_order, double sample_time,
+    const SensitivityBalancingOptions& options = {});
 
 }  // namespace keel

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "synthesis/error.hpp"
@@ -223,9 +225,11 @@ struct SparseGrid {
 };
 
 SparseGrid sample_loop(const SparseClosedLoop& loop, SparseLoopResponse& response,
-                       const StabilityRadiusOptions& options, const SparseSpectrumOptions& so) {
+                       const StabilityRadiusOptions& options, const SparseSpectrumOptions& so,
+                       const SparseSpectrum* given = nullptr) {
   SparseGrid g;
-  const SparseSpectrum sp = sparse_boundary_spectrum(loop.A_cl, loop.sample_time, so);
+  const SparseSpectrum sp =
+      given ? *given : sparse_boundary_spectrum(loop.A_cl, loop.sample_time, so);
   if (!sp.clear) return g;
   g.clear = true;
   g.grid = sparse_grid(sp, loop.sample_time, std::max(options.grid_points, 10));
@@ -254,6 +258,44 @@ ComplexStabilityRadius complex_stability_radius(const SparseClosedLoop& loop,
   if (!g.clear) return {};
   return complex_stability_radius_on_grid(
       g.grid, g.G, [&](double w) { return response(w); }, options);
+}
+
+StabilityRadiiOfTransform sparse_radii_of_transform(const SparseClosedLoop& loop,
+                                                    const StabilityRadiusOptions& options,
+                                                    const SparseSpectrumOptions& spectrum,
+                                                    const SparseSpectrum* spectrum_result) {
+  auto response = std::make_shared<SparseLoopResponse>(loop);
+  SparseGrid g = sample_loop(loop, *response, options, spectrum, spectrum_result);
+  auto mutex = std::make_shared<std::mutex>();
+  std::function<MatrixXcd(double)> at = [response, mutex](double w) {
+    const std::lock_guard<std::mutex> lock(*mutex);
+    return (*response)(w);
+  };
+  return StabilityRadiiOfTransform(loop.controller_order, g.clear, std::move(g.grid),
+                                   std::move(g.G), std::move(at), options);
+}
+
+RadiusUpperBound real_radius_upper_bound(const SparseClosedLoop& loop,
+                                         const SparseSpectrum& spectrum) {
+  const Index nc = loop.controller_order;
+  const Index m = loop.X.rows() - nc, p = loop.X.cols() - nc;
+  if (nc == 0 || !spectrum.clear) return real_radius_upper_bound_from({}, m, p, nc, spectrum.clear);
+  SparseLoopResponse response(loop);
+  std::vector<ControllerBlockAt> blocks;
+  const double h = loop.sample_time;
+  const std::vector<std::pair<double, double>> points =
+      h > 0.0 ? std::vector<std::pair<double, double>>{{1.0, 0.0}, {-1.0, std::acos(-1.0) / h}}
+              : std::vector<std::pair<double, double>>{{0.0, 0.0}};
+  for (const auto& point : points) {
+    try {
+      // At a real s0 the response is real up to rounding.
+      blocks.push_back(
+          {point.first, MatrixXd(response(point.second).bottomRightCorner(nc, nc).real())});
+    } catch (const NumericalError&) {
+      blocks.push_back({point.first, std::nullopt});  // s0 I - A_cl singular
+    }
+  }
+  return real_radius_upper_bound_from(blocks, m, p, nc, true);
 }
 
 namespace {

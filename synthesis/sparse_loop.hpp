@@ -20,6 +20,7 @@
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/realization_bounds.hpp"
 #include "synthesis/sparse_state_space.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "synthesis/state_space.hpp"
@@ -122,6 +123,10 @@ struct SparseSpectrum {
   std::vector<std::complex<double>> shifts;  ///< the shifts used (Arnoldi only)
   int arnoldi_operations = 0;                ///< operator applications (0 for dense)
   int unconverged_shifts = 0;                ///< shifts where not all `count` Ritz values converged
+  /// Arnoldi only: the largest relative change max |lambda - ritz| / max(1, |ritz|) made by the
+  /// refinement of each Ritz value (Rayleigh quotient iteration, until the relative eigenpair
+  /// residual is below 1e-13 or 8 steps).
+  double refinement_change = 0.0;
 };
 SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double sample_time,
                                         const SparseSpectrumOptions& options = {});
@@ -160,6 +165,49 @@ struct SparsePsi {
 };
 SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions& options = {},
                             const SparseSpectrumOptions& spectrum = {});
+
+/// The eigenvalue sensitivities behind partial_psi_total: d lambda_k / dX = a_k b_k^T for the
+/// eigenvalues of the spectrum only (completed by conjugation, each pair adjacent), from the
+/// same inverse iterations, in the convention of closed_loop_eigen_sensitivity (y_k^H x_k = 1,
+/// x_k of unit norm). Because A_cl(T) = diag(I, T)^-1 A_cl diag(I, T), the same eigenvalues are
+/// found in every controller realization, so these feed PsiOfTransform, psi_lower_bound and
+/// sensitivity_balancing_transform for a sparse loop. Conditioning is judged over the found
+/// eigenvalues: eigenvector_condition is max_k ||y_k|| ||x_k|| / |y_k^H x_k|, eigenvector_error
+/// the bound of closed_loop_eigen_sensitivity summed over the found eigenvalues; well_defined
+/// also needs every eigenpair residual <= 1e-8.
+struct PartialEigenSensitivities {
+  EigenSensitivities sensitivities;
+  double max_residual = 0.0;  ///< as SparsePsi::max_residual
+  std::string method;         ///< of the spectrum: "dense" or "shift-invert-arnoldi"
+};
+PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& loop,
+                                                      const SparseSpectrum& spectrum,
+                                                      const FragilityOptions& options = {});
+/// The same with the spectrum computed here (sparse_boundary_spectrum of A_cl).
+PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& loop,
+                                                      const FragilityOptions& options = {},
+                                                      const SparseSpectrumOptions& spectrum = {});
+
+/// For each lambda of `eigenvalues`, the relative residual ||A x - lambda x|| / (||A||_1 ||x||)
+/// of the eigenvector x from two steps of inverse iteration at lambda (as partial_psi_total):
+/// the largest over the list. About eps when every lambda is an eigenvalue of A; a lambda that is
+/// not gives about its distance to the spectrum over ||A||_1 (scaled by eigenvector conditioning).
+double max_eigenvalue_residual(const SparseMatrixD& A, const Eigen::VectorXcd& eigenvalues);
+
+/// r_R(T) and r_C(T) of a sparse loop for every controller realization T: G sampled once on the
+/// grid of real_stability_radius(SparseClosedLoop) through SparseLoopResponse, which the returned
+/// object keeps (behind a mutex) for the refinement points. Equals real_stability_radius of the
+/// transformed sparse loop. `spectrum_result`, when given, is used instead of computing the
+/// spectrum again.
+StabilityRadiiOfTransform sparse_radii_of_transform(
+    const SparseClosedLoop& loop, const StabilityRadiusOptions& options = {},
+    const SparseSpectrumOptions& spectrum = {}, const SparseSpectrum* spectrum_result = nullptr);
+
+/// real_radius_upper_bound (synthesis/realization_bounds.hpp) of a sparse loop: G_cc(s0) from
+/// SparseLoopResponse at w = 0 (s0 = 0; discrete: z0 = 1) and w = pi / h (z0 = -1); `clear` from
+/// the spectrum (a partial one above its dense_limit).
+RadiusUpperBound real_radius_upper_bound(const SparseClosedLoop& loop,
+                                         const SparseSpectrum& spectrum);
 
 /// det(I + L) and L = -K P at given frequencies (rad/s, finite, >= 0): the Nyquist sweep.
 struct NyquistSweep {

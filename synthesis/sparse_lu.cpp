@@ -1,6 +1,8 @@
 #include "synthesis/sparse_lu.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <string>
 #include <vector>
 
 #include <Eigen/KLUSupport>
@@ -83,6 +85,23 @@ Eigen::MatrixXcd ShiftedSparseLu::solve(const Eigen::MatrixXcd& rhs) const {
   if (impl_->work.rows() == 0) return Eigen::MatrixXcd(0, rhs.cols());
   Eigen::MatrixXcd x = impl_->lu.solve(rhs);
   if (!x.allFinite()) throw NumericalError("sparse LU: KLU solve gave non-finite values");
+  return x;
+}
+
+Eigen::VectorXcd inverse_iteration(ShiftedSparseLu& lu, std::complex<double> sigma, int steps) {
+  if (!lu.factor(sigma)) {
+    throw NumericalError("inverse iteration: A - sigma I is singular at sigma = " +
+                         std::to_string(sigma.real()) + " + " + std::to_string(sigma.imag()) + "i");
+  }
+  Eigen::VectorXcd x(lu.rows());
+  for (Eigen::Index i = 0; i < x.size(); ++i) {
+    const double t = static_cast<double>(i);
+    x[i] = std::complex<double>(1.0 + 0.1 * std::sin(1.0 + t), 0.3 * std::cos(2.0 * t));
+  }
+  for (int step = 0; step < steps; ++step) {
+    x = lu.solve(x).col(0);
+    x /= x.norm();
+  }
   return x;
 }
 

@@ -30,4 +30,9 @@ class ShiftedSparseLu {
   std::unique_ptr<Impl> impl_;
 };
 
+/// A unit eigenvector of M for the eigenvalue near sigma: `steps` steps of inverse iteration,
+/// x <- (sigma I - M)^-1 x normalized, from a fixed start (the same for every call, so results
+/// are reproducible). NumericalError if sigma I - M is singular to KLU.
+Eigen::VectorXcd inverse_iteration(ShiftedSparseLu& lu, std::complex<double> sigma, int steps = 2);
+
 }  // namespace keel

@@ -22,37 +22,15 @@ using Eigen::MatrixXd;
 using Eigen::VectorXcd;
 using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
 
-// A unit eigenvector of M for the eigenvalue near sigma: two steps of inverse iteration from a
-// fixed start, (sigma I - M)^-1 (the sign drops out in the normalization). NumericalError if
-// sigma I - M is singular to KLU.
-VectorXcd inverse_iteration(ShiftedSparseLu& lu, cd sigma) {
-  if (!lu.factor(sigma)) {
-    throw NumericalError("partial_psi_total: A - sigma I is singular at sigma = " +
-                         std::to_string(sigma.real()) + " + " + std::to_string(sigma.imag()) + "i");
-  }
-  VectorXcd x(lu.rows());
-  for (Index i = 0; i < x.size(); ++i)
-    x[i] = cd(1.0 + 0.1 * std::sin(1.0 + i), 0.3 * std::cos(2.0 * i));
-  for (int step = 0; step < 2; ++step) {
-    x = lu.solve(x).col(0);
-    x /= x.norm();
-  }
-  return x;
-}
-
 }  // namespace
 
-SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions& o,
-                            const SparseSpectrumOptions& so) {
-  if (o.eigenvalue_weighting == EigenvalueWeighting::User) {
-    throw InvalidArgument(
-        "partial_psi_total: user eigenvalue weights are not supported (the set of eigenvalues "
-        "is not known in advance)");
-  }
-  const SparseSpectrum sp = sparse_boundary_spectrum(loop.A_cl, loop.sample_time, so);
-  SparsePsi out;
+PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& loop,
+                                                      const SparseSpectrum& sp,
+                                                      const FragilityOptions& o) {
+  PartialEigenSensitivities out;
   out.method = sp.method;
-  // The set closed under conjugation, one member of each pair (the other has the same term).
+  EigenSensitivities& s = out.sensitivities;
+  // The set closed under conjugation, one member of each pair (the other is its conjugate).
   std::vector<cd> reps;
   std::vector<int> mult;
   auto same = [](cd a, cd b) { return std::abs(a - b) <= 1e-8 * std::max(1.0, std::abs(a)); };
@@ -68,6 +46,7 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
     mult.push_back(real ? 1 : 2);
   }
   const Index np = loop.plant_order, nc = loop.controller_order;
+  const Index rows_a = loop.X.rows(), rows_b = loop.X.cols();
   const SparseMatrixC A = loop.A_cl.cast<cd>();
   const SparseMatrixC At = SparseMatrixC(A.transpose());
   const SparseMatrixC Bt = SparseMatrixD(loop.plant.B().transpose()).cast<cd>();
@@ -75,18 +54,13 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
   const double anorm = sp.modulus_bound;  // ||A_cl||_1
   // One symbolic analysis each for A_cl and A_cl^T; a numeric factorization per eigenvalue.
   ShiftedSparseLu lu_A(loop.A_cl), lu_At(SparseMatrixD(loop.A_cl.transpose()));
-  // Every eigenvalue of the set, in order (pairs as lambda, conj(lambda)), for the weights.
-  std::vector<cd> all;
-  for (std::size_t i = 0; i < reps.size(); ++i) {
-    all.push_back(reps[i]);
-    if (mult[i] == 2) all.push_back(std::conj(reps[i]));
-  }
-  out.eigenvalues = Eigen::Map<const VectorXcd>(all.data(), static_cast<Index>(all.size()));
-  out.terms = Eigen::VectorXd::Zero(out.eigenvalues.size());
-  const Eigen::VectorXd w = eigenvalue_weights(out.eigenvalues, loop.sample_time, o);
-  MatrixXd G = parameter_weights(loop.X, o.parameter_weighting);
-  if (o.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs2());
-  const bool distance = o.sensitivity_of == SensitivityOf::StabilityDistance;
+  Index total = 0;
+  for (int k : mult) total += k;
+  s.eigenvalues.resize(total);
+  s.a.resize(rows_a, total);
+  s.b.resize(rows_b, total);
+  Eigen::VectorXd kappa(total);
+  bool pairs_ok = true;
   Index slot = 0;
   for (std::size_t i = 0; i < reps.size(); ++i) {
     const cd l = reps[i];
@@ -96,27 +70,92 @@ SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions
     const VectorXcd z = inverse_iteration(lu_At, sigma);
     out.max_residual = std::max({out.max_residual, (A * x - l * x).norm() / std::max(anorm, 1e-300),
                                  (At * z - l * z).norm() / std::max(anorm, 1e-300)});
-    const cd yx = z.transpose() * x;  // y^H x with y = conj(z)
-    if (!(std::abs(yx) > 1e-14)) out.well_defined = false;
-    // d lambda / dX = a b^T / (y^H x), a = M1^T conj(y) = [B_p^T z_p; z_c], b = M2 x.
-    VectorXcd a(loop.X.rows()), b(loop.X.cols());
-    a.head(a.size() - nc) = Bt * z.head(np);
+    const cd yx = z.transpose() * x;  // y^H x with y = conj(z); x and z have unit norm
+    if (!(std::abs(yx) > 1e-14)) pairs_ok = false;
+    // With y scaled to y^H x = 1: a = M1^T conj(y) = [B_p^T z_p; z_c] / (y^H x), b = M2 x.
+    VectorXcd a(rows_a), b(rows_b);
+    a.head(rows_a - nc) = Bt * z.head(np);
     a.tail(nc) = z.tail(nc);
-    b.head(b.size() - nc) = Cp * x.head(np);
+    a /= yx;
+    b.head(rows_b - nc) = Cp * x.head(np);
     b.tail(nc) = x.tail(nc);
-    Eigen::MatrixXcd D = a * b.transpose() / yx;
-    if (distance && loop.sample_time > 0.0) {
-      if (std::abs(l) == 0.0) {
-        throw InvalidArgument("psi: |lambda| is not differentiable at a closed-loop eigenvalue 0");
-      }
-      D *= std::conj(l) / std::abs(l);
+    for (int c = 0; c < mult[i]; ++c, ++slot) {
+      s.eigenvalues[slot] = c == 0 ? l : std::conj(l);
+      s.a.col(slot) = c == 0 ? a : VectorXcd(a.conjugate());
+      s.b.col(slot) = c == 0 ? b : VectorXcd(b.conjugate());
+      kappa[slot] = 1.0 / std::abs(yx);
     }
-    const MatrixXd D2 = distance ? MatrixXd(D.real().cwiseAbs2()) : MatrixXd(D.cwiseAbs2());
-    const double base = D2.cwiseProduct(G).sum();
-    for (int c = 0; c < mult[i]; ++c, ++slot) out.terms[slot] = w[slot] * base;
   }
-  if (out.max_residual > 1e-8) out.well_defined = false;
-  out.psi = out.well_defined ? out.terms.sum() : std::numeric_limits<double>::infinity();
+  // Conditioning over the eigenvalues found: kappa_k = ||y_k|| ||x_k|| / |y_k^H x_k| and the
+  // first-order eigenvector error bound of closed_loop_eigen_sensitivity with the sum over the
+  // found eigenvalues only (the others are not known).
+  s.eigenvector_condition = total > 0 ? kappa.maxCoeff() : 1.0;
+  const double backward = std::numeric_limits<double>::epsilon() * loop.A_cl.norm();
+  double error = 0.0;
+  for (Index k = 0; k < total; ++k) {
+    double e = 0.0;
+    for (Index j = 0; j < total; ++j) {
+      if (j == k) continue;
+      const double gap = std::abs(s.eigenvalues[k] - s.eigenvalues[j]);
+      e += gap > 0.0 ? kappa[j] / gap : std::numeric_limits<double>::infinity();
+    }
+    error = std::max(error, backward * e);
+  }
+  s.eigenvector_error = error;
+  s.well_defined = pairs_ok && out.max_residual <= 1e-8 &&
+                   s.eigenvector_condition <= o.max_eigenvector_condition &&
+                   !(error > o.max_eigenvector_error);
+  return out;
+}
+
+double max_eigenvalue_residual(const SparseMatrixD& A_real, const VectorXcd& eigenvalues) {
+  if (eigenvalues.size() == 0) return 0.0;
+  const SparseMatrixC A = A_real.cast<cd>();
+  double anorm = 0.0;  // ||A||_1
+  for (Index j = 0; j < A_real.outerSize(); ++j) {
+    double col = 0.0;
+    for (SparseMatrixD::InnerIterator it(A_real, j); it; ++it) col += std::abs(it.value());
+    anorm = std::max(anorm, col);
+  }
+  ShiftedSparseLu lu(A_real);
+  double worst = 0.0;
+  for (Index k = 0; k < eigenvalues.size(); ++k) {
+    const cd l = eigenvalues[k];
+    const cd sigma = l + 1e-9 * std::max(1.0, std::abs(l));
+    const VectorXcd x = inverse_iteration(lu, sigma);
+    worst = std::max(worst, (A * x - l * x).norm() / std::max(anorm, 1e-300));
+  }
+  return worst;
+}
+
+PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& loop,
+                                                      const FragilityOptions& options,
+                                                      const SparseSpectrumOptions& spectrum) {
+  return partial_eigen_sensitivities(
+      loop, sparse_boundary_spectrum(loop.A_cl, loop.sample_time, spectrum), options);
+}
+
+SparsePsi partial_psi_total(const SparseClosedLoop& loop, const FragilityOptions& o,
+                            const SparseSpectrumOptions& so) {
+  if (o.eigenvalue_weighting == EigenvalueWeighting::User) {
+    throw InvalidArgument(
+        "partial_psi_total: user eigenvalue weights are not supported (the set of eigenvalues "
+        "is not known in advance)");
+  }
+  const PartialEigenSensitivities p = partial_eigen_sensitivities(loop, o, so);
+  SparsePsi out;
+  out.method = p.method;
+  out.eigenvalues = p.sensitivities.eigenvalues;
+  out.max_residual = p.max_residual;
+  out.well_defined = p.sensitivities.well_defined;
+  if (!out.well_defined) {
+    out.terms =
+        Eigen::VectorXd::Constant(out.eigenvalues.size(), std::numeric_limits<double>::quiet_NaN());
+    out.psi = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  out.terms = psi_terms(p.sensitivities, loop.X, loop.sample_time, o);
+  out.psi = out.terms.sum();
   return out;
 }
 

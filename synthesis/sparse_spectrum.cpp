@@ -27,6 +27,7 @@ namespace keel {
 using cd = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXd;
+using SparseMatrixC = Eigen::SparseMatrix<cd, Eigen::ColMajor, int>;
 
 namespace {
 
@@ -150,8 +151,44 @@ SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
         }
       }
     }
+    // Spectra's convergence test is on the Ritz values of the shift-inverted operator; mapped
+    // back, a value far from its shift can be off by far more than the tolerance (seen: a
+    // relative eigenpair residual of 3e-5 on a 10^4-state chain with an order-100 controller).
+    // Each value is refined by Rayleigh quotient iteration (inverse iteration at the current
+    // Rayleigh quotient, continued from the last vector) until its relative residual is at
+    // rounding level (1e-13) or 8 steps, then duplicates are merged again.
+    ShiftedSparseLu lu(A);
+    const SparseMatrixC Ac = A.cast<cd>();
+    std::vector<cd> refined;
+    for (const cd& ritz : found) {
+      cd l = ritz;
+      Eigen::VectorXcd x;
+      try {
+        x = inverse_iteration(lu, l + 1e-9 * std::max(1.0, std::abs(l)), 1);
+        for (int step = 0; step < 8; ++step) {
+          const Eigen::VectorXcd Ax = Ac * x;
+          l = x.dot(Ax);  // x^H A x, ||x|| = 1
+          if ((Ax - l * x).norm() <= 1e-13 * std::max(out.modulus_bound, 1e-300)) break;
+          if (!lu.factor(l + 1e-12 * std::max(1.0, std::abs(l)))) break;  // l is an eigenvalue
+          x = lu.solve(x).col(0);
+          x /= x.norm();
+        }
+      } catch (const NumericalError&) {
+        // ritz is an eigenvalue to working precision (singular shift): keep it
+      }
+      out.refinement_change =
+          std::max(out.refinement_change, std::abs(l - ritz) / std::max(1.0, std::abs(ritz)));
+      // A real Ritz value stays real; otherwise an imaginary part at the rounding level of the
+      // Rayleigh quotient (eps ||A||, here 1e3 eps ||A||_1) is dropped, so that a real eigenvalue
+      // does not become a pair 1e-11 apart (whose sensitivities would be undefined).
+      if (ritz.imag() == 0.0 ||
+          std::abs(l.imag()) <= 1e3 * std::numeric_limits<double>::epsilon() * out.modulus_bound) {
+        l = cd(l.real(), 0.0);
+      }
+      merge(refined, Eigen::VectorXcd::Constant(1, l));
+    }
     out.eigenvalues =
-        Eigen::Map<const Eigen::VectorXcd>(found.data(), static_cast<Index>(found.size()));
+        Eigen::Map<const Eigen::VectorXcd>(refined.data(), static_cast<Index>(refined.size()));
   }
   out.boundary_distance = -std::numeric_limits<double>::infinity();
   out.stable = true;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <boost/math/tools/minima.hpp>
@@ -555,14 +557,35 @@ ComplexStabilityRadius complex_stability_radius_on_grid(const std::vector<double
 
 StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
                                                      const StabilityRadiusOptions& options)
-    : nc_(loop.controller_order), options_(options), response_(loop) {
+    : nc_(loop.controller_order), options_(options) {
   check_options(options);
-  stable_ = all_stable(response_.eigenvalues(), loop.sample_time) &&
+  const auto response = std::make_shared<const LoopFrequencyResponse>(loop);
+  response_ = [response](double w) { return (*response)(w); };
+  stable_ = all_stable(response->eigenvalues(), loop.sample_time) &&
             clear_of_boundary(loop.A_cl(), loop.sample_time);
   if (!stable_) return;
-  grid_ = boundary_frequency_grid(response_.eigenvalues(), loop.sample_time, options.grid_points);
+  grid_ = boundary_frequency_grid(response->eigenvalues(), loop.sample_time, options.grid_points);
   G_.resize(grid_.size());
   for (std::size_t i = 0; i < grid_.size(); ++i) G_[i] = response_(grid_[i]);
+}
+
+StabilityRadiiOfTransform::StabilityRadiiOfTransform(Index controller_order, bool stable,
+                                                     std::vector<double> grid,
+                                                     std::vector<MatrixXcd> G,
+                                                     std::function<MatrixXcd(double)> response,
+                                                     const StabilityRadiusOptions& options)
+    : nc_(controller_order),
+      stable_(stable),
+      options_(options),
+      response_(std::move(response)),
+      grid_(std::move(grid)),
+      G_(std::move(G)) {
+  check_options(options);
+  if (grid_.size() != G_.size() || (stable_ && grid_.empty()) || !response_) {
+    throw InvalidArgument("StabilityRadiiOfTransform: " + std::to_string(grid_.size()) +
+                          " frequencies and " + std::to_string(G_.size()) +
+                          " responses (expected as many, at least one, and a response function)");
+  }
 }
 
 namespace {

@@ -175,6 +175,15 @@ class StabilityRadiiOfTransform {
  public:
   explicit StabilityRadiiOfTransform(const ClosedLoop& loop,
                                      const StabilityRadiusOptions& options = {});
+  /// From a response computed elsewhere (e.g. a sparse loop, sparse_radii_of_transform in
+  /// synthesis/sparse_loop.hpp): G[i] = G(grid[i]) at T = I on the sorted grid (rad/s) and
+  /// response(w) = G(w) for the refinement; `stable` as stable() (false: every radius is 0).
+  /// `response` is called from the const members, so it must be safe to call concurrently if
+  /// the object is shared between threads.
+  StabilityRadiiOfTransform(Eigen::Index controller_order, bool stable, std::vector<double> grid,
+                            std::vector<Eigen::MatrixXcd> G,
+                            std::function<Eigen::MatrixXcd(double)> response,
+                            const StabilityRadiusOptions& options = {});
 
   Eigen::Index controller_order() const { return nc_; }
   /// False if the loop is not stable or within rounding of the boundary (every radius is then 0).
@@ -190,6 +199,8 @@ class StabilityRadiiOfTransform {
   ComplexStabilityRadius complex(const Eigen::Ref<const Eigen::MatrixXd>& T) const;
   /// Number of grid frequencies.
   std::size_t grid_size() const { return grid_.size(); }
+  /// G(w) at T = I from the loop's response (rad/s).
+  Eigen::MatrixXcd response(double w) const { return response_(w); }
 
  private:
   std::vector<Eigen::MatrixXcd> transformed_grid(const Eigen::MatrixXd& T,
@@ -197,7 +208,7 @@ class StabilityRadiiOfTransform {
   Eigen::Index nc_ = 0;
   bool stable_ = false;
   StabilityRadiusOptions options_;
-  LoopFrequencyResponse response_;
+  std::function<Eigen::MatrixXcd(double)> response_;
   std::vector<double> grid_;
   std::vector<Eigen::MatrixXcd> G_;  // G at the grid frequencies, T = I
 };
