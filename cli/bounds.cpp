@@ -12,8 +12,10 @@ namespace keel::cli {
 using nlohmann::json;
 
 json realization_bounds_json(const ClosedLoop& loop, const FragilityOptions& options) {
-  const PsiLowerBound pb = psi_lower_bound(loop, options);
-  const RadiusUpperBound rb = real_radius_upper_bound(loop);
+  return realization_bounds_json(psi_lower_bound(loop, options), real_radius_upper_bound(loop));
+}
+
+json realization_bounds_json(const PsiLowerBound& pb, const RadiusUpperBound& rb) {
   return {{"psi_lower_bound", pb.valid ? number_or_null(pb.value) : json(nullptr)},
           {"psi_lower_bound_note", pb.reason},
           {"real_radius_upper_bound", rb.valid ? number_or_null(rb.value) : json(nullptr)},

@@ -9,6 +9,7 @@
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/realization_bounds.hpp"
 
 namespace keel::cli {
 
@@ -19,6 +20,8 @@ namespace keel::cli {
 /// Psi with `options` (the bound exists only for additive, all-entries, eigenvalue sensitivity);
 /// r_R for unstructured real perturbations of the whole X.
 nlohmann::json realization_bounds_json(const ClosedLoop& loop, const FragilityOptions& options);
+/// The same from bounds computed elsewhere (e.g. RealizationSearch::psi_bound of a sparse search).
+nlohmann::json realization_bounds_json(const PsiLowerBound& psi, const RadiusUpperBound& radius);
 
 /// {"psi_certified_gap": Psi / bound - 1 | null, "real_radius_certified_ratio": r_R / bound |
 /// null} for the figures `psi` and `real_radius` (numbers or null) against `bounds` (as above).

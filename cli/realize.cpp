@@ -30,16 +30,15 @@ double get_or_nan(const json& v) {
 // (discretized like it).
 json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
   json out = json::array();
-  const double h = search.plant().sample_time();
+  const double h = search.sample_time();
   for (const ControllerForm& f : forms) {
     const StateSpace k = h > 0 && !f.system.is_discrete()
                              ? discretize(f.system, h, Discretization::Tustin)
                              : f.system;
-    const ClosedLoop cl = form_closed_loop(search.plant(), k);
+    const auto [psi, real_radius] = search.measures(k);
     out.push_back({{"name", f.name},
-                   {"psi_total", number_or_null(psi_total(cl, search.options().fragility))},
-                   {"real_radius",
-                    number_or_null(real_stability_radius(cl, search.options().radius).radius)}});
+                   {"psi_total", number_or_null(psi)},
+                   {"real_radius", number_or_null(real_radius)}});
   }
   return out;
 }
@@ -187,7 +186,7 @@ StateSpace best_realization(const RealizationSearch& search, const std::string& 
   }
   const json& b = r["best"];
   return StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]), matrix_from_json(b["C"]),
-                    matrix_from_json(b["D"]), search.plant().sample_time());
+                    matrix_from_json(b["D"]), search.sample_time());
 }
 
 json realization_record(const RealizationSearch& search, const Solver& solver,
@@ -245,13 +244,13 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   out["case"] = case_name;
   out["objective"] = to_string(search.options().objective);
   out["solver"] = solver.name();
-  out["sample_time"] = search.plant().sample_time();
+  out["sample_time"] = search.sample_time();
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
   out["given"] = {{"psi_total", number_or_null(search.psi(I))},
                   {"real_radius", number_or_null(search.real_radius(I))}};
   out["standard_forms"] = standard_forms(search, forms);
-  out["bounds"] = realization_bounds_json(search.loop(), search.options().fragility);
+  out["bounds"] = realization_bounds_json(search.psi_bound(), search.radius_bound());
   const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
   out["runs"] = json::array();
   for (const MultiStartRun& r : ms.runs) out["runs"].push_back(run_json(search, r));

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <tuple>
 
 #include "synthesis/error.hpp"
 #include "synthesis/lyapunov.hpp"
@@ -73,13 +74,8 @@ MatrixXd unvec(const Eigen::Ref<const VectorXd>& x, Index n) {
   return Eigen::Map<const MatrixXd>(x.data(), n, n);
 }
 
-RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& controller,
-                                     const RealizationSearchOptions& options)
-    : plant_(plant),
-      controller_(controller),
-      options_(options),
-      nc_(controller.order()),
-      loop_(form_closed_loop(plant, controller)) {
+void RealizationSearch::check_options() const {
+  const RealizationSearchOptions& options = options_;
   if (nc_ == 0) {
     throw InvalidArgument("RealizationSearch: static controller (n_c = 0): no T to search");
   }
@@ -101,10 +97,20 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   if (options.random_starts < 0) {
     throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
   }
+}
+
+RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& controller,
+                                     const RealizationSearchOptions& options)
+    : plant_(plant),
+      controller_(controller),
+      options_(options),
+      nc_(controller.order()),
+      loop_(form_closed_loop(plant, controller)) {
+  check_options();
   {
     // Stable, and certifiably so (boundary_clearance: each eigenvalue farther from the boundary
     // than its rounding error bound).
-    const BoundaryClearance c = boundary_clearance(loop_.A_cl(), loop_.sample_time);
+    const BoundaryClearance c = boundary_clearance(loop_->A_cl(), loop_->sample_time);
     if (!c.clear) {
       const std::string lambda = std::to_string(c.eigenvalue.real()) +
                                  (c.eigenvalue.imag() < 0 ? "" : "+") +
@@ -119,19 +125,74 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
                             sci(c.bound) + ")");
     }
   }
-  psi_ = std::make_unique<PsiOfTransform>(loop_, options.fragility);
-  radii_ = std::make_unique<StabilityRadiiOfTransform>(loop_, options.radius);
+  psi_ = std::make_unique<PsiOfTransform>(*loop_, options.fragility);
+  radii_ = std::make_unique<StabilityRadiiOfTransform>(*loop_, options.radius);
+  eigenvalues_ = loop_->A_cl().eigenvalues();
   if (options.l2_scaling) {
     // Noise d added to the controller input: x_p' gets B_p D_c d, x_c' gets B_c d.
-    const Index np = loop_.plant_order;
+    const Index np = loop_->plant_order;
     MatrixXd Bw(np + nc_, controller.inputs());
     Bw.topRows(np) = plant.B() * controller.D();
     Bw.bottomRows(nc_) = controller.B();
     const MatrixXd Q = Bw * Bw.transpose();
-    const MatrixXd Wcl = loop_.sample_time > 0.0 ? solve_discrete_lyapunov(loop_.A_cl(), Q)
-                                                 : solve_lyapunov(loop_.A_cl(), Q);
+    const MatrixXd Wcl = loop_->sample_time > 0.0 ? solve_discrete_lyapunov(loop_->A_cl(), Q)
+                                                  : solve_lyapunov(loop_->A_cl(), Q);
     W_ = Wcl.bottomRightCorner(nc_, nc_);
   }
+  build_starts([&] {
+    SensitivityBalancingOptions sb = options.schur_qr;
+    sb.fragility = options.fragility;
+    return sensitivity_balancing_transform(*loop_, sb).T;
+  });
+}
+
+RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                                     const RealizationSearchOptions& options,
+                                     const SparseSpectrumOptions& spectrum)
+    : controller_(controller),
+      options_(options),
+      nc_(controller.order()),
+      sparse_loop_(
+          std::make_shared<const SparseClosedLoop>(form_sparse_closed_loop(plant, controller))),
+      spectrum_options_(spectrum) {
+  check_options();
+  if (options.l2_scaling) {
+    throw InvalidArgument(
+        "RealizationSearchOptions.l2_scaling: not available for a sparse plant (the Gramian is a "
+        "Lyapunov solve of the whole closed loop)");
+  }
+  if (options.fragility.eigenvalue_weighting == EigenvalueWeighting::User) {
+    throw InvalidArgument(
+        "RealizationSearchOptions.fragility.eigenvalue_weighting: user weights are not available "
+        "for a sparse plant (the set of eigenvalues is not known in advance)");
+  }
+  const SparseClosedLoop& loop = *sparse_loop_;
+  spectrum_ = std::make_shared<const SparseSpectrum>(
+      sparse_boundary_spectrum(loop.A_cl, loop.sample_time, spectrum));
+  if (!spectrum_->clear) {
+    throw InvalidArgument(
+        "RealizationSearch: the closed loop is not stable and clear of the boundary (largest "
+        "distance to the boundary among the " +
+        std::to_string(spectrum_->eigenvalues.size()) +
+        " eigenvalues found: " + sci(spectrum_->boundary_distance) + ")");
+  }
+  sensitivities_ = std::make_shared<const PartialEigenSensitivities>(
+      partial_eigen_sensitivities(loop, *spectrum_, options.fragility));
+  const EigenSensitivities& es = sensitivities_->sensitivities;
+  eigenvalues_ = es.eigenvalues;
+  psi_ = std::make_unique<PsiOfTransform>(es, loop.X, nc_, loop.sample_time, options.fragility);
+  radii_ = std::make_unique<StabilityRadiiOfTransform>(
+      sparse_radii_of_transform(loop, options.radius, spectrum, spectrum_.get()));
+  build_starts([&] {
+    SensitivityBalancingOptions sb = options.schur_qr;
+    sb.fragility = options.fragility;
+    return sensitivity_balancing_transform(es, nc_, loop.sample_time, sb).T;
+  });
+}
+
+void RealizationSearch::build_starts(const std::function<MatrixXd()>& schur_qr) {
+  const RealizationSearchOptions& options = options_;
+  const StateSpace& controller = controller_;
   // Starting points, as transforms first; T_ref is the Schur/QR one.
   std::vector<std::pair<std::string, MatrixXd>> starts;
   auto add = [&](const std::string& name, auto&& make) {
@@ -152,13 +213,7 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   add("modal", [&] { return normalized_modal_form(controller).T; });
   add("balanced", [&] { return balanced_realization(controller).T; });
   T_ref_ = MatrixXd::Identity(nc_, nc_);
-  if (add("schur-qr", [&] {
-        SensitivityBalancingOptions sb = options.schur_qr;
-        sb.fragility = options.fragility;
-        return sensitivity_balancing_transform(loop_, sb).T;
-      })) {
-    T_ref_ = starts.back().second;
-  }
+  if (add("schur-qr", schur_qr)) T_ref_ = starts.back().second;
   T_ref_inv_ = T_ref_.inverse();
   std::mt19937 rng(options.random_seed);
   std::uniform_real_distribution<double> ud(0.5, 2.0);
@@ -169,6 +224,64 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
     add("random-" + std::to_string(i), [&] { return MatrixXd(T_ref_ * R); });
   }
   for (const auto& [name, T] : starts) starts_.push_back({name, variables(T)});
+}
+
+const StateSpace& RealizationSearch::plant() const {
+  if (!plant_) {
+    throw InvalidArgument("RealizationSearch::plant: the plant is sparse (use sparse_loop())");
+  }
+  return *plant_;
+}
+
+const ClosedLoop& RealizationSearch::loop() const {
+  if (!loop_) {
+    throw InvalidArgument("RealizationSearch::loop: the plant is sparse (use sparse_loop())");
+  }
+  return *loop_;
+}
+
+const SparseClosedLoop& RealizationSearch::sparse_loop() const {
+  if (!sparse_loop_) {
+    throw InvalidArgument("RealizationSearch::sparse_loop: the plant is dense (use loop())");
+  }
+  return *sparse_loop_;
+}
+
+Index RealizationSearch::plant_order() const {
+  return sparse_loop_ ? sparse_loop_->plant_order : loop_->plant_order;
+}
+
+std::pair<double, double> RealizationSearch::measures(const StateSpace& K) const {
+  if (sparse_loop_) {
+    // The same eigenvalues (they do not depend on the realization; a new Arnoldi run could
+    // converge to a slightly different set at a secondary shift, and the partial sum would be
+    // over other terms), with K's own loop for the eigenvectors and the response.
+    const SparseClosedLoop cl = form_sparse_closed_loop(sparse_loop_->plant, K);
+    const PartialEigenSensitivities ps =
+        partial_eigen_sensitivities(cl, *spectrum_, options_.fragility);
+    const double psi = ps.sensitivities.well_defined
+                           ? psi_terms(ps.sensitivities, cl.X, cl.sample_time, options_.fragility)
+                                 .sum()
+                           : kInf;
+    const StabilityRadiiOfTransform radii =
+        sparse_radii_of_transform(cl, options_.radius, spectrum_options_, spectrum_.get());
+    const MatrixXd I = MatrixXd::Identity(cl.controller_order, cl.controller_order);
+    return {psi, radii.real(I).radius};
+  }
+  const ClosedLoop cl = form_closed_loop(*plant_, K);
+  return {psi_total(cl, options_.fragility), real_stability_radius(cl, options_.radius).radius};
+}
+
+PsiLowerBound RealizationSearch::psi_bound() const {
+  if (sparse_loop_) {
+    return psi_lower_bound(sensitivities_->sensitivities, nc_, sample_time(), options_.fragility);
+  }
+  return psi_lower_bound(*loop_, options_.fragility);
+}
+
+RadiusUpperBound RealizationSearch::radius_bound() const {
+  if (sparse_loop_) return real_radius_upper_bound(*sparse_loop_, *spectrum_);
+  return real_radius_upper_bound(*loop_);
 }
 
 MatrixXd RealizationSearch::transform(const Eigen::Ref<const VectorXd>& x) const {
@@ -298,13 +411,12 @@ RealRadiusEpigraph::RealRadiusEpigraph(const RealizationSearch& search,
       n_(search.dimension()),
       w_(std::move(frequencies)) {
   if (w_.empty()) throw InvalidArgument("RealRadiusEpigraph: no frequencies");
-  const LoopFrequencyResponse response(search.loop());
   for (double w : w_) {
     if (!(w >= 0.0) || !std::isfinite(w)) {
       throw InvalidArgument("RealRadiusEpigraph: frequency " + std::to_string(w) +
                             " rad/s, expected a finite w >= 0");
     }
-    G_.push_back(response(w));
+    G_.push_back(search.frequency_response(w));
   }
 }
 
@@ -442,21 +554,28 @@ RealizationValidation validate_realization(const RealizationSearch& search,
     v.reasons.push_back("realization has the wrong dimensions or sample time");
     return v;
   }
-  // Closed-loop eigenvalues: greedy nearest matching.
-  const Eigen::VectorXcd e0 =
-      Eigen::EigenSolver<MatrixXd>(search.loop().A_cl(), false).eigenvalues();
-  const Eigen::VectorXcd e1 =
-      Eigen::EigenSolver<MatrixXd>(form_closed_loop(search.plant(), KT).A_cl(), false)
-          .eigenvalues();
-  std::vector<bool> used(e1.size(), false);
-  for (Index i = 0; i < e0.size(); ++i) {
-    Index best = -1;
-    double d = kInf;
-    for (Index j = 0; j < e1.size(); ++j) {
-      if (!used[j] && std::abs(e1[j] - e0[i]) < d) d = std::abs(e1[j] - e0[i]), best = j;
+  if (search.sparse()) {
+    // Each eigenvalue found at T = I is an eigenvalue of the new loop: the relative residual of
+    // its inverse-iteration eigenvector there (a backward error).
+    const SparseClosedLoop cl = form_sparse_closed_loop(search.sparse_loop().plant, KT);
+    v.eigenvalue_error = max_eigenvalue_residual(cl.A_cl, search.closed_loop_eigenvalues());
+  } else {
+    // Closed-loop eigenvalues: greedy nearest matching.
+    const Eigen::VectorXcd e0 =
+        Eigen::EigenSolver<MatrixXd>(search.loop().A_cl(), false).eigenvalues();
+    const Eigen::VectorXcd e1 =
+        Eigen::EigenSolver<MatrixXd>(form_closed_loop(search.plant(), KT).A_cl(), false)
+            .eigenvalues();
+    std::vector<bool> used(e1.size(), false);
+    for (Index i = 0; i < e0.size(); ++i) {
+      Index best = -1;
+      double d = kInf;
+      for (Index j = 0; j < e1.size(); ++j) {
+        if (!used[j] && std::abs(e1[j] - e0[i]) < d) d = std::abs(e1[j] - e0[i]), best = j;
+      }
+      if (best >= 0) used[best] = true;
+      v.eigenvalue_error = std::max(v.eigenvalue_error, d / std::max(1.0, std::abs(e0[i])));
     }
-    if (best >= 0) used[best] = true;
-    v.eigenvalue_error = std::max(v.eigenvalue_error, d / std::max(1.0, std::abs(e0[i])));
   }
   if (!(v.eigenvalue_error <= 1e-8)) {
     v.reasons.push_back("closed-loop eigenvalues moved by " + sci(v.eigenvalue_error));
@@ -464,13 +583,16 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   // Controller frequency response on 200 frequencies away from its poles.
   const double h = K.sample_time();
   double lo = kInf, hi = 0.0;
-  for (const Eigen::VectorXcd& poles : {K.poles(), search.plant().poles()}) {
+  // The plant's poles (dense) or the closed-loop eigenvalues found (sparse) give the range.
+  const Eigen::VectorXcd others =
+      search.sparse() ? search.closed_loop_eigenvalues() : search.plant().poles();
+  for (const Eigen::VectorXcd& poles : {K.poles(), others}) {
     for (Index k = 0; k < poles.size(); ++k) {
       const double r = h > 0 ? std::abs(std::log(poles[k])) / h : std::abs(poles[k]);
       if (std::isfinite(r)) hi = std::max(hi, r);
     }
   }
-  for (const Eigen::VectorXcd& poles : {K.poles(), search.plant().poles()}) {
+  for (const Eigen::VectorXcd& poles : {K.poles(), others}) {
     for (Index k = 0; k < poles.size(); ++k) {
       const double r = h > 0 ? std::abs(std::log(poles[k])) / h : std::abs(poles[k]);
       if (r > 1e-8 * hi && std::isfinite(r)) lo = std::min(lo, r);  // skip integrators
@@ -494,10 +616,8 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   // Recompute the measures from the realization itself (no T, no solver) and compare with the
   // objective the search reports at x.
   try {
-    const ClosedLoop cl = form_closed_loop(search.plant(), KT);
     const RealizationSearchOptions& o = search.options();
-    v.psi = psi_total(cl, o.fragility);
-    v.real_radius = real_stability_radius(cl, o.radius).radius;
+    std::tie(v.psi, v.real_radius) = search.measures(KT);
     double f = 0.0;
     switch (o.objective) {
       case RealizationObjective::Psi:

@@ -5,8 +5,11 @@
 // not change; only the coordinates (and so the effect of coefficient rounding) do.
 #pragma once
 
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -14,7 +17,10 @@
 #include "problems/problem.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/realization_bounds.hpp"
 #include "synthesis/sensitivity_balancing.hpp"
+#include "synthesis/sparse_loop.hpp"
+#include "synthesis/sparse_state_space.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "synthesis/state_space.hpp"
 
@@ -82,6 +88,19 @@ class RealizationSearch : public Problem {
  public:
   RealizationSearch(const StateSpace& plant, const StateSpace& controller,
                     const RealizationSearchOptions& options = {});
+  /// The search on a large sparse plant (synthesis/sparse_loop.hpp, docs/large-plants.md). The
+  /// closed-loop eigenvalues do not depend on T, so the spectrum nearest the stability boundary
+  /// (sparse_boundary_spectrum with `spectrum`) is computed once: Psi_total is the PARTIAL sum
+  /// over those eigenvalues (partial_eigen_sensitivities into PsiOfTransform, the same set in
+  /// every realization, so the search still minimizes one function of T), r_R is that of
+  /// sparse_radii_of_transform, and the Schur/QR start balances the same partial
+  /// sensitivities. Per evaluation the cost is that of a dense search with as many eigenvalues
+  /// as were found, independent of the plant order. InvalidArgument as the dense constructor,
+  /// and for l2_scaling (its Gramian is a Lyapunov solve of the whole loop) and user eigenvalue
+  /// weights (the set is not known in advance).
+  RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                    const RealizationSearchOptions& options = {},
+                    const SparseSpectrumOptions& spectrum = {});
 
   std::string name() const override;
   Eigen::Index dimension() const override { return nc_ * nc_; }
@@ -99,9 +118,31 @@ class RealizationSearch : public Problem {
 
   Eigen::Index controller_order() const { return nc_; }
   const RealizationSearchOptions& options() const { return options_; }
-  const StateSpace& plant() const { return plant_; }
+  /// True for a search built on a SparseStateSpace plant.
+  bool sparse() const { return sparse_loop_ != nullptr; }
+  /// The dense plant and loop; InvalidArgument for a sparse search (use sparse_loop()).
+  const StateSpace& plant() const;
+  const ClosedLoop& loop() const;
+  /// The sparse loop; InvalidArgument for a dense search.
+  const SparseClosedLoop& sparse_loop() const;
   const StateSpace& controller() const { return controller_; }
-  const ClosedLoop& loop() const { return loop_; }
+  Eigen::Index plant_order() const;
+  double sample_time() const { return controller_.sample_time(); }  ///< s; 0 = continuous
+  /// The closed-loop eigenvalues the measures use: all of them (dense), or those found by the
+  /// sparse spectrum (sparse).
+  const Eigen::VectorXcd& closed_loop_eigenvalues() const { return eigenvalues_; }
+  /// G(w) = M2 (s I - A_cl)^-1 M1 at T = I, s = jw or exp(jwh).
+  Eigen::MatrixXcd frequency_response(double w) const { return radii_->response(w); }
+  /// Psi_total (partial for a sparse search) and r_R of the loop with the controller K, computed
+  /// from K alone (no T): psi_total / real_stability_radius; for a sparse search, K's own loop
+  /// (eigenvectors by inverse iteration, a new sampling of its response) at the eigenvalues found
+  /// at T = I, which are those of every realization (validate_realization checks that they are
+  /// eigenvalues of K's loop), so that the partial sum runs over the same terms.
+  std::pair<double, double> measures(const StateSpace& K) const;
+  /// The bounds over all realizations (synthesis/realization_bounds.hpp); for a sparse search
+  /// the Psi bound is that of the partial sum.
+  PsiLowerBound psi_bound() const;
+  RadiusUpperBound radius_bound() const;
   /// Starts that could not be built, "name: reason".
   const std::vector<std::string>& skipped_starts() const { return skipped_; }
 
@@ -119,10 +160,20 @@ class RealizationSearch : public Problem {
   StateSpace realization(const Eigen::MatrixXd& T) const;
 
  private:
-  StateSpace plant_, controller_;
+  void check_options() const;
+  // Starting points and T_ref; `schur_qr` builds the Schur/QR transform.
+  void build_starts(const std::function<Eigen::MatrixXd()>& schur_qr);
+
+  std::optional<StateSpace> plant_;
+  StateSpace controller_;
   RealizationSearchOptions options_;
   Eigen::Index nc_ = 0;
-  ClosedLoop loop_;
+  std::optional<ClosedLoop> loop_;
+  std::shared_ptr<const SparseClosedLoop> sparse_loop_;
+  SparseSpectrumOptions spectrum_options_;
+  std::shared_ptr<const SparseSpectrum> spectrum_;                  // sparse only
+  std::shared_ptr<const PartialEigenSensitivities> sensitivities_;  // sparse only
+  Eigen::VectorXcd eigenvalues_;
   std::unique_ptr<PsiOfTransform> psi_;
   std::unique_ptr<StabilityRadiiOfTransform> radii_;
   Eigen::MatrixXd T_ref_, T_ref_inv_;
