@@ -20,6 +20,7 @@
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
+#include "synthesis/sparse_loop.hpp"
 #include "synthesis/transfer_function.hpp"
 
 namespace keel {
@@ -244,9 +245,12 @@ json parse_document(const std::string& text, const std::string& source) {
 }
 
 struct Model {
+  // For a sparse plant: a gain with the plant's D and sample time (inputs, outputs, D, h), the
+  // model itself in `sparse`.
   StateSpace ss;
-  std::string type;  // "state_space", "transfer_function", "gain"
+  std::string type;  // "state_space", "sparse_state_space", "transfer_function", "gain"
   std::string path;  // "plant" or "controller"
+  std::optional<SparseStateSpace> sparse;
 };
 
 class Parser {
@@ -387,6 +391,54 @@ class Parser {
     return M;
   }
 
+  // A sparse matrix as an array of [row, column, value] entries (0-based, each position once).
+  SparseMatrixD triplets(const json& j, const std::string& path, Index rows, Index cols,
+                         const std::string& rows_what, const std::string& cols_what) const {
+    if (!j.is_array()) {
+      fail(path, "expected an array of [row, column, value] entries, got " + describe(j));
+    }
+    std::vector<Eigen::Triplet<double, int>> t;
+    t.reserve(j.size());
+    std::vector<std::pair<std::pair<Index, Index>, Index>> where;  // position -> entry index
+    where.reserve(j.size());
+    for (std::size_t k = 0; k < j.size(); ++k) {
+      const std::string pk = index_path(path, static_cast<Index>(k));
+      const json& e = j[k];
+      if (!e.is_array() || e.size() != 3) {
+        fail(pk, "expected an entry [row, column, value], got " +
+                     (e.is_array() ? std::to_string(e.size()) + " items" : describe(e)));
+      }
+      const std::int64_t r = integer(e[0], index_path(pk, 0));
+      const std::int64_t c = integer(e[1], index_path(pk, 1));
+      if (r < 0 || r >= rows) {
+        fail(index_path(pk, 0), "row " + std::to_string(r) + " out of range (" +
+                                    count(rows, rows_what.substr(0, rows_what.size() - 1)) +
+                                    ", rows 0.." + std::to_string(rows - 1) + ")");
+      }
+      if (c < 0 || c >= cols) {
+        fail(index_path(pk, 1), "column " + std::to_string(c) + " out of range (" +
+                                    count(cols, cols_what.substr(0, cols_what.size() - 1)) +
+                                    ", columns 0.." + std::to_string(cols - 1) + ")");
+      }
+      const double v = number(e[2], index_path(pk, 2));
+      t.emplace_back(static_cast<int>(r), static_cast<int>(c), v);
+      where.push_back({{r, c}, static_cast<Index>(k)});
+    }
+    std::sort(where.begin(), where.end());
+    for (std::size_t k = 1; k < where.size(); ++k) {
+      if (where[k].first == where[k - 1].first) {
+        const Index a = std::min(where[k].second, where[k - 1].second);
+        const Index b = std::max(where[k].second, where[k - 1].second);
+        fail(index_path(path, b), "duplicate entry (" + std::to_string(where[k].first.first) +
+                                      ", " + std::to_string(where[k].first.second) + "), also at " +
+                                      index_path(path, a));
+      }
+    }
+    SparseMatrixD M(static_cast<int>(rows), static_cast<int>(cols));
+    M.setFromTriplets(t.begin(), t.end());
+    return M;
+  }
+
   Model model(const json& j, const std::string& path, bool controller) const;
   std::vector<Index> selection(const json& j, const std::string& path, Index n_items,
                                const std::string& what) const;
@@ -404,6 +456,7 @@ Model Parser::model(const json& j, const std::string& path, bool controller) con
   require_object(j, path);
   std::vector<std::string> types = {"state_space", "transfer_function"};
   if (controller) types.push_back("gain");
+  if (!controller) types.push_back("sparse_state_space");
   const std::string type_path = key_path(path, "type");
   if (!j.contains("type")) fail(type_path, "missing required key (one of: " + join(types) + ")");
   const std::string type = types[choice(j.at("type"), type_path, types, "model type")];
@@ -425,12 +478,37 @@ Model Parser::model(const json& j, const std::string& path, bool controller) con
     }
     const TransferFunction tf(std::vector<double>(num.data() + lead, num.data() + num.size()),
                               std::vector<double>(den.data(), den.data() + den.size()), h);
-    return {controllable_companion(tf), type, path};
+    return {controllable_companion(tf), type, path, std::nullopt};
+  }
+  if (type == "sparse_state_space") {
+    check_keys(j, path, {"type", "states", "inputs", "outputs", "A", "B", "C", "D", "sample_time"});
+    auto size = [&](const char* key, const char* what) {
+      const std::string p = key_path(path, key);
+      const std::int64_t v = integer_at_least(required(j, path, key, what), p, 1, what);
+      if (v > 100000000) fail(p, std::to_string(v) + " is out of range (expected at most 1e8)");
+      return static_cast<Index>(v);
+    };
+    const Index n = size("states", ">= 1 states");
+    const Index m = size("inputs", ">= 1 inputs");
+    const Index p = size("outputs", ">= 1 outputs");
+    const SparseMatrixD A =
+        triplets(required(j, path, "A"), key_path(path, "A"), n, n, "states", "states");
+    const SparseMatrixD B =
+        triplets(required(j, path, "B"), key_path(path, "B"), n, m, "states", "inputs");
+    const SparseMatrixD C =
+        triplets(required(j, path, "C"), key_path(path, "C"), p, n, "outputs", "states");
+    MatrixXd D = MatrixXd::Zero(p, m);
+    if (j.contains("D")) {
+      D = matrix(j.at("D"), key_path(path, "D"), p, "one per output", m, "one per input");
+    }
+    Model out{StateSpace::gain(D, h), type, path, std::nullopt};
+    out.sparse.emplace(A, B, C, D, h);
+    return out;
   }
   if (type == "gain") {
     check_keys(j, path, {"type", "D", "sample_time"});
     const MatrixXd D = matrix(required(j, path, "D"), key_path(path, "D"), -1, "", -1, "");
-    return {StateSpace::gain(D, h), type, path};
+    return {StateSpace::gain(D, h), type, path, std::nullopt};
   }
   check_keys(j, path, {"type", "A", "B", "C", "D", "sample_time"});
   const std::string A_path = key_path(path, "A");
@@ -446,7 +524,7 @@ Model Parser::model(const json& j, const std::string& path, bool controller) con
     D = matrix(j.at("D"), key_path(path, "D"), C.rows(), "one per output: the rows of C", B.cols(),
                "one per input: the columns of B");
   }
-  return {StateSpace(A, B, C, D, h), type, path};
+  return {StateSpace(A, B, C, D, h), type, path, std::nullopt};
 }
 
 std::vector<Index> Parser::selection(const json& j, const std::string& path, Index n_items,
@@ -625,6 +703,26 @@ StabilityRadiusOptions Parser::stability_radius(const json& j) const {
   return o;
 }
 
+// The plant with the measured rows of C and D and the actuated columns of B and D.
+SparseStateSpace select(const SparseStateSpace& P, const std::vector<Index>& rows,
+                        const std::vector<Index>& cols) {
+  SparseMatrixD Sr(static_cast<int>(rows.size()), static_cast<int>(P.outputs()));
+  SparseMatrixD Sc(static_cast<int>(P.inputs()), static_cast<int>(cols.size()));
+  std::vector<Eigen::Triplet<double, int>> tr, tc;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    tr.emplace_back(static_cast<int>(i), static_cast<int>(rows[i]), 1.0);
+  for (std::size_t k = 0; k < cols.size(); ++k)
+    tc.emplace_back(static_cast<int>(cols[k]), static_cast<int>(k), 1.0);
+  Sr.setFromTriplets(tr.begin(), tr.end());
+  Sc.setFromTriplets(tc.begin(), tc.end());
+  const Eigen::ArrayX<Index> r =
+      Eigen::Map<const Eigen::ArrayX<Index>>(rows.data(), static_cast<Index>(rows.size()));
+  const Eigen::ArrayX<Index> c =
+      Eigen::Map<const Eigen::ArrayX<Index>>(cols.data(), static_cast<Index>(cols.size()));
+  return SparseStateSpace(P.A(), SparseMatrixD(P.B() * Sc), SparseMatrixD(Sr * P.C()), P.D()(r, c),
+                          P.sample_time());
+}
+
 bool same_sample_time(double a, double b) {
   return std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b));
 }
@@ -702,6 +800,8 @@ CaseFile Parser::parse(const json& root) const {
   const StateSpace& P = plant.ss;
   StateSpace eff_plant(P.A(), P.B()(Eigen::all, cols), P.C()(rows, Eigen::all), P.D()(rows, cols),
                        P.sample_time());
+  std::optional<SparseStateSpace> eff_sparse;
+  if (plant.sparse) eff_sparse = select(*plant.sparse, measured, actuated);
   std::optional<StateSpace> eff_controller;
   if (controller) {
     const StateSpace& K = controller->ss;
@@ -757,6 +857,12 @@ CaseFile Parser::parse(const json& root) const {
   }
   std::optional<StateSpace> continuous_plant, continuous_controller;
   const double hp = P.sample_time();
+  if (eff_sparse && h > 0.0 && !eff_sparse->is_discrete()) {
+    fail("plant.sample_time",
+         "a sparse_state_space plant is not discretized (sample_time is " + num(h) +
+             " s); give the plant discrete with that sample time, or leave sample_time out for a "
+             "continuous loop");
+  }
   if (h > 0.0) {
     auto sampled = [&](const StateSpace& s, const std::string& path, Discretization method,
                        std::optional<StateSpace>& continuous) -> StateSpace {
@@ -807,8 +913,14 @@ CaseFile Parser::parse(const json& root) const {
   // fragility, stability radius
   FragilityOptions frag;
   if (root.contains("fragility")) frag = fragility(root.at("fragility"));
+  if (eff_sparse && frag.eigenvalue_weighting == EigenvalueWeighting::User) {
+    fail("fragility.eigenvalue_weighting",
+         "user weights cannot be used with a sparse_state_space plant (its Psi_total is a partial "
+         "sum over the eigenvalues found nearest the stability boundary, not known in advance)");
+  }
   std::optional<ClosedLoop> loop;
-  if (eff_controller) loop = form_closed_loop(eff_plant, *eff_controller);
+  if (eff_controller && !eff_sparse) loop = form_closed_loop(eff_plant, *eff_controller);
+  if (eff_controller && eff_sparse) (void)form_sparse_closed_loop(*eff_sparse, *eff_controller);
   if (frag.eigenvalue_weighting == EigenvalueWeighting::User && loop) {
     const Index order = loop->plant_order + loop->controller_order;
     if (frag.user_weights.size() != order) {
@@ -824,6 +936,9 @@ CaseFile Parser::parse(const json& root) const {
 
   // lqr
   std::optional<CaseLqrWeights> lqr;
+  if (root.contains("lqr") && eff_sparse) {
+    fail("lqr", "not available with a sparse_state_space plant (LQR tuning needs a dense plant)");
+  }
   if (root.contains("lqr")) {
     const json& l = root.at("lqr");
     require_object(l, "lqr");
@@ -948,7 +1063,10 @@ CaseFile Parser::parse(const json& root) const {
         if (eff_controller->order() == 0) {
           fail(task_path, "realize needs a dynamic controller (this one is a static gain)");
         }
-        const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(loop->A_cl(), false).eigenvalues();
+        // A sparse loop is checked by the search itself (its spectrum is the expensive part).
+        const Eigen::VectorXcd ev =
+            loop ? Eigen::EigenSolver<MatrixXd>(loop->A_cl(), false).eigenvalues()
+                 : Eigen::VectorXcd();
         for (Index k = 0; k < ev.size(); ++k) {
           if (!is_stable_eigenvalue(ev[k], loop->sample_time)) {
             fail(task_path, "realize needs a stable closed loop, but it has the eigenvalue " +
@@ -986,6 +1104,11 @@ CaseFile Parser::parse(const json& root) const {
         q.options.fragility = frag;
         if (radius) q.options.radius = *radius;
         if (!lqr) fail(task_path, "lqr_tuning needs the lqr section (Q, R, x0)");
+        if (eff_sparse) {
+          fail(task_path,
+               "lqr_tuning needs a dense plant (plant.type is sparse_state_space: the Riccati "
+               "solution is dense)");
+        }
         if (frag.eigenvalue_weighting == EigenvalueWeighting::User) {
           fail(task_path,
                "lqr_tuning does not take user eigenvalue weights (fragility.eigenvalue_weighting)");
@@ -1008,7 +1131,10 @@ CaseFile Parser::parse(const json& root) const {
   return CaseFile{.source = source_,
                   .name = name,
                   .description = description,
-                  .plant = eff_plant,
+                  .plant = eff_sparse && eff_sparse->order() <= options_.dense_plant_limit
+                               ? eff_sparse->to_dense()
+                               : eff_plant,
+                  .sparse_plant = eff_sparse,
                   .controller = eff_controller,
                   .continuous_plant = continuous_plant,
                   .continuous_controller = continuous_controller,
@@ -1021,7 +1147,8 @@ CaseFile Parser::parse(const json& root) const {
                   .fragility = frag,
                   .stability_radius = radius,
                   .lqr = lqr,
-                  .tasks = std::move(tasks)};
+                  .tasks = std::move(tasks),
+                  .dense_plant_limit = options_.dense_plant_limit};
 }
 
 }  // namespace
@@ -1053,12 +1180,26 @@ CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options
   return parse_case_json(text.str(), path, options);
 }
 
+const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who) {
+  if (c.sparse_plant && c.plant.order() != c.sparse_plant->order()) {
+    throw CaseFileError(c.source, "plant",
+                        std::to_string(c.sparse_plant->order()) +
+                            " states in sparse_state_space form; " + who +
+                            " needs the dense plant, which is kept only up to " +
+                            std::to_string(c.dense_plant_limit) + " states");
+  }
+  return c.plant;
+}
+
 std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
   if (!c.controller) throw InvalidArgument("case_models_at: case " + c.name + " has no controller");
   if (!(h >= 0.0) || !std::isfinite(h)) {
     throw InvalidArgument("case_models_at: sample time " + num(h) + " s, expected >= 0");
   }
-  if (same_sample_time(h, c.sample_time)) return {c.plant, *c.controller};
+  if (same_sample_time(h, c.sample_time)) {
+    return {dense_case_plant(c, "case_models_at"), *c.controller};
+  }
+  (void)dense_case_plant(c, "case_models_at");
   auto at = [&](const StateSpace& given, const std::optional<StateSpace>& continuous,
                 Discretization method, const char* what) {
     const StateSpace& s = continuous ? *continuous : given;

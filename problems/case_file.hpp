@@ -18,6 +18,7 @@
 #include "synthesis/discretize.hpp"
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/sparse_state_space.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "synthesis/state_space.hpp"
 
@@ -46,6 +47,9 @@ struct CaseFileOptions {
   /// checked for their form ("ipopt" or "family:algorithm") and "all" is kept as the single
   /// entry "all".
   std::vector<std::string> known_solvers;
+  /// A sparse_state_space plant of at most this many states is also kept dense in
+  /// CaseFile::plant (8 n^2 bytes for A), so that every command can use it.
+  Eigen::Index dense_plant_limit = 2000;
 };
 
 /// {"task": "analyze"}: the fragility table of the case's controller (no options).
@@ -91,6 +95,11 @@ struct CaseFile {
   /// The effective plant: rows measured_outputs of C (and D), columns actuated_inputs of B (and
   /// D), at sample_time (discretized when the file's plant is continuous and sample_time > 0).
   StateSpace plant;
+  /// The effective plant when the file gives a "sparse_state_space" plant (same selection). Then
+  /// `plant` is its dense copy if it has at most dense_plant_limit states, and otherwise a
+  /// placeholder without states (D, inputs, outputs and sample time only): a command that needs
+  /// the dense plant takes it through dense_case_plant, which refuses such a case by name.
+  std::optional<SparseStateSpace> sparse_plant;
   /// The effective controller: feedback_sign applied to its output (C_c, D_c negated for -1),
   /// at sample_time; form_closed_loop(plant, *controller) is the loop. Absent when the file has
   /// no controller (LQR tuning only).
@@ -112,9 +121,15 @@ struct CaseFile {
   FragilityOptions fragility;  ///< "fragility" (defaults of FragilityOptions)
   /// "stability_radius" when given (then used by every task); absent = each task's default.
   std::optional<StabilityRadiusOptions> stability_radius;
-  std::optional<CaseLqrWeights> lqr;  ///< "lqr" when given
-  std::vector<CaseTask> tasks;        ///< "run", in file order (empty when absent)
+  std::optional<CaseLqrWeights> lqr;      ///< "lqr" when given
+  std::vector<CaseTask> tasks;            ///< "run", in file order (empty when absent)
+  Eigen::Index dense_plant_limit = 2000;  ///< CaseFileOptions::dense_plant_limit of the parse
 };
+
+/// c.plant, or CaseFileError "<source>: plant: N states in sparse_state_space form; <who> needs
+/// the dense plant, which is kept only up to L states" when the case's sparse plant is larger
+/// than its dense_plant_limit.
+const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who);
 
 /// Reads and validates the case file at `path`. Throws CaseFileError (source = path) for an
 /// unreadable or invalid file; never returns a partly valid case.

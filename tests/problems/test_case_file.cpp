@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "models/large_plants.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
 #include "models/quadrotor_lqg.hpp"
@@ -499,6 +500,99 @@ TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
       ADD_FAILURE() << e.file << ": not a CaseFileError: " << other.what();
     }
   }
+}
+
+}  // namespace
+}  // namespace keel
+
+namespace keel {
+namespace {
+
+// problems/cases/chain-1000.json (written by scripts/make-chain-case.sh, an awk implementation of
+// the chain) holds the same plant as models::mass_spring_chain and the controller of the large
+// suite.
+TEST(CaseFileSparse, ChainFileEqualsTheGenerator) {
+  const CaseFile c = load("chain-1000.json");
+  ASSERT_TRUE(c.sparse_plant.has_value());
+  const SparseStateSpace ref = models::mass_spring_chain(1000);
+  const SparseStateSpace& p = *c.sparse_plant;
+  ASSERT_EQ(p.order(), 1000);
+  EXPECT_EQ(p.A().nonZeros(), ref.A().nonZeros());
+  EXPECT_LE(MatrixXd(p.A() - ref.A()).cwiseAbs().maxCoeff(), 1e-15);
+  EXPECT_LE(MatrixXd(p.B() - ref.B()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_LE(MatrixXd(p.C() - ref.C()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_EQ(p.sample_time(), 0.0);
+  // Effective controller: the file's, negated (feedback_sign -1).
+  expect_same_model(*c.controller, models::passive_lowpass_controller(3, 0.5, 0.5, 5.0), 1e-15);
+  // At most dense_plant_limit states the dense copy is kept, equal to the sparse one.
+  expect_same_model(c.plant, p.to_dense(), 0.0);
+  EXPECT_EQ(&dense_case_plant(c, "test"), &c.plant);
+  EXPECT_EQ(c.tasks.size(), 3u);
+}
+
+TEST(CaseFileSparse, LargerThanTheDenseLimitKeepsNoDenseCopy) {
+  CaseFileOptions o = registry();
+  o.dense_plant_limit = 500;
+  const CaseFile c = parse_case_file(kCases + "chain-1000.json", o);
+  EXPECT_EQ(c.plant.order(), 0);
+  EXPECT_EQ(c.plant.inputs(), 1);
+  EXPECT_EQ(c.plant.outputs(), 1);
+  try {
+    dense_case_plant(c, "keel certify");
+    FAIL() << "no exception";
+  } catch (const CaseFileError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              kCases +
+                  "chain-1000.json: plant: 1000 states in sparse_state_space form; keel certify "
+                  "needs the dense plant, which is kept only up to 500 states");
+  }
+  EXPECT_THROW(case_models_at(c, 0.0), CaseFileError);
+}
+
+// The selection of outputs and inputs, the sign and a discrete sample time act on a sparse plant
+// as on the same plant written densely (the dense parser is the reference).
+TEST(CaseFileSparse, SelectionSignAndSampleTimeMatchTheDenseForm) {
+  const std::string sparse =
+      R"({"type": "sparse_state_space", "states": 3, "inputs": 2, "outputs": 2, "sample_time": 0.1,
+          "A": [[0, 0, 0.5], [1, 1, 0.25], [2, 2, -0.5], [0, 2, 0.1], [2, 1, 0.2]],
+          "B": [[0, 0, 1], [1, 1, 2], [2, 0, 3]],
+          "C": [[0, 1, 4], [1, 2, 5], [1, 0, 6]], "D": [[0, 7], [0, 0]]})";
+  const std::string dense =
+      R"({"type": "state_space", "sample_time": 0.1,
+          "A": [[0.5, 0, 0.1], [0, 0.25, 0], [0, 0.2, -0.5]], "B": [[1, 0], [0, 2], [3, 0]],
+          "C": [[0, 4, 0], [6, 0, 5]], "D": [[0, 7], [0, 0]]})";
+  auto file = [](const std::string& plant) {
+    return "{\"name\": \"s\", \"plant\": " + plant +
+           ", \"controller\": {\"type\": \"state_space\", \"A\": [[0.3]], \"B\": [[1]], \"C\": "
+           "[[-0.2]], \"sample_time\": 0.1}, \"interconnection\": {\"feedback_sign\": -1, "
+           "\"measured_outputs\": [1], \"actuated_inputs\": [0]}}";
+  };
+  const CaseFile s = parse_case_json(file(sparse), "sparse");
+  const CaseFile d = parse_case_json(file(dense), "dense");
+  ASSERT_TRUE(s.sparse_plant.has_value());
+  EXPECT_FALSE(d.sparse_plant.has_value());
+  expect_same_model(s.sparse_plant->to_dense(), d.plant, 0.0);
+  expect_same_model(s.plant, d.plant, 0.0);
+  expect_same_model(*s.controller, *d.controller, 0.0);
+  EXPECT_EQ(s.sample_time, 0.1);
+  // Output 1 and input 0 connect D(1, 0) = 0; output 0 with input 1 would connect D = 7.
+  std::string bad = file(sparse);
+  const std::string sel = "\"measured_outputs\": [1], \"actuated_inputs\": [0]";
+  bad.replace(bad.find(sel), sel.size(), "\"measured_outputs\": [0], \"actuated_inputs\": [1]");
+  EXPECT_NE(
+      error_of(bad).find("src: plant.D[0][1]: 7, but the closed loop needs a strictly proper"),
+      std::string::npos)
+      << error_of(bad);
+}
+
+TEST(CaseFileSparse, LqrIsRefused) {
+  const std::string text =
+      R"({"name": "s", "plant": {"type": "sparse_state_space", "states": 1, "inputs": 1,
+          "outputs": 1, "A": [[0, 0, -1]], "B": [[0, 0, 1]], "C": [[0, 0, 1]]},
+          "lqr": {"Q": [1], "R": [1], "x0": [1]}})";
+  EXPECT_NE(error_of(text).find("src: lqr: not available with a sparse_state_space plant"),
+            std::string::npos)
+      << error_of(text);
 }
 
 }  // namespace
