@@ -457,7 +457,8 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
   CaseFileOptions po;
   po.known_solvers = solver_names();
   const CaseFile f = parse_case_file(path, po);
-  BenchCase c(f.name, "file", f.plant, f.controller.value_or(f.plant));
+  const StateSpace& plant = dense_case_plant(f, "keel bench");
+  BenchCase c(f.name, "file", plant, f.controller.value_or(plant));
   if (f.controller) c.forms = case_controller_forms(*f.controller);
   for (const CaseTask& t : f.tasks) {
     if (const auto* r = std::get_if<RealizeTask>(&t)) {

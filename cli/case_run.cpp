@@ -15,6 +15,8 @@
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
+#include "synthesis/realization_bounds.hpp"
+#include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel::cli {
@@ -56,10 +58,70 @@ std::vector<ControllerForm> case_controller_forms(const StateSpace& k,
   return out;
 }
 
+namespace {
+
+// analyze_case for a sparse_state_space plant: the partial spectrum of the given loop once (the
+// closed-loop eigenvalues are the same in every realization), then per form the partial Psi
+// (its own eigenvectors) and the radii from one sampling of its response.
+json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
+                         const std::vector<ControllerForm>& forms,
+                         const std::vector<std::string>& skipped) {
+  const SparseStateSpace& plant = *c.sparse_plant;
+  const StabilityRadiusOptions radius = c.stability_radius.value_or(StabilityRadiusOptions{});
+  const SparseClosedLoop loop = form_sparse_closed_loop(plant, k);
+  const SparseSpectrum sp = sparse_boundary_spectrum(loop.A_cl, loop.sample_time);
+  json bounds;
+  {
+    const PartialEigenSensitivities ps = partial_eigen_sensitivities(loop, sp, c.fragility);
+    bounds = realization_bounds_json(
+        psi_lower_bound(ps.sensitivities, loop.controller_order, loop.sample_time, c.fragility),
+        real_radius_upper_bound(loop, sp));
+  }
+  json rows = json::array();
+  for (const ControllerForm& f : forms) {
+    const SparseClosedLoop cl = form_sparse_closed_loop(plant, f.system);
+    json psi = nullptr;
+    const PartialEigenSensitivities ps = partial_eigen_sensitivities(cl, sp, c.fragility);
+    if (ps.sensitivities.well_defined) {
+      psi = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, c.fragility).sum());
+    }
+    const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
+    const RealStabilityRadius rr = radii.real(I);
+    json row = {{"name", f.name},
+                {"psi_total", psi},
+                {"real_radius", number_or_null(rr.radius)},
+                {"real_radius_frequency", number_or_null(rr.frequency)},
+                {"complex_radius", number_or_null(radii.complex(I).radius)}};
+    row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
+    rows.push_back(std::move(row));
+  }
+  return {{"case", c.name},
+          {"source", c.source},
+          {"description", c.description},
+          {"sample_time", c.sample_time},
+          {"plant_order", plant.order()},
+          {"controller_order", k.order()},
+          {"closed_loop_poles", poles_json(sp.eigenvalues)},
+          {"closed_loop_stable", sp.stable},
+          {"sparse",
+           {{"plant_nonzeros", plant.nonzeros()},
+            {"spectrum_method", sp.method},
+            {"eigenvalues_found", sp.eigenvalues.size()},
+            {"partial", sp.eigenvalues.size() < loop.A_cl.rows()},
+            {"unconverged_shifts", sp.unconverged_shifts}}},
+          {"bounds", bounds},
+          {"forms", rows},
+          {"skipped_forms", skipped}};
+}
+
+}  // namespace
+
 json analyze_case(const CaseFile& c) {
   const StateSpace& k = require_controller(c);
   std::vector<std::string> skipped;
   const std::vector<ControllerForm> forms = case_controller_forms(k, &skipped);
+  if (c.sparse_plant) return analyze_sparse_case(c, k, forms, skipped);
   const ClosedLoop loop = form_closed_loop(c.plant, k);
   const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
   bool stable = true;
@@ -105,8 +167,21 @@ std::string analyze_case_markdown(const json& a) {
      << (a["sample_time"].get<double>() > 0 ? " (h = " + num(a["sample_time"]) + " s)" : "")
      << ", plant order " << a["plant_order"].get<int>() << ", controller order "
      << a["controller_order"].get<int>() << "; closed loop "
-     << (a["closed_loop_stable"].get<bool>() ? "stable" : "UNSTABLE") << ".\n\n"
-     << "| realization | Psi_total | r_R | at (rad/s) | r_C | Psi / bound - 1 | r_R / bound "
+     << (a["closed_loop_stable"].get<bool>() ? "stable" : "UNSTABLE") << ".\n\n";
+  if (a.contains("sparse")) {
+    const json& sp = a["sparse"];
+    md << "Sparse plant (" << sp["plant_nonzeros"].get<long long>() << " stored entries). "
+       << (sp["partial"].get<bool>()
+               ? "Psi_total is a PARTIAL sum over the " +
+                     std::to_string(sp["eigenvalues_found"].get<long long>()) +
+                     " closed-loop eigenvalues found nearest the stability boundary (" +
+                     sp["spectrum_method"].get<std::string>() +
+                     "); the stability verdict and the radius grid rest on them too "
+                     "(docs/large-plants.md)."
+               : "Every closed-loop eigenvalue is included (dense eigensolver).")
+       << "\n\n";
+  }
+  md << "| realization | Psi_total | r_R | at (rad/s) | r_C | Psi / bound - 1 | r_R / bound "
         "|\n|---|---|---|---|---|---|---|\n";
   for (const json& f : a["forms"]) {
     md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
@@ -119,7 +194,9 @@ std::string analyze_case_markdown(const json& a) {
     md << "\nNot applicable:\n";
     for (const json& s : a["skipped_forms"]) md << "- " << s.get<std::string>() << "\n";
   }
-  md << "\nClosed-loop poles: ";
+  md << (a.contains("sparse") && a["sparse"]["partial"].get<bool>()
+             ? "\nClosed-loop eigenvalues found: "
+             : "\nClosed-loop poles: ");
   bool first = true;
   for (const json& p : a["closed_loop_poles"]) {
     const double im = p[1].get<double>();
@@ -144,7 +221,8 @@ json realize_case(const CaseFile& c, const std::function<void(const std::string&
     for (const RealizationObjective objective : t->objectives) {
       RealizationSearchOptions o = t->options;
       o.objective = objective;
-      const RealizationSearch search(c.plant, k, o);
+      const RealizationSearch search = c.sparse_plant ? RealizationSearch(*c.sparse_plant, k, o)
+                                                      : RealizationSearch(c.plant, k, o);
       for (const std::string& solver_name : t->solvers) {
         const std::unique_ptr<Solver> solver = make_solver(solver_name);
         json r = realize(c.name, search, *solver,

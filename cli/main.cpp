@@ -522,6 +522,9 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
   return report["best"].is_null() ? 1 : 0;
 }
 
+// Largest closed loop (states) keel certify takes from a case file.
+constexpr long kCertifyMaxOrder = 30;
+
 // `keel certify CASE [--bits N] [--realization FILE]`: exact stability of the implemented loop.
 int run_certify(const std::string& case_name, double h, int bits,
                 const std::string& realization_file, const std::string& out_dir, bool json_stdout) {
@@ -529,6 +532,17 @@ int run_certify(const std::string& case_name, double h, int bits,
     if (!is_case_file(case_name)) return keel::cli::builtin_certify_case(case_name);
     const keel::CaseFile f = load_case_file(case_name);
     if (!f.controller) throw keel::InvalidArgument(case_name + ": the case defines no controller");
+    // Exact rational arithmetic grows steeply with the order (a 23-state loop takes about 5 s per
+    // realization, a 43-state one over a minute): refuse rather than appear to hang.
+    const long order = static_cast<long>((f.sparse_plant ? f.sparse_plant->order()
+                                                          : f.plant.order()) +
+                                         f.controller->order());
+    if (order > kCertifyMaxOrder) {
+      throw keel::InvalidArgument(
+          case_name + ": plant: the closed loop has " + std::to_string(order) +
+          " states; keel certify works in exact rational arithmetic and takes loops of at most " +
+          std::to_string(kCertifyMaxOrder) + " states");
+    }
     // A discrete case keeps its own sample time; a continuous one is discretized at --h with
     // the case's methods (the realization forms are those of the discretized controller).
     if (f.sample_time > 0.0) h = f.sample_time;

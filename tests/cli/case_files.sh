@@ -44,4 +44,24 @@ test -s "$tmp/good/realize-example-lead-lag/report.json"
 "$keel" bench "$example" --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
-echo "case files: $count malformed files x 4 commands ok; example ok"
+# A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
+# sparse path; certify refuses a loop of that size in one line, writing nothing.
+sparse="$src/problems/cases/chain-1000.json"
+"$keel" analyze "$sparse" --out "$tmp/sp" > "$tmp/sp-analyze.txt"
+grep -q "Psi_total is a PARTIAL sum over the" "$tmp/sp-analyze.txt"
+grep -q "^| given | " "$tmp/sp-analyze.txt"
+grep -q "^bounds over all realizations: Psi_total >= " "$tmp/sp-analyze.txt"
+test -s "$tmp/sp/analyze-chain-1000/table.json"
+"$keel" realize "$sparse" --out "$tmp/sp" > "$tmp/sp-realize.txt" 2> /dev/null
+grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
+grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
+test -s "$tmp/sp/realize-chain-1000/report.json"
+set +e
+"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr.txt")" -eq 1
+grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
+test ! -e "$tmp/sp-certify"
+echo "case files: $count malformed files x 4 commands ok; example ok; sparse chain-1000 ok"

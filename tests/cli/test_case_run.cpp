@@ -13,6 +13,7 @@
 #include <string>
 
 #include "cli/json_util.hpp"
+#include "models/large_plants.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/error.hpp"
@@ -106,6 +107,109 @@ TEST(CaseRun, CaseWithoutRealizeTaskIsRefused) {
   text = text.substr(0, text.find("\"run\"")) + "\"run\": [{\"task\": \"analyze\"}]}";
   const CaseFile c = write_and_parse(text, "keel_test_motor_norealize.json");
   EXPECT_THROW(realize_case(c), InvalidArgument);
+}
+
+}  // namespace
+}  // namespace keel::cli
+
+namespace keel::cli {
+namespace {
+
+// A case file text with the plant in sparse_state_space form and a dense controller (sign +1).
+std::string sparse_case_text(const std::string& name, const SparseStateSpace& P,
+                             const StateSpace& K, const std::string& run) {
+  auto entries = [](const SparseMatrixD& M) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "[";
+    bool first = true;
+    for (int j = 0; j < M.outerSize(); ++j) {
+      for (SparseMatrixD::InnerIterator it(M, j); it; ++it) {
+        os << (first ? "" : ", ") << "[" << it.row() << ", " << it.col() << ", " << it.value()
+           << "]";
+        first = false;
+      }
+    }
+    return os.str() + "]";
+  };
+  auto dense = [](const Eigen::MatrixXd& M) {
+    std::ostringstream os;
+    os.precision(17);
+    os << "[";
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      os << (i ? ", " : "") << "[";
+      for (Eigen::Index j = 0; j < M.cols(); ++j) os << (j ? ", " : "") << M(i, j);
+      os << "]";
+    }
+    return os.str() + "]";
+  };
+  return "{\"name\": \"" + name + "\", \"plant\": {\"type\": \"sparse_state_space\", \"states\": " +
+         std::to_string(P.order()) + ", \"inputs\": " + std::to_string(P.inputs()) +
+         ", \"outputs\": " + std::to_string(P.outputs()) + ", \"A\": " + entries(P.A()) +
+         ", \"B\": " + entries(P.B()) + ", \"C\": " + entries(P.C()) +
+         "}, \"controller\": {\"type\": \"state_space\", \"A\": " + dense(K.A()) +
+         ", \"B\": " + dense(K.B()) + ", \"C\": " + dense(K.C()) + ", \"D\": " + dense(K.D()) +
+         "}, \"interconnection\": {\"feedback_sign\": 1}, \"run\": " + run + "}";
+}
+
+// `keel analyze` of a 240-state chain given sparse: the sparse path (partial spectrum) against the
+// same case with the plant dense (every eigenvalue; the reference).
+TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
+  const SparseStateSpace P = models::mass_spring_chain(240);
+  const StateSpace K = models::passive_lowpass_controller(3, 0.5, 0.5, 5.0);
+  const CaseFile sparse = write_and_parse(
+      sparse_case_text("chain-240", P, K, "[{\"task\": \"analyze\"}]"), "keel-sparse-case.json");
+  ASSERT_TRUE(sparse.sparse_plant.has_value());
+  CaseFile dense = sparse;
+  dense.sparse_plant.reset();  // the dense copy of the plant remains
+  ASSERT_EQ(dense.plant.order(), 240);
+  const nlohmann::json a = analyze_case(sparse), d = analyze_case(dense);
+  ASSERT_TRUE(a.contains("sparse"));
+  EXPECT_FALSE(d.contains("sparse"));
+  EXPECT_TRUE(a["sparse"]["partial"].get<bool>());
+  EXPECT_EQ(a["sparse"]["spectrum_method"], "shift-invert-arnoldi");
+  EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
+  EXPECT_EQ(a["plant_order"], 240);
+  ASSERT_EQ(a["forms"].size(), d["forms"].size());
+  for (std::size_t i = 0; i < a["forms"].size(); ++i) {
+    const nlohmann::json &fs = a["forms"][i], &fd = d["forms"][i];
+    SCOPED_TRACE(fs["name"].get<std::string>());
+    EXPECT_EQ(fs["name"], fd["name"]);
+    const double rs = fs["real_radius"].get<double>(), rd = fd["real_radius"].get<double>();
+    EXPECT_LT(std::abs(rs / rd - 1.0), 1e-8);
+    const double cs = fs["complex_radius"].get<double>(), cd2 = fd["complex_radius"].get<double>();
+    EXPECT_LT(std::abs(cs / cd2 - 1.0), 1e-8);
+    // A partial sum of the dense terms: positive and below the total.
+    EXPECT_GT(fs["psi_total"].get<double>(), 0.0);
+    EXPECT_LT(fs["psi_total"].get<double>(), fd["psi_total"].get<double>());
+  }
+  // r_R bound: the same G_cc(0) by the sparse and the dense LU.
+  EXPECT_LT(std::abs(a["bounds"]["real_radius_upper_bound"].get<double>() /
+                         d["bounds"]["real_radius_upper_bound"].get<double>() -
+                     1.0),
+            1e-9);
+  const std::string md = analyze_case_markdown(a);
+  EXPECT_NE(md.find("Psi_total is a PARTIAL sum over the"), std::string::npos) << md;
+  EXPECT_NE(md.find("Closed-loop eigenvalues found: "), std::string::npos);
+}
+
+// `keel realize` of a sparse case: the search runs on the sparse loop and its best realization
+// is validated; its Psi is below the given realization's and above the bound.
+TEST(CaseRunSparse, RealizeRunsTheSparseSearch) {
+  const SparseStateSpace P = models::mass_spring_chain(400);
+  const StateSpace K = models::passive_lowpass_controller(3, 0.5, 0.5, 5.0);
+  const CaseFile c = write_and_parse(
+      sparse_case_text("chain-400", P, K,
+                       "[{\"task\": \"realize\", \"solvers\": [\"nlopt:lbfgs\"], \"starts\": 0}]"),
+      "keel-sparse-realize.json");
+  const nlohmann::json r = realize_case(c);
+  ASSERT_EQ(r["runs"].size(), 1u);
+  const nlohmann::json& run = r["runs"][0];
+  ASSERT_FALSE(run["best"].is_null()) << run.dump(1).substr(0, 2000);
+  const double best = run["best"]["psi_total"].get<double>();
+  EXPECT_LT(best, run["given"]["psi_total"].get<double>());
+  EXPECT_GE(best, run["bounds"]["psi_lower_bound"].get<double>() * (1.0 - 1e-9));
+  EXPECT_GE(run["best"]["psi_certified_gap"].get<double>(), -1e-9);
 }
 
 }  // namespace
