@@ -7,6 +7,6 @@ if(KEEL_BUILD_BENCHMARKS)
   target_link_libraries(keel_bench_kernel PRIVATE keel_synthesis keel_models keel_problems benchmark::benchmark
                                                   keel_warnings)
   add_executable(keel_bench_large micro/bench_large.cpp)
-  target_link_libraries(keel_bench_large PRIVATE keel_synthesis keel_models benchmark::benchmark
+  target_link_libraries(keel_bench_large PRIVATE keel_synthesis keel_models keel_problems benchmark::benchmark
                                                  keel_warnings)
 endif()

@@ -4,12 +4,17 @@
 // The dense r_R runs up to n = 10^3 (at 10^4 it needs the eigen-decomposition of a 10^4 x 10^4
 // matrix), the dense Nyquist sweep up to 400 (1,000 dense complex LUs of sI - A_p, O(n^3) each).
 // Arguments: {family (0 chain, 1 heat), n, path (0 dense, 1 sparse)}.
+// BM_SparseSearchSetup / BM_SparseSearchPsiGradient: the realization search on the chain with the
+// passive controller of order n_c (3, 10, 30, 100): building the search (spectrum, eigenvectors,
+// radius grid, starts) and one evaluation of f = log Psi(T) with its gradient. Arguments: {n,
+// n_c}.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 #include <vector>
 
 #include "models/large_plants.hpp"
+#include "problems/realization_search.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -86,8 +91,45 @@ void nyquist_args(benchmark::internal::Benchmark* b) {
   }
 }
 
+RealizationSearch chain_search(long n, long nc) {
+  return RealizationSearch(models::mass_spring_chain(n),
+                           models::passive_lowpass_controller(static_cast<int>(nc), 0.5, 0.5, 5.0));
+}
+
+void BM_SparseSearchSetup(benchmark::State& state) {
+  long found = 0;
+  for (auto _ : state) {
+    const RealizationSearch s = chain_search(state.range(0), state.range(1));
+    found = static_cast<long>(s.closed_loop_eigenvalues().size());
+    benchmark::DoNotOptimize(found);
+  }
+  state.counters["n"] = static_cast<double>(state.range(0));
+  state.counters["n_c"] = static_cast<double>(state.range(1));
+  state.counters["eigenvalues"] = static_cast<double>(found);
+}
+
+void BM_SparseSearchPsiGradient(benchmark::State& state) {
+  const RealizationSearch s = chain_search(state.range(0), state.range(1));
+  const Eigen::VectorXd x = s.starting_points().front().x;  // identity
+  for (auto _ : state) {
+    const double f = s.objective(x);
+    const Eigen::VectorXd g = s.gradient(x);
+    benchmark::DoNotOptimize(f);
+    benchmark::DoNotOptimize(g.data());
+  }
+  state.counters["n"] = static_cast<double>(state.range(0));
+  state.counters["n_c"] = static_cast<double>(state.range(1));
+  state.counters["eigenvalues"] = static_cast<double>(s.closed_loop_eigenvalues().size());
+}
+
+void order_args(benchmark::internal::Benchmark* b) {
+  for (long nc : {3L, 10L, 30L, 100L}) b->Args({10000, nc});
+}
+
 }  // namespace
 
+BENCHMARK(BM_SparseSearchSetup)->Apply(order_args)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SparseSearchPsiGradient)->Apply(order_args)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_LargeRealRadius)->Apply(radius_args)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LargeNyquist)->Apply(nyquist_args)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();
