@@ -482,15 +482,20 @@ Model Parser::model(const json& j, const std::string& path, bool controller) con
   }
   if (type == "sparse_state_space") {
     check_keys(j, path, {"type", "states", "inputs", "outputs", "A", "B", "C", "D", "sample_time"});
-    auto size = [&](const char* key, const char* what) {
+    // Limits keep every allocation bounded before any entry is read: the index arrays grow with
+    // the states, the dense D with inputs x outputs.
+    auto size = [&](const char* key, const char* what, std::int64_t most) {
       const std::string p = key_path(path, key);
       const std::int64_t v = integer_at_least(required(j, path, key, what), p, 1, what);
-      if (v > 100000000) fail(p, std::to_string(v) + " is out of range (expected at most 1e8)");
+      if (v > most) {
+        fail(p, std::to_string(v) + " is out of range (expected at most " + std::to_string(most) +
+                    ")");
+      }
       return static_cast<Index>(v);
     };
-    const Index n = size("states", ">= 1 states");
-    const Index m = size("inputs", ">= 1 inputs");
-    const Index p = size("outputs", ">= 1 outputs");
+    const Index n = size("states", ">= 1 states", 10000000);
+    const Index m = size("inputs", ">= 1 inputs", 1000);
+    const Index p = size("outputs", ">= 1 outputs", 1000);
     const SparseMatrixD A =
         triplets(required(j, path, "A"), key_path(path, "A"), n, n, "states", "states");
     const SparseMatrixD B =
