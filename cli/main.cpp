@@ -109,7 +109,8 @@ int run_analyze_file(const std::string& path, const std::string& out_dir, bool j
 }
 
 // `keel realize FILE`: the realize tasks of a case file; --objective / --solver, when given,
-// replace the tasks' lists.
+// replace the tasks' lists. With both given every realize task would be the same run, so only the
+// first one (with its other options) is kept.
 int run_realize_file(const std::string& path, const std::optional<std::string>& objective,
                      const std::optional<std::string>& solver, const std::string& out_dir,
                      bool json_stdout) {
@@ -120,6 +121,15 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
         if (objective) r->objectives = {keel::parse_realization_objective(*objective)};
         if (solver) r->solvers = {keel::make_solver(*solver)->name()};
       }
+    }
+    if (objective && solver) {
+      bool first = true;
+      std::erase_if(c.tasks, [&](const keel::CaseTask& t) {
+        if (!std::holds_alternative<keel::RealizeTask>(t)) return false;
+        const bool drop = !first;
+        first = false;
+        return drop;
+      });
     }
   }
   const nlohmann::json report = keel::cli::realize_case(
@@ -534,9 +544,8 @@ int run_certify(const std::string& case_name, double h, int bits,
     if (!f.controller) throw keel::InvalidArgument(case_name + ": the case defines no controller");
     // Exact rational arithmetic grows steeply with the order (a 23-state loop takes about 5 s per
     // realization, a 43-state one over a minute): refuse rather than appear to hang.
-    const long order = static_cast<long>((f.sparse_plant ? f.sparse_plant->order()
-                                                          : f.plant.order()) +
-                                         f.controller->order());
+    const long order = static_cast<long>(
+        (f.sparse_plant ? f.sparse_plant->order() : f.plant.order()) + f.controller->order());
     if (order > kCertifyMaxOrder) {
       throw keel::InvalidArgument(
           case_name + ": plant: the closed loop has " + std::to_string(order) +

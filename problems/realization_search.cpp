@@ -259,10 +259,10 @@ std::pair<double, double> RealizationSearch::measures(const StateSpace& K) const
     const SparseClosedLoop cl = form_sparse_closed_loop(sparse_loop_->plant, K);
     const PartialEigenSensitivities ps =
         partial_eigen_sensitivities(cl, *spectrum_, options_.fragility);
-    const double psi = ps.sensitivities.well_defined
-                           ? psi_terms(ps.sensitivities, cl.X, cl.sample_time, options_.fragility)
-                                 .sum()
-                           : kInf;
+    const double psi =
+        ps.sensitivities.well_defined
+            ? psi_terms(ps.sensitivities, cl.X, cl.sample_time, options_.fragility).sum()
+            : kInf;
     const StabilityRadiiOfTransform radii =
         sparse_radii_of_transform(cl, options_.radius, spectrum_options_, spectrum_.get());
     const MatrixXd I = MatrixXd::Identity(cl.controller_order, cl.controller_order);

@@ -56,6 +56,10 @@ test -s "$tmp/sp/analyze-chain-1000/table.json"
 grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
 grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
 test -s "$tmp/sp/realize-chain-1000/report.json"
+# With --objective and --solver the two realize tasks would be the same run: it runs once.
+"$keel" realize "$sparse" --objective psi --solver nlopt:lbfgs --out "$tmp/sp1" \
+  > "$tmp/sp-realize1.txt" 2> /dev/null
+test "$(grep -c "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize1.txt")" -eq 1
 set +e
 "$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
 rc=$?
