@@ -60,6 +60,18 @@ std::vector<ControllerForm> case_controller_forms(const StateSpace& k,
 
 namespace {
 
+// One row of the analyze table, with the certified gaps against `bounds`.
+json form_row(const std::string& name, const json& psi, const RealStabilityRadius& rr,
+              const ComplexStabilityRadius& rc, const json& bounds) {
+  json row = {{"name", name},
+              {"psi_total", psi},
+              {"real_radius", number_or_null(rr.radius)},
+              {"real_radius_frequency", number_or_null(rr.frequency)},
+              {"complex_radius", number_or_null(rc.radius)}};
+  row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
+  return row;
+}
+
 // analyze_case for a sparse_state_space plant: the partial spectrum of the given loop once (the
 // closed-loop eigenvalues are the same in every realization), then per form the partial Psi
 // (its own eigenvectors) and the radii from one sampling of its response.
@@ -87,14 +99,7 @@ json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
     }
     const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
     const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
-    const RealStabilityRadius rr = radii.real(I);
-    json row = {{"name", f.name},
-                {"psi_total", psi},
-                {"real_radius", number_or_null(rr.radius)},
-                {"real_radius_frequency", number_or_null(rr.frequency)},
-                {"complex_radius", number_or_null(radii.complex(I).radius)}};
-    row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
-    rows.push_back(std::move(row));
+    rows.push_back(form_row(f.name, psi, radii.real(I), radii.complex(I), bounds));
   }
   return {{"case", c.name},
           {"source", c.source},
@@ -138,13 +143,7 @@ json analyze_case(const CaseFile& c) {
     }
     const RealStabilityRadius rr =
         real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
-    json row = {{"name", f.name},
-                {"psi_total", psi},
-                {"real_radius", number_or_null(rr.radius)},
-                {"real_radius_frequency", number_or_null(rr.frequency)},
-                {"complex_radius", number_or_null(complex_stability_radius(cl).radius)}};
-    row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
-    rows.push_back(std::move(row));
+    rows.push_back(form_row(f.name, psi, rr, complex_stability_radius(cl), bounds));
   }
   return {{"case", c.name},
           {"source", c.source},

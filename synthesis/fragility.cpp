@@ -47,6 +47,21 @@ Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
   return W;
 }
 
+double eigenvector_error_bound(const VectorXcd& eigenvalues, const VectorXd& kappa,
+                               double backward) {
+  double error = 0.0;
+  for (Index k = 0; k < eigenvalues.size(); ++k) {
+    double e = 0.0;
+    for (Index j = 0; j < eigenvalues.size(); ++j) {
+      if (j == k) continue;
+      const double gap = std::abs(eigenvalues[k] - eigenvalues[j]);
+      e += gap > 0.0 ? kappa[j] / gap : std::numeric_limits<double>::infinity();
+    }
+    error = std::isinf(e) ? e : std::max(error, backward * e);
+  }
+  return error;
+}
+
 EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
                                                  const FragilityOptions& options) {
   const MatrixXd A = loop.A_cl();
@@ -82,16 +97,7 @@ EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
   // change is at most eps ||A||_F sum_{j != k} ||y_j|| / |lambda_k - lambda_j| (||x_j|| = 1).
   const double backward = std::numeric_limits<double>::epsilon() * A.norm();
   const Eigen::VectorXd kappa = Vinv.rowwise().norm();
-  double error = 0.0;
-  for (Index k = 0; k < N; ++k) {
-    double e = 0.0;
-    for (Index j = 0; j < N; ++j) {
-      if (j == k) continue;
-      const double gap = std::abs(s.eigenvalues[k] - s.eigenvalues[j]);
-      e += gap > 0.0 ? kappa[j] / gap : std::numeric_limits<double>::infinity();
-    }
-    error = std::isinf(e) ? e : std::max(error, backward * e);
-  }
+  const double error = eigenvector_error_bound(s.eigenvalues, kappa, backward);
   s.eigenvector_error = error;
   s.well_defined = !(error > options.max_eigenvector_error);
   if (!s.well_defined) return s;

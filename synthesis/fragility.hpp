@@ -80,6 +80,13 @@ struct EigenSensitivities {
   Eigen::MatrixXcd derivative(Eigen::Index k) const { return a.col(k) * b.col(k).transpose(); }
 };
 
+/// The first-order eigenvector error bound of EigenSensitivities::eigenvector_error:
+/// max_k backward sum_{j != k} kappa_j / |lambda_k - lambda_j| (+inf for a repeated eigenvalue),
+/// with kappa_j = ||y_j|| ||x_j|| (y_j^H x_j = 1) and backward the eigensolver's backward error
+/// (eps ||A||_F).
+double eigenvector_error_bound(const Eigen::VectorXcd& eigenvalues, const Eigen::VectorXd& kappa,
+                               double backward);
+
 /// Eigen-decomposition of A_cl and the sensitivity factors (one eigensolver call).
 EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
                                                  const FragilityOptions& options = {});

@@ -90,17 +90,8 @@ PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& lo
   // first-order eigenvector error bound of closed_loop_eigen_sensitivity with the sum over the
   // found eigenvalues only (the others are not known).
   s.eigenvector_condition = total > 0 ? kappa.maxCoeff() : 1.0;
-  const double backward = std::numeric_limits<double>::epsilon() * loop.A_cl.norm();
-  double error = 0.0;
-  for (Index k = 0; k < total; ++k) {
-    double e = 0.0;
-    for (Index j = 0; j < total; ++j) {
-      if (j == k) continue;
-      const double gap = std::abs(s.eigenvalues[k] - s.eigenvalues[j]);
-      e += gap > 0.0 ? kappa[j] / gap : std::numeric_limits<double>::infinity();
-    }
-    error = std::max(error, backward * e);
-  }
+  const double error = eigenvector_error_bound(
+      s.eigenvalues, kappa, std::numeric_limits<double>::epsilon() * loop.A_cl.norm());
   s.eigenvector_error = error;
   s.well_defined = pairs_ok && out.max_residual <= 1e-8 &&
                    s.eigenvector_condition <= o.max_eigenvector_condition &&
