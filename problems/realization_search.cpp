@@ -127,7 +127,7 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   }
   psi_ = std::make_unique<PsiOfTransform>(*loop_, options.fragility);
   radii_ = std::make_unique<StabilityRadiiOfTransform>(*loop_, options.radius);
-  eigenvalues_ = loop_->A_cl().eigenvalues();
+  eigenvalues_ = psi_->eigenvalues();
   if (options.l2_scaling) {
     // Noise d added to the controller input: x_p' gets B_p D_c d, x_c' gets B_c d.
     const Index np = loop_->plant_order;
@@ -179,8 +179,8 @@ RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateS
   sensitivities_ = std::make_shared<const PartialEigenSensitivities>(
       partial_eigen_sensitivities(loop, *spectrum_, options.fragility));
   const EigenSensitivities& es = sensitivities_->sensitivities;
-  eigenvalues_ = es.eigenvalues;
   psi_ = std::make_unique<PsiOfTransform>(es, loop.X, nc_, loop.sample_time, options.fragility);
+  eigenvalues_ = psi_->eigenvalues();
   radii_ = std::make_unique<StabilityRadiiOfTransform>(
       sparse_radii_of_transform(loop, options.radius, spectrum, spectrum_.get()));
   build_starts([&] {

@@ -144,6 +144,8 @@ class PsiOfTransform {
                  const FragilityOptions& options = {});
 
   Eigen::Index controller_order() const { return nc_; }
+  /// The eigenvalues whose terms are summed (every closed-loop eigenvalue, or the given subset).
+  const Eigen::VectorXcd& eigenvalues() const { return s_.eigenvalues; }
   /// Psi_total(T). Throws InvalidArgument for a wrong size, NumericalError for a singular T.
   double value(const Eigen::Ref<const Eigen::MatrixXd>& T) const;
   /// Psi_total(T) and d Psi_total / d T_ij in `gradient` (n_c x n_c, resized).
