@@ -88,6 +88,16 @@ Eigen::MatrixXcd ShiftedSparseLu::solve(const Eigen::MatrixXcd& rhs) const {
   return x;
 }
 
+double one_norm(const SparseMatrixD& M) {
+  double norm = 0.0;
+  for (int j = 0; j < M.outerSize(); ++j) {
+    double col = 0.0;
+    for (SparseMatrixD::InnerIterator it(M, j); it; ++it) col += std::abs(it.value());
+    norm = std::max(norm, col);
+  }
+  return norm;
+}
+
 Eigen::VectorXcd inverse_iteration(ShiftedSparseLu& lu, std::complex<double> sigma, int steps) {
   if (!lu.factor(sigma)) {
     throw NumericalError("inverse iteration: A - sigma I is singular at sigma = " +

@@ -30,6 +30,9 @@ class ShiftedSparseLu {
   std::unique_ptr<Impl> impl_;
 };
 
+/// ||M||_1, the largest column sum of |m_ij| (0 for an empty matrix).
+double one_norm(const SparseMatrixD& M);
+
 /// A unit eigenvector of M for the eigenvalue near sigma: `steps` steps of inverse iteration,
 /// x <- (sigma I - M)^-1 x normalized, from a fixed start (the same for every call, so results
 /// are reproducible). NumericalError if sigma I - M is singular to KLU.

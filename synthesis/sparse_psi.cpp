@@ -102,12 +102,7 @@ PartialEigenSensitivities partial_eigen_sensitivities(const SparseClosedLoop& lo
 double max_eigenvalue_residual(const SparseMatrixD& A_real, const VectorXcd& eigenvalues) {
   if (eigenvalues.size() == 0) return 0.0;
   const SparseMatrixC A = A_real.cast<cd>();
-  double anorm = 0.0;  // ||A||_1
-  for (Index j = 0; j < A_real.outerSize(); ++j) {
-    double col = 0.0;
-    for (SparseMatrixD::InnerIterator it(A_real, j); it; ++it) col += std::abs(it.value());
-    anorm = std::max(anorm, col);
-  }
+  const double anorm = one_norm(A_real);
   ShiftedSparseLu lu(A_real);
   double worst = 0.0;
   for (Index k = 0; k < eigenvalues.size(); ++k) {

@@ -48,6 +48,8 @@ class KluComplexShiftSolve {
                            std::to_string(sr) + " + " + std::to_string(si) + "i)");
     }
   }
+  /// The factorization (its symbolic analysis is of A), for reuse after the Arnoldi runs.
+  ShiftedSparseLu& lu() { return lu_; }
   void perform_op(const double* x, double* y) const {
     const Eigen::MatrixXcd xc = Eigen::Map<const Eigen::VectorXd>(x, rows()).cast<cd>();
     Eigen::Map<Eigen::VectorXd>(y, rows()) = -lu_.solve(xc).col(0).real();
@@ -100,11 +102,8 @@ SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
   }
   SparseSpectrum out;
   const Index n = A.rows();
-  for (int j = 0; j < A.outerSize(); ++j) {
-    double col = 0.0;
-    for (SparseMatrixD::InnerIterator it(A, j); it; ++it) col += std::abs(it.value());
-    out.modulus_bound = std::max(out.modulus_bound, col);
-  }
+  out.modulus_bound = one_norm(A);
+
   const double eps = std::numeric_limits<double>::epsilon();
   const double margin = kClearanceCondition * eps * A.norm();
   const Index nev = std::min<Index>(o.count, n - 2);
@@ -157,7 +156,7 @@ SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
     // Each value is refined by Rayleigh quotient iteration (inverse iteration at the current
     // Rayleigh quotient, continued from the last vector) until its relative residual is at
     // rounding level (1e-13) or 8 steps, then duplicates are merged again.
-    ShiftedSparseLu lu(A);
+    ShiftedSparseLu& lu = op.lu();  // the symbolic analysis of A, done once
     const SparseMatrixC Ac = A.cast<cd>();
     std::vector<cd> refined;
     for (const cd& ritz : found) {
