@@ -260,6 +260,7 @@ json realize_case(const CaseFile& c, const std::function<void(const std::string&
   const std::vector<ControllerForm> forms = case_controller_forms(k);
   json runs = json::array();
   json stability;
+  std::shared_ptr<const SparseSpectrum> spectrum;  // sparse: one for every search of the case
   int task_index = 0, realize_tasks = 0;
   for (const CaseTask& task : c.tasks) {
     ++task_index;
@@ -269,8 +270,14 @@ json realize_case(const CaseFile& c, const std::function<void(const std::string&
     for (const RealizationObjective objective : t->objectives) {
       RealizationSearchOptions o = t->options;
       o.objective = objective;
-      const RealizationSearch search = c.sparse_plant ? RealizationSearch(*c.sparse_plant, k, o)
-                                                      : RealizationSearch(c.plant, k, o);
+      if (c.sparse_plant && !spectrum) {
+        const SparseClosedLoop loop = form_sparse_closed_loop(*c.sparse_plant, k);
+        spectrum = std::make_shared<const SparseSpectrum>(
+            sparse_boundary_spectrum(loop.A_cl, loop.sample_time));
+      }
+      const RealizationSearch search = c.sparse_plant
+                                           ? RealizationSearch(*c.sparse_plant, k, o, spectrum)
+                                           : RealizationSearch(c.plant, k, o);
       if (stability.is_null()) stability = stability_json(search.stability());
       for (const std::string& solver_name : t->solvers) {
         const std::unique_ptr<Solver> solver = make_solver(solver_name);

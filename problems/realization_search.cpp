@@ -150,6 +150,17 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
 RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
                                      const RealizationSearchOptions& options,
                                      const SparseSpectrumOptions& spectrum)
+    : RealizationSearch(plant, controller, options, spectrum, nullptr) {}
+
+RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                                     const RealizationSearchOptions& options,
+                                     std::shared_ptr<const SparseSpectrum> spectrum)
+    : RealizationSearch(plant, controller, options, SparseSpectrumOptions{}, std::move(spectrum)) {}
+
+RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                                     const RealizationSearchOptions& options,
+                                     const SparseSpectrumOptions& spectrum,
+                                     std::shared_ptr<const SparseSpectrum> given)
     : controller_(controller),
       options_(options),
       nc_(controller.order()),
@@ -168,8 +179,9 @@ RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateS
         "for a sparse plant (the set of eigenvalues is not known in advance)");
   }
   const SparseClosedLoop& loop = *sparse_loop_;
-  spectrum_ = std::make_shared<const SparseSpectrum>(
-      sparse_boundary_spectrum(loop.A_cl, loop.sample_time, spectrum));
+  spectrum_ = given ? std::move(given)
+                    : std::make_shared<const SparseSpectrum>(
+                          sparse_boundary_spectrum(loop.A_cl, loop.sample_time, spectrum));
   if (spectrum_->verdict == StabilityVerdict::Unstable) {
     throw InvalidArgument("RealizationSearch: the closed loop is not stable (" +
                           spectrum_->verdict_reason + ")");

@@ -101,6 +101,12 @@ class RealizationSearch : public Problem {
   RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
                     const RealizationSearchOptions& options = {},
                     const SparseSpectrumOptions& spectrum = {});
+  /// The same with the loop's spectrum computed elsewhere (sparse_boundary_spectrum of this
+  /// plant and controller's A_cl, e.g. shared by the searches of several objectives: the
+  /// eigenvalues do not depend on the options). Not checked against the loop.
+  RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                    const RealizationSearchOptions& options,
+                    std::shared_ptr<const SparseSpectrum> spectrum);
 
   std::string name() const override;
   Eigen::Index dimension() const override { return nc_ * nc_; }
@@ -175,6 +181,9 @@ class RealizationSearch : public Problem {
   std::optional<ClosedLoop> loop_;
   std::shared_ptr<const SparseClosedLoop> sparse_loop_;
   SparseSpectrumOptions spectrum_options_;
+  RealizationSearch(const SparseStateSpace& plant, const StateSpace& controller,
+                    const RealizationSearchOptions& options, const SparseSpectrumOptions& spectrum,
+                    std::shared_ptr<const SparseSpectrum> given);
   std::shared_ptr<const SparseSpectrum> spectrum_;  // sparse only
   StabilityAssessment stability_;
   std::shared_ptr<const PartialEigenSensitivities> sensitivities_;  // sparse only

@@ -26,6 +26,10 @@ function(keel_add_test_folder folder)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE ${ARGN} nlohmann_json::nlohmann_json GTest::gtest_main
                                           keel_test_paths keel_warnings)
+  if(KEEL_SANITIZE OR KEEL_BUILD_FUZZERS)
+    # The stress families (test_radius_stress, test_sparse_verdict_stress) run fewer loops.
+    target_compile_definitions(${target} PRIVATE KEEL_TEST_INSTRUMENTED=1)
+  endif()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
 endfunction()
 
@@ -39,8 +43,10 @@ keel_add_test_folder(cli keel_cli keel_synthesis)
 
 # End-to-end run of the keel executable.
 add_test(NAME cli.smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh $<TARGET_FILE:keel>)
-add_test(NAME cli.case_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
-         $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
+foreach(part malformed good)
+  add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
+           $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
+endforeach()
 # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
 add_test(NAME cli.sparse_verdict COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
          $<TARGET_FILE:keel>)
@@ -50,7 +56,9 @@ add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_
 set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
 # mpirun -np 2 keel bench: the same report as one process, with the results cache (issue 10).
 if(KEEL_WITH_MPI)
-  add_test(NAME cli.bench_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_mpi.sh
-           $<TARGET_FILE:keel> ${MPIEXEC_EXECUTABLE})
-  set_tests_properties(cli.bench_mpi PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+  foreach(part report faults)
+    add_test(NAME cli.bench_mpi.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_mpi.sh
+             $<TARGET_FILE:keel> ${MPIEXEC_EXECUTABLE} ${part})
+    set_tests_properties(cli.bench_mpi.${part} PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+  endforeach()
 endif()

@@ -10,10 +10,17 @@
 # time of the solver tables, the wall-time profile columns, the scaling table's times);
 # profiles.csv without its wall_time_s rows. The PNGs are not compared. The comparison is checked
 # to catch a changed record.
-# Usage: bench_mpi.sh KEEL_BINARY [MPIEXEC]
+# Usage: bench_mpi.sh KEEL_BINARY [MPIEXEC [PART]]; PART: report (steps 1-5), faults (steps 1 and
+# 6-8) or all (the default); ctest runs the two parts as two tests.
 set -euo pipefail
 keel=$1
 mpiexec=${2:-mpirun}
+part=${3:-all}
+case "$part" in report | faults | all) ;; *)
+  echo "bench_mpi.sh: PART must be report, faults or all, got '$part'" >&2
+  exit 2
+  ;;
+esac
 work=$(mktemp -d)
 pid=
 cleanup() {
@@ -82,6 +89,7 @@ single="$work/single/bench-uh60"
 ! grep -q '"status": "max_time"' "$single/results.json" || fail "a solve hit its time limit"
 grep -q '"mpi_ranks": 1' "$single/timings.json" || fail "single run: no mpi_ranks 1 in timings.json"
 
+if [ "$part" != faults ]; then
 # 2. Two ranks: same report, one summary line, nothing else on stdout or stderr.
 timeout 300 "${mpi[@]}" "$keel" "${args[@]}" --out "$work/mpi" > "$work/mpi.out" 2> "$work/mpi.err" ||
   fail "mpirun -np 2: exit status $? ($(cat "$work/mpi.err"))"
@@ -127,6 +135,9 @@ grep -q "^keel bench: $keep of $total entries from the results cache" "$work/hal
 [ "$(grep -c . "$cache")" -eq "$total" ] || fail "partial-cache rerun: $(grep -c . "$cache") lines"
 same_report "$single" "$dist" || fail "the resumed 2-rank report differs"
 
+fi
+
+if [ "$part" != report ]; then
 # 6. A bad argument: one error line (from rank 0), non-zero status, no output, no hang.
 set +e
 timeout 60 "${mpi[@]}" "$keel" bench no-such-suite --out "$work/bad" > "$work/bad.out" 2> "$work/bad.err"
@@ -196,6 +207,14 @@ grep -q "^keel bench: $kept of [0-9]* entries from the results cache" "$work/res
   fail "interrupt: resume: $(cat "$work/resume.err")"
 [ -s "$run/bench-uh60/results.json" ] || fail "interrupt: resume wrote no report"
 
-echo "bench_mpi: $total entries; 2-rank report equals the single-process one; cached and" \
-  "half-cached reruns equal; bad suite and rank-1 failure: one line, non-zero status;" \
-  "SIGINT to rank 0 after $kept entries: status 130, resumed"
+fi
+
+case "$part" in
+  report) echo "bench_mpi (report): $total entries; 2-rank report equals the single-process one;" \
+    "cached and half-cached reruns equal" ;;
+  faults) echo "bench_mpi (faults): bad suite and rank-1 failure: one line, non-zero status;" \
+    "SIGINT to rank 0 after $kept entries: status 130, resumed" ;;
+  *) echo "bench_mpi: $total entries; 2-rank report equals the single-process one; cached and" \
+    "half-cached reruns equal; bad suite and rank-1 failure: one line, non-zero status;" \
+    "SIGINT to rank 0 after $kept entries: status 130, resumed" ;;
+esac

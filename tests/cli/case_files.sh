@@ -6,8 +6,15 @@
 set -euo pipefail
 keel=$1
 src=$2
+part=${3:-all}  # malformed (the bad files), good (the example and sparse files) or all
+case "$part" in malformed | good | all) ;; *)
+  echo "case_files.sh: PART must be malformed, good or all, got '$part'" >&2
+  exit 2
+  ;;
+esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+if [ "$part" != good ]; then
 bad="$src/tests/cases/bad"
 count=0
 while IFS=$'\t' read -r file field message; do
@@ -30,6 +37,9 @@ while IFS=$'\t' read -r file field message; do
   count=$((count + 1))
 done < "$bad/expected.txt"
 test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
+fi
+
+if [ "$part" != malformed ]; then
 
 example="$src/problems/cases/example_lead_lag.json"
 "$keel" certify "$example" --out "$tmp/good" > "$tmp/certify.txt"
@@ -68,4 +78,5 @@ test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 
 test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
 test ! -e "$tmp/sp-certify"
-echo "case files: $count malformed files x 4 commands ok; example ok; sparse chain-1000 ok"
+fi
+echo "case files ($part): ${count:-no} malformed files x 4 commands ok; example and sparse chain-1000: $([ "$part" = malformed ] && echo skipped || echo ok)"

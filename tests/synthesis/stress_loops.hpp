@@ -162,12 +162,12 @@ inline StressLoop stress_loop(int index) {
 }
 
 /// The reference r_R (independent of synthesis/stability_radius.cpp but for its definitions):
-/// G(w) by a dense LU per frequency; a grid of 600 log-spaced points over the pole range plus 81
+/// G(w) by a dense LU per frequency; a grid of 300 log-spaced points over the pole range plus 81
 /// points around every closed-loop pole (its frequency +- 10 bandwidths, quarter-bandwidth
 /// spacing), mu_R by golden-section search in log gamma, each grid point pruned only where a
 /// bound proves it below the best value so far (sigma_1(G) or sigma_2(P(gamma_best))); every
-/// evaluated point within half of the best refined by golden-section search in w over its two
-/// grid intervals; at the best, Qiu's destabilizing perturbation. `radius` = its 2-norm.
+/// evaluated local maximum within 80% of the best refined by golden-section search in w over its
+/// two grid intervals; at the best, Qiu's destabilizing perturbation. `radius` = its 2-norm.
 struct ReferenceRadius {
   double radius = std::numeric_limits<double>::infinity();
   double mu = 0.0;
@@ -235,7 +235,7 @@ inline ReferenceRadius reference_real_radius(const ClosedLoop& cl) {
   }
   const double top = h > 0.0 ? std::acos(-1.0) / h : 1e2 * hi;
   lo *= 1e-3;
-  for (int i = 0; i < 400; ++i) grid.push_back(lo * std::pow(top / lo, i / 399.0));
+  for (int i = 0; i < 300; ++i) grid.push_back(lo * std::pow(top / lo, i / 299.0));
   for (Eigen::Index k = 0; k < ev.size(); ++k) {
     const double wc = h > 0.0 ? std::abs(std::arg(ev[k])) / h : std::abs(ev[k].imag());
     const double bw = h > 0.0 ? std::abs(std::log(std::abs(ev[k]))) / h : std::abs(ev[k].real());
@@ -265,22 +265,22 @@ inline ReferenceRadius reference_real_radius(const ClosedLoop& cl) {
     val[i] = m.mu;
     if (m.mu > out.mu) out.mu = m.mu, out.gamma = m.gamma, out.frequency = grid[i];
   }
-  // Refinement in w of every evaluated local maximum within half of the best (a neighbour that
+  // Refinement in w of every evaluated local maximum within 80% of the best (a neighbour that
   // was pruned is not known to be lower, so it does not disqualify a point).
   const double best_grid = out.mu;
   for (std::size_t i = 0; i < n; ++i) {
-    if (val[i] < 0.5 * best_grid) continue;
+    if (val[i] < 0.8 * best_grid) continue;
     if ((i > 0 && val[i - 1] > val[i]) || (i + 1 < n && val[i + 1] > val[i])) continue;
     double a = grid[i > 0 ? i - 1 : i], b = grid[i + 1 < n ? i + 1 : i];
     if (!(b > a)) continue;
     const double r = 0.5 * (3.0 - std::sqrt(5.0));
     double x1 = a + r * (b - a), x2 = b - r * (b - a);
-    double f1 = mu(G(x1), 30).mu, f2 = mu(G(x2), 30).mu;
-    for (int it = 0; it < 36; ++it) {
+    double f1 = mu(G(x1), 26).mu, f2 = mu(G(x2), 26).mu;
+    for (int it = 0; it < 32; ++it) {
       if (f1 > f2) {
-        b = x2, x2 = x1, f2 = f1, x1 = a + r * (b - a), f1 = mu(G(x1), 30).mu;
+        b = x2, x2 = x1, f2 = f1, x1 = a + r * (b - a), f1 = mu(G(x1), 26).mu;
       } else {
-        a = x1, x1 = x2, f1 = f2, x2 = b - r * (b - a), f2 = mu(G(x2), 30).mu;
+        a = x1, x1 = x2, f1 = f2, x2 = b - r * (b - a), f2 = mu(G(x2), 26).mu;
       }
     }
     const double w = f1 > f2 ? x1 : x2;

@@ -15,7 +15,14 @@
 namespace keel {
 namespace {
 
-constexpr int kShardSize = 50;  // loops per test; 6 shards make the 300 loops of the family
+// Loops per test: 6 shards of 50 make the 300 loops of the family; under the sanitizers (5 to 20
+// times slower) the first 10 of each shard, the same code on fewer inputs.
+#if defined(KEEL_TEST_INSTRUMENTED)
+constexpr int kShardSize = 10;
+#else
+constexpr int kShardSize = 50;
+#endif
+constexpr int kShardStride = 50;
 
 struct ShardTally {
   int loops = 0, scan_overstated = 0, loosened = 0;
@@ -24,7 +31,7 @@ struct ShardTally {
 
 void run_shard(int shard) {
   ShardTally t;
-  for (int i = shard * kShardSize; i < (shard + 1) * kShardSize; ++i) {
+  for (int i = shard * kShardStride; i < shard * kShardStride + kShardSize; ++i) {
     const test::StressLoop s = test::stress_loop(i);
     const test::ReferenceRadius ref = test::reference_real_radius(s.loop);
     ASSERT_TRUE(std::isfinite(ref.radius)) << s.label;
