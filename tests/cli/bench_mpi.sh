@@ -164,12 +164,14 @@ set -e
     "$work/odd.err" || fail "rank-1 failure: stderr: $(cat "$work/odd.err")"
 [ ! -e "$work/odd/bench-uh60" ] || fail "rank-1 failure: a report was written"
 
-# 8. SIGINT to rank 0 during a run (all uh60 solvers: long enough to interrupt): the running
-# entries finish into the cache, status 130 from every rank, one line, no report; the rerun
-# under mpirun resumes every cached entry.
+# 8. SIGINT to rank 0 during a run (three derivative-free or MMA solvers: 48 entries, the min-Psi
+# ones in milliseconds, then max-r_s solves of up to a second, about 4.6 s of work in all: long
+# enough to interrupt after the first few): the running entries finish into the cache, status 130
+# from every rank, one line, no report; the rerun under mpirun resumes every cached entry.
 run="$work/int"
 icache="$run/bench-uh60.cache.jsonl"
-"${mpi[@]}" "$keel" bench uh60 --jobs 1 --quiet --out "$run" > "$work/int.out" 2> "$work/int.err" &
+slow=(bench uh60 --solvers nlopt:mma,nlopt:bobyqa,nlopt:cobyla --jobs 1 --quiet --out "$run")
+"${mpi[@]}" "$keel" "${slow[@]}" > "$work/int.out" 2> "$work/int.err" &
 pid=$!
 rank0=
 for _ in $(seq 1 3000); do
@@ -201,8 +203,8 @@ kept=$(sed -n 's/^keel bench: interrupted after \([0-9]*\) of \([0-9]*\) entries
 [ -n "$kept" ] && [ "$kept" -eq "$(grep -c . "$icache")" ] ||
   fail "interrupt: '$(cat "$work/int.err")' against $(grep -c . "$icache") cached lines"
 [ ! -e "$run/bench-uh60" ] || fail "interrupt: a report was written"
-timeout 300 "${mpi[@]}" "$keel" bench uh60 --jobs 1 --quiet --out "$run" > /dev/null \
-  2> "$work/resume.err" || fail "interrupt: resume: exit status $?"
+timeout 300 "${mpi[@]}" "$keel" "${slow[@]}" > /dev/null 2> "$work/resume.err" ||
+  fail "interrupt: resume: exit status $?"
 grep -q "^keel bench: $kept of [0-9]* entries from the results cache" "$work/resume.err" ||
   fail "interrupt: resume: $(cat "$work/resume.err")"
 [ -s "$run/bench-uh60/results.json" ] || fail "interrupt: resume wrote no report"

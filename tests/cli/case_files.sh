@@ -49,7 +49,9 @@ grep -q "^| normalized modal |" "$tmp/analyze.txt"
 test -s "$tmp/good/analyze-example-lead-lag/table.json"
 "$keel" realize "$example" --objective psi --solver nlopt:slsqp --out "$tmp/good" \
   > "$tmp/realize.txt" 2> /dev/null
-grep -q "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt"
+# The case asks for objectives psi and rs with solvers nlopt:slsqp and nlopt:bobyqa; with
+# --objective and --solver every realize task becomes the same run: it runs once.
+test "$(grep -c "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt")" -eq 1
 test -s "$tmp/good/realize-example-lead-lag/report.json"
 "$keel" bench "$example" --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
@@ -66,10 +68,6 @@ test -s "$tmp/sp/analyze-chain-1000/table.json"
 grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
 grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
 test -s "$tmp/sp/realize-chain-1000/report.json"
-# With --objective and --solver the two realize tasks would be the same run: it runs once.
-"$keel" realize "$sparse" --objective psi --solver nlopt:lbfgs --out "$tmp/sp1" \
-  > "$tmp/sp-realize1.txt" 2> /dev/null
-test "$(grep -c "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize1.txt")" -eq 1
 set +e
 "$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
 rc=$?

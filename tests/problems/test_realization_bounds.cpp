@@ -5,6 +5,7 @@
 // invariant under T; the r_R bound's perturbation really puts a pole on the boundary; the
 // published UH-60 figures (tabulated plant: 63.8 and 0.0221; radian-consistent r_R bound 0.63).
 #include <gtest/gtest.h>
+#include <chrono>
 
 #include <algorithm>
 #include <cmath>
@@ -153,11 +154,21 @@ TEST(RealizationBounds, PsiBoundNeverAbovePsiOfTenThousandTransforms) {
   EXPECT_GE(total, 16 * 9900);
 }
 
-TEST(RealizationBounds, RadiusBoundNeverBelowRadiusOfTenThousandTransforms) {
+// 10^4 transforms per case (the same 10^4 as one test would draw, seed 23), dealt to three
+// shards in consecutive triples, one of each kind (three ctest tests of about 6 s each instead of
+// one of 18 s: the r_R of one case, random-7, costs 1.4 ms per T against 10 to 40 us for the
+// others).
+constexpr int kRadiusShards = 3;
+
+void radius_bound_shard(int shard) {
   std::vector<Case> cases = bound_cases();
   for (Case& c : uh60_discrete_cases()) cases.push_back(c);
+  int valid = 0;  // over all cases: at least 12 have an r_R bound
+  for (const Case& c : cases) {
+    valid += real_radius_upper_bound(RealizationSearch(c.plant, c.controller, {}).loop()).valid;
+  }
+  EXPECT_GE(valid, 12);
   std::mt19937 rng(23);
-  int total = 0;
   for (const Case& c : cases) {
     RealizationSearchOptions o;
     // A coarser grid than the default (40 points + the always-included w = 0, Nyquist and the
@@ -179,20 +190,32 @@ TEST(RealizationBounds, RadiusBoundNeverBelowRadiusOfTenThousandTransforms) {
     // Centred on the min-Psi optimum, whose r_R is typically far better than the given
     // realization's (UH-60 TF form: 100x), so that the transforms come near the bound.
     double max_ratio = 0.0;
-    int checked = 0;
+    int checked = 0, index = 0;
+    const auto start = std::chrono::steady_clock::now();
     for (const MatrixXd& T : transforms(rng, min_psi_transform(search), 10000)) {
+      if ((index++ / kRadiusShards) % kRadiusShards != shard) continue;  // whole triples
       const double rr = search.real_radius(T);
       ++checked;
       max_ratio = std::max(max_ratio, rr / bound.value);
       ASSERT_LE(rr, bound.value * (1 + 1e-9)) << c.name << " T =\n" << T;
     }
-    EXPECT_GE(checked, 9900) << c.name;
-    total += checked;
+    EXPECT_GE(checked, 3333) << c.name;
     std::cout << "  " << c.name << ": r_R bound " << bound.value
               << " at s0 = " << bound.boundary_point << ", largest r_R(T)/bound over " << checked
-              << " T: " << max_ratio << "\n";
+              << " T: " << max_ratio << " ("
+              << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+              << " s)\n";
   }
-  EXPECT_GE(total, 12 * 9900);
+}
+
+TEST(RealizationBounds, RadiusBoundNeverBelowRadiusOfTenThousandTransforms0) {
+  radius_bound_shard(0);
+}
+TEST(RealizationBounds, RadiusBoundNeverBelowRadiusOfTenThousandTransforms1) {
+  radius_bound_shard(1);
+}
+TEST(RealizationBounds, RadiusBoundNeverBelowRadiusOfTenThousandTransforms2) {
+  radius_bound_shard(2);
 }
 
 // Both bounds depend only on T-invariant quantities: the bound of the transformed loop is the
