@@ -115,7 +115,7 @@ std::string fragility_table_text(const json& t) {
     if (discrete) os << t["sample_time"].get<double>() << " s (plant ZOH, controller Tustin)";
     os << "\n"
        << std::left << std::setw(54) << "form" << std::right << std::setw(12) << "Psi_total"
-       << std::setw(12) << "Psi(skip)" << std::setw(12) << "r_R" << std::setw(12) << "r_C"
+       << std::setw(12) << "Psi(skip)" << std::setw(11) << "r_R" << std::setw(13) << "r_C"
        << std::setw(12) << "mu" << std::setw(6) << "bits" << std::setw(12) << "Psi/bnd-1"
        << std::setw(10) << "r_R/bnd"
        << "\n";

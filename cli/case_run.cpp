@@ -310,12 +310,16 @@ std::string realize_case_text(const json& report) {
       continue;
     }
     const json& b = r["best"];
-    os << "Psi_total " << num(b["psi_total"]) << ", r_R " << num(b["real_radius"]) << " (from "
+    os << "Psi_total " << num(b["psi_total"]) << ", r_R " << num(b["real_radius"])
+       << (b.value("real_radius_certified", true) ? "" : " (not certified)") << " (from "
        << b["start"].get<std::string>() << "; x" << num(b["psi_gain_over_best_standard"])
        << " in Psi, x" << num(b["real_radius_gain_over_best_standard"])
        << " in r_R over the best standard form; certified: Psi / bound - 1 = "
        << num(b["psi_certified_gap"]) << ", r_R / bound = " << num(b["real_radius_certified_ratio"])
        << ")\n";
+    if (!b.value("real_radius_certified", true)) {
+      os << "    r_R not certified: " << b.value("real_radius_note", std::string()) << "\n";
+    }
   }
   return os.str();
 }

@@ -35,10 +35,12 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
     const StateSpace k = h > 0 && !f.system.is_discrete()
                              ? discretize(f.system, h, Discretization::Tustin)
                              : f.system;
-    const auto [psi, real_radius] = search.measures(k);
+    const RealizationMeasures m = search.measures(k);
     out.push_back({{"name", f.name},
-                   {"psi_total", number_or_null(psi)},
-                   {"real_radius", number_or_null(real_radius)}});
+                   {"psi_total", number_or_null(m.psi)},
+                   {"real_radius", number_or_null(m.real_radius)},
+                   {"real_radius_certified", m.real_radius_certified},
+                   {"real_radius_note", m.real_radius_note}});
   }
   return out;
 }
@@ -247,8 +249,11 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   out["sample_time"] = search.sample_time();
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
+  const RealStabilityRadius given_rr = search.real_radius_detail(I);
   out["given"] = {{"psi_total", number_or_null(search.psi(I))},
-                  {"real_radius", number_or_null(search.real_radius(I))}};
+                  {"real_radius", number_or_null(given_rr.radius)},
+                  {"real_radius_certified", given_rr.certified},
+                  {"real_radius_note", given_rr.not_certified_reason}};
   out["standard_forms"] = standard_forms(search, forms);
   out["bounds"] = realization_bounds_json(search.psi_bound(), search.radius_bound());
   const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
@@ -271,6 +276,8 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   out["best"] = {{"start", best->start},
                  {"psi_total", number_or_null(v.psi)},
                  {"real_radius", number_or_null(v.real_radius)},
+                 {"real_radius_certified", v.real_radius_certified},
+                 {"real_radius_note", v.real_radius_note},
                  {"T", matrix_json(T)},
                  {"A", matrix_json(k.A())},
                  {"B", matrix_json(k.B())},
@@ -287,15 +294,22 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   return out;
 }
 
+// " (r_R not certified: REASON)" after an r_R value whose peak the level sets did not certify.
+static std::string not_certified(const json& m) {
+  if (m.value("real_radius_certified", true)) return "";
+  return " (r_R not certified: " + m.value("real_radius_note", std::string()) + ")";
+}
+
 std::string realize_text(const json& r) {
   std::ostringstream os;
   os << "case " << r["case"].get<std::string>() << ", objective "
      << r["objective"].get<std::string>() << ", solver " << r["solver"].get<std::string>()
      << "\n\ngiven realization (TF form): Psi_total " << sci(r["given"]["psi_total"]) << ", r_R "
-     << sci(r["given"]["real_radius"]) << "\n\nstandard forms:\n";
+     << sci(r["given"]["real_radius"]) << not_certified(r["given"]) << "\n\nstandard forms:\n";
   for (const json& f : r["standard_forms"]) {
     os << "  " << std::left << std::setw(56) << f["name"].get<std::string>() << std::right
-       << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << "\n";
+       << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << not_certified(f)
+       << "\n";
   }
   os << "\nstart         Psi(start)    status          Psi_total     r_R        iters  evals   "
         "time_ms\n";
@@ -317,7 +331,7 @@ std::string realize_text(const json& r) {
   }
   const json& b = r["best"];
   os << "\nbest: start " << b["start"].get<std::string>() << ", Psi_total " << sci(b["psi_total"])
-     << ", r_R " << sci(b["real_radius"])
+     << ", r_R " << sci(b["real_radius"]) << not_certified(b)
      << "\n  best standard Psi / this Psi = " << std::setprecision(4)
      << get_or_nan(b["psi_gain_over_best_standard"])
      << ", this r_R / best standard r_R = " << get_or_nan(b["real_radius_gain_over_best_standard"])

@@ -278,7 +278,10 @@ Index RealizationSearch::plant_order() const {
   return sparse_loop_ ? sparse_loop_->plant_order : loop_->plant_order;
 }
 
-std::pair<double, double> RealizationSearch::measures(const StateSpace& K) const {
+RealizationMeasures RealizationSearch::measures(const StateSpace& K) const {
+  auto out = [](double psi, const RealStabilityRadius& r) {
+    return RealizationMeasures{psi, r.radius, r.certified, r.not_certified_reason};
+  };
   if (sparse_loop_) {
     // The same eigenvalues (they do not depend on the realization; a new Arnoldi run could
     // converge to a slightly different set at a secondary shift, and the partial sum would be
@@ -293,10 +296,10 @@ std::pair<double, double> RealizationSearch::measures(const StateSpace& K) const
     const StabilityRadiiOfTransform radii =
         sparse_radii_of_transform(cl, options_.radius, spectrum_options_, spectrum_.get());
     const MatrixXd I = MatrixXd::Identity(cl.controller_order, cl.controller_order);
-    return {psi, radii.real(I).radius};
+    return out(psi, radii.real(I));
   }
   const ClosedLoop cl = form_closed_loop(*plant_, K);
-  return {psi_total(cl, options_.fragility), real_stability_radius(cl, options_.radius).radius};
+  return out(psi_total(cl, options_.fragility), real_stability_radius(cl, options_.radius));
 }
 
 PsiLowerBound RealizationSearch::psi_bound() const {
@@ -646,7 +649,11 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   // objective the search reports at x.
   try {
     const RealizationSearchOptions& o = search.options();
-    std::tie(v.psi, v.real_radius) = search.measures(KT);
+    const RealizationMeasures m = search.measures(KT);
+    v.psi = m.psi;
+    v.real_radius = m.real_radius;
+    v.real_radius_certified = m.real_radius_certified;
+    v.real_radius_note = m.real_radius_note;
     double f = 0.0;
     switch (o.objective) {
       case RealizationObjective::Psi:

@@ -71,6 +71,16 @@ struct RealizationSearchOptions {
 Eigen::VectorXd vec(const Eigen::MatrixXd& T);
 Eigen::MatrixXd unvec(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Index n);
 
+/// Psi_total and r_R of one controller realization (RealizationSearch::measures). r_R is
+/// certified by level sets where the loop allows it; otherwise real_radius_certified is false
+/// and real_radius_note says why (a report must say "r_R not certified" beside the value).
+struct RealizationMeasures {
+  double psi = 0.0;          ///< Psi_total (a partial sum for a sparse search)
+  double real_radius = 0.0;  ///< r_R, in the units of the weighted perturbation of X
+  bool real_radius_certified = false;
+  std::string real_radius_note;  ///< why r_R is not certified; empty when it is
+};
+
 /// The NLP for a plant and a dynamic controller (both continuous, or both discrete with the same
 /// sample time). Variables: x = vec(U) (column-major, n_c^2 entries) with T = T_ref U, T_ref the
 /// Schur/QR transform (the identity if it cannot be built). vec(T) itself is a poor scale: the
@@ -148,7 +158,7 @@ class RealizationSearch : public Problem {
   /// (eigenvectors by inverse iteration, a new sampling of its response) at the eigenvalues found
   /// at T = I, which are those of every realization (validate_realization checks that they are
   /// eigenvalues of K's loop), so that the partial sum runs over the same terms.
-  std::pair<double, double> measures(const StateSpace& K) const;
+  RealizationMeasures measures(const StateSpace& K) const;
   /// The bounds over all realizations (synthesis/realization_bounds.hpp); for a sparse search
   /// the Psi bound is that of the partial sum.
   PsiLowerBound psi_bound() const;
@@ -249,6 +259,8 @@ struct RealizationValidation {
   double frequency_response_error = 0.0;  ///< max |K_T - K| / max |K| over the grid
   double objective = 0.0;                 ///< recomputed objective (problem's f)
   double psi = 0.0, real_radius = 0.0;    ///< the measures at T
+  bool real_radius_certified = false;     ///< r_R certified (RealizationMeasures)
+  std::string real_radius_note;           ///< why not, when it is not
   std::vector<std::string> reasons;
 };
 RealizationValidation validate_realization(const RealizationSearch& search,

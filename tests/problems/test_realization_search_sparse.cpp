@@ -204,7 +204,8 @@ TEST(SparseRealizationSearch, SolvesAndValidatesOnAThousandStateChain) {
   EXPECT_LT(rel(std::log(v.psi), r.objective), 1e-6);
   EXPECT_GE(v.psi, search.psi_bound().value * (1.0 - 1e-9));
   // The measures from the realization alone (new Arnoldi spectrum, new eigenvectors).
-  const auto [psi_k, rr_k] = search.measures(search.realization(search.transform(r.x)));
+  const RealizationMeasures m = search.measures(search.realization(search.transform(r.x)));
+  const double psi_k = m.psi, rr_k = m.real_radius;
   EXPECT_LT(rel(psi_k, search.psi(search.transform(r.x))), 1e-7);
   EXPECT_LT(rel(rr_k, search.real_radius(search.transform(r.x))), 1e-8);
   // Not a similarity: A_c(0, 0) moved by 1e-3 moves closed-loop eigenvalues.
