@@ -4,9 +4,8 @@
 #include <cmath>
 #include <string>
 
-#include <lapacke.h>
-
 #include "synthesis/error.hpp"
+#include "synthesis/schur.hpp"
 
 namespace keel {
 
@@ -63,22 +62,14 @@ Eigen::VectorXcd Polynomial::roots() const {
   std::size_t last = c_.size();
   while (last > 1 && c_[last - 1] == 0.0) --last;
   const Eigen::Index zeros_at_origin = static_cast<Eigen::Index>(c_.size() - last);
-  const lapack_int n = static_cast<lapack_int>(last) - 1;
+  const Eigen::Index n = static_cast<Eigen::Index>(last) - 1;
   Eigen::VectorXcd r(n + zeros_at_origin);
   r.tail(zeros_at_origin).setZero();
   if (n <= 0) return r;
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
-  for (lapack_int j = 0; j < n; ++j) M(0, j) = -c_[j + 1] / c_[0];
-  for (lapack_int i = 1; i < n; ++i) M(i, i - 1) = 1.0;
-  Eigen::VectorXd wr(n), wi(n);
-  double dummy = 0.0;
-  const lapack_int info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', n, M.data(), n, wr.data(),
-                                        wi.data(), &dummy, 1, &dummy, 1);
-  if (info != 0) {
-    throw NumericalError("Polynomial::roots: LAPACK dgeev failed (info = " + std::to_string(info) +
-                         ")");
-  }
-  for (lapack_int k = 0; k < n; ++k) r[k] = {wr[k], wi[k]};
+  for (Eigen::Index j = 0; j < n; ++j) M(0, j) = -c_[j + 1] / c_[0];
+  for (Eigen::Index i = 1; i < n; ++i) M(i, i - 1) = 1.0;
+  r.head(n) = lapack_eigenvalues(std::move(M), "Polynomial::roots");
   return r;
 }
 

@@ -23,6 +23,23 @@ void require_square(const Eigen::Ref<const Eigen::MatrixXd>& A, const char* who,
 
 }  // namespace
 
+Eigen::VectorXcd lapack_eigenvalues(Eigen::MatrixXd A, const char* what) {
+  if (A.rows() != A.cols()) throw InvalidArgument(std::string(what) + ": matrix is not square");
+  const lapack_int n = static_cast<lapack_int>(A.rows());
+  Eigen::VectorXcd out(n);
+  if (n == 0) return out;
+  Eigen::VectorXd wr(n), wi(n);
+  double dummy = 0.0;
+  const lapack_int info = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', n, A.data(), n, wr.data(),
+                                        wi.data(), &dummy, 1, &dummy, 1);
+  if (info != 0) {
+    throw NumericalError(std::string(what) +
+                         ": LAPACK dgeev failed (info = " + std::to_string(info) + ")");
+  }
+  for (lapack_int k = 0; k < n; ++k) out[k] = {wr[k], wi[k]};
+  return out;
+}
+
 RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A, const EigenvalueSelector& select) {
   require_square(A, "real_schur", "A");
   const lapack_int n = static_cast<lapack_int>(A.rows());

@@ -1,5 +1,5 @@
 // Real Schur and generalized real Schur (QZ) decompositions with eigenvalue reordering,
-// thin wrappers over LAPACK dgees/dtrsen and dgges/dtgsen.
+// thin wrappers over LAPACK dgees/dtrsen and dgges/dtgsen; and the eigenvalues alone (dgeev).
 #pragma once
 
 #include <complex>
@@ -26,6 +26,12 @@ struct RealSchur {
 /// (non-convergence, or a reordering that would be ill-conditioned).
 RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
                      const EigenvalueSelector& select = nullptr);
+
+/// Every eigenvalue of the square matrix A (LAPACK dgeev with balancing, no eigenvectors), in
+/// LAPACK's order (a complex pair as lambda, conj(lambda)). About 2x faster than Eigen's
+/// EigenSolver from n = 150 (and not instrumented in sanitizer builds). Throws NumericalError
+/// naming `what` when dgeev does not converge.
+Eigen::VectorXcd lapack_eigenvalues(Eigen::MatrixXd A, const char* what = "lapack_eigenvalues");
 
 /// Generalized real Schur form of the pencil (A, B): A = Q S Z^T, B = Q T Z^T, S quasi-upper
 /// triangular, T upper triangular. Generalized eigenvalue k is alpha[k] / beta[k]

@@ -19,9 +19,9 @@
 #include <vector>
 
 #include <Spectra/GenEigsComplexShiftSolver.h>
-#include <lapacke.h>
 
 #include "synthesis/error.hpp"
+#include "synthesis/schur.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/sparse_lu.hpp"
 
@@ -106,18 +106,16 @@ double clearance(cd l, double h) {
 // inverse iteration (right and left vectors) for the eigenvalues within sqrt(eps) ||A||_F of the
 // boundary only (the bound of every other eigenvalue is smaller than its distance).
 StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
-  const lapack_int n = static_cast<lapack_int>(A.rows());
-  MatrixXd D(A);
+  const Eigen::Index n = static_cast<Eigen::Index>(A.rows());
+  const Eigen::VectorXcd ev =
+      lapack_eigenvalues(MatrixXd(A), "sparse spectrum: the dense eigenvalue certificate");
   std::vector<double> wr(n), wi(n);
-  if (LAPACKE_dgeev(LAPACK_COL_MAJOR, 'N', 'N', n, D.data(), n, wr.data(), wi.data(), nullptr, 1,
-                    nullptr, 1) != 0) {
-    throw NumericalError("sparse spectrum: the dense eigenvalue certificate (dgeev) failed");
-  }
+  for (Eigen::Index k = 0; k < n; ++k) wr[k] = ev[k].real(), wi[k] = ev[k].imag();
   const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
   const double cap = std::sqrt(eps) * norm;
   StabilityAssessment out;
   Index nearest = 0;
-  for (lapack_int k = 0; k < n; ++k) {
+  for (Eigen::Index k = 0; k < n; ++k) {
     const cd l(wr[k], wi[k]);
     if (!is_stable_eigenvalue(l, h)) {
       out.verdict = StabilityVerdict::Unstable;
@@ -131,7 +129,7 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
     if (clearance(l, h) < clearance(cd(wr[nearest], wi[nearest]), h)) nearest = k;
   }
   std::unique_ptr<ShiftedSparseLu> lu, lut;
-  for (lapack_int k = 0; k < n; ++k) {
+  for (Eigen::Index k = 0; k < n; ++k) {
     const cd l(wr[k], wi[k]);
     const double d = clearance(l, h);
     if (d > cap) continue;

@@ -13,6 +13,7 @@
 #include <boost/math/tools/roots.hpp>
 
 #include "synthesis/error.hpp"
+#include "synthesis/schur.hpp"
 
 namespace keel {
 
@@ -863,7 +864,7 @@ HinfNorm hinf_continuous(const MatrixXd& A, const MatrixXd& B, const MatrixXd& C
     H << A - B * Rl.solve(D.transpose() * C), -gamma * B * Rl.solve(B.transpose()),
         gamma * C.transpose() * Sl.solve(C),
         -A.transpose() + C.transpose() * D * Rl.solve(B.transpose());
-    const Eigen::VectorXcd hev = Eigen::EigenSolver<MatrixXd>(H, false).eigenvalues();
+    const Eigen::VectorXcd hev = lapack_eigenvalues(H, "hinf_norm: Hamiltonian eigenvalues");
     std::vector<double> ws;
     const double scale = std::max(1.0, H.norm());
     for (Index k = 0; k < hev.size(); ++k) {

@@ -27,7 +27,7 @@ function(keel_add_test_folder folder)
   target_link_libraries(${target} PRIVATE ${ARGN} nlohmann_json::nlohmann_json GTest::gtest_main
                                           keel_test_paths keel_warnings)
   if(KEEL_SANITIZE OR KEEL_BUILD_FUZZERS)
-    # The stress families (test_radius_stress, test_sparse_verdict_stress) run fewer loops.
+    # The largest tests run smaller sizes or fewer inputs there (test::kInstrumented).
     target_compile_definitions(${target} PRIVATE KEEL_TEST_INSTRUMENTED=1)
   endif()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})

@@ -19,6 +19,15 @@
 
 namespace keel::test {
 
+/// True in the sanitizer and fuzzer builds (KEEL_TEST_INSTRUMENTED, tests/CMakeLists.txt), where
+/// Eigen-heavy code runs 10 to 40 times slower: the largest tests then take smaller sizes or fewer
+/// inputs (the same code paths) so that each stays under 60 s there (docs/build.md).
+#if defined(KEEL_TEST_INSTRUMENTED)
+inline constexpr bool kInstrumented = true;
+#else
+inline constexpr bool kInstrumented = false;
+#endif
+
 /// The text of a file ("" if it cannot be read).
 inline std::string read_text_file(const std::filesystem::path& path) {
   std::ifstream in(path);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <complex>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "loop_util.hpp"
@@ -15,6 +16,7 @@
 #include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/nyquist.hpp"
+#include "synthesis/schur.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "test_util.hpp"
@@ -179,7 +181,7 @@ TEST(SparseSpectrum, ArnoldiFindsTheEigenvaluesNearestTheBoundary) {
           plant, heat ? models::passive_lowpass_controller(3, 1.0, 0.01, 1.0) : chain_controller());
       const SparseSpectrum sp = sparse_boundary_spectrum(sl.A_cl, 0.0, arnoldi);
       ASSERT_EQ(sp.method, "shift-invert-arnoldi");
-      const Eigen::VectorXcd all = Eigen::EigenSolver<MatrixXd>(MatrixXd(sl.A_cl)).eigenvalues();
+      const Eigen::VectorXcd all = lapack_eigenvalues(MatrixXd(sl.A_cl));
       // Each Ritz value is an eigenvalue, and the rightmost eigenvalue is among them.
       for (Eigen::Index k = 0; k < sp.eigenvalues.size(); ++k) {
         const double d = (all.array() - sp.eigenvalues[k]).abs().minCoeff();
@@ -202,32 +204,36 @@ TEST(SparseSpectrum, ArnoldiFindsTheEigenvaluesNearestTheBoundary) {
   const SparseMatrixD Ad = dp.A().sparseView();
   const SparseSpectrum sd = sparse_boundary_spectrum(Ad, 0.5, arnoldi);
   EXPECT_EQ(sd.method, "shift-invert-arnoldi");
-  EXPECT_NEAR(sd.boundary_distance, dp.poles().cwiseAbs().maxCoeff() - 1.0, 1e-10);
+  EXPECT_NEAR(sd.boundary_distance, lapack_eigenvalues(dp.A()).cwiseAbs().maxCoeff() - 1.0, 1e-10);
   EXPECT_TRUE(sd.stable);
 }
 
 TEST(SparseStabilityRadius, RealAndComplexRadiiAgreeWithTheDensePath) {
   std::vector<Pair> loops = comparison_loops();
-  // Above dense_limit (200): the Arnoldi spectrum.
-  loops.push_back({"chain-250", chain(250), chain_controller()});
-  loops.push_back(
-      {"heat-250", models::heat_rod(250), models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
+  // Above dense_limit (200): the Arnoldi spectrum. Under the sanitizers, where the dense
+  // reference (Eigen's eigensolvers on the 506 x 506 Hamiltonian of r_C) takes minutes, the same
+  // path on 100 states with dense_limit 80.
+  const int big = test::kInstrumented ? 100 : 250;
+  SparseSpectrumOptions spectrum;
+  if (test::kInstrumented) spectrum.dense_limit = 80;
+  loops.push_back({"chain-" + std::to_string(big), chain(big), chain_controller()});
+  loops.push_back({"heat-" + std::to_string(big), models::heat_rod(big),
+                   models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
   for (const Pair& pr : loops) {
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
     const ClosedLoop dl = to_dense(sl);
-    const RealStabilityRadius rs = real_stability_radius(sl);
+    const RealStabilityRadius rs = real_stability_radius(sl, {}, spectrum);
     const RealStabilityRadius rd = real_stability_radius(dl);
     ASSERT_GT(rd.radius, 0.0) << pr.name;
     EXPECT_LT(std::abs(rs.radius - rd.radius), 1e-8 * rd.radius)
         << pr.name << ": sparse " << rs.radius << " dense " << rd.radius;
-    const ComplexStabilityRadius cs = complex_stability_radius(sl);
+    const ComplexStabilityRadius cs = complex_stability_radius(sl, {}, spectrum);
     const ComplexStabilityRadius cdn = complex_stability_radius(dl);
     EXPECT_LT(std::abs(cs.radius - cdn.radius), 1e-8 * cdn.radius)
         << pr.name << ": sparse " << cs.radius << " dense " << cdn.radius;
     // The destabilizing perturbation puts an eigenvalue on the boundary (dense check).
     ASSERT_EQ(rs.destabilizing_perturbation.rows(), dl.X.rows());
-    const Eigen::VectorXcd ev =
-        Eigen::EigenSolver<MatrixXd>(dl.A_cl(dl.X + rs.destabilizing_perturbation)).eigenvalues();
+    const Eigen::VectorXcd ev = lapack_eigenvalues(dl.A_cl(dl.X + rs.destabilizing_perturbation));
     double nearest = 1e300;
     for (Eigen::Index k = 0; k < ev.size(); ++k) {
       nearest = std::min(
@@ -292,9 +298,11 @@ TEST(SparsePsi, ArnoldiSumEqualsTheDenseTermsOfTheEigenvaluesFound) {
   // Arnoldi: the sum of the dense terms over the eigenvalues found.
   SparseSpectrumOptions arnoldi;
   arnoldi.dense_limit = 10;
+  // 120 states under the sanitizers (the dense sensitivities of 253 states take minutes there).
+  const int n = test::kInstrumented ? 120 : 250;
   for (const bool heat : {false, true}) {
     const SparseClosedLoop sl = form_sparse_closed_loop(
-        heat ? models::heat_rod(250) : chain(250),
+        heat ? models::heat_rod(n) : chain(n),
         heat ? models::passive_lowpass_controller(3, 1.0, 0.01, 1.0) : chain_controller());
     const ClosedLoop dl = to_dense(sl);
     const EigenSensitivities es = closed_loop_eigen_sensitivity(dl);
