@@ -647,13 +647,16 @@ long peak_rss_kib() {
   return u.ru_maxrss;
 }
 
+// Order 100 (order 40 under the sanitizers, where the dense eigenvector work of 102 states
+// takes minutes).
 TEST(EdgeCases, ControllerOfOrder100) {
+  const int order = test::kInstrumented ? 40 : 100;
   const auto t0 = std::chrono::steady_clock::now();
   const long rss0 = peak_rss_kib();
   std::mt19937 rng(100);
-  const test::PlantController pc = test::random_stable_pair(rng, 2, 1, 1, 100, 0.0);
+  const test::PlantController pc = test::random_stable_pair(rng, 2, 1, 1, order, 0.0);
   const ClosedLoop cl = form_closed_loop(pc.plant, pc.controller);
-  ASSERT_EQ(cl.A_cl().rows(), 102);
+  ASSERT_EQ(cl.A_cl().rows(), order + 2);
   const EigenSensitivities s = closed_loop_eigen_sensitivity(cl);
   ASSERT_TRUE(s.well_defined) << s.eigenvector_condition << " " << s.eigenvector_error;
   const double psi = psi_total(cl);
@@ -661,8 +664,8 @@ TEST(EdgeCases, ControllerOfOrder100) {
   // Psi at T = I and its gradient along a random direction against central differences.
   const PsiOfTransform P(cl);
   MatrixXd G;
-  EXPECT_NEAR(P.value_and_gradient(MatrixXd::Identity(100, 100), G), psi, 1e-9 * psi);
-  const MatrixXd T = test::random_transform(rng, 100), D = test::random_matrix(rng, 100, 100);
+  EXPECT_NEAR(P.value_and_gradient(MatrixXd::Identity(order, order), G), psi, 1e-9 * psi);
+  const MatrixXd T = test::random_transform(rng, order), D = test::random_matrix(rng, order, order);
   const double h = 1e-6;
   const double fd = (P.value(T + h * D) - P.value(T - h * D)) / (2 * h);
   P.value_and_gradient(T, G);
@@ -692,7 +695,7 @@ TEST(EdgeCases, ControllerOfOrder100) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const long rss1 = peak_rss_kib();
   const auto sec = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
-  std::cout << "order 100: peak RSS " << rss1 / 1024.0 << " MiB (" << rss0 / 1024.0
+  std::cout << "order " << order << ": peak RSS " << rss1 / 1024.0 << " MiB (" << rss0 / 1024.0
             << " MiB before the test), " << seconds << " s in all: loop + Psi + gradient checks "
             << sec(t0, t1) << " s, RealizationSearch setup (starts, r_R grid) " << sec(t1, t2)
             << " s, solve " << r.wall_time_seconds << " s (" << r.objective_evaluations

@@ -160,8 +160,8 @@ TEST(HinfNorm, PeakAboveTheFeedthroughIsFound) {
   }
   {
     // The UH-60 input sensitivity (D = 1): the case that once returned 1 at 4.6e4 rad/s.
-    const StateSpace S = input_sensitivity(
-        models::uh60_plant(), controllable_companion(models::uh60_pitch_controller()));
+    const StateSpace S = input_sensitivity(models::uh60_plant(),
+                                           controllable_companion(models::uh60_pitch_controller()));
     const HinfNorm hn = hinf_norm(S);
     double sweep = 0.0;
     for (int i = 0; i <= 20000; ++i) {
@@ -266,28 +266,36 @@ TEST(RealStabilityRadius, PruningGivesTheSameRadiusAsTheFullScan) {
 // finds a larger mu_R. Regression: with a linear discrete grid (spacing 0.79 rad/s) and a
 // pruned neighbour disqualifying the best point, the discrete normalized modal form's r_R came
 // out 12.6% too large.
-TEST(RealStabilityRadius, Uh60LoopsAgreeWithFullScanAndFineGrid) {
+// The certified r_R of the UH-60 loops (four realizations) against the scan without the cheap
+// bounds and a fine grid of 20,000 points (8,000 under the sanitizers, where the 20,000 took
+// 150-180 s); one test per loop (continuous, discrete h = 0.01 s).
+void uh60_loops_agree(double h) {
   const StateSpace tf = controllable_companion(models::uh60_pitch_controller());
   std::vector<StateSpace> forms{tf, normalized_modal_form(tf).system,
                                 balanced_realization(tf).system, modal_form(tf).system};
   StabilityRadiusOptions full, fine;
   full.use_bounds = false;
   fine.use_bounds = false;
-  fine.grid_points = 20000;
+  fine.grid_points = test::kInstrumented ? 8000 : 20000;
   fine.refine_fraction = 1.0;  // refine only the best grid point
-  for (const double h : {0.0, 0.01}) {
-    for (const StateSpace& k : forms) {
-      const ClosedLoop cl = h > 0 ? form_closed_loop(discretize(models::uh60_plant(), h),
-                                                     discretize(k, h, Discretization::Tustin))
-                                  : form_closed_loop(models::uh60_plant(), k);
-      const double a = real_stability_radius(cl).radius;
-      const double b = real_stability_radius(cl, full).radius;
-      const double c = real_stability_radius(cl, fine).radius;
-      EXPECT_NEAR(a, b, 1e-9 * b) << "h = " << h;
-      EXPECT_LE(a, c * (1 + 1e-9)) << "h = " << h;
-      EXPECT_NEAR(a, c, 1e-6 * c) << "h = " << h;
-    }
+  for (const StateSpace& k : forms) {
+    const ClosedLoop cl = h > 0 ? form_closed_loop(discretize(models::uh60_plant(), h),
+                                                   discretize(k, h, Discretization::Tustin))
+                                : form_closed_loop(models::uh60_plant(), k);
+    const double a = real_stability_radius(cl).radius;
+    const double b = real_stability_radius(cl, full).radius;
+    const double c = real_stability_radius(cl, fine).radius;
+    EXPECT_NEAR(a, b, 1e-9 * b) << "h = " << h;
+    EXPECT_LE(a, c * (1 + 1e-9)) << "h = " << h;
+    EXPECT_NEAR(a, c, 1e-6 * c) << "h = " << h;
   }
+}
+
+TEST(RealStabilityRadius, Uh60LoopsAgreeWithFullScanAndFineGridContinuous) {
+  uh60_loops_agree(0.0);
+}
+TEST(RealStabilityRadius, Uh60LoopsAgreeWithFullScanAndFineGridDiscrete) {
+  uh60_loops_agree(0.01);
 }
 
 TEST(LoopFrequencyResponse, ModalEvaluationMatchesLuAndDefectiveLoopsFallBack) {
