@@ -53,7 +53,8 @@ test -s "$tmp/good/analyze-example-lead-lag/table.json"
 # --objective and --solver every realize task becomes the same run: it runs once.
 test "$(grep -c "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt")" -eq 1
 test -s "$tmp/good/realize-example-lead-lag/report.json"
-"$keel" bench "$example" --quiet --out "$tmp/good" > "$tmp/bench.txt"
+# One solver of the two the case names (the other, nlopt:bobyqa, spends 3.7 s on max-r_s).
+"$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
 # A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
