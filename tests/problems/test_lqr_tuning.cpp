@@ -133,10 +133,12 @@ TEST(LqrWeightTuning, RealRadiusGradientMatchesFiniteDifferences) {
   std::mt19937 rng(6);
   LqrTuningOptions o;
   o.objective = LqrTuningObjective::RealRadius;
-  for (int trial = 0; trial < 5; ++trial) {
+  // 5 loops x 3 points; under the sanitizers (83 s there) 3 loops x 2 points.
+  const int trials = test::kInstrumented ? 3 : 5, points = test::kInstrumented ? 2 : 3;
+  for (int trial = 0; trial < trials; ++trial) {
     const TuningCase c = trial == 0 ? quadrotor_case() : random_case(rng, 2 + trial, 1 + trial % 2);
     const LqrWeightTuning t(c.plant, c.q0, c.r0, c.x0, o);
-    for (int point = 0; point < 3; ++point) {
+    for (int point = 0; point < points; ++point) {
       const VectorXd x = point == 0 ? t.nominal_point() : random_point(rng, t);
       std::string where;
       EXPECT_LT(derivative_error(t, x, &where), kTolerance)

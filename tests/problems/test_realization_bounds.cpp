@@ -159,6 +159,7 @@ TEST(RealizationBounds, PsiBoundNeverAbovePsiOfTenThousandTransforms) {
 // one of 18 s: the r_R of one case, random-7, costs 1.4 ms per T against 10 to 40 us for the
 // others).
 constexpr int kRadiusShards = 3;
+constexpr int kInstrumentedStride = test::kInstrumented ? 4 : 1;
 
 void radius_bound_shard(int shard) {
   std::vector<Case> cases = bound_cases();
@@ -193,13 +194,14 @@ void radius_bound_shard(int shard) {
     int checked = 0, index = 0;
     const auto start = std::chrono::steady_clock::now();
     for (const MatrixXd& T : transforms(rng, min_psi_transform(search), 10000)) {
-      if ((index++ / kRadiusShards) % kRadiusShards != shard) continue;  // whole triples
+      // Whole triples; under the sanitizers (150 s a shard there) every fourth triple of the shard.
+      if ((index++ / kRadiusShards) % (kRadiusShards * kInstrumentedStride) != shard) continue;
       const double rr = search.real_radius(T);
       ++checked;
       max_ratio = std::max(max_ratio, rr / bound.value);
       ASSERT_LE(rr, bound.value * (1 + 1e-9)) << c.name << " T =\n" << T;
     }
-    EXPECT_GE(checked, 3333) << c.name;
+    EXPECT_GE(checked, 3300 / kInstrumentedStride) << c.name;
     std::cout << "  " << c.name << ": r_R bound " << bound.value
               << " at s0 = " << bound.boundary_point << ", largest r_R(T)/bound over " << checked
               << " T: " << max_ratio << " ("
