@@ -42,14 +42,20 @@ keel_add_test_folder(solvers keel_solvers)
 keel_add_test_folder(cli keel_cli keel_synthesis)
 
 # End-to-end run of the keel executable.
-add_test(NAME cli.smoke COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh $<TARGET_FILE:keel>)
+# Two tests each for the longest scripts (under the sanitizers each part stays under a minute).
+foreach(part core studies)
+  add_test(NAME cli.smoke.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh
+           $<TARGET_FILE:keel> ${part})
+endforeach()
 foreach(part malformed good)
   add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
            $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
 endforeach()
 # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
-add_test(NAME cli.sparse_verdict COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
-         $<TARGET_FILE:keel>)
+foreach(part dense above)
+  add_test(NAME cli.sparse_verdict.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
+           $<TARGET_FILE:keel> ${part})
+endforeach()
 # keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache (issue 8).
 add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
          $<TARGET_FILE:keel>)

@@ -1,10 +1,21 @@
 #!/usr/bin/env bash
 # End-to-end check of the keel command: the default run writes a report; bad input exits 2
 # with a one-line error naming the option and writes nothing.
+# Usage: cli_smoke.sh KEEL [PART]; PART: core (the default run, analyze, realize, bench, certify),
+# studies (quadrotor, finite precision, simulate, Nyquist, circle, delay) or all (the default);
+# ctest runs the two parts as two tests.
 set -euo pipefail
 keel=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+part=${2:-all}
+case "$part" in core | studies | all) ;; *)
+  echo "cli_smoke.sh: PART must be core, studies or all, got '$part'" >&2
+  exit 2
+  ;;
+esac
+
+if [ "$part" != studies ]; then
 
 "$keel" --out "$tmp/good" > "$tmp/stdout.txt"
 grep -q "closed-loop poles" "$tmp/stdout.txt"
@@ -99,6 +110,9 @@ for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
   test "$(wc -l < "$tmp/stderr11.txt")" -eq 1 || { cat "$tmp/stderr11.txt"; exit 1; }
   test ! -e "$tmp/blbad"
 done
+fi
+
+if [ "$part" != core ]; then
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
 "$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
 for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
@@ -174,6 +188,9 @@ set -e
 test "$rc" -eq 2 || { echo "delay --delays 0,-1: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr9.txt")" -eq 1
 test ! -e "$tmp/dbad"
+fi
+
+if [ "$part" != studies ]; then
 # certify: exact verdicts of every UH-60 form as doubles, a realize report as --realization, and
 # a 4-bit implementation (unstable: exit 1, report still written); bad --bits / file: exit 2,
 # one line, nothing written.
@@ -203,4 +220,5 @@ for args in "--bits 40" "--bits 12 --h 0" "--realization $tmp/nowhere.json" \
   test ! -e "$tmp/cebad"
 done
 grep -q "A: row 1 is not an array of 2 numbers" "$tmp/stderr11.txt"
-echo "cli smoke: ok"
+fi
+echo "cli smoke ($part): ok"

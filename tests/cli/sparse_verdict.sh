@@ -4,8 +4,19 @@
 # refused by `keel realize`, at 400 states (dense certificate) and at 3000 (above the certificate
 # limit, where Arnoldi finds the eigenvalue at the shift s = 0); a stable plant at 3000 states is
 # "stability NOT ESTABLISHED", with null radii and exit status 3, for analyze and realize alike.
+# Usage: sparse_verdict.sh KEEL [PART]; PART: dense (the 401-state loops, dense certificate), above
+# (the 3001-state loops, above the certificate limit) or all (the default); ctest runs both parts.
 set -euo pipefail
 keel=$1
+part=${2:-all}
+case "$part" in dense | above | all) ;; *)
+  echo "sparse_verdict.sh: PART must be dense, above or all, got '$part'" >&2
+  exit 2
+  ;;
+esac
+sizes=()
+[ "$part" = above ] || sizes+=(400)
+[ "$part" = dense ] || sizes+=(3000)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -41,7 +52,7 @@ expect_rc() {  # expect_rc CODE command...
   }
 }
 
-for n in 400 3000; do
+for n in "${sizes[@]}"; do
   case_file "zero-$n" "$n" 7
   expect_rc 0 "$keel" analyze "$tmp/zero-$n.json" --out "$tmp/out"
   grep -q "closed loop UNSTABLE (eigenvalue 0" "$tmp/stdout.txt" ||
@@ -51,6 +62,7 @@ for n in 400 3000; do
   grep -q "not stable" "$tmp/stderr.txt"
 done
 
+if [ "$part" != dense ]; then
 case_file "stable-3000" 3000 -1
 expect_rc 3 "$keel" analyze "$tmp/stable-3000.json" --out "$tmp/out"
 grep -q "stability NOT ESTABLISHED (3001 states is above the dense certificate limit" "$tmp/stdout.txt"
@@ -60,8 +72,13 @@ grep -q '"verdict": "not established"' "$tmp/out/analyze-stable-3000/table.json"
 expect_rc 3 "$keel" realize "$tmp/stable-3000.json" --out "$tmp/out"
 grep -q "closed loop stability NOT ESTABLISHED" "$tmp/stdout.txt"
 grep -q '"verdict": "not established"' "$tmp/out/realize-stable-3000/report.json"
+fi
 
+if [ "$part" != above ]; then
 case_file "stable-400" 400 -1
 expect_rc 0 "$keel" analyze "$tmp/stable-400.json" --out "$tmp/out"
 grep -q "; closed loop stable\." "$tmp/stdout.txt"
-echo "sparse verdict: zero eigenvalue UNSTABLE at 401 and 3001 states, stable 3001-state loop not established (exit 3), 401-state loop stable"
+fi
+echo "sparse verdict ($part): zero eigenvalue UNSTABLE at ${sizes[*]} (+1) states;" \
+  "$([ "$part" = dense ] || echo "stable 3001-state loop not established (exit 3);")" \
+  "$([ "$part" = above ] || echo "401-state loop stable")"

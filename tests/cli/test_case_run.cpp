@@ -22,6 +22,7 @@
 #include "synthesis/realization_bounds.hpp"
 #include "synthesis/stability_radius.hpp"
 #include "test_paths.hpp"
+#include "test_util.hpp"
 
 namespace keel::cli {
 namespace {
@@ -161,18 +162,21 @@ std::string sparse_case_text(const std::string& name, const SparseStateSpace& P,
 // the dense kernel on the same plant (every eigenvalue; the reference) for two forms with
 // different figures (the dense analyze of every form is too slow under the sanitizers).
 TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
-  const SparseStateSpace P = models::mass_spring_chain(220);
+  // Above the dense limit 200: 220 states, 204 under the sanitizers (65 s there at 220).
+  const int n = test::kInstrumented ? 204 : 220;
+  const SparseStateSpace P = models::mass_spring_chain(n);
   const StateSpace K = models::passive_lowpass_controller(3, 0.5, 0.5, 5.0);
   const CaseFile sparse = write_and_parse(
-      sparse_case_text("chain-220", P, K, "[{\"task\": \"analyze\"}]"), "keel-sparse-case.json");
+      sparse_case_text("chain-" + std::to_string(n), P, K, "[{\"task\": \"analyze\"}]"),
+      "keel-sparse-case.json");
   ASSERT_TRUE(sparse.sparse_plant.has_value());
-  ASSERT_EQ(sparse.plant.order(), 220);  // the dense copy
+  ASSERT_EQ(sparse.plant.order(), n);  // the dense copy
   const nlohmann::json a = analyze_case(sparse);
   ASSERT_TRUE(a.contains("sparse"));
   EXPECT_TRUE(a["sparse"]["partial"].get<bool>());
   EXPECT_EQ(a["sparse"]["spectrum_method"], "shift-invert-arnoldi");
   EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
-  EXPECT_EQ(a["plant_order"], 220);
+  EXPECT_EQ(a["plant_order"], n);
   const std::vector<ControllerForm> forms = case_controller_forms(*sparse.controller);
   ASSERT_EQ(a["forms"].size(), forms.size());
   int compared = 0;

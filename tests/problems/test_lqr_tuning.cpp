@@ -133,8 +133,9 @@ TEST(LqrWeightTuning, RealRadiusGradientMatchesFiniteDifferences) {
   std::mt19937 rng(6);
   LqrTuningOptions o;
   o.objective = LqrTuningObjective::RealRadius;
-  // 5 loops x 3 points; under the sanitizers (83 s there) 3 loops x 2 points.
-  const int trials = test::kInstrumented ? 3 : 5, points = test::kInstrumented ? 2 : 3;
+  // 5 loops x 3 points; under the sanitizers (83 s there) the quadrotor and one random loop, one
+  // point each.
+  const int trials = test::kInstrumented ? 2 : 5, points = test::kInstrumented ? 1 : 3;
   for (int trial = 0; trial < trials; ++trial) {
     const TuningCase c = trial == 0 ? quadrotor_case() : random_case(rng, 2 + trial, 1 + trial % 2);
     const LqrWeightTuning t(c.plant, c.q0, c.r0, c.x0, o);

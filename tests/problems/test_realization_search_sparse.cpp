@@ -19,6 +19,7 @@
 #include "synthesis/realization.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -114,14 +115,19 @@ TEST(SparseRealizationSearch, WithEveryEigenvalueItIsTheDenseSearch) {
 // Chain and heat rod of 300 states: the spectrum is partial (shift-invert Arnoldi).
 TEST(SparseRealizationSearch, PartialPsiAndRadiusAgreeWithTheDenseTransformedLoop) {
   std::mt19937 rng(1011);
-  const std::vector<Pair> pairs = {
-      {"chain-300", models::mass_spring_chain(300),
-       models::passive_lowpass_controller(3, 0.5, 0.5, 5.0)},
-      {"heat-300", models::heat_rod(300), models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)}};
+  // 300 states above the dense limit 200; under the sanitizers (128 s there, the dense
+  // sensitivities of the reference) 120 states above a dense limit of 100: the same path.
+  const int n = test::kInstrumented ? 120 : 300;
+  SparseSpectrumOptions spectrum;
+  if (test::kInstrumented) spectrum.dense_limit = 100;
+  const std::vector<Pair> pairs = {{"chain-" + std::to_string(n), models::mass_spring_chain(n),
+                                    models::passive_lowpass_controller(3, 0.5, 0.5, 5.0)},
+                                   {"heat-" + std::to_string(n), models::heat_rod(n),
+                                    models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)}};
   for (const Pair& pr : pairs) {
     SCOPED_TRACE(pr.name);
     RealizationSearchOptions o;
-    const RealizationSearch search(pr.plant, pr.controller, o);
+    const RealizationSearch search(pr.plant, pr.controller, o, spectrum);
     const Eigen::VectorXcd& found = search.closed_loop_eigenvalues();
     const Index N = pr.plant.order() + pr.controller.order();
     ASSERT_LT(found.size(), N);  // a partial spectrum
