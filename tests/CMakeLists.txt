@@ -42,8 +42,9 @@ keel_add_test_folder(solvers keel_solvers)
 keel_add_test_folder(cli keel_cli keel_synthesis)
 
 # End-to-end run of the keel executable.
-# Two tests each for the longest scripts (under the sanitizers each part stays under a minute).
-foreach(part core studies)
+# Two or three tests each for the longest scripts (under the sanitizers each part stays near a
+# minute).
+foreach(part core quadrotor studies)
   add_test(NAME cli.smoke.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh
            $<TARGET_FILE:keel> ${part})
 endforeach()
@@ -52,7 +53,7 @@ foreach(part malformed good)
            $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
 endforeach()
 # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
-foreach(part dense above)
+foreach(part dense zero stable)
   add_test(NAME cli.sparse_verdict.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
            $<TARGET_FILE:keel> ${part})
 endforeach()

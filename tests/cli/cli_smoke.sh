@@ -2,20 +2,20 @@
 # End-to-end check of the keel command: the default run writes a report; bad input exits 2
 # with a one-line error naming the option and writes nothing.
 # Usage: cli_smoke.sh KEEL [PART]; PART: core (the default run, analyze, realize, bench, certify),
-# studies (quadrotor, finite precision, simulate, Nyquist, circle, delay) or all (the default);
-# ctest runs the two parts as two tests.
+# quadrotor (simulate, tune, envelope, realize), studies (finite precision, simulate, Nyquist,
+# circle, delay) or all (the default); ctest runs the three parts as three tests.
 set -euo pipefail
 keel=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 part=${2:-all}
-case "$part" in core | studies | all) ;; *)
-  echo "cli_smoke.sh: PART must be core, studies or all, got '$part'" >&2
+case "$part" in core | quadrotor | studies | all) ;; *)
+  echo "cli_smoke.sh: PART must be core, quadrotor, studies or all, got '$part'" >&2
   exit 2
   ;;
 esac
 
-if [ "$part" != studies ]; then
+if [ "$part" = core ] || [ "$part" = all ]; then
 
 "$keel" --out "$tmp/good" > "$tmp/stdout.txt"
 grep -q "closed-loop poles" "$tmp/stdout.txt"
@@ -112,7 +112,7 @@ for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
 done
 fi
 
-if [ "$part" != core ]; then
+if [ "$part" != core ] && [ "$part" != studies ]; then
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
 "$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
 for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
@@ -151,6 +151,9 @@ set -e
 test "$rc" -eq 2 || { echo "quadrotor realize --starts -1: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr6.txt")" -eq 1
 test ! -e "$tmp/rbad"
+fi
+
+if [ "$part" != core ] && [ "$part" != quadrotor ]; then
 # finite-precision and simulate: tables and plots; a bad word length: exit 2, nothing written.
 "$keel" finite-precision --out "$tmp/fp" > "$tmp/fp.txt"
 grep -q "^| balanced" "$tmp/fp.txt"
@@ -190,7 +193,7 @@ test "$(wc -l < "$tmp/stderr9.txt")" -eq 1
 test ! -e "$tmp/dbad"
 fi
 
-if [ "$part" != studies ]; then
+if [ "$part" = core ] || [ "$part" = all ]; then
 # certify: exact verdicts of every UH-60 form as doubles, a realize report as --realization, and
 # a 4-bit implementation (unstable: exit 1, report still written); bad --bits / file: exit 2,
 # one line, nothing written.

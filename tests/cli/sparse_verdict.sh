@@ -4,19 +4,20 @@
 # refused by `keel realize`, at 400 states (dense certificate) and at 3000 (above the certificate
 # limit, where Arnoldi finds the eigenvalue at the shift s = 0); a stable plant at 3000 states is
 # "stability NOT ESTABLISHED", with null radii and exit status 3, for analyze and realize alike.
-# Usage: sparse_verdict.sh KEEL [PART]; PART: dense (the 401-state loops, dense certificate), above
-# (the 3001-state loops, above the certificate limit) or all (the default); ctest runs both parts.
+# Usage: sparse_verdict.sh KEEL [PART]; PART: dense (the 401-state loops, dense certificate), zero
+# (the 3001-state loop with the zero eigenvalue), stable (the stable 3001-state loop) or all (the
+# default); ctest runs the three parts as three tests.
 set -euo pipefail
 keel=$1
 part=${2:-all}
-case "$part" in dense | above | all) ;; *)
-  echo "sparse_verdict.sh: PART must be dense, above or all, got '$part'" >&2
+case "$part" in dense | zero | stable | all) ;; *)
+  echo "sparse_verdict.sh: PART must be dense, zero, stable or all, got '$part'" >&2
   exit 2
   ;;
 esac
 sizes=()
-[ "$part" = above ] || sizes+=(400)
-[ "$part" = dense ] || sizes+=(3000)
+if [ "$part" = dense ] || [ "$part" = all ]; then sizes+=(400); fi
+if [ "$part" = zero ] || [ "$part" = all ]; then sizes+=(3000); fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
@@ -52,7 +53,7 @@ expect_rc() {  # expect_rc CODE command...
   }
 }
 
-for n in "${sizes[@]}"; do
+for n in "${sizes[@]+"${sizes[@]}"}"; do
   case_file "zero-$n" "$n" 7
   expect_rc 0 "$keel" analyze "$tmp/zero-$n.json" --out "$tmp/out"
   grep -q "closed loop UNSTABLE (eigenvalue 0" "$tmp/stdout.txt" ||
@@ -62,7 +63,7 @@ for n in "${sizes[@]}"; do
   grep -q "not stable" "$tmp/stderr.txt"
 done
 
-if [ "$part" != dense ]; then
+if [ "$part" = stable ] || [ "$part" = all ]; then
 case_file "stable-3000" 3000 -1
 expect_rc 3 "$keel" analyze "$tmp/stable-3000.json" --out "$tmp/out"
 grep -q "stability NOT ESTABLISHED (3001 states is above the dense certificate limit" "$tmp/stdout.txt"
@@ -74,11 +75,11 @@ grep -q "closed loop stability NOT ESTABLISHED" "$tmp/stdout.txt"
 grep -q '"verdict": "not established"' "$tmp/out/realize-stable-3000/report.json"
 fi
 
-if [ "$part" != above ]; then
+if [ "$part" = dense ] || [ "$part" = all ]; then
 case_file "stable-400" 400 -1
 expect_rc 0 "$keel" analyze "$tmp/stable-400.json" --out "$tmp/out"
 grep -q "; closed loop stable\." "$tmp/stdout.txt"
 fi
-echo "sparse verdict ($part): zero eigenvalue UNSTABLE at ${sizes[*]} (+1) states;" \
-  "$([ "$part" = dense ] || echo "stable 3001-state loop not established (exit 3);")" \
-  "$([ "$part" = above ] || echo "401-state loop stable")"
+echo "sparse verdict ($part): zero eigenvalue UNSTABLE at ${sizes[*]:-no} (+1) states;" \
+  "$([ "$part" = stable ] || [ "$part" = all ] && echo "stable 3001-state loop not established (exit 3);")" \
+  "$([ "$part" = dense ] || [ "$part" = all ] && echo "401-state loop stable")"

@@ -185,6 +185,8 @@ TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
     EXPECT_EQ(fs["name"], forms[i].name);
     EXPECT_GT(fs["psi_total"].get<double>(), 0.0);
     if (forms[i].name != "given" && forms[i].name != "normalized modal") continue;
+    // Under the sanitizers (65 s there) the dense comparison of the given form only.
+    if (test::kInstrumented && forms[i].name != "given") continue;
     SCOPED_TRACE(forms[i].name);
     ++compared;
     const ClosedLoop cl = form_closed_loop(sparse.plant, forms[i].system);
@@ -197,7 +199,7 @@ TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
     // A partial sum of the dense terms: below the total.
     EXPECT_LT(fs["psi_total"].get<double>(), psi_total(cl));
   }
-  EXPECT_EQ(compared, 2);
+  EXPECT_EQ(compared, test::kInstrumented ? 1 : 2);
   // r_R bound: the same G_cc(0) by the sparse and the dense LU.
   EXPECT_LT(std::abs(a["bounds"]["real_radius_upper_bound"].get<double>() /
                          real_radius_upper_bound(form_closed_loop(sparse.plant, K)).value -
