@@ -63,7 +63,7 @@ struct QuadrotorRealizeOptions {
 /// cond_2 of T relative to the given realization. Optimum rows: the best validated run over
 /// the solvers of each objective and loop (each solver's best over the starts, as realize());
 /// objective values within 1e-6 of each other count as a tie, won by the lower Psi_total.
-/// Certificates: bounds that hold for every realization (shared/REFERENCES.md section 3b, default
+/// Certificates: bounds that hold for every realization (docs/references.md section 3b, default
 /// measures): min_T Psi_total >= sum_k (|a_p,k| |b_p,k|
 /// + |a_c,k^T b_c,k|)^2 and r_R <= 1 / max |real eigenvalue of G_cc(s0)| at s = 0, z = +-1.
 nlohmann::json quadrotor_realization_table(const QuadrotorRealizeOptions& options = {});

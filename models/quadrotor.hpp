@@ -1,5 +1,5 @@
 // Quadrotor 6-DOF model (seed sections 1-3 and 4.3, with the corrections of
-// shared/REFERENCES.md section 2; docs/quadrotor.md lists the differences from the seed).
+// docs/references.md section 2; docs/quadrotor.md lists the differences from the seed).
 //
 // State X = [x xd y yd z zd phi phid theta thetad psi psid] (m, m/s, rad, rad/s; z up), inputs
 // u = [u1 u2 u3 u4]: total thrust u1 (N), the roll and pitch thrust differences u2, u3 (N; the
@@ -46,7 +46,7 @@ enum QuadrotorIndex : int {
 };
 
 /// Xdot = f(X, u), templated on the scalar so that Jacobians come from automatic
-/// differentiation (REFERENCES.md section 2):
+/// differentiation (docs/references.md section 2):
 ///   xdd = (c phi s theta c psi + s phi s psi) u1/m,  ydd = (c phi s theta s psi - s phi c psi)
 ///   u1/m, zdd = -g + c phi c theta u1/m, phidd = thetad psid (Jy - Jz)/Jx + l u2/Jx,  thetadd =
 ///   phid psid (Jz - Jx)/Jy + l u3/Jy, psidd = phid thetad (Jx - Jy)/Jz + u4/Jz.

@@ -1,4 +1,4 @@
-// UH-60 (Black Hawk) hover, longitudinal pitch-hold loop (seed section 4; shared/REFERENCES.md
+// UH-60 (Black Hawk) hover, longitudinal pitch-hold loop (seed section 4; docs/references.md
 // section 1).
 #pragma once
 

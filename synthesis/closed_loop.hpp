@@ -1,5 +1,5 @@
 // Closed loop of a plant and a dynamic output-feedback controller in the A_cl = M0 + M1 X M2
-// form (shared/REFERENCES.md section 3; seed section 3.2).
+// form (docs/references.md section 3; seed section 3.2).
 #pragma once
 
 #include "synthesis/eigen.hpp"

@@ -287,7 +287,8 @@ double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* g
   const MatrixXd& G = perturbation_ == Perturbation::Multiplicative ? Gm : W_;
   if (stability_distance_) return evaluate_distance(T, Tinv, G, XT, grad);
   // All eigenvalues at once (columns k): a_k(T) = [a_p; T^T a_c], b_k(T) = [b_p; T^-1 b_c]
-  // (REFERENCES.md section 3), in real and imaginary parts; PA, QB hold |a_k(T)|^2, |b_k(T)|^2.
+  // (docs/references.md section 3), in real and imaginary parts; PA, QB hold |a_k(T)|^2,
+  // |b_k(T)|^2.
   const MatrixXd ar = T.transpose() * ac_re_, ai = T.transpose() * ac_im_;
   const MatrixXd br = Tinv * bc_re_, bi = Tinv * bc_im_;
   MatrixXd PA(m + nc, N), QB(p + nc, N);

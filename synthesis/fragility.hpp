@@ -1,5 +1,5 @@
 // Fragility measures of a closed loop with respect to its controller parameters
-// X = [D_c C_c; B_c A_c] (shared/REFERENCES.md section 3; seed eqs. 13-14): closed-loop
+// X = [D_c C_c; B_c A_c] (docs/references.md section 3; seed eqs. 13-14): closed-loop
 // eigenvalue sensitivities and the weighted sensitivity Psi_total, also as a function of a
 // similarity transform T of the controller, with its analytic gradient.
 #pragma once

@@ -1,4 +1,4 @@
-// Bounds over all realizations of a controller (shared/REFERENCES.md section 3b): a lower bound on
+// Bounds over all realizations of a controller (docs/references.md section 3b): a lower bound on
 // min over T of Psi_total(T) and an upper bound on max over T of the real stability radius r_R(T),
 // where T ranges over every nonsingular similarity of the controller (A_c -> T^-1 A_c T,
 // B_c -> T^-1 B_c, C_c -> C_c T). Both come from quantities that do not depend on T, so a search

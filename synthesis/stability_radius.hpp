@@ -1,6 +1,6 @@
 // Real stability radius of a closed loop under unstructured real perturbations of the controller
 // parameters (Qiu, Bernhardsson, Rantzer, Davison, Young, Doyle, Automatica 31(6), 1995;
-// shared/REFERENCES.md section 3):
+// docs/references.md section 3):
 //   r_R = inf { ||Delta||_2 : Delta real, A_cl + M1 Delta M2 not stable }
 //       = [ sup_{s on boundary} mu_R(G(s)) ]^-1,
 //   mu_R(M) = inf_{gamma in (0,1]} sigma_2([Re M, -gamma Im M; Im M / gamma, Re M]),

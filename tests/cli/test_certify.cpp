@@ -42,7 +42,7 @@ TEST(Certify, Uh60FormsAsDoublesAreStableAndCertified) {
   const json r = certify_report(c, 0.01, 0);
   ASSERT_EQ(r["rows"].size(), c.forms.size());
   for (const json& row : r["rows"]) {
-    // REFERENCES.md section 1: the continuous loop is stable with poles between -70.4 and
+    // docs/references.md section 1: the continuous loop is stable with poles between -70.4 and
     // -0.035; at h = 0.01 they map to |z| in [0.49, 0.99965], far from z = 1 in double precision.
     EXPECT_EQ(row["verdict"], "stable") << row["name"];
     EXPECT_EQ(row["method"], "Schur-Cohn/Jury");

@@ -177,7 +177,7 @@ TEST(QuadrotorRealization, TableOptimaDominateEveryStandardRow) {
         << r["name"];
   }
   EXPECT_EQ(standard, 9);
-  // No realization beats the T-independent bounds (REFERENCES.md 3b).
+  // No realization beats the T-independent bounds (docs/references.md 3b).
   const double psi_lo = t["certificates"]["continuous"]["psi_lower_bound"].get<double>();
   const double rr_hi = t["certificates"]["continuous"]["real_radius_upper_bound"].get<double>();
   const double psi_lo_d = t["certificates"]["discrete"]["psi_lower_bound"].get<double>();

@@ -20,7 +20,7 @@ TEST(Uh60Overview, AllRealizationsAgreeAndCarryTheReferencePoles) {
   ASSERT_EQ(o["realizations"].size(), 7u);
   const auto& ref = o["closed_loop_poles"];
   ASSERT_EQ(ref.size(), 6u);
-  // REFERENCES.md section 1: slowest closed-loop pole -0.0352, fastest -70.3596.
+  // docs/references.md section 1: slowest closed-loop pole -0.0352, fastest -70.3596.
   EXPECT_NEAR(ref[0][0].get<double>(), -0.0352, 5e-5);
   EXPECT_NEAR(ref[5][0].get<double>(), -70.3596, 5e-2);
   for (const auto& r : o["realizations"]) {

@@ -1,5 +1,6 @@
 // Quadrotor model: AD Jacobians against central differences, the coupling terms of
-// REFERENCES.md section 2, the rotor-speed mapping, and the order-6 minimal rotational subsystem.
+// docs/references.md section 2, the rotor-speed mapping, and the order-6 minimal rotational
+// subsystem.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -54,7 +55,7 @@ TEST(Quadrotor, AutodiffJacobiansMatchCentralDifferences) {
   EXPECT_LT(worst, 1e-7);
 }
 
-// REFERENCES.md section 2: the gyroscopic coupling terms of the linearization.
+// docs/references.md section 2: the gyroscopic coupling terms of the linearization.
 TEST(Quadrotor, CouplingTermsAreTheGyroscopicProducts) {
   const QuadrotorParameters p;
   QuadrotorState X = QuadrotorState::Zero();

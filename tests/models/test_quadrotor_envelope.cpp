@@ -1,5 +1,5 @@
 // Envelope sweep and gain schedule of the quadrotor attitude LQR: every expected value below
-// comes from the model equations (REFERENCES.md section 2), LQR theory or the definition of
+// comes from the model equations (docs/references.md section 2), LQR theory or the definition of
 // the schedule rule, never from the code's own output.
 #include <gtest/gtest.h>
 
@@ -45,7 +45,7 @@ TEST(QuadrotorEnvelope, GridIsTheDocumentedOne) {
   EXPECT_THROW(envelope_grid(0.0, 5), InvalidArgument);
 }
 
-// REFERENCES.md section 2: d(phidd)/d(thetad) = psid_e (Jy-Jz)/Jx, d(phidd)/d(psid) =
+// docs/references.md section 2: d(phidd)/d(thetad) = psid_e (Jy-Jz)/Jx, d(phidd)/d(psid) =
 // thetad_e (Jy-Jz)/Jx, d(thetadd)/d(phid) = psid_e (Jz-Jx)/Jy, d(thetadd)/d(psid) =
 // phid_e (Jz-Jx)/Jy, d(psidd)/d(phid) = thetad_e (Jx-Jy)/Jz, d(psidd)/d(thetad) =
 // phid_e (Jx-Jy)/Jz; the angles do not enter the rotational equations at all.

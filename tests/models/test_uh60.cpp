@@ -1,4 +1,4 @@
-// The UH-60 hover pitch-hold model against shared/REFERENCES.md section 1.
+// The UH-60 hover pitch-hold model against docs/references.md section 1.
 #include <gtest/gtest.h>
 
 #include <cmath>

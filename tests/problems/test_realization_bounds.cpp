@@ -1,4 +1,4 @@
-// Bounds over all realizations (synthesis/realization_bounds.hpp, shared/REFERENCES.md
+// Bounds over all realizations (synthesis/realization_bounds.hpp, docs/references.md
 // section 3b): the Psi_total lower bound is never above Psi_total(T) and the r_R upper bound never
 // below r_R(T), on 10^4 transforms per case (random and near the min-Psi optimum) for 12 random
 // loops (SISO and MIMO, continuous and discrete) and the two UH-60 plants; both bounds are
@@ -256,7 +256,7 @@ TEST(RealizationBounds, BoundsAreInvariantAndTheDestabilizerIsExact) {
   EXPECT_GE(destabilizers, 50);
 }
 
-// REFERENCES.md section 3b: tabulated UH-60 plant, unit weights: Psi bound about 63.8 (best
+// docs/references.md section 3b: tabulated UH-60 plant, unit weights: Psi bound about 63.8 (best
 // realization found about 67.4), r_R bound 0.0221; radian-consistent plant: r_R bound about 0.63.
 TEST(RealizationBounds, Uh60FiguresOfReferences) {
   const ClosedLoop deg =
