@@ -14,6 +14,7 @@
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/eigen.hpp"
+#include "test_util.hpp"
 
 namespace keel::test {
 
@@ -44,12 +45,15 @@ inline Eigen::MatrixXd lightly_damped_modes(std::mt19937& rng, int modes, double
   return A;
 }
 
-inline Eigen::MatrixXd normal_matrix(std::mt19937& rng, Eigen::Index r, Eigen::Index c) {
-  std::normal_distribution<double> N(0.0, 1.0);
-  Eigen::MatrixXd M(r, c);
-  for (Eigen::Index j = 0; j < c; ++j)
-    for (Eigen::Index i = 0; i < r; ++i) M(i, j) = N(rng);
-  return M;
+/// True when every closed-loop eigenvalue is more than 1e-9 inside the stability region (the
+/// generated loops must be stable with a margin).
+inline bool clear_of_boundary(const ClosedLoop& loop) {
+  const Eigen::VectorXcd ev = loop.A_cl().eigenvalues();
+  for (Eigen::Index k = 0; k < ev.size(); ++k) {
+    const double d = loop.sample_time > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
+    if (!(d > 1e-9)) return false;
+  }
+  return true;
 }
 
 /// Observer-based controller on a lightly damped plant A (modal blocks), B random (n x m),
@@ -67,23 +71,18 @@ inline bool observer_pair_loop(std::mt19937& rng, int modes, int io, double h, d
   const Eigen::MatrixXd A = lightly_damped_modes(rng, modes, h, &w_min);
   Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, n);
   for (int k = 0; k < modes; ++k) P(2 * k + 1, 2 * k + 1) = -1.0;
-  const Eigen::MatrixXd B = normal_matrix(rng, n, io);
+  const Eigen::MatrixXd B = random_matrix(rng, n, io);
   const Eigen::MatrixXd C = B.transpose() * P;
   const double kappa = w_min * std::pow(10.0, -3.0 + 2.0 * U(rng)) / B.squaredNorm();
   const Eigen::MatrixXd K = (h > 0.0 ? kappa * h : kappa) * B.transpose();
-  const Eigen::MatrixXd L = P * K.transpose() + delta * K.norm() * normal_matrix(rng, n, io);
-  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(n, n) + 0.3 * normal_matrix(rng, n, n);
+  const Eigen::MatrixXd L = P * K.transpose() + delta * K.norm() * random_matrix(rng, n, io);
+  Eigen::MatrixXd T = Eigen::MatrixXd::Identity(n, n) + 0.3 * random_matrix(rng, n, n);
   const Eigen::MatrixXd Ti = T.inverse();
   const Eigen::MatrixXd Ac = Ti * (A - B * K - L * C) * T;
   const StateSpace plant(A, B, C, Eigen::MatrixXd::Zero(io, io), h);
   const StateSpace ctrl(Ac, Ti * L, -K * T, Eigen::MatrixXd::Zero(io, io), h);
   out = form_closed_loop(plant, ctrl);
-  const Eigen::VectorXcd ev = out.A_cl().eigenvalues();
-  for (Eigen::Index k = 0; k < ev.size(); ++k) {
-    const double d = h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
-    if (!(d > 1e-9)) return false;
-  }
-  return true;
+  return clear_of_boundary(out);
 }
 
 /// Semisimple close pairs: a fully actuated and measured plant (B_p = C_p = I, `modes` lightly
@@ -110,7 +109,7 @@ inline bool twin_pair_loop(std::mt19937& rng, int modes, double h, double delta,
       Lam.block(4 * k + 2 * t, 4 * k + 2 * t, 2, 2) = blk;
     }
   }
-  const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(N, N) + 0.25 * normal_matrix(rng, N, N);
+  const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(N, N) + 0.25 * random_matrix(rng, N, N);
   const Eigen::MatrixXd Acl = S * Lam * S.inverse();
   Eigen::MatrixXd X = Acl;
   X.topLeftCorner(n, n) -= Ap;
@@ -120,12 +119,7 @@ inline bool twin_pair_loop(std::mt19937& rng, int modes, double h, double delta,
   const StateSpace ctrl(X.bottomRightCorner(n, n), X.bottomLeftCorner(n, n), X.topRightCorner(n, n),
                         X.topLeftCorner(n, n), h);
   out = form_closed_loop(plant, ctrl);
-  const Eigen::VectorXcd ev = out.A_cl().eigenvalues();
-  for (Eigen::Index k = 0; k < ev.size(); ++k) {
-    const double d = h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real();
-    if (!(d > 1e-9)) return false;
-  }
-  return true;
+  return clear_of_boundary(out);
 }
 
 /// Loop `index` of the family (deterministic): even indices observer pairs (SISO, 2 x 2, 3 x 3,
