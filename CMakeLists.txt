@@ -25,13 +25,25 @@ option(KEEL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(KEEL_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
 option(KEEL_WITH_MPI "keel bench distributed over MPI ranks (Open MPI; cli/bench_mpi.hpp)" OFF)
 set(KEEL_SANITIZE "" CACHE STRING
-    "Sanitizers for the whole build, as for -fsanitize= (e.g. address,undefined); empty for none")
+    "Sanitizers for every target, as for -fsanitize= (e.g. address,undefined); empty for none")
+set(KEEL_SANITIZE_PRODUCT "" CACHE STRING
+    "Further sanitizers for keel's own code but not the test code (e.g. undefined); empty for none")
 
-# Sanitized builds (scripts/sanitize.sh): every target, third-party code linked as is. Any
-# sanitizer report aborts the process (no recovery), so a finding fails its test.
-if(KEEL_SANITIZE)
-  add_compile_options(-fsanitize=${KEEL_SANITIZE} -fno-sanitize-recover=all -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=${KEEL_SANITIZE})
+# Sanitized builds (scripts/sanitize.sh), third-party code linked as is. Any sanitizer report
+# aborts the process (no recovery), so a finding fails its test. KEEL_SANITIZE instruments every
+# target; KEEL_SANITIZE_PRODUCT and the fuzzers' coverage instrumentation only keel's libraries,
+# the keel executable and the fuzz targets: tests/CMakeLists.txt compiles the test code with
+# KEEL_SANITIZE alone (docs/hardening.md).
+set(KEEL_TEST_COMPILE_OPTIONS "")
+if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT)
+  string(JOIN "," keel_sanitize_all ${KEEL_SANITIZE} ${KEEL_SANITIZE_PRODUCT})
+  add_compile_options(-fsanitize=${keel_sanitize_all} -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${keel_sanitize_all})
+  if(KEEL_SANITIZE)
+    list(APPEND KEEL_TEST_COMPILE_OPTIONS -fsanitize=${KEEL_SANITIZE} -fno-sanitize-recover=all
+         -fno-omit-frame-pointer)
+  endif()
 endif()
 if(KEEL_BUILD_FUZZERS)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -66,11 +78,13 @@ if(KEEL_WITH_MPI)
 endif()
 
 # Every source folder is one library; arrows as in docs/design.md:
-#   cli -> benchmarks -> {problems, solvers}; problems -> synthesis; models -> synthesis.
+#   cli -> benchmarks -> problems -> {synthesis, solvers}; models -> synthesis; everything -> base.
+# solvers/ (the NLP interface and the backends) uses nothing else of keel.
+add_subdirectory(base)
 add_subdirectory(synthesis)
 add_subdirectory(models)
-add_subdirectory(problems)
 add_subdirectory(solvers)
+add_subdirectory(problems)
 add_subdirectory(benchmarks)
 add_subdirectory(cli)
 

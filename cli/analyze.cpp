@@ -10,9 +10,9 @@
 #include <sstream>
 #include <vector>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/stability_radius.hpp"
 

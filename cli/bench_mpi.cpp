@@ -20,7 +20,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::cli {
 namespace {

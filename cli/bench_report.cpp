@@ -9,9 +9,9 @@
 #include <tuple>
 #include <utility>
 
+#include "base/error.hpp"
 #include "cli/bounds.hpp"
 #include "cli/gnuplot.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 

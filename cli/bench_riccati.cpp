@@ -7,7 +7,7 @@
 #include <sstream>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/riccati.hpp"
 
 namespace keel::cli {

@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
 #include "models/large_plants.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"

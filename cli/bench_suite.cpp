@@ -22,6 +22,7 @@
 #include <unordered_map>
 #include <variant>
 
+#include "base/error.hpp"
 #include "cli/bounds.hpp"
 #include "cli/case_run.hpp"
 #include "cli/embedded_data.hpp"
@@ -38,7 +39,6 @@
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/stability_radius.hpp"
 
@@ -61,7 +61,7 @@ namespace {
 std::vector<std::string> local_solvers() {
   std::vector<std::string> out;
   for (const std::string& name : solver_names()) {
-    if (!make_solver(name)->capabilities().global) out.push_back(name);
+    if (!solver_info(name).requirements.global) out.push_back(name);
   }
   return out;
 }
@@ -261,7 +261,8 @@ std::unordered_map<std::string, json> read_cache(const std::string& path) {
   return out;
 }
 
-std::mutex& ipopt_mutex() {
+// Held while a solver that is not thread-safe (SolverInfo::thread_safe) runs an entry.
+std::mutex& serial_solver_mutex() {
   static std::mutex m;
   return m;
 }
@@ -311,20 +312,20 @@ json lqr_record(const LqrWeightTuning& problem, const Solver& solver, const Star
 
 json run_entry(const BenchCase& c, const Entry& e, int repetitions) {
   const std::unique_ptr<Solver> solver = make_solver(e.solver);
-  std::unique_lock<std::mutex> lock(ipopt_mutex(), std::defer_lock);
-  if (e.solver == "ipopt") lock.lock();
+  std::unique_lock<std::mutex> lock(serial_solver_mutex(), std::defer_lock);
+  if (!solver_info(e.solver).thread_safe) lock.lock();
   std::vector<double> times;
   json rec;
   double spent = 0.0;
   for (int k = 0; k < repetitions; ++k) {
     if (is_lqr(e.kind)) {
       const LqrWeightTuning problem = make_lqr(c, e.kind);
-      SolverOptions so = lqr_tuning_solver_options(e.solver);
+      SolverOptions so = lqr_tuning_solver_options(e.solver, problem);
       so.time_limit = std::min(so.time_limit, c.time_limit);
       rec = lqr_record(problem, *solver, problem.starting_points()[e.start_index], so);
     } else {
       const RealizationSearch search = make_search(c, e.kind);
-      SolverOptions so = realization_solver_options(e.solver, 1e-10);
+      SolverOptions so = realization_solver_options(e.solver, search, 1e-10);
       so.max_evaluations = 20000;
       so.time_limit = c.time_limit;
       rec = realization_record(search, *solver, search.starting_points()[e.start_index], so);

@@ -9,13 +9,13 @@
 #include <variant>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/realization_bounds.hpp"
@@ -282,7 +282,7 @@ json realize_case(const CaseFile& c, const std::function<void(const std::string&
       for (const std::string& solver_name : t->solvers) {
         const std::unique_ptr<Solver> solver = make_solver(solver_name);
         json r = realize(c.name, search, *solver,
-                         realization_solver_options(solver_name, t->tolerance), forms);
+                         realization_solver_options(solver_name, search, t->tolerance), forms);
         r["task"] = task_index - 1;
         if (progress) {
           progress(r["objective"].get<std::string>() + " " + solver_name + ": " +

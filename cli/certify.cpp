@@ -6,13 +6,13 @@
 #include <iomanip>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "cli/json_util.hpp"
 #include "cli/quadrotor_realize.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/exact_stability.hpp"
 #include "synthesis/finite_precision.hpp"
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/implementation_responses.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
@@ -14,7 +15,6 @@
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/fragility.hpp"
 
@@ -136,7 +136,7 @@ json uh60_finite_precision(models::Uh60Variant variant, double h, const std::str
       return v.passed ? std::string() : v.reasons.front();
     };
     const MultiStartResult ms = multi_start(
-        *solver, search, starts, realization_solver_options(solver_name, 1e-10), validate);
+        *solver, search, starts, realization_solver_options(solver_name, search, 1e-10), validate);
     const MultiStartRun* best = ms.best_run();
     opt["status"] = to_string(ms.runs.front().result.status);
     if (best == nullptr) {

@@ -6,13 +6,13 @@
 #include <memory>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
 #include "cli/report.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/simulation.hpp"
 

@@ -19,6 +19,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "base/error.hpp"
 #include "cli/analyze.hpp"
 #include "cli/bench_mpi.hpp"
 #include "cli/bench_report.hpp"
@@ -39,7 +40,6 @@
 #include "cli/tune.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
-#include "synthesis/error.hpp"
 
 namespace {
 
@@ -130,7 +130,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
         if (objective) r->objectives = {keel::parse_realization_objective(*objective)};
-        if (solver) r->solvers = {keel::make_solver(*solver)->name()};
+        if (solver) r->solvers = {keel::solver_info(*solver).name};
       }
     }
     if (objective && solver) {
@@ -203,7 +203,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
   o.random_starts = random_starts;
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
   const keel::RealizationSearch search = keel::cli::uh60_realization_search(*variant, h, o);
-  const keel::SolverOptions so = keel::cli::realization_solver_options(solver_name, 1e-10);
+  const keel::SolverOptions so = keel::cli::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::cli::realize(case_name, search, *solver, so);
   const std::string text = keel::cli::realize_text(report);
   const std::filesystem::path dir =
@@ -230,7 +230,7 @@ std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
     if (c != ',') {
       item += c;
     } else if (!item.empty()) {
-      keel::make_solver(item);
+      keel::solver_info(item);
       solvers.push_back(item);
       item.clear();
     }
@@ -462,7 +462,7 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
               << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  keel::make_solver(solver);  // an unknown name fails here, before any work
+  keel::solver_info(solver);  // an unknown name fails here, before any work
   const nlohmann::json report = keel::cli::uh60_finite_precision(*variant, h, solver);
   const std::string md = keel::cli::uh60_finite_precision_markdown(report);
   const std::filesystem::path dir =

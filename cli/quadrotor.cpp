@@ -5,8 +5,8 @@
 #include <limits>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 

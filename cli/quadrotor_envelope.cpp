@@ -8,9 +8,9 @@
 #include <sstream>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
 #include "models/quadrotor_envelope.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 

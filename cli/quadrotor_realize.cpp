@@ -8,6 +8,7 @@
 #include <memory>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/realize.hpp"
@@ -15,7 +16,6 @@
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/sensitivity_balancing.hpp"
@@ -252,7 +252,7 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
       for (const std::string& name : *obj.solvers) {
         const std::unique_ptr<Solver> solver = make_solver(name);
         const json r = realize(out["case"].get<std::string>(), search, *solver,
-                               realization_solver_options(name, opt.tolerance), cforms);
+                               realization_solver_options(name, search, opt.tolerance), cforms);
         json s = {{"loop", loop},
                   {"objective", to_string(obj.objective)},
                   {"solver", name},

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <string>
 
+#include "base/error.hpp"
 #include "cli/bounds.hpp"
 #include "cli/json_util.hpp"
 #include "cli/report.hpp"
@@ -14,7 +15,6 @@
 #include "solvers/registry.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 
@@ -181,7 +181,7 @@ StateSpace best_realization(const RealizationSearch& search, const std::string& 
                             const std::string& label) {
   const std::unique_ptr<Solver> solver = make_solver(solver_name);
   const json r =
-      realize(label, search, *solver, realization_solver_options(solver_name, 1e-10), {});
+      realize(label, search, *solver, realization_solver_options(solver_name, search, 1e-10), {});
   if (r["best"].is_null()) {
     throw NumericalError("the " + to_string(search.options().objective) + " search on the " +
                          label + " loop accepted no run");
@@ -225,13 +225,11 @@ RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sa
   return RealizationSearch(plant, ctrl, options);
 }
 
-SolverOptions realization_solver_options(const std::string& solver, double tolerance) {
+SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
+                                         double tolerance) {
   SolverOptions so;
   so.tolerance = tolerance;
-  // Variables are relative to the Schur/QR transform (entries of order one near the optimum):
-  // NLopt's derivative-free methods start with a step of 0.1 rather than their own heuristic,
-  // which can jump to a singular T from the identity-like start.
-  if (solver.rfind("nlopt:", 0) == 0) so.backend_options["initial_step"] = "0.1";
+  so.backend_options = recommended_options(solver, search);
   return so;
 }
 

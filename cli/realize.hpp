@@ -21,9 +21,10 @@ namespace keel::cli {
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options);
 
-/// Solver options used by realize and bench: `tolerance`, and for NLopt backends an initial
-/// step of 0.1 (the variables are relative to the Schur/QR transform).
-SolverOptions realization_solver_options(const std::string& solver, double tolerance);
+/// Solver options used by realize and bench: `tolerance` and the backend options the solver
+/// recommends for the search (solvers/registry.hpp; NLopt: the search's initial_step).
+SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
+                                         double tolerance);
 
 /// Runs `solver` from every start of `search` (multi_start with validate_realization) and
 /// reports, as JSON with stable keys:

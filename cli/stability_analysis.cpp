@@ -5,6 +5,7 @@
 #include <sstream>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
 #include "cli/json_util.hpp"
 #include "models/quadrotor_lqg.hpp"
@@ -13,7 +14,6 @@
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 
 namespace keel::cli {

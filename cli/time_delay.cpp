@@ -6,6 +6,7 @@
 #include <memory>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "cli/gnuplot.hpp"
 #include "cli/implementation_responses.hpp"
 #include "cli/json_util.hpp"
@@ -17,7 +18,6 @@
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/simulation.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -138,7 +138,7 @@ json delay_report(const DelayReportOptions& o) {
   if (!(o.process_noise > 0.0) || !std::isfinite(o.process_noise)) {
     throw InvalidArgument("delay: process noise must be finite and > 0");
   }
-  make_solver(o.solver);  // an unknown name fails before any work
+  solver_info(o.solver);  // an unknown name fails before any work
 
   const StateSpace P = models::uh60_plant();
   const StateSpace Pd = discretize(P, h);

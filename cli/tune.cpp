@@ -41,13 +41,13 @@ double improvement(const LqrWeightTuning& problem, const LqrTunedDesign& d) {
              : d.real_radius / problem.nominal().real_radius;
 }
 
-SolverOptions tuning_solver_options_impl(const std::string& solver) {
+SolverOptions tuning_solver_options_impl(const std::string& solver,
+                                         const LqrWeightTuning& problem) {
   SolverOptions o;
   o.tolerance = 1e-8;
   o.max_iterations = 2000;
   o.time_limit = 20.0;
-  // The variables are log weights: a first step of half a unit changes a weight by 1.6x.
-  if (solver.rfind("nlopt:", 0) == 0) o.backend_options["initial_step"] = "0.5";
+  o.backend_options = recommended_options(solver, problem);
   return o;
 }
 
@@ -57,8 +57,8 @@ std::string json_number(const json& v, const char* f = "%.4g") {
 
 }  // namespace
 
-SolverOptions lqr_tuning_solver_options(const std::string& solver) {
-  return tuning_solver_options_impl(solver);
+SolverOptions lqr_tuning_solver_options(const std::string& solver, const LqrWeightTuning& problem) {
+  return tuning_solver_options_impl(solver, problem);
 }
 
 ResultValidator lqr_tuning_validator(const LqrWeightTuning& problem) {
@@ -118,7 +118,7 @@ json lqr_tuning_report(const std::string& case_name, const LqrWeightTuning& prob
       continue;
     }
     const MultiStartResult ms = multi_start(*solver, problem, problem.starting_points(),
-                                            lqr_tuning_solver_options(name), validate);
+                                            lqr_tuning_solver_options(name, problem), validate);
     for (const MultiStartRun& run : ms.runs) {
       const SolverResult& r = run.result;
       json j = {{"solver", name},

@@ -37,9 +37,10 @@ nlohmann::json lqr_tuning_report(const std::string& case_name, const LqrWeightTu
                                  const std::vector<std::string>& solvers,
                                  const std::function<void(const std::string&)>& progress);
 
-/// Solver options of the tuning runs: tolerance 1e-8, 2000 iterations, 20 s, NLopt initial
-/// step 0.5 (in log weight).
-SolverOptions lqr_tuning_solver_options(const std::string& solver);
+/// Solver options of the tuning runs: tolerance 1e-8, 2000 iterations, 20 s, and the backend
+/// options the solver recommends for the problem (solvers/registry.hpp; NLopt: initial step 0.5
+/// in log weight, LqrWeightTuning::initial_step).
+SolverOptions lqr_tuning_solver_options(const std::string& solver, const LqrWeightTuning& problem);
 
 /// The independent check of a returned point used by lqr_tuning_report: the recomputed design
 /// meets both constraints to 1e-6 and reproduces the objective to 1e-6 relative; "" when it

@@ -10,10 +10,10 @@
 #include <cstdlib>
 #include <string>
 
+#include "base/error.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 
 namespace {

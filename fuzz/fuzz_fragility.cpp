@@ -23,9 +23,9 @@
 
 #include "synthesis/eigen.hpp"
 
+#include "base/error.hpp"
 #include "problems/realization_search.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/exact_stability.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization_bounds.hpp"

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::models {
 

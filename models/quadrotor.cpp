@@ -4,7 +4,7 @@
 
 #include <unsupported/Eigen/AutoDiff>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::models {
 

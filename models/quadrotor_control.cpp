@@ -7,7 +7,7 @@
 
 #include <boost/numeric/odeint.hpp>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::models {
 

@@ -6,7 +6,7 @@
 #include <numbers>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::models {
 

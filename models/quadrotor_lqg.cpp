@@ -2,8 +2,8 @@
 
 #include <string>
 
+#include "base/error.hpp"
 #include "models/quadrotor_control.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::models {
 

@@ -3,8 +3,8 @@
 #include <random>
 #include <string>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::models {
 

@@ -13,10 +13,10 @@
 
 #include "synthesis/eigen.hpp"
 
+#include "base/error.hpp"
 #include "problems/lqr_tuning.hpp"
 #include "problems/realization_search.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/sparse_state_space.hpp"
 #include "synthesis/stability_radius.hpp"

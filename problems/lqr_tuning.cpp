@@ -5,7 +5,7 @@
 #include <complex>
 #include <random>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/riccati.hpp"
 

@@ -30,7 +30,7 @@
 
 #include "synthesis/eigen.hpp"
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -111,6 +111,8 @@ class LqrWeightTuning : public Problem {
   Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   ProblemCapabilities capabilities() const override;
+  /// 0.5: the variables are log weights, and a first step of half a unit changes a weight 1.6x.
+  double initial_step() const override { return 0.5; }
 
   /// The design at x with every measure (Psi and r_R both computed).
   LqrTunedDesign design(const Eigen::Ref<const Eigen::VectorXd>& x) const;

@@ -7,7 +7,7 @@
 #include <random>
 #include <tuple>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/realization.hpp"
 

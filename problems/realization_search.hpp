@@ -14,7 +14,7 @@
 
 #include "synthesis/eigen.hpp"
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization_bounds.hpp"
@@ -131,6 +131,9 @@ class RealizationSearch : public Problem {
   Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const override;
   ProblemCapabilities capabilities() const override;
+  /// 0.1: the variables are relative to the Schur/QR reference transform (entries of order one
+  /// near the optimum), and NLopt's own first step can jump to a singular T from the start.
+  double initial_step() const override { return 0.1; }
 
   Eigen::Index controller_order() const { return nc_; }
   const RealizationSearchOptions& options() const { return options_; }
@@ -230,6 +233,8 @@ class RealRadiusEpigraph : public Problem {
   Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
   Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& z) const override;
   ProblemCapabilities capabilities() const override { return {true, true, false}; }
+  /// 0.1, as for the search (the same variables and s = log of a radius).
+  double initial_step() const override { return 0.1; }
   /// Frequency rows depend on every variable; the search's own constraint rows not on s.
   std::vector<std::pair<Eigen::Index, Eigen::Index>> constraint_jacobian_structure() const override;
 

@@ -17,7 +17,7 @@ source scripts/build-env.sh "$BUILD_DIR"
 CC=clang CXX=clang++ cmake -S . -B "$BUILD_DIR" "${KEEL_CMAKE_ARGS[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-  -DKEEL_SANITIZE=address,undefined -DKEEL_BUILD_FUZZERS=ON -DKEEL_BUILD_BENCHMARKS=OFF
+  -DKEEL_SANITIZE=address -DKEEL_SANITIZE_PRODUCT=undefined -DKEEL_BUILD_FUZZERS=ON -DKEEL_BUILD_BENCHMARKS=OFF
 cmake --build "$BUILD_DIR" -j "$JOBS"
 
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1}

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <memory>
 #include <string>
 
 #include <ceres/first_order_function.h>
@@ -228,6 +229,20 @@ SolverBase::BackendResult CeresSolver::run(MonitoredProblem& problem, const Eige
     case ceres::USER_FAILURE:
       out.status = SolverStatus::Failed;
       break;
+  }
+  return out;
+}
+
+std::vector<RegisteredSolver> ceres_solvers() {
+  std::vector<RegisteredSolver> out;
+  for (CeresDirection d :
+       {CeresDirection::Lbfgs, CeresDirection::Bfgs, CeresDirection::NonlinearConjugateGradient}) {
+    const CeresSolver prototype(d);
+    SolverInfo info;
+    info.name = prototype.name();
+    info.backend = "ceres";
+    info.requirements = prototype.capabilities();
+    out.push_back({info, [d] { return std::make_unique<CeresSolver>(d); }});
   }
   return out;
 }

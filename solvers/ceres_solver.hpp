@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
 
 namespace keel {
@@ -53,5 +54,8 @@ class CeresSolver final : public SolverBase {
  private:
   CeresDirection direction_;
 };
+
+/// The registry entries "ceres:lbfgs", "ceres:bfgs", "ceres:ncg".
+std::vector<RegisteredSolver> ceres_solvers();
 
 }  // namespace keel

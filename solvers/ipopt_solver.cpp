@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include <coin/IpIpoptApplication.hpp>
@@ -294,6 +295,15 @@ SolverBase::BackendResult IpoptSolver::run(MonitoredProblem& problem, const Eige
   out.iterations = tnlp->iterations();
   out.x = tnlp->x().size() == x0.size() ? tnlp->x() : Eigen::VectorXd();
   return out;
+}
+
+std::vector<RegisteredSolver> ipopt_solvers() {
+  SolverInfo info;
+  info.name = "ipopt";
+  info.backend = "ipopt";
+  info.requirements = IpoptSolver().capabilities();
+  info.thread_safe = false;
+  return {{info, [] { return std::make_unique<IpoptSolver>(); }}};
 }
 
 }  // namespace keel

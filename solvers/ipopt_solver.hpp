@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
 
 namespace keel {
@@ -41,5 +42,8 @@ class IpoptSolver final : public SolverBase {
   BackendResult run(MonitoredProblem& problem, const Eigen::VectorXd& x0,
                     const SolverOptions& options) const override;
 };
+
+/// The registry entry "ipopt" (not thread-safe: Ipopt 3.11 with MUMPS keeps global state).
+std::vector<RegisteredSolver> ipopt_solvers();
 
 }  // namespace keel

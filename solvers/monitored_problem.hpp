@@ -10,7 +10,7 @@
 
 #include <Eigen/Core>
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 #include "solvers/solver.hpp"
 
 namespace keel {

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 #include "solvers/solver.hpp"
 
 namespace keel {

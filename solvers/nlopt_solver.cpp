@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
@@ -498,6 +499,32 @@ SolverBase::BackendResult NloptSolver::run(MonitoredProblem& problem, const Eige
   out.raw_status += std::string("; ") + short_name(local) + ": " + result_name(l.result);
   out.message += "; " + describe(local, l);
   out.iterations = static_cast<int>(problem.objective_evaluations());
+  return out;
+}
+
+std::vector<RegisteredSolver> nlopt_solvers() {
+  std::vector<RegisteredSolver> out;
+  for (NloptAlgorithm a :
+       {NloptAlgorithm::Lbfgs, NloptAlgorithm::Slsqp, NloptAlgorithm::Mma, NloptAlgorithm::Ccsaq,
+        NloptAlgorithm::Bobyqa, NloptAlgorithm::Cobyla, NloptAlgorithm::NelderMead,
+        NloptAlgorithm::Sbplx, NloptAlgorithm::Isres, NloptAlgorithm::DirectL}) {
+    const NloptSolver prototype(a);
+    SolverInfo info;
+    info.name = prototype.name();
+    info.backend = "nlopt";
+    info.requirements = prototype.capabilities();
+    info.recommended_options = [](const Problem& problem) {
+      std::map<std::string, std::string> o;
+      const double step = problem.initial_step();
+      if (std::isfinite(step) && step > 0.0) {
+        char buf[32];
+        const auto r = std::to_chars(buf, buf + sizeof buf, step);  // shortest round trip
+        o["initial_step"] = std::string(buf, r.ptr);
+      }
+      return o;
+    };
+    out.push_back({info, [a] { return std::make_unique<NloptSolver>(a); }});
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
 
 namespace keel {
@@ -70,5 +71,9 @@ class NloptSolver final : public SolverBase {
  private:
   NloptAlgorithm algorithm_;
 };
+
+/// The registry entries "nlopt:<key>" of every algorithm, in the order of NloptAlgorithm. They
+/// recommend `initial_step` = Problem::initial_step() when the problem suggests one.
+std::vector<RegisteredSolver> nlopt_solvers();
 
 }  // namespace keel

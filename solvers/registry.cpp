@@ -1,55 +1,115 @@
 #include "solvers/registry.hpp"
 
-#include <functional>
+#include <deque>
+#include <mutex>
 #include <utility>
 
+#include "base/error.hpp"
 #include "solvers/ceres_solver.hpp"
 #include "solvers/ipopt_solver.hpp"
 #include "solvers/nlopt_solver.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel {
 
 namespace {
 
-using Factory = std::function<std::unique_ptr<Solver>()>;
+void append(std::deque<RegisteredSolver>& to, std::vector<RegisteredSolver> from) {
+  for (RegisteredSolver& e : from) to.push_back(std::move(e));
+}
 
-// One line per solver; the order is the order of solver_names().
-const std::vector<std::pair<std::string, Factory>>& registry() {
-  static const std::vector<std::pair<std::string, Factory>> entries = [] {
-    std::vector<std::pair<std::string, Factory>> e;
-    e.emplace_back("ipopt", [] { return std::make_unique<IpoptSolver>(); });
-    for (NloptAlgorithm a :
-         {NloptAlgorithm::Lbfgs, NloptAlgorithm::Slsqp, NloptAlgorithm::Mma, NloptAlgorithm::Ccsaq,
-          NloptAlgorithm::Bobyqa, NloptAlgorithm::Cobyla, NloptAlgorithm::NelderMead,
-          NloptAlgorithm::Sbplx, NloptAlgorithm::Isres, NloptAlgorithm::DirectL}) {
-      e.emplace_back("nlopt:" + nlopt_algorithm_key(a),
-                     [a] { return std::make_unique<NloptSolver>(a); });
-    }
-    for (CeresDirection d : {CeresDirection::Lbfgs, CeresDirection::Bfgs,
-                             CeresDirection::NonlinearConjugateGradient}) {
-      e.emplace_back(CeresSolver(d).name(), [d] { return std::make_unique<CeresSolver>(d); });
-    }
-    return e;
-  }();
-  return entries;
+// The built-in backends, one line each (their order is the order of solver_names()). A deque:
+// registering appends without moving the entries, so solver_info's references stay valid.
+struct Registry {
+  Registry() {
+    append(entries, ipopt_solvers());
+    append(entries, nlopt_solvers());
+    append(entries, ceres_solvers());
+  }
+  std::mutex mutex;
+  std::deque<RegisteredSolver> entries;
+};
+
+Registry& registry() {
+  static Registry r;
+  return r;
+}
+
+std::string valid_names(const std::deque<RegisteredSolver>& entries) {
+  std::string valid;
+  for (const RegisteredSolver& e : entries) valid += (valid.empty() ? "" : ", ") + e.info.name;
+  return valid;
+}
+
+const RegisteredSolver& find(const std::deque<RegisteredSolver>& entries, const std::string& name) {
+  for (const RegisteredSolver& e : entries) {
+    if (e.info.name == name) return e;
+  }
+  throw InvalidArgument("unknown solver '" + name + "'; valid names: " + valid_names(entries));
 }
 
 }  // namespace
 
 std::vector<std::string> solver_names() {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
   std::vector<std::string> names;
-  for (const auto& [name, factory] : registry()) names.push_back(name);
+  for (const RegisteredSolver& e : r.entries) names.push_back(e.info.name);
   return names;
 }
 
+const SolverInfo& solver_info(const std::string& name) {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  return find(r.entries, name).info;
+}
+
 std::unique_ptr<Solver> make_solver(const std::string& name) {
-  for (const auto& [registered, factory] : registry()) {
-    if (registered == name) return factory();
+  SolverFactory make;
+  {
+    Registry& r = registry();
+    const std::lock_guard<std::mutex> lock(r.mutex);
+    make = find(r.entries, name).make;
   }
-  std::string valid;
-  for (const auto& n : solver_names()) valid += (valid.empty() ? "" : ", ") + n;
-  throw InvalidArgument("make_solver: unknown solver '" + name + "'; valid names: " + valid);
+  return make();
+}
+
+std::map<std::string, std::string> recommended_options(const std::string& name,
+                                                       const Problem& problem) {
+  const SolverInfo& info = solver_info(name);
+  if (!info.recommended_options) return {};
+  return info.recommended_options(problem);
+}
+
+void register_solver(RegisteredSolver entry) {
+  if (entry.info.name.empty()) throw InvalidArgument("register_solver: the name is empty");
+  if (!entry.make) {
+    throw InvalidArgument("register_solver: '" + entry.info.name + "' has no factory");
+  }
+  const std::string made = entry.make()->name();
+  if (made != entry.info.name) {
+    throw InvalidArgument("register_solver: '" + entry.info.name + "' makes a solver named '" +
+                          made + "'");
+  }
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  for (const RegisteredSolver& e : r.entries) {
+    if (e.info.name == entry.info.name) {
+      throw InvalidArgument("register_solver: '" + entry.info.name + "' is already registered");
+    }
+  }
+  r.entries.push_back(std::move(entry));
+}
+
+void register_solver(const SolverFactory& make, bool thread_safe) {
+  if (!make) throw InvalidArgument("register_solver: no factory");
+  const std::unique_ptr<Solver> prototype = make();
+  RegisteredSolver entry;
+  entry.info.name = prototype->name();
+  entry.info.backend = entry.info.name.substr(0, entry.info.name.find(':'));
+  entry.info.requirements = prototype->capabilities();
+  entry.info.thread_safe = thread_safe;
+  entry.make = make;
+  register_solver(std::move(entry));
 }
 
 }  // namespace keel

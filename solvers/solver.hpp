@@ -12,7 +12,7 @@
 
 #include <Eigen/Core>
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 
 namespace keel {
 

@@ -13,6 +13,6 @@ target_include_directories(keel_synthesis PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(keel_synthesis SYSTEM PRIVATE ${KEEL_KLU_INCLUDE_DIR}
                            ${KEEL_SPECTRA_INCLUDE_DIR})
 target_link_libraries(keel_synthesis
-  PUBLIC Eigen3::Eigen
+  PUBLIC keel_base Eigen3::Eigen
   PRIVATE keel_warnings Boost::headers PkgConfig::LAPACKE LAPACK::LAPACK PkgConfig::GMP
           ${KEEL_KLU_LIBRARY})

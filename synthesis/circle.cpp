@@ -9,8 +9,8 @@
 #include <boost/math/tools/minima.hpp>
 #include <boost/numeric/odeint.hpp>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/stability_radius.hpp"
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

@@ -4,7 +4,7 @@
 #include <limits>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 
 namespace keel {

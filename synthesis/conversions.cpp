@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/schur.hpp"
 
 namespace keel {

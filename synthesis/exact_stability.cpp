@@ -17,7 +17,7 @@
 #include <utility>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

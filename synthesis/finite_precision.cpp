@@ -6,8 +6,8 @@
 #include <sstream>
 #include <utility>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel {
 

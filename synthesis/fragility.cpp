@@ -5,7 +5,7 @@
 #include <limits>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

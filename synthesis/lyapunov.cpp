@@ -7,7 +7,7 @@
 
 #include <lapacke.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/schur.hpp"
 
 namespace keel {

@@ -7,8 +7,8 @@
 
 #include <boost/math/tools/roots.hpp>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {

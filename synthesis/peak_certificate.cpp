@@ -10,8 +10,8 @@
 #include <lapacke.h>
 #include <boost/math/tools/minima.hpp>
 
+#include "base/error.hpp"
 #include "synthesis/eigen.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/schur.hpp"
 
 namespace keel {

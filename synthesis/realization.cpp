@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "synthesis/controllability.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/lyapunov.hpp"
 
 namespace keel {

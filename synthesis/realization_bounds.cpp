@@ -5,7 +5,7 @@
 #include <limits>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {

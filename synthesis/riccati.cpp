@@ -8,7 +8,7 @@
 
 #include <lapacke.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/schur.hpp"
 

@@ -5,7 +5,7 @@
 
 #include <lapacke.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

@@ -7,8 +7,8 @@
 #include <random>
 #include <string>
 
+#include "base/error.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel {
 

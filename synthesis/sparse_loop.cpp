@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/sparse_lu.hpp"
 

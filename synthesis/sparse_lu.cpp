@@ -7,7 +7,7 @@
 
 #include <Eigen/KLUSupport>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/sparse_lu.hpp"
 

@@ -20,7 +20,7 @@
 
 #include <Spectra/GenEigsComplexShiftSolver.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/schur.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/sparse_lu.hpp"

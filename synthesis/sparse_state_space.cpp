@@ -4,7 +4,7 @@
 #include <string>
 #include <utility>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

@@ -12,7 +12,7 @@
 #include <boost/math/tools/minima.hpp>
 #include <boost/math/tools/roots.hpp>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/schur.hpp"
 
 namespace keel {

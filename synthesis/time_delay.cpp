@@ -4,9 +4,9 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/riccati.hpp"
 

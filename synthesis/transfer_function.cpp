@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 

@@ -1,9 +1,12 @@
 # One GoogleTest executable per source folder (tests/ mirrors the source layout).
+# The test code itself gets only KEEL_SANITIZE (CMakeLists.txt): the library code it calls carries
+# every sanitizer of the build, and the test code was half of the sanitizer build's compile time.
+set_property(DIRECTORY PROPERTY COMPILE_OPTIONS ${KEEL_TEST_COMPILE_OPTIONS})
 find_package(GTest REQUIRED)
 include(GoogleTest)
 # Per-test time limit: sanitized builds run the Eigen-heavy tests 5-20x slower (the slowest,
 # RealStabilityRadius.Uh60LoopsAgreeWithFullScanAndFineGrid, takes 150-180 s under ASan + UBSan).
-if(KEEL_SANITIZE OR KEEL_BUILD_FUZZERS)
+if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT OR KEEL_BUILD_FUZZERS)
   set(KEEL_TEST_TIMEOUT 1200)
 else()
   set(KEEL_TEST_TIMEOUT 300)
@@ -26,7 +29,7 @@ function(keel_add_test_folder folder)
   target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE ${ARGN} nlohmann_json::nlohmann_json GTest::gtest_main
                                           keel_test_paths keel_warnings)
-  if(KEEL_SANITIZE OR KEEL_BUILD_FUZZERS)
+  if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT OR KEEL_BUILD_FUZZERS)
     # The largest tests run smaller sizes or fewer inputs there (test::kInstrumented).
     target_compile_definitions(${target} PRIVATE KEEL_TEST_INSTRUMENTED=1)
   endif()

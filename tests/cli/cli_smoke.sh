@@ -139,7 +139,9 @@ test "$(wc -l < "$tmp/stderr5.txt")" -eq 1
 grep -q "objective" "$tmp/stderr5.txt"
 test ! -e "$tmp/tbad"
 # quadrotor envelope: tables, CSVs and PNGs; quadrotor realize with a bad --starts: exit 2.
-"$keel" quadrotor envelope --t-end 4 --out "$tmp/e" > "$tmp/envelope.txt"
+# Three grid points per state (the smallest grid; the sweep of 13 took a minute under the
+# sanitizers); tests/cli/test_quadrotor_envelope.cpp checks the report's figures.
+"$keel" quadrotor envelope --t-end 4 --points 3 --out "$tmp/e" > "$tmp/envelope.txt"
 grep -q "| hover LQR |" "$tmp/envelope.txt"
 for f in envelope.md envelope.csv comparison.csv envelope.png margins.png; do
   test -s "$tmp/e/quadrotor-envelope/$f"

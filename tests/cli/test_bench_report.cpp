@@ -11,8 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "base/error.hpp"
 #include "cli/bench_report.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 namespace {

@@ -9,6 +9,7 @@
 #include <set>
 #include <string>
 
+#include "base/error.hpp"
 #include "cli/bench_report.hpp"
 #include "cli/bench_riccati.hpp"
 #include "cli/embedded_data.hpp"
@@ -16,7 +17,6 @@
 #include "problems/case_file.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "test_paths.hpp"
 
 namespace keel::cli {

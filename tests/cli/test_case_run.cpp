@@ -12,12 +12,12 @@
 #include <sstream>
 #include <string>
 
+#include "base/error.hpp"
 #include "cli/json_util.hpp"
 #include "models/large_plants.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization_bounds.hpp"
 #include "synthesis/stability_radius.hpp"

@@ -9,11 +9,11 @@
 
 #include <unistd.h>
 
+#include "base/error.hpp"
 #include "cli/certify.hpp"
 #include "cli/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/finite_precision.hpp"
 
 namespace keel::cli {

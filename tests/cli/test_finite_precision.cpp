@@ -4,8 +4,8 @@
 
 #include <string>
 
+#include "base/error.hpp"
 #include "cli/finite_precision.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 namespace {

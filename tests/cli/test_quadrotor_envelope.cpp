@@ -7,9 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "cli/quadrotor_envelope.hpp"
 #include "models/quadrotor_envelope.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 namespace {

@@ -70,7 +70,7 @@ TEST(QuadrotorRealization, MinPsiOptimumIsALocalMinimumBelowEveryForm) {
   const Eigen::VectorXd x0 = start_named(search.starting_points(), "schur-qr").x;
   const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");
   const SolverResult r =
-      solver->solve(search, x0, realization_solver_options("nlopt:lbfgs", 1e-12));
+      solver->solve(search, x0, realization_solver_options("nlopt:lbfgs", search, 1e-12));
   ASSERT_TRUE(r.converged()) << r.message;
   const RealizationValidation v = validate_realization(search, r.x);
   ASSERT_TRUE(v.passed) << v.reasons.front();
@@ -101,9 +101,9 @@ TEST(QuadrotorRealization, MaxRealRadiusBeatsEveryFormAndItsPerturbationDestabil
   o.objective = RealizationObjective::RealRadius;
   const RealizationSearch search = quadrotor_realization_search(0.0, o);
   const std::unique_ptr<Solver> solver = make_solver("nlopt:slsqp");
-  const nlohmann::json r =
-      realize("quadrotor", search, *solver, realization_solver_options("nlopt:slsqp", 1e-10),
-              quadrotor_controller_forms());
+  const nlohmann::json r = realize("quadrotor", search, *solver,
+                                   realization_solver_options("nlopt:slsqp", search, 1e-10),
+                                   quadrotor_controller_forms());
   ASSERT_FALSE(r["best"].is_null());
   Eigen::MatrixXd T(6, 6);
   for (int i = 0; i < 6; ++i)

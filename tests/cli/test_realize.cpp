@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <string>
 
 #include "cli/realize.hpp"
 #include "solvers/multistart.hpp"
@@ -27,7 +29,7 @@ TEST(RealizeUh60, GradientBackendsAgreeOnTheMinPsiOptimum) {
   for (const std::string name : {"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq",
                                  "ceres:lbfgs", "ceres:bfgs", "ceres:ncg"}) {
     const std::unique_ptr<Solver> solver = make_solver(name);
-    SolverOptions so = realization_solver_options(name, 1e-12);
+    SolverOptions so = realization_solver_options(name, search, 1e-12);
     const SolverResult r = solver->solve(search, x0, so);
     ASSERT_TRUE(r.converged()) << name << ": " << r.message;
     const RealizationValidation v = validate_realization(search, r.x);
@@ -40,6 +42,18 @@ TEST(RealizeUh60, GradientBackendsAgreeOnTheMinPsiOptimum) {
   for (double p : psi) EXPECT_NEAR(p, best, 1e-6 * best);
 }
 
+// The search's variables are relative to the reference transform: the registry's NLopt entries
+// take its first step of 0.1 (RealizationSearch::initial_step), the other backends none.
+TEST(RealizeUh60, SolverOptionsTakeTheSearchsInitialStep) {
+  const RealizationSearch search =
+      uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.0, {});
+  const SolverOptions nlopt = realization_solver_options("nlopt:bobyqa", search, 1e-10);
+  EXPECT_EQ(nlopt.tolerance, 1e-10);
+  EXPECT_EQ(nlopt.backend_options, (std::map<std::string, std::string>{{"initial_step", "0.1"}}));
+  EXPECT_TRUE(realization_solver_options("ipopt", search, 1e-10).backend_options.empty());
+  EXPECT_TRUE(realization_solver_options("ceres:lbfgs", search, 1e-10).backend_options.empty());
+}
+
 TEST(RealizeUh60, MaxRealRadiusBeatsEveryStandardForm) {
   RealizationSearchOptions o;
   o.objective = RealizationObjective::RealRadius;
@@ -47,7 +61,7 @@ TEST(RealizeUh60, MaxRealRadiusBeatsEveryStandardForm) {
       uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.0, o);
   const std::unique_ptr<Solver> solver = make_solver("nlopt:bobyqa");
   const nlohmann::json r =
-      realize("uh60", search, *solver, realization_solver_options("nlopt:bobyqa", 1e-10));
+      realize("uh60", search, *solver, realization_solver_options("nlopt:bobyqa", search, 1e-10));
   ASSERT_FALSE(r["best"].is_null());
   const double found = r["best"]["real_radius"].get<double>();
   for (const auto& f : r["standard_forms"]) {

@@ -6,7 +6,7 @@
 
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel::cli {
 namespace {

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <string>
 
+#include "base/error.hpp"
 #include "cli/time_delay.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::cli {
 namespace {

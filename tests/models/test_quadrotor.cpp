@@ -6,9 +6,9 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "models/quadrotor.hpp"
 #include "synthesis/controllability.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::models {
 namespace {

@@ -5,9 +5,9 @@
 
 #include <cmath>
 
+#include "base/error.hpp"
 #include "models/quadrotor_control.hpp"
 #include "synthesis/controllability.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::models {
 namespace {

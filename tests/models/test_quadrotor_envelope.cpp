@@ -7,18 +7,21 @@
 #include <complex>
 #include <numbers>
 
+#include "base/error.hpp"
 #include "models/quadrotor_envelope.hpp"
-#include "synthesis/error.hpp"
+#include "test_util.hpp"
 
 namespace keel::models {
 namespace {
 
 // One sweep shared by the tests (a coarse margin grid keeps it fast; the margin tests below use
-// their own dense grids).
+// their own dense grids). Every test of this file runs it once in its own process, so in
+// sanitizer builds, where it takes 10 s, the margin grid has 100 points: the margin checks are
+// bounds that hold on any grid (>= 1, the w -> inf limit at hover).
 const EnvelopeSweep& test_sweep() {
   static const EnvelopeSweep sweep = [] {
     EnvelopeOptions o;
-    o.frequencies = 400;
+    o.frequencies = test::kInstrumented ? 100 : 400;
     return sweep_quadrotor_envelope(QuadrotorParameters{}, o);
   }();
   return sweep;

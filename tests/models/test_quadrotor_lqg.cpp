@@ -8,10 +8,10 @@
 #include <complex>
 #include <vector>
 
+#include "base/error.hpp"
 #include "models/quadrotor_control.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel::models {
 namespace {

@@ -4,10 +4,10 @@
 #include <cmath>
 #include <complex>
 
+#include "base/error.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/realization.hpp"
 #include "test_util.hpp"
 

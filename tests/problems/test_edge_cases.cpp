@@ -16,13 +16,13 @@
 #include <random>
 #include <string>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/stability_radius.hpp"

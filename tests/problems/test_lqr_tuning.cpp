@@ -9,10 +9,10 @@
 #include <random>
 #include <string>
 
+#include "base/error.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
 #include "problems/lqr_tuning.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/riccati.hpp"
 #include "test_util.hpp"
 

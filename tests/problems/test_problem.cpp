@@ -3,8 +3,8 @@
 
 #include <cmath>
 
-#include "problems/problem.hpp"
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
+#include "solvers/problem.hpp"
 
 namespace keel {
 namespace {

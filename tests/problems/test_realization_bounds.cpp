@@ -159,7 +159,7 @@ TEST(RealizationBounds, PsiBoundNeverAbovePsiOfTenThousandTransforms) {
 // one of 18 s: the r_R of one case, random-7, costs 1.4 ms per T against 10 to 40 us for the
 // others).
 constexpr int kRadiusShards = 3;
-constexpr int kInstrumentedStride = test::kInstrumented ? 4 : 1;
+constexpr int kInstrumentedStride = test::kInstrumented ? 8 : 1;
 
 void radius_bound_shard(int shard) {
   std::vector<Case> cases = bound_cases();
@@ -194,7 +194,7 @@ void radius_bound_shard(int shard) {
     int checked = 0, index = 0;
     const auto start = std::chrono::steady_clock::now();
     for (const MatrixXd& T : transforms(rng, min_psi_transform(search), 10000)) {
-      // Whole triples; under the sanitizers (150 s a shard there) every fourth triple of the shard.
+      // Whole triples; under the sanitizers (150 s a shard there) every eighth triple of the shard.
       if ((index++ / kRadiusShards) % (kRadiusShards * kInstrumentedStride) != shard) continue;
       const double rr = search.real_radius(T);
       ++checked;

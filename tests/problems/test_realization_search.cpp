@@ -5,11 +5,11 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/realization.hpp"
 
 namespace keel {

@@ -9,12 +9,12 @@
 #include <random>
 #include <string>
 
+#include "base/error.hpp"
 #include "models/large_plants.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/sparse_loop.hpp"

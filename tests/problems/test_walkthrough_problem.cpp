@@ -28,8 +28,8 @@
 
 #include "synthesis/eigen.hpp"
 
-#include "problems/problem.hpp"
 #include "solvers/multistart.hpp"
+#include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/riccati.hpp"

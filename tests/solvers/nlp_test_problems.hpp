@@ -12,7 +12,7 @@
 
 #include "synthesis/eigen.hpp"
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 
 namespace keel::testing {
 

@@ -3,16 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-#include "problems/problem.hpp"
+#include "base/error.hpp"
 #include "solvers/monitored_problem.hpp"
 #include "solvers/nlp_test_problems.hpp"
+#include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
-#include "synthesis/error.hpp"
 
 namespace keel {
 namespace {
@@ -50,8 +51,29 @@ TEST(solvers, RegistryNamesAndUnknownName) {
       "ipopt",          "nlopt:lbfgs",  "nlopt:slsqp",      "nlopt:mma",   "nlopt:ccsaq",
       "nlopt:bobyqa",   "nlopt:cobyla", "nlopt:neldermead", "nlopt:sbplx", "nlopt:isres",
       "nlopt:direct_l", "ceres:lbfgs",  "ceres:bfgs",       "ceres:ncg"};
-  EXPECT_EQ(solver_names(), expected);
-  for (const std::string& name : expected) EXPECT_EQ(make_solver(name)->name(), name);
+  // The built-in backends first, in this order; a test of the same process may have registered
+  // the walk-through backend after them (test_walkthrough_backend.cpp).
+  std::vector<std::string> names = solver_names();
+  if (names.size() > expected.size() && names.back() == "nlopt:tnewton") names.pop_back();
+  EXPECT_EQ(names, expected);
+  for (const std::string& name : expected) {
+    EXPECT_EQ(make_solver(name)->name(), name);
+    const SolverInfo& info = solver_info(name);
+    EXPECT_EQ(info.name, name);
+    EXPECT_EQ(info.backend, name.substr(0, name.find(':')));
+    // The registry's requirements are the solver's own, and only Ipopt must be serialized.
+    const SolverRequirements r = make_solver(name)->capabilities();
+    EXPECT_EQ(info.requirements.needs_gradient, r.needs_gradient) << name;
+    EXPECT_EQ(info.requirements.supports_bounds, r.supports_bounds) << name;
+    EXPECT_EQ(info.requirements.supports_inequality_constraints, r.supports_inequality_constraints)
+        << name;
+    EXPECT_EQ(info.requirements.supports_equality_constraints, r.supports_equality_constraints)
+        << name;
+    EXPECT_EQ(info.requirements.derivative_free, r.derivative_free) << name;
+    EXPECT_EQ(info.requirements.global, r.global) << name;
+    EXPECT_EQ(info.thread_safe, name != "ipopt") << name;
+  }
+  EXPECT_THROW(solver_info("nlopt:magic"), InvalidArgument);
   try {
     make_solver("nlopt:magic");
     FAIL() << "expected InvalidArgument";
@@ -60,6 +82,33 @@ TEST(solvers, RegistryNamesAndUnknownName) {
     EXPECT_TRUE(contains(e.what(), "ipopt, nlopt:lbfgs")) << e.what();
     EXPECT_TRUE(contains(e.what(), "ceres:ncg")) << e.what();
   }
+}
+
+// NLopt recommends the problem's own initial step (shortest decimal that reads back as the same
+// double); Ipopt and Ceres recommend nothing; a problem without a suggestion gets none.
+TEST(solvers, RecommendedOptionsComeFromTheProblem) {
+  class Scaled : public testing::Rosenbrock {
+   public:
+    explicit Scaled(double step) : step_(step) {}
+    double initial_step() const override { return step_; }
+
+   private:
+    double step_;
+  };
+  using Options = std::map<std::string, std::string>;
+  EXPECT_EQ(recommended_options("nlopt:bobyqa", Scaled(0.1)), (Options{{"initial_step", "0.1"}}));
+  EXPECT_EQ(recommended_options("nlopt:slsqp", Scaled(0.5)), (Options{{"initial_step", "0.5"}}));
+  EXPECT_EQ(std::stod(recommended_options("nlopt:sbplx", Scaled(1.0 / 3.0)).at("initial_step")),
+            1.0 / 3.0);
+  EXPECT_TRUE(recommended_options("nlopt:bobyqa", testing::Rosenbrock()).empty());
+  EXPECT_TRUE(recommended_options("ipopt", Scaled(0.1)).empty());
+  EXPECT_TRUE(recommended_options("ceres:lbfgs", Scaled(0.1)).empty());
+  EXPECT_THROW(recommended_options("nlopt:magic", Scaled(0.1)), InvalidArgument);
+  // What NLopt recommends it accepts: the solve is not refused.
+  SolverOptions o;
+  o.backend_options = recommended_options("nlopt:bobyqa", Scaled(0.1));
+  EXPECT_NE(make_solver("nlopt:bobyqa")->solve(Scaled(0.1), Eigen::Vector2d(-1.2, 1.0), o).status,
+            SolverStatus::Refused);
 }
 
 TEST(solvers, StatusNames) {

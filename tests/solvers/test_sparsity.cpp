@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
 
 namespace keel {

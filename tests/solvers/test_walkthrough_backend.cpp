@@ -4,11 +4,12 @@
 // "walkthrough:begin/end" markers appears verbatim in the document
 // (WalkthroughBackend.DocumentShowsThisCode checks it).
 //
-// The backend is NOT added to the registry: it lives in this test only. The tests put it through
-// the checks every registered backend passes (test_solvers_optima.cpp, test_solvers_status.cpp):
-// the Rosenbrock minimizer, budgets -> max_iterations, NaN -> failed, exceptions -> failed, time
-// limit -> max_time, refusals when the problem needs what the backend lacks, silence, and
-// multi-start. NLopt comes in through keel_solvers, which links it.
+// The class lives in this test only; one test registers it at run time with one line
+// (register_solver), as a user's own backend would be, and uses it by name. The tests put it
+// through the checks every registered backend passes (test_solvers_optima.cpp,
+// test_solvers_status.cpp): the Rosenbrock minimizer, budgets -> max_iterations, NaN -> failed,
+// exceptions -> failed, time limit -> max_time, refusals when the problem needs what the backend
+// lacks, silence, and multi-start. NLopt comes in through keel_solvers, which links it.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,12 +21,12 @@
 
 #include <nlopt.h>
 
+#include "base/error.hpp"
 #include "solvers/monitored_problem.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/nlp_test_problems.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
-#include "synthesis/error.hpp"
 #include "test_util.hpp"
 
 namespace keel {
@@ -172,11 +173,55 @@ void expect_refused(const SolverResult& r, const std::string& part) {
   EXPECT_TRUE(std::isnan(r.objective));
 }
 
-TEST(WalkthroughBackend, IsNotInTheRegistry) {
-  const NloptTruncatedNewton solver;
+// Before the one registration line the name is unknown; after it, the registry knows the solver
+// without constructing one (requirements, backend, thread safety, no recommended options) and
+// makes it by name; a second registration of the name is refused.
+TEST(WalkthroughBackend, OneLineRegistersItByName) {
+  const auto known = [] {
+    const std::vector<std::string> names = solver_names();
+    return std::find(names.begin(), names.end(), "nlopt:tnewton") != names.end();
+  };
+  if (!known()) {
+    EXPECT_THROW(make_solver("nlopt:tnewton"), InvalidArgument);
+    // walkthrough:begin register
+    register_solver([] { return std::make_unique<NloptTruncatedNewton>(); });
+    // walkthrough:end register
+  }
+  ASSERT_TRUE(known());
+  EXPECT_EQ(solver_names().back(), "nlopt:tnewton");
+  const SolverInfo& info = solver_info("nlopt:tnewton");
+  EXPECT_EQ(info.backend, "nlopt");
+  EXPECT_TRUE(info.requirements.needs_gradient);
+  EXPECT_TRUE(info.requirements.supports_bounds);
+  EXPECT_FALSE(info.requirements.supports_inequality_constraints);
+  EXPECT_TRUE(info.thread_safe);
+  EXPECT_TRUE(recommended_options("nlopt:tnewton", Rosenbrock()).empty());
+  const std::unique_ptr<Solver> solver = make_solver("nlopt:tnewton");
+  const SolverResult r = solver->solve(Rosenbrock(), kStart, SolverOptions{});
+  EXPECT_EQ(r.status, SolverStatus::Converged) << r.message;
+  EXPECT_EQ(r.solver, "nlopt:tnewton");
+  EXPECT_LT((r.x - Eigen::Vector2d(1.0, 1.0)).norm(), 1e-4);
+  try {
+    register_solver([] { return std::make_unique<NloptTruncatedNewton>(); });
+    FAIL() << "a second registration of the name was accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_TRUE(contains(e.what(), "'nlopt:tnewton' is already registered")) << e.what();
+  }
+}
+
+// A registration whose name disagrees with the solver's own, or that has no factory, is refused.
+TEST(WalkthroughBackend, InconsistentRegistrationsAreRefused) {
+  RegisteredSolver wrong;
+  wrong.info.name = "nlopt:not-tnewton";
+  wrong.make = [] { return std::make_unique<NloptTruncatedNewton>(); };
+  EXPECT_THROW(register_solver(wrong), InvalidArgument);
+  RegisteredSolver empty;
+  empty.info.name = "nlopt:nothing";
+  EXPECT_THROW(register_solver(empty), InvalidArgument);
+  EXPECT_THROW(register_solver(SolverFactory{}), InvalidArgument);
   const std::vector<std::string> names = solver_names();
-  EXPECT_EQ(std::find(names.begin(), names.end(), solver.name()), names.end());
-  EXPECT_THROW(make_solver(solver.name()), InvalidArgument);
+  EXPECT_EQ(std::find(names.begin(), names.end(), "nlopt:not-tnewton"), names.end());
+  EXPECT_EQ(std::find(names.begin(), names.end(), "nlopt:nothing"), names.end());
 }
 
 // Rosenbrock: unique minimizer (1, 1), f* = 0; the same tolerances as the registered gradient
@@ -313,9 +358,11 @@ TEST(WalkthroughBackend, WorksWithMultiStart) {
 // The backend class between the "walkthrough:begin backend" and "walkthrough:end backend"
 // markers of this file appears unchanged in a ```cpp block of docs/add-a-solver.md.
 TEST(WalkthroughBackend, DocumentShowsThisCode) {
-  EXPECT_EQ(test::walkthrough_mismatch("tests/solvers/test_walkthrough_backend.cpp",
-                                       "docs/add-a-solver.md", "backend"),
-            "");
+  for (const char* block : {"backend", "register"}) {
+    EXPECT_EQ(test::walkthrough_mismatch("tests/solvers/test_walkthrough_backend.cpp",
+                                         "docs/add-a-solver.md", block),
+              "");
+  }
 }
 
 }  // namespace

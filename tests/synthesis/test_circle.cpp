@@ -9,13 +9,13 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 
 namespace keel {

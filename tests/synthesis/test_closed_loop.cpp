@@ -3,8 +3,8 @@
 
 #include <random>
 
+#include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
-#include "synthesis/error.hpp"
 #include "test_util.hpp"
 
 namespace keel {

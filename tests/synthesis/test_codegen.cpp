@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/codegen.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/realization.hpp"
 #include "test_util.hpp"

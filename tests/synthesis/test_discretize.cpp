@@ -5,8 +5,8 @@
 #include <complex>
 #include <random>
 
+#include "base/error.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "test_util.hpp"
 
 namespace keel {

@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/exact_stability.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "test_util.hpp"

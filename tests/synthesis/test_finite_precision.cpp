@@ -8,10 +8,10 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "test_util.hpp"
 

@@ -7,9 +7,9 @@
 #include <random>
 #include <tuple>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 

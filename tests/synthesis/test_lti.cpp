@@ -5,8 +5,8 @@
 #include <complex>
 #include <random>
 
+#include "base/error.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/polynomial.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/state_space.hpp"

@@ -8,7 +8,7 @@
 
 #include <gtest/gtest.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "test_util.hpp"
 
 namespace keel {

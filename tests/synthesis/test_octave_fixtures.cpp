@@ -31,11 +31,11 @@
 #include <gtest/gtest.h>
 #include "synthesis/eigen.hpp"
 
+#include "base/error.hpp"
 #include "fixture_io.hpp"
 #include "synthesis/controllability.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/polynomial.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/riccati.hpp"

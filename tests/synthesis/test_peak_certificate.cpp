@@ -8,11 +8,11 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/peak_certificate.hpp"
 #include "synthesis/stability_radius.hpp"
 

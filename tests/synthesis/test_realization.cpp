@@ -5,9 +5,9 @@
 #include <complex>
 #include <random>
 
+#include "base/error.hpp"
 #include "synthesis/controllability.hpp"
 #include "synthesis/conversions.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/realization.hpp"
 #include "test_util.hpp"

@@ -10,7 +10,7 @@
 
 #include <gtest/gtest.h>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/state_space.hpp"
 #include "test_util.hpp"

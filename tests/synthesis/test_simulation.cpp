@@ -8,10 +8,10 @@
 #include <numbers>
 #include <random>
 
+#include "base/error.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/simulation.hpp"
 #include "test_util.hpp"
 

@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/large_plants.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/schur.hpp"

@@ -8,12 +8,12 @@
 #include <cmath>
 #include <random>
 
+#include "base/error.hpp"
 #include "loop_util.hpp"
 #include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
-#include "synthesis/error.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/simulation.hpp"
 #include "test_util.hpp"

@@ -1,8 +1,9 @@
 // The Problem interface: a nonlinear program as the solver backends see it (pagmo/Drake style,
-// no solver types here). Minimize f(x) subject to lower <= x <= upper and
-// constraint_lower <= c(x) <= constraint_upper.
+// no solver types here; nothing of keel but base/error.hpp). Minimize f(x) subject to lower <= x <=
+// upper and constraint_lower <= c(x) <= constraint_upper.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -60,6 +61,11 @@ class Problem {
   }
 
   virtual ProblemCapabilities capabilities() const { return {}; }
+
+  /// Size of a sensible first step in x for methods that pick one themselves (NLopt's
+  /// derivative-free algorithms: `initial_step`, SolverInfo::recommended_options), from the
+  /// scale of the variables; NaN (the default) leaves it to the backend's own heuristic.
+  virtual double initial_step() const { return std::numeric_limits<double>::quiet_NaN(); }
 };
 
 /// Result of comparing analytic derivatives with central finite differences.

@@ -1,11 +1,11 @@
-#include "problems/problem.hpp"
+#include "solvers/problem.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
 
-#include "synthesis/error.hpp"
+#include "base/error.hpp"
 
 namespace keel {
 
