@@ -1,4 +1,4 @@
-// `keel bench` distributed over MPI ranks (issue 10; docs/benchmarks.md, "Distributed runs with
+// `keel bench` distributed over MPI ranks (docs/benchmarks.md, "Distributed runs with
 // MPI"). In a build with -DKEEL_WITH_MPI=ON, `mpirun -np N keel bench SUITE` shares the entries of
 // the suite among the N ranks; rank 0 hands them out one at a time (a dynamic work queue), solves
 // some itself on its own --jobs threads, gathers every record (as serialized JSON), keeps the

@@ -1,4 +1,4 @@
-// The benchmark report writer (issue 7; docs/benchmarks.md): tables, Dolan-More performance
+// The benchmark report writer (docs/benchmarks.md): tables, Dolan-More performance
 // profiles, success rates, convergence histories and a scaling plot, as a pure function of the
 // results JSON that the suite runner produces. Nothing here runs a solver.
 //

@@ -1,4 +1,4 @@
-// The `carex` benchmark suite (issue 7): keel's CARE and DARE solvers (synthesis/riccati.hpp) on
+// The `carex` benchmark suite: keel's CARE and DARE solvers (synthesis/riccati.hpp) on
 // the SLICOT CAREX/DAREX examples and the extra cases of the Octave fixture
 // tests/fixtures/riccati.json, for accuracy (residual, error against the refined reference and
 // the exact solution where the generator gives one, next to Octave's own figures) and speed.

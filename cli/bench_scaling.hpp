@@ -1,4 +1,4 @@
-// The `large` benchmark suite (issue 10; docs/large-plants.md): r_R and a Nyquist sweep on the
+// The `large` benchmark suite (docs/large-plants.md): r_R and a Nyquist sweep on the
 // sparse loops of models/large_plants.hpp (mass-spring chain, heat rod) at growing plant order,
 // by the sparse path (synthesis/sparse_loop.hpp: KLU + Schur complement, shift-invert Arnoldi)
 // and, up to a size limit, by the dense one (synthesis/stability_radius.hpp, nyquist.hpp), for

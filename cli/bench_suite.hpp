@@ -1,4 +1,4 @@
-// Benchmark suites and their runner (issue 7; docs/benchmarks.md): the cases of a suite (the
+// Benchmark suites and their runner (docs/benchmarks.md): the cases of a suite (the
 // built-in UH-60 and quadrotor loops, a seeded family of random loops, or a case file), every
 // (case, problem, solver, start) entry solved on a pool of threads, and the results JSON that
 // cli/bench_report.hpp turns into the report.

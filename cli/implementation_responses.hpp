@@ -1,5 +1,5 @@
-// Open- and closed-loop responses of implemented (quantized) controller realizations (issue 6,
-// seed sections 4.1-4.2): each discrete realization in fixed point (word length W, per-group
+// Open- and closed-loop responses of implemented (quantized) controller realizations (seed
+// sections 4.1-4.2): each discrete realization in fixed point (word length W, per-group
 // coefficient formats, l-infinity signal scaling, rounding, saturation) and in floating point
 // with p mantissa bits, against the exact double-precision response of the same realization.
 #pragma once

@@ -1,4 +1,4 @@
-// `keel delay`: a computational delay of d samples in the UH-60 pitch-hold loop (issue 6; the
+// `keel delay`: a computational delay of d samples in the UH-60 pitch-hold loop (the
 // seed's "time delay compensation"): delay margins, the effect of d on the closed-loop poles,
 // Psi_total and r_R of every realization, and the observer-based predictor that compensates it,
 // with before/after step responses.

@@ -1,4 +1,4 @@
-// Scalable sparse test plants with a low-order passive controller (issue 10; docs/large-plants.md):
+// Scalable sparse test plants with a low-order passive controller (docs/large-plants.md):
 // the `large` suite. Every loop is stable for every size by the passivity theorem: the plant is
 // collocated (sensor = actuator transpose), so its transfer function from force to velocity
 // (chain) or from heat input to temperature (rod) is positive real, and the controller fed back

@@ -1,5 +1,4 @@
-// Envelope sweep and gain schedule of the quadrotor attitude LQR (issue 5;
-// docs/quadrotor-envelope.md).
+// Envelope sweep and gain schedule of the quadrotor attitude LQR (docs/quadrotor-envelope.md).
 //
 // The sweep varies ONE rotational state of the operating point at a time (phi, phid, theta,
 // thetad, psi, psid; the others at hover), linearizes the nonlinear model there

@@ -56,8 +56,8 @@ struct FragilityOptions {
   /// max_eigenvector_condition; the bound is then of order one or more, since the split is
   /// ~sqrt(eps ||A_cl||)); the split Jordan block of docs/edge-cases.md gives 37. Distinct
   /// eigenvalues sit below: UH-60 unscaled modal form 0.054 (eigenvector condition 1.1e7, Psi
-  /// 9.8e10, a poor but defined figure), TF form 6e-6, quadrotor LQG 5e-11. (Was 1e-3, which
-  /// made the unscaled modal form's Psi undefined.)
+  /// 9.8e10, a poor but defined figure), TF form 6e-6, quadrotor LQG 5e-11; a threshold of
+  /// 1e-3 would make the unscaled modal form's Psi undefined.
   double max_eigenvector_error = 0.5;
 };
 

@@ -1,4 +1,4 @@
-// Time-domain harness for implemented controllers (issue 6, seed sections 4.1-4.2): excitation
+// Time-domain harness for implemented controllers (seed sections 4.1-4.2): excitation
 // signals, the exact double-precision response of a discrete state-space model, the response of
 // any implementation given as a step function (a quantized fixed- or floating-point controller),
 // errors between them, and the sampled-data loop of a continuous plant under a discrete

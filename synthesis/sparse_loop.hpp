@@ -1,5 +1,5 @@
-// Closed loops of a large sparse plant and a small dense controller (issue 10;
-// docs/large-plants.md). Same conventions as synthesis/closed_loop.hpp: u = D_c y + C_c x_c
+// Closed loops of a large sparse plant and a small dense controller (docs/large-plants.md).
+// Same conventions as synthesis/closed_loop.hpp: u = D_c y + C_c x_c
 // is ADDED to the plant input, X = [D_c C_c; B_c A_c], closed-loop state [x_p; x_c],
 //   A_cl = [A_p + B_p D_c C_p, B_p C_c; B_c C_p, A_c],
 //   G(s) = M2 (sI - A_cl)^-1 M1, M1 = [B_p 0; 0 I], M2 = [C_p 0; 0 I]   ((p + n_c) x (m + n_c)).

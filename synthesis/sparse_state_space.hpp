@@ -1,4 +1,4 @@
-// Sparse state-space plants for large models (issue 10; docs/large-plants.md):
+// Sparse state-space plants for large models (docs/large-plants.md):
 // x' = A x + B u, y = C x + D u with A, B, C stored as Eigen sparse matrices (column-major, int
 // indices), continuous (sample_time 0) or discrete (sample time h > 0 in seconds). Used for
 // plants of thousands of states with a small dense controller (synthesis/sparse_loop.hpp).

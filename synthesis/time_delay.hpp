@@ -1,4 +1,4 @@
-// Time delay in sampled-data loops (issue 6; the seed's "time delay compensation"): the plant
+// Time delay in sampled-data loops (the seed's "time delay compensation"): the plant
 // with an input delay as a delay-augmented discrete model, delay margins (exact for the sampled
 // loop, and the classical phase-margin / crossover-frequency estimate), and an observer-based
 // predictor that compensates a d-sample computational delay.

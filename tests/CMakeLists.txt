@@ -60,11 +60,11 @@ foreach(part dense zero stable)
   add_test(NAME cli.sparse_verdict.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
            $<TARGET_FILE:keel> ${part})
 endforeach()
-# keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache (issue 8).
+# keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache.
 add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
          $<TARGET_FILE:keel>)
 set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
-# mpirun -np 2 keel bench: the same report as one process, with the results cache (issue 10).
+# mpirun -np 2 keel bench: the same report as one process, with the results cache.
 if(KEEL_WITH_MPI)
   foreach(part report faults)
     add_test(NAME cli.bench_mpi.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_mpi.sh

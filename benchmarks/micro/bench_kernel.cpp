@@ -132,7 +132,7 @@ void BM_PsiCentralDifferenceUh60(benchmark::State& state) {
 }
 BENCHMARK(BM_PsiCentralDifferenceUh60)->Unit(benchmark::kNanosecond);
 
-// Psi_total(T) with its analytic gradient against the controller order n_c (issue 10): a random
+// Psi_total(T) with its analytic gradient against the controller order n_c: a random
 // stable 4-state SISO plant and a random stable controller of order n_c (A_c = -2 I + R /
 // sqrt(n_c), R with N(0, 1) entries, so its eigenvalues lie near the disc |s + 2| <= 1; B_c, C_c
 // scaled by 0.3 / sqrt(n_c)), T = I + 0.1 R' / sqrt(n_c). One evaluation is O(N (m + p + n_c) n_c)

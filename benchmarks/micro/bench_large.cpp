@@ -1,5 +1,5 @@
 // Google Benchmark timings of the sparse path against the dense one on the `large` loops
-// (models/large_plants.hpp; issue 10, docs/large-plants.md): r_R and a 1,000-frequency Nyquist
+// (models/large_plants.hpp; docs/large-plants.md): r_R and a 1,000-frequency Nyquist
 // sweep for the mass-spring chain and the heat rod at n = 10^2, 400, 10^3, 10^4 plant states.
 // The dense r_R runs up to n = 10^3 (at 10^4 it needs the eigen-decomposition of a 10^4 x 10^4
 // matrix), the dense Nyquist sweep up to 400 (1,000 dense complex LUs of sI - A_p, O(n^3) each).

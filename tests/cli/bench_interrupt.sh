@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `keel bench` interrupted mid-run (issue 8): SIGINT and then SIGKILL while entries are being
+# `keel bench` interrupted mid-run: SIGINT and then SIGKILL while entries are being
 # solved must leave no report folder (and no half-written one), only the results cache; the rerun
 # resumes from the cache, skips the finished entries and writes a results.json byte-identical to
 # that of an uninterrupted run (which also checks determinism across --jobs 1 and 2, and after

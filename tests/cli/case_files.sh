@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Case files through the keel command (issue 7): every malformed file in tests/cases/bad gives,
+# Case files through the keel command: every malformed file in tests/cases/bad gives,
 # for `keel analyze FILE`, `keel realize FILE`, `keel bench FILE` and `keel certify FILE`, exit code 2, exactly one line on stderr that
 # contains the expected JSON path and message (tests/cases/bad/expected.txt), and no output
 # folder; the example case file runs end to end.

@@ -1,4 +1,4 @@
-// The bench runner's results cache, interruption and determinism (issue 8): an interrupted run
+// The bench runner's results cache, interruption and determinism: an interrupted run
 // leaves the finished entries in the cache and no results; the rerun takes them from the cache,
 // solves the rest, and gives byte-for-byte the results of an uninterrupted run (timings aside,
 // which bench_timings keeps apart); a changed case never reuses a stale record.

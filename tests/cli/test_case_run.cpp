@@ -1,4 +1,4 @@
-// A new problem defined only by a case file, run end to end through the case runner (issue 7):
+// A new problem defined only by a case file, run end to end through the case runner:
 // problems/cases/dc_motor_lead.json, the walk-through of docs/add-a-problem.md: a DC-motor
 // position loop G(s) = 1/(s (s + 2)) under the lead controller C(s) = 8 (s + 1)/(s + 6) with
 // negative feedback.

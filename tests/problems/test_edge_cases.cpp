@@ -1,4 +1,4 @@
-// Numerical edge cases of the fragility measures and the realization search (issue 8; the table
+// Numerical edge cases of the fragility measures and the realization search (the table
 // with the documented behaviour is docs/edge-cases.md): repeated and defective closed-loop
 // eigenvalues, poles on the stability boundary, unstable loops, non-minimal and static
 // controllers, singular T during a search, NaN/Inf/exceptions in solver callbacks, the time limit,
