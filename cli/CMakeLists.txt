@@ -1,12 +1,12 @@
-# keel_cli: report builders used by the `keel` command (every .cpp here except main.cpp and
-# bench_mpi.cpp); the executable itself is main.cpp.
+# keel_cli: the command line as a function (app.cpp, cli/app.hpp) and the report builders it
+# calls (every .cpp here except main.cpp and bench_mpi.cpp); the executable is main.cpp.
 file(GLOB KEEL_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM KEEL_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/bench_mpi.cpp)
 add_library(keel_cli ${KEEL_CLI_SOURCES})
 target_link_libraries(keel_cli PUBLIC keel_models keel_problems keel_solvers
                                       nlohmann_json::nlohmann_json
-                               PRIVATE keel_synthesis keel_warnings)
+                               PRIVATE keel_synthesis CLI11::CLI11 keel_warnings)
 
 # `mpirun -np N keel bench` (cli/bench_mpi.hpp): a library of its own, so that only
 # bench_mpi.cpp sees MPI (KEEL_WITH_MPI=1, Open MPI's headers and libraries) when KEEL_WITH_MPI is
@@ -29,7 +29,7 @@ if(KEEL_WITH_MPI)
   # made every rank of `mpirun keel bench` rank 0 (BenchMpi refuses to start then).
   target_link_libraries(keel PRIVATE MPI::MPI_C)
 endif()
-target_link_libraries(keel PRIVATE keel_cli CLI11::CLI11 keel_warnings)
+target_link_libraries(keel PRIVATE keel_cli keel_warnings)
 
 # The commit and version recorded in benchmark results (at configure time; "unknown" outside git).
 execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
