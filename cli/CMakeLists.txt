@@ -22,14 +22,19 @@ if(KEEL_WITH_MPI)
 endif()
 target_link_libraries(keel_cli PUBLIC keel_cli_mpi)
 
-add_executable(keel main.cpp)
-if(KEEL_WITH_MPI)
-  # libmpi first among the executable's shared libraries: Ipopt's sequential MUMPS
-  # (libdmumps_seq) defines stub MPI functions, and ahead of libmpi its MPI_Comm_rank (always 0)
-  # made every rank of `mpirun keel bench` rank 0 (BenchMpi refuses to start then).
-  target_link_libraries(keel PRIVATE MPI::MPI_C)
-endif()
-target_link_libraries(keel PRIVATE keel_cli keel_warnings)
+# An executable that runs the keel command line (keel::cli::run): keel itself, or a program that
+# registers solvers of its own first (tests/toy/). With MPI, libmpi comes first among its shared
+# libraries: Ipopt's sequential MUMPS (libdmumps_seq) defines stub MPI functions, and ahead of
+# libmpi its MPI_Comm_rank (always 0) made every rank of `mpirun keel bench` rank 0 (BenchMpi
+# refuses to start then).
+function(keel_add_command_executable target)
+  add_executable(${target} ${ARGN})
+  if(KEEL_WITH_MPI)
+    target_link_libraries(${target} PRIVATE MPI::MPI_C)
+  endif()
+  target_link_libraries(${target} PRIVATE keel_cli keel_warnings)
+endfunction()
+keel_add_command_executable(keel main.cpp)
 
 # The commit and version recorded in benchmark results (at configure time; "unknown" outside git).
 execute_process(COMMAND git rev-parse --short HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}

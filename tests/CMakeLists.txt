@@ -63,11 +63,7 @@ endforeach()
 # A solver registered by one line outside keel, through a case file, keel realize and keel bench:
 # keel_toy (tests/toy/, outside the globbed test folders) is the keel command (cli/app.hpp) with
 # "toy:bobyqa" registered first.
-add_executable(keel_toy toy/keel_toy.cpp)
-if(KEEL_WITH_MPI)
-  target_link_libraries(keel_toy PRIVATE MPI::MPI_C)  # ahead of MUMPS' stubs, as for keel
-endif()
-target_link_libraries(keel_toy PRIVATE keel_cli keel_warnings)
+keel_add_command_executable(keel_toy toy/keel_toy.cpp)
 add_test(NAME cli.toy_solver COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/toy_solver.sh
          $<TARGET_FILE:keel_toy> $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
 # keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache.
