@@ -10,11 +10,14 @@ keel=$2
 src=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# The example case with its realize task on the min-Psi objective and the toy solver only (the
+# max-r_R runs would add nothing the seam needs and most of the time under the sanitizers).
 case_file="$tmp/toy-case.json"
 sed -e 's/"name": "example-lead-lag"/"name": "toy-case"/' \
+    -e 's/"objectives": \["psi", "rs"\]/"objectives": ["psi"]/' \
     -e 's/"solvers": \["nlopt:slsqp", "nlopt:bobyqa"\]/"solvers": ["toy:bobyqa"]/' \
     "$src/problems/cases/example_lead_lag.json" > "$case_file"
-grep -q '"solvers": \["toy:bobyqa"\]' "$case_file"
+grep -q '"objectives": \["psi"\], "solvers": \["toy:bobyqa"\]' "$case_file"
 
 set +e
 "$keel" realize "$case_file" --out "$tmp/plain" 2> "$tmp/plain.txt"
