@@ -45,6 +45,13 @@
 
 namespace {
 
+// --starts: false (after the one-line error) for a negative count.
+bool starts_ok(int random_starts) {
+  if (random_starts >= 0) return true;
+  std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
+  return false;
+}
+
 int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
   keel::models::Uh60Variant variant;
   if (variant_name == "uh60") {
@@ -196,10 +203,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
     std::cerr << "keel: realize: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  if (random_starts < 0) {
-    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
-    return 2;
-  }
+  if (!starts_ok(random_starts)) return 2;
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
   o.random_starts = random_starts;
@@ -387,10 +391,7 @@ int run_envelope(const keel::cli::QuadrotorEnvelopeReportOptions& o, const std::
 }
 
 int run_quadrotor_realize(double h, int random_starts, const std::string& out_dir) {
-  if (random_starts < 0) {
-    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
-    return 2;
-  }
+  if (!starts_ok(random_starts)) return 2;
   if (!(h >= 0.0) || !std::isfinite(h)) {
     std::cerr << "keel: --h: " << h << ", expected a sample time >= 0 s\n";
     return 2;
@@ -505,10 +506,7 @@ int run_delay(const std::string& case_name, keel::cli::DelayReportOptions o,
 
 int run_tune(const std::string& objective, const std::string& solvers_csv, int random_starts,
              double cost_margin, const std::string& out_dir, bool json_stdout, bool quiet) {
-  if (random_starts < 0) {
-    std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
-    return 2;
-  }
+  if (!starts_ok(random_starts)) return 2;
   keel::LqrTuningOptions o;
   o.objective = keel::parse_lqr_tuning_objective(objective);
   o.random_starts = random_starts;

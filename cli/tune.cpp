@@ -41,16 +41,6 @@ double improvement(const LqrWeightTuning& problem, const LqrTunedDesign& d) {
              : d.real_radius / problem.nominal().real_radius;
 }
 
-SolverOptions tuning_solver_options_impl(const std::string& solver,
-                                         const LqrWeightTuning& problem) {
-  SolverOptions o;
-  o.tolerance = 1e-8;
-  o.max_iterations = 2000;
-  o.time_limit = 20.0;
-  o.backend_options = recommended_options(solver, problem);
-  return o;
-}
-
 std::string json_number(const json& v, const char* f = "%.4g") {
   return v.is_number() ? fmt(v.get<double>(), f) : std::string("-");
 }
@@ -58,7 +48,12 @@ std::string json_number(const json& v, const char* f = "%.4g") {
 }  // namespace
 
 SolverOptions lqr_tuning_solver_options(const std::string& solver, const LqrWeightTuning& problem) {
-  return tuning_solver_options_impl(solver, problem);
+  SolverOptions o;
+  o.tolerance = 1e-8;
+  o.max_iterations = 2000;
+  o.time_limit = 20.0;
+  o.backend_options = recommended_options(solver, problem);
+  return o;
 }
 
 ResultValidator lqr_tuning_validator(const LqrWeightTuning& problem) {

@@ -80,16 +80,11 @@ std::map<std::string, std::string> recommended_options(const std::string& name,
   return info.recommended_options(problem);
 }
 
-void register_solver(RegisteredSolver entry) {
+namespace {
+
+// Appends an entry whose name is known to match its factory's solver.
+void add(RegisteredSolver entry) {
   if (entry.info.name.empty()) throw InvalidArgument("register_solver: the name is empty");
-  if (!entry.make) {
-    throw InvalidArgument("register_solver: '" + entry.info.name + "' has no factory");
-  }
-  const std::string made = entry.make()->name();
-  if (made != entry.info.name) {
-    throw InvalidArgument("register_solver: '" + entry.info.name + "' makes a solver named '" +
-                          made + "'");
-  }
   Registry& r = registry();
   const std::lock_guard<std::mutex> lock(r.mutex);
   for (const RegisteredSolver& e : r.entries) {
@@ -98,6 +93,20 @@ void register_solver(RegisteredSolver entry) {
     }
   }
   r.entries.push_back(std::move(entry));
+}
+
+}  // namespace
+
+void register_solver(RegisteredSolver entry) {
+  if (!entry.make) {
+    throw InvalidArgument("register_solver: '" + entry.info.name + "' has no factory");
+  }
+  const std::string made = entry.make()->name();
+  if (made != entry.info.name) {
+    throw InvalidArgument("register_solver: '" + entry.info.name + "' makes a solver named '" +
+                          made + "'");
+  }
+  add(std::move(entry));
 }
 
 void register_solver(const SolverFactory& make, bool thread_safe) {
@@ -109,7 +118,7 @@ void register_solver(const SolverFactory& make, bool thread_safe) {
   entry.info.requirements = prototype->capabilities();
   entry.info.thread_safe = thread_safe;
   entry.make = make;
-  register_solver(std::move(entry));
+  add(std::move(entry));
 }
 
 }  // namespace keel
