@@ -23,7 +23,7 @@ option(KEEL_WERROR "Treat warnings in keel's own code as errors" ON)
 option(KEEL_BUILD_TESTS "Build the test suite" ON)
 option(KEEL_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 option(KEEL_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
-option(KEEL_WITH_MPI "keel bench distributed over MPI ranks (Open MPI; cli/bench_mpi.hpp)" OFF)
+option(KEEL_WITH_MPI "keel bench distributed over MPI ranks (Open MPI; benchmarks/bench_mpi.hpp)" OFF)
 set(KEEL_SANITIZE "" CACHE STRING
     "Sanitizers for every target, as for -fsanitize= (e.g. address,undefined); empty for none")
 set(KEEL_SANITIZE_PRODUCT "" CACHE STRING
@@ -56,7 +56,7 @@ endif()
 # Only the shared libraries a binary uses become its dependencies (what Debian's GCC does by
 # default; clang does not). Besides smaller binaries this keeps libmpi ahead of the sequential
 # MUMPS that Ipopt links: libdmumps_seq defines stub MPI functions (MPI_Comm_rank always 0), and
-# listed first it made every rank of `mpirun keel bench` rank 0 (cli/bench_mpi.cpp checks this).
+# listed first it made every rank of `mpirun keel bench` rank 0 (benchmarks/bench_mpi.cpp checks this).
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux")
   add_link_options(LINKER:--as-needed)
 endif()
@@ -78,13 +78,15 @@ if(KEEL_WITH_MPI)
 endif()
 
 # Every source folder is one library; arrows as in docs/design.md:
-#   cli -> benchmarks -> problems -> {synthesis, solvers}; models -> synthesis; everything -> base.
+#   cli -> benchmarks -> studies -> {models, problems}; problems -> {synthesis, solvers};
+#   models -> synthesis; everything -> base.
 # solvers/ (the NLP interface and the backends) uses nothing else of keel.
 add_subdirectory(base)
 add_subdirectory(synthesis)
 add_subdirectory(models)
 add_subdirectory(solvers)
 add_subdirectory(problems)
+add_subdirectory(studies)
 add_subdirectory(benchmarks)
 add_subdirectory(cli)
 

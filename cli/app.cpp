@@ -1,4 +1,5 @@
-// The keel command line (cli/app.hpp): argument parsing and dispatch to the report builders.
+// The keel command line (cli/app.hpp): argument parsing and dispatch to the studies (studies/) and
+// the benchmark library (benchmarks/).
 #include "cli/app.hpp"
 
 #include <unistd.h>
@@ -22,26 +23,26 @@
 #include <CLI/CLI.hpp>
 
 #include "base/error.hpp"
-#include "cli/analyze.hpp"
-#include "cli/bench_mpi.hpp"
-#include "cli/bench_report.hpp"
-#include "cli/bench_riccati.hpp"
-#include "cli/bench_scaling.hpp"
-#include "cli/bench_suite.hpp"
-#include "cli/case_run.hpp"
-#include "cli/certify.hpp"
-#include "cli/finite_precision.hpp"
-#include "cli/implementation_responses.hpp"
-#include "cli/quadrotor.hpp"
-#include "cli/quadrotor_envelope.hpp"
-#include "cli/quadrotor_realize.hpp"
-#include "cli/realize.hpp"
-#include "cli/report.hpp"
-#include "cli/stability_analysis.hpp"
-#include "cli/time_delay.hpp"
-#include "cli/tune.hpp"
+#include "benchmarks/bench_mpi.hpp"
+#include "benchmarks/bench_report.hpp"
+#include "benchmarks/bench_riccati.hpp"
+#include "benchmarks/bench_scaling.hpp"
+#include "benchmarks/bench_suite.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
+#include "studies/analyze.hpp"
+#include "studies/case_run.hpp"
+#include "studies/certify.hpp"
+#include "studies/finite_precision.hpp"
+#include "studies/implementation_responses.hpp"
+#include "studies/quadrotor.hpp"
+#include "studies/quadrotor_envelope.hpp"
+#include "studies/quadrotor_realize.hpp"
+#include "studies/realize.hpp"
+#include "studies/report.hpp"
+#include "studies/stability_analysis.hpp"
+#include "studies/time_delay.hpp"
+#include "studies/tune.hpp"
 
 namespace {
 
@@ -63,15 +64,15 @@ int run_uh60(const std::string& variant_name, const std::string& out_dir, bool j
               << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  const nlohmann::json overview = keel::cli::uh60_overview(variant);
+  const nlohmann::json overview = keel::studies::uh60_overview(variant);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / variant_name;
-  keel::cli::write_files_atomically(dir,
-                                    {{"report.md", keel::cli::uh60_overview_markdown(overview)},
-                                     {"report.json", overview.dump(2) + "\n"}});
+  keel::studies::write_files_atomically(
+      dir, {{"report.md", keel::studies::uh60_overview_markdown(overview)},
+            {"report.json", overview.dump(2) + "\n"}});
   if (json_stdout) {
     std::cout << overview.dump(2) << "\n";
   } else {
-    std::cout << keel::cli::uh60_overview_text(overview);
+    std::cout << keel::studies::uh60_overview_text(overview);
     std::cout << "report: " << (dir / "report.md").string() << "\n";
   }
   return 0;
@@ -81,7 +82,7 @@ int run_uh60(const std::string& variant_name, const std::string& out_dir, bool j
 // (--json) or the Markdown followed by the report's path.
 void write_report(const std::filesystem::path& dir, const std::string& md, const nlohmann::json& j,
                   bool json_stdout, const std::string& json_name = "report.json") {
-  keel::cli::write_files_atomically(dir, {{"report.md", md}, {json_name, j.dump(2) + "\n"}});
+  keel::studies::write_files_atomically(dir, {{"report.md", md}, {json_name, j.dump(2) + "\n"}});
   if (json_stdout) {
     std::cout << j.dump(2) << "\n";
   } else {
@@ -121,8 +122,8 @@ int stability_exit_code(const nlohmann::json& stability) {
 // `keel analyze FILE`: the fragility table of the loop a case file defines.
 int run_analyze_file(const std::string& path, const std::string& out_dir, bool json_stdout) {
   const keel::CaseFile c = load_case_file(path);  // CaseFileError: exit 2, nothing written
-  const nlohmann::json a = keel::cli::analyze_case(c);
-  const std::string md = keel::cli::analyze_case_markdown(a);
+  const nlohmann::json a = keel::studies::analyze_case(c);
+  const std::string md = keel::studies::analyze_case_markdown(a);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + c.name);
   write_report(dir, md, a, json_stdout, "table.json");
   return stability_exit_code(a["stability"]);
@@ -152,11 +153,11 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
       });
     }
   }
-  const nlohmann::json report = keel::cli::realize_case(
+  const nlohmann::json report = keel::studies::realize_case(
       c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
-  const std::string text = keel::cli::realize_case_text(report);
+  const std::string text = keel::studies::realize_case_text(report);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("realize-" + c.name);
-  keel::cli::write_files_atomically(
+  keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel realize " + path + "\n\n```\n" + text + "```\n"},
             {"report.json", report.dump(2) + "\n"}});
   if (json_stdout) {
@@ -178,10 +179,10 @@ int run_analyze(const std::string& case_name, double h, const std::string& out_d
     std::cerr << "keel: analyze: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  const nlohmann::json table = keel::cli::uh60_fragility_table(*variant, h);
-  const std::string text = keel::cli::fragility_table_text(table);
+  const nlohmann::json table = keel::studies::uh60_fragility_table(*variant, h);
+  const std::string text = keel::studies::fragility_table_text(table);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + case_name);
-  keel::cli::write_files_atomically(
+  keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel analyze " + case_name +
                               "\n\nFragility of each controller realization "
                               "(docs/fragility.md).\n\n```\n" +
@@ -208,13 +209,14 @@ int run_realize(const std::string& case_name, const std::string& objective,
   o.objective = keel::parse_realization_objective(objective);
   o.random_starts = random_starts;
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
-  const keel::RealizationSearch search = keel::cli::uh60_realization_search(*variant, h, o);
-  const keel::SolverOptions so = keel::cli::realization_solver_options(solver_name, search, 1e-10);
-  const nlohmann::json report = keel::cli::realize(case_name, search, *solver, so);
-  const std::string text = keel::cli::realize_text(report);
+  const keel::RealizationSearch search = keel::studies::uh60_realization_search(*variant, h, o);
+  const keel::SolverOptions so =
+      keel::studies::realization_solver_options(solver_name, search, 1e-10);
+  const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
+  const std::string text = keel::studies::realize_text(report);
   const std::filesystem::path dir =
       std::filesystem::path(out_dir) / ("realize-" + case_name + "-" + objective);
-  keel::cli::write_files_atomically(
+  keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel realize " + case_name + " --objective " + objective +
                               " --solver " + solver_name + "\n\n```\n" + text + "```\n"},
             {"report.json", report.dump(2) + "\n"}});
@@ -263,24 +265,24 @@ void on_bench_signal(int sig) {
 // `keel bench SUITE|FILE`: every (case, problem, solver, start) entry of a suite or a case file,
 // on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME. Each
 // finished entry goes to out/bench-NAME.cache.jsonl at once, so an interrupted run resumes.
-// Under mpirun the entries are shared among the ranks (cli/bench_mpi.hpp): only rank 0 touches
-// the cache, prints and writes the report.
-int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int repetitions,
+// Under mpirun the entries are shared among the ranks (benchmarks/bench_mpi.hpp): only rank 0
+// touches the cache, prints and writes the report.
+int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int repetitions,
               const std::string& solvers_csv, int jobs, unsigned seed, const std::string& out_dir,
-              bool quiet, bool fresh, const keel::cli::ScalingOptions& scaling_options,
+              bool quiet, bool fresh, const keel::bench::ScalingOptions& scaling_options,
               const std::string& sizes_csv) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
                                 ", expected >= 1");
   }
-  std::vector<keel::cli::BenchCase> cases = is_case_file(target)
-                                                ? keel::cli::case_file_cases(target)
-                                                : keel::cli::suite_cases(target, seed);
+  std::vector<keel::bench::BenchCase> cases = is_case_file(target)
+                                                  ? keel::bench::case_file_cases(target)
+                                                  : keel::bench::suite_cases(target, seed);
   if (solvers_csv != "all") {
     const std::vector<std::string> keep = parse_solver_list(solvers_csv);
-    for (keel::cli::BenchCase& c : cases) {
-      for (keel::cli::BenchProblem& p : c.problems) {
+    for (keel::bench::BenchCase& c : cases) {
+      for (keel::bench::BenchProblem& p : c.problems) {
         std::vector<std::string> kept;
         for (const std::string& s : p.solvers) {
           if (std::find(keep.begin(), keep.end(), s) != keep.end()) kept.push_back(s);
@@ -289,13 +291,13 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
       }
     }
   }
-  keel::cli::BenchRunOptions o;
+  keel::bench::BenchRunOptions o;
   o.jobs = jobs;
   o.repetitions = repetitions;
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
   const bool root = mpi.rank() == 0;
-  if (!quiet && root) o.progress = keel::cli::stderr_progress();
+  if (!quiet && root) o.progress = keel::bench::stderr_progress();
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
   o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
   if (!root) o.cache_path.clear();
@@ -312,8 +314,8 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
   std::signal(SIGTERM, on_bench_signal);
   nlohmann::json results;
   try {
-    results = keel::cli::run_bench(cases, o);
-  } catch (const keel::cli::BenchInterrupted& e) {
+    results = keel::bench::run_bench(cases, o);
+  } catch (const keel::bench::BenchInterrupted& e) {
     if (!root) return 130;
     std::cerr << "keel bench: " << e.what() << "; no report written; the finished entries are in "
               << o.cache_path << ": rerun the same command to resume\n";
@@ -328,33 +330,33 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
               << " entries from the results cache " << o.cache_path << " (--fresh to redo them)\n";
   }
   nlohmann::json riccati;
-  if (!is_case_file(target) && keel::cli::suite_has_riccati(target)) {
+  if (!is_case_file(target) && keel::bench::suite_has_riccati(target)) {
     const auto t0 = std::chrono::steady_clock::now();
-    riccati = keel::cli::riccati_benchmark(5);
+    riccati = keel::bench::riccati_benchmark(5);
     results["riccati"] = riccati;
     results["total_time_s"] =
         results["total_time_s"].get<double>() +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   nlohmann::json scaling;
-  if (!is_case_file(target) && keel::cli::suite_has_scaling(target)) {
+  if (!is_case_file(target) && keel::bench::suite_has_scaling(target)) {
     const auto t0 = std::chrono::steady_clock::now();
     if (!quiet) std::cerr << "bench: large suite, sizes " << sizes_csv << "\n";
-    scaling = keel::cli::scaling_benchmark(scaling_options);
+    scaling = keel::bench::scaling_benchmark(scaling_options);
     results["scaling"] = scaling;
     results["total_time_s"] =
         results["total_time_s"].get<double>() +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
-  auto files = keel::cli::bench_report_files(results);
+  auto files = keel::bench::bench_report_files(results);
   if (!riccati.is_null()) {
-    files["report.md"] += keel::cli::riccati_markdown(riccati);
-    files["riccati.csv"] = keel::cli::riccati_csv(riccati);
+    files["report.md"] += keel::bench::riccati_markdown(riccati);
+    files["riccati.csv"] = keel::bench::riccati_csv(riccati);
   }
-  if (!scaling.is_null()) files["report.md"] += keel::cli::scaling_markdown(scaling, files);
-  keel::cli::write_files_atomically(dir, files);
+  if (!scaling.is_null()) files["report.md"] += keel::bench::scaling_markdown(scaling, files);
+  keel::studies::write_files_atomically(dir, files);
   std::size_t ok = 0;
-  for (const nlohmann::json& r : results["records"]) ok += keel::cli::is_success(r);
+  for (const nlohmann::json& r : results["records"]) ok += keel::bench::is_success(r);
   std::cout << "bench " << o.suite << ": " << results["records"].size() << " entries, " << ok
             << " converged and validated, " << std::fixed << std::setprecision(1)
             << results["total_time_s"].get<double>() << " s on " << jobs << " thread"
@@ -365,9 +367,9 @@ int run_bench(const keel::cli::BenchMpi& mpi, const std::string& target, int rep
 }
 
 int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
-  const auto files = keel::cli::quadrotor_simulation_report(t_end, max_omega);
+  const auto files = keel::studies::quadrotor_simulation_report(t_end, max_omega);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-simulate";
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   std::cout << files.at("report.md").substr(0, files.at("report.md").find("Closed-loop"))
             << "report: " << (dir / "report.md").string() << "\n";
   return 0;
@@ -381,10 +383,11 @@ std::string markdown_section(const std::string& md, const std::string& heading) 
   return md.substr(a + 1, b == std::string::npos ? std::string::npos : b - a);
 }
 
-int run_envelope(const keel::cli::QuadrotorEnvelopeReportOptions& o, const std::string& out_dir) {
-  const auto files = keel::cli::quadrotor_envelope_report(o);
+int run_envelope(const keel::studies::QuadrotorEnvelopeReportOptions& o,
+                 const std::string& out_dir) {
+  const auto files = keel::studies::quadrotor_envelope_report(o);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-envelope";
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   std::cout << markdown_section(files.at("envelope.md"), "## Comparison")
             << "report: " << (dir / "envelope.md").string() << "\n";
   return 0;
@@ -396,13 +399,13 @@ int run_quadrotor_realize(double h, int random_starts, const std::string& out_di
     std::cerr << "keel: --h: " << h << ", expected a sample time >= 0 s\n";
     return 2;
   }
-  keel::cli::QuadrotorRealizeOptions o;
+  keel::studies::QuadrotorRealizeOptions o;
   o.sample_time = h;
   o.discrete_search = h > 0.0;
   o.random_starts = random_starts;
-  const auto files = keel::cli::quadrotor_realization_report(o);
+  const auto files = keel::studies::quadrotor_realization_report(o);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-realize";
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   std::cout << files.at("report.md") << "report: " << (dir / "report.md").string() << "\n";
   return 0;
 }
@@ -443,14 +446,14 @@ int run_simulate(const std::string& case_name, double h, const std::string& word
     std::cerr << "keel: --h: " << h << ", expected a sample time > 0 s\n";
     return 2;
   }
-  keel::cli::ImplementationResponseOptions o;
+  keel::studies::ImplementationResponseOptions o;
   o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
   o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
-  const auto forms = keel::cli::uh60_implementation_forms(h);
+  const auto forms = keel::studies::uh60_implementation_forms(h);
   const auto files =
-      keel::cli::implementation_responses_report(keel::models::uh60_plant(), forms, o);
+      keel::studies::implementation_responses_report(keel::models::uh60_plant(), forms, o);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("simulate-" + case_name);
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("responses.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
             << "\n";
@@ -466,8 +469,8 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
     return 2;
   }
   keel::solver_info(solver);  // an unknown name fails here, before any work
-  const nlohmann::json report = keel::cli::uh60_finite_precision(*variant, h, solver);
-  const std::string md = keel::cli::uh60_finite_precision_markdown(report);
+  const nlohmann::json report = keel::studies::uh60_finite_precision(*variant, h, solver);
+  const std::string md = keel::studies::uh60_finite_precision_markdown(report);
   const std::filesystem::path dir =
       std::filesystem::path(out_dir) / ("finite-precision-" + case_name);
   write_report(dir, md, report, json_stdout);
@@ -475,10 +478,10 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
 }
 
 // `keel nyquist` and `keel circle`: one report holds both analyses.
-int run_stability(const keel::cli::StabilityAnalysisOptions& o, const std::string& out_dir) {
-  const auto files = keel::cli::stability_analysis_report(o);
+int run_stability(const keel::studies::StabilityAnalysisOptions& o, const std::string& out_dir) {
+  const auto files = keel::studies::stability_analysis_report(o);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("stability-" + o.case_name);
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
             << "\n";
@@ -486,7 +489,7 @@ int run_stability(const keel::cli::StabilityAnalysisOptions& o, const std::strin
 }
 
 // `keel delay`: delay margins, the effect of d samples of delay, predictor compensation.
-int run_delay(const std::string& case_name, keel::cli::DelayReportOptions o,
+int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
               const std::string& delays, const std::string& compensate,
               const std::string& out_dir) {
   if (case_name != "uh60") {
@@ -495,9 +498,9 @@ int run_delay(const std::string& case_name, keel::cli::DelayReportOptions o,
   }
   if (delays != "auto") o.delays = parse_int_list(delays, "--delays", 0, 1000);
   if (compensate != "auto") o.compensate = parse_int_list(compensate, "--compensate", 0, 1000);
-  const auto files = keel::cli::delay_report_files(o);
+  const auto files = keel::studies::delay_report_files(o);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("delay-" + case_name);
-  keel::cli::write_files_atomically(dir, files);
+  keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
             << "\n";
@@ -512,16 +515,17 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
   o.random_starts = random_starts;
   o.cost_margin = cost_margin;
   const std::vector<std::string> solvers = parse_solver_list(solvers_csv);
-  const keel::LqrWeightTuning problem = keel::cli::quadrotor_lqr_tuning(o);
-  const nlohmann::json report = keel::cli::lqr_tuning_report(
+  const keel::LqrWeightTuning problem = keel::studies::quadrotor_lqr_tuning(o);
+  const nlohmann::json report = keel::studies::lqr_tuning_report(
       "quadrotor hover", problem, solvers, [quiet](const std::string& line) {
         if (!quiet) std::cerr << "tune: " << line << "\n";
       });
   const std::filesystem::path dir =
       std::filesystem::path(out_dir) / ("quadrotor-tune-" + objective);
-  keel::cli::write_files_atomically(dir, {{"report.md", keel::cli::lqr_tuning_markdown(report)},
-                                          {"runs.csv", keel::cli::lqr_tuning_csv(report)},
-                                          {"report.json", report.dump(2) + "\n"}});
+  keel::studies::write_files_atomically(dir,
+                                        {{"report.md", keel::studies::lqr_tuning_markdown(report)},
+                                         {"runs.csv", keel::studies::lqr_tuning_csv(report)},
+                                         {"report.json", report.dump(2) + "\n"}});
   if (json_stdout) {
     std::cout << report.dump(2) << "\n";
   } else if (report["best"].is_null()) {
@@ -550,8 +554,8 @@ constexpr long kCertifyMaxOrder = 30;
 // `keel certify CASE [--bits N] [--realization FILE]`: exact stability of the implemented loop.
 int run_certify(const std::string& case_name, double h, int bits,
                 const std::string& realization_file, const std::string& out_dir, bool json_stdout) {
-  const auto load = [&]() -> keel::cli::CertifyCase {
-    if (!is_case_file(case_name)) return keel::cli::builtin_certify_case(case_name);
+  const auto load = [&]() -> keel::studies::CertifyCase {
+    if (!is_case_file(case_name)) return keel::studies::builtin_certify_case(case_name);
     const keel::CaseFile f = load_case_file(case_name);
     if (!f.controller) throw keel::InvalidArgument(case_name + ": the case defines no controller");
     // Exact rational arithmetic grows steeply with the order (a 23-state loop takes about 5 s per
@@ -568,15 +572,15 @@ int run_certify(const std::string& case_name, double h, int bits,
     // the case's methods (the realization forms are those of the discretized controller).
     if (f.sample_time > 0.0) h = f.sample_time;
     const auto [plant, controller] = keel::case_models_at(f, h);
-    return {f.name, plant, keel::cli::case_controller_forms(controller)};
+    return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
-  keel::cli::CertifyCase c = load();
+  keel::studies::CertifyCase c = load();
   if (!realization_file.empty()) {
     c.forms = {
-        {"file " + realization_file, keel::cli::read_realization_file(realization_file), 0.0}};
+        {"file " + realization_file, keel::studies::read_realization_file(realization_file), 0.0}};
   }
-  const nlohmann::json report = keel::cli::certify_report(c, h, bits);
-  const std::string md = keel::cli::certify_markdown(report);
+  const nlohmann::json report = keel::studies::certify_report(c, h, bits);
+  const std::string md = keel::studies::certify_markdown(report);
   const std::filesystem::path dir = std::filesystem::path(out_dir) / ("certify-" + c.name);
   write_report(dir, md, report, json_stdout);
   bool all_stable = true;
@@ -588,7 +592,7 @@ int run_certify(const std::string& case_name, double h, int bits,
 }  // namespace
 
 int keel::cli::run(int argc, char** argv) {
-  const keel::cli::BenchMpi mpi(&argc, &argv);
+  const keel::bench::BenchMpi mpi(&argc, &argv);
   if (!mpi.startup_error().empty()) {
     std::cerr << mpi.startup_error() << std::endl;
     return 1;
@@ -729,7 +733,7 @@ int keel::cli::run(int argc, char** argv) {
       "a keel realize report.json");
   certify->add_flag("--json", certify_json, "print the JSON report on stdout");
 
-  keel::cli::StabilityAnalysisOptions stability_options;
+  keel::studies::StabilityAnalysisOptions stability_options;
   CLI::App* nyquist = app.add_subcommand(
       "nyquist", "generalized Nyquist (encirclements vs closed-loop poles), margins, circle test");
   CLI::App* circle = app.add_subcommand(
@@ -746,7 +750,7 @@ int keel::cli::run(int argc, char** argv) {
 
   CLI::App* delay = app.add_subcommand(
       "delay", "computational delay: margins, effect on poles/Psi/r_R, predictor compensation");
-  keel::cli::DelayReportOptions delay_options;
+  keel::studies::DelayReportOptions delay_options;
   std::string delay_case = "uh60", delay_list = "auto", compensate_list = "auto";
   delay->add_option("case", delay_case, "uh60")->capture_default_str();
   delay->add_option("--h", delay_options.sample_time, "sample time, s")->capture_default_str();
@@ -772,7 +776,7 @@ int keel::cli::run(int argc, char** argv) {
 
   CLI::App* envelope = quadrotor->add_subcommand(
       "envelope", "one-state-at-a-time LQR envelope sweep, gain schedule, hover vs scheduled runs");
-  keel::cli::QuadrotorEnvelopeReportOptions envelope_options;
+  keel::studies::QuadrotorEnvelopeReportOptions envelope_options;
   envelope->add_option("--t-end", envelope_options.t_end, "simulated time per run, s")
       ->capture_default_str();
   envelope
@@ -842,9 +846,9 @@ int keel::cli::run(int argc, char** argv) {
                          realize_json);
     }
     if (bench->parsed()) {
-      keel::cli::ScalingOptions scaling;
+      keel::bench::ScalingOptions scaling;
       if (sizes_option->count() || dense_limit_option->count() || nyquist_dense_option->count()) {
-        if (is_case_file(bench_case) || !keel::cli::suite_has_scaling(bench_case)) {
+        if (is_case_file(bench_case) || !keel::bench::suite_has_scaling(bench_case)) {
           throw keel::InvalidArgument(
               "--sizes, --dense-limit and --nyquist-dense-limit apply to the large suite only");
         }

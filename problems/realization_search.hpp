@@ -213,7 +213,7 @@ class RealizationSearch : public Problem {
 /// (x as in RealizationSearch), minimize s subject to
 ///   log mu_R(G_T(w_j)) - s <= 0   for every w_j in `frequencies`,
 /// so that at a solution exp(-s) = 1 / max_j mu_R(G_T(w_j)) >= r_R(T); the exchange loop
-/// (maximize_real_radius in cli/realize) adds the true critical frequency of r_R(T) and solves
+/// (maximize_real_radius in studies/realize) adds the true critical frequency of r_R(T) and solves
 /// again until the two agree. Constraint gradients by the envelope theorem (real_mu_gradient)
 /// and G_T = diag(I_p, T^-1) G diag(I_m, T). Uses the search's constraints too (appended after
 /// the frequency rows); no variable bounds.

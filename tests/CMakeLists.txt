@@ -42,7 +42,8 @@ keel_add_test_folder(problems keel_problems keel_models)
 # test_case_file checks solver names against the registry and reads problems/cases, tests/cases.
 target_link_libraries(keel_problems_tests PRIVATE keel_solvers)
 keel_add_test_folder(solvers keel_solvers)
-keel_add_test_folder(cli keel_cli keel_synthesis)
+keel_add_test_folder(studies keel_studies keel_synthesis)
+keel_add_test_folder(benchmarks keel_benchmarks)
 
 # End-to-end run of the keel executable.
 # Two or three tests each for the longest scripts (under the sanitizers each part stays near a

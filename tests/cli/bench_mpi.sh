@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# `mpirun -np 2 keel bench` (cli/bench_mpi.hpp): the report of the distributed run equals
+# `mpirun -np 2 keel bench` (benchmarks/bench_mpi.hpp): the report of the distributed run equals
 # that of the single-process run, timings aside; the results cache works under mpirun (a rerun
 # takes everything from it, a partial cache is completed without solving cached entries again);
 # a bad argument, or a failure on rank 1 alone, gives one error line, a non-zero status, no report

@@ -140,7 +140,7 @@ grep -q "objective" "$tmp/stderr5.txt"
 test ! -e "$tmp/tbad"
 # quadrotor envelope: tables, CSVs and PNGs; quadrotor realize with a bad --starts: exit 2.
 # Three grid points per state (the smallest grid; the sweep of 13 took a minute under the
-# sanitizers); tests/cli/test_quadrotor_envelope.cpp checks the report's figures.
+# sanitizers); tests/studies/test_quadrotor_envelope.cpp checks the report's figures.
 "$keel" quadrotor envelope --t-end 4 --points 3 --out "$tmp/e" > "$tmp/envelope.txt"
 grep -q "| hover LQR |" "$tmp/envelope.txt"
 for f in envelope.md envelope.csv comparison.csv envelope.png margins.png; do

@@ -1,0 +1,327 @@
+#include "studies/case_run.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "base/error.hpp"
+#include "problems/realization_search.hpp"
+#include "solvers/registry.hpp"
+#include "studies/bounds.hpp"
+#include "studies/json_util.hpp"
+#include "studies/realize.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/realization.hpp"
+#include "synthesis/realization_bounds.hpp"
+#include "synthesis/sparse_loop.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace keel::studies {
+
+using json = nlohmann::json;
+
+namespace {
+
+std::string num(const json& v) {
+  if (v.is_null()) return "-";
+  std::ostringstream os;
+  os << std::setprecision(4) << v.get<double>();
+  return os.str();
+}
+
+// "stable", "UNSTABLE (reason)" or "stability NOT ESTABLISHED (reason)".
+std::string stability_text(const json& st) {
+  if (!st.is_object()) return "(no verdict)";
+  const std::string v = st["verdict"].get<std::string>();
+  if (v == "stable") return "stable";
+  return (v == "unstable" ? "UNSTABLE (" : "stability NOT ESTABLISHED (") +
+         st["reason"].get<std::string>() + ")";
+}
+
+// A radius cell: the value, "not established" where the loop's stability is not, and a note
+// reference [k] when the value is not certified (its reason appended to `notes` once).
+std::string radius_cell(const json& row, const std::string& key, std::vector<std::string>& notes) {
+  const std::string note = row[key + "_note"].get<std::string>();
+  if (row[key].is_null() && !note.empty()) return "not established";
+  std::string cell = num(row[key]);
+  if (!row[key + "_certified"].get<bool>() && !note.empty()) {
+    const std::string text =
+        (key == "real_radius" ? "r_R" : "r_C") + std::string(" not certified: ") + note;
+    auto it = std::find(notes.begin(), notes.end(), text);
+    if (it == notes.end()) it = notes.insert(notes.end(), text);
+    cell += " [" + std::to_string(it - notes.begin() + 1) + "]";
+  }
+  return cell;
+}
+
+const StateSpace& require_controller(const CaseFile& c) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  return *c.controller;
+}
+
+}  // namespace
+
+std::vector<ControllerForm> case_controller_forms(const StateSpace& k,
+                                                  std::vector<std::string>* skipped) {
+  std::vector<ControllerForm> out{{"given", k, 0.0}};
+  if (k.order() == 0) return out;
+  auto add = [&](const std::string& name, const std::function<TransformedRealization()>& make) {
+    try {
+      const TransformedRealization t = make();
+      out.push_back({name, t.system, t.structure_residual});
+    } catch (const std::exception& e) {
+      if (skipped) skipped->push_back(name + ": " + e.what());
+    }
+  };
+  add("modal", [&] { return modal_form(k); });
+  add("normalized modal", [&] { return normalized_modal_form(k); });
+  add("Schur", [&] { return schur_form(k); });
+  add("balanced", [&] { return balanced_realization(k); });
+  return out;
+}
+
+namespace {
+
+// One row of the analyze table, with the certified gaps against `bounds`. A loop whose stability
+// is not established gets no radii (null, with the reason): a radius is a distance to
+// instability only for a stable loop. A radius the level sets did not certify carries its
+// reason in real_radius_note / complex_radius_note (empty when certified).
+json form_row(const std::string& name, const json& psi, const RealStabilityRadius& rr,
+              const ComplexStabilityRadius& rc, const json& bounds,
+              const StabilityAssessment& stability) {
+  const bool established = stability.verdict != StabilityVerdict::NotEstablished;
+  const std::string not_established = "stability not established: " + stability.reason;
+  json row = {{"name", name},
+              {"psi_total", psi},
+              {"real_radius", established ? number_or_null(rr.radius) : json(nullptr)},
+              {"real_radius_frequency", established ? number_or_null(rr.frequency) : json(nullptr)},
+              {"real_radius_certified", established && rr.certified},
+              {"real_radius_note", established ? rr.not_certified_reason : not_established},
+              {"complex_radius", established ? number_or_null(rc.radius) : json(nullptr)},
+              {"complex_radius_certified", established && rc.certified},
+              {"complex_radius_note", established ? rc.not_certified_reason : not_established}};
+  row.update(certified_gaps_json(bounds, row["psi_total"], row["real_radius"]));
+  return row;
+}
+
+json stability_json(const StabilityAssessment& a) {
+  return {{"verdict", to_string(a.verdict)}, {"reason", a.reason}};
+}
+
+// analyze_case for a sparse_state_space plant: the partial spectrum of the given loop once (the
+// closed-loop eigenvalues are the same in every realization), then per form the partial Psi
+// (its own eigenvectors) and the radii from one sampling of its response.
+json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
+                         const std::vector<ControllerForm>& forms,
+                         const std::vector<std::string>& skipped) {
+  const SparseStateSpace& plant = *c.sparse_plant;
+  const StabilityRadiusOptions radius = c.stability_radius.value_or(StabilityRadiusOptions{});
+  const SparseClosedLoop loop = form_sparse_closed_loop(plant, k);
+  const SparseSpectrum sp = sparse_boundary_spectrum(loop.A_cl, loop.sample_time);
+  StabilityAssessment stability;
+  stability.verdict = sp.verdict;
+  stability.reason = sp.verdict_reason;
+  json bounds;
+  {
+    const PartialEigenSensitivities ps = partial_eigen_sensitivities(loop, sp, c.fragility);
+    bounds = realization_bounds_json(
+        psi_lower_bound(ps.sensitivities, loop.controller_order, loop.sample_time, c.fragility),
+        real_radius_upper_bound(loop, sp));
+  }
+  json rows = json::array();
+  for (const ControllerForm& f : forms) {
+    const SparseClosedLoop cl = form_sparse_closed_loop(plant, f.system);
+    json psi = nullptr;
+    const PartialEigenSensitivities ps = partial_eigen_sensitivities(cl, sp, c.fragility);
+    if (ps.sensitivities.well_defined) {
+      psi = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, c.fragility).sum());
+    }
+    const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
+    rows.push_back(form_row(f.name, psi, radii.real(I), radii.complex(I), bounds, stability));
+  }
+  return {{"case", c.name},
+          {"source", c.source},
+          {"description", c.description},
+          {"sample_time", c.sample_time},
+          {"plant_order", plant.order()},
+          {"controller_order", k.order()},
+          {"closed_loop_poles", poles_json(sp.eigenvalues)},
+          {"closed_loop_stable", sp.verdict == StabilityVerdict::Stable},
+          {"stability", stability_json(stability)},
+          {"sparse",
+           {{"plant_nonzeros", plant.nonzeros()},
+            {"spectrum_method", sp.method},
+            {"eigenvalues_found", sp.eigenvalues.size()},
+            {"partial", sp.eigenvalues.size() < loop.A_cl.rows()},
+            {"unconverged_shifts", sp.unconverged_shifts}}},
+          {"bounds", bounds},
+          {"forms", rows},
+          {"skipped_forms", skipped}};
+}
+
+}  // namespace
+
+json analyze_case(const CaseFile& c) {
+  const StateSpace& k = require_controller(c);
+  std::vector<std::string> skipped;
+  const std::vector<ControllerForm> forms = case_controller_forms(k, &skipped);
+  if (c.sparse_plant) return analyze_sparse_case(c, k, forms, skipped);
+  const ClosedLoop loop = form_closed_loop(c.plant, k);
+  const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
+  const StabilityAssessment stability = assess_stability(loop.A_cl(), c.sample_time);
+  const json bounds = realization_bounds_json(loop, c.fragility);
+  json rows = json::array();
+  for (const ControllerForm& f : forms) {
+    const ClosedLoop cl = form_closed_loop(c.plant, f.system);
+    json psi = nullptr;
+    try {
+      psi = number_or_null(psi_total(cl, c.fragility));
+    } catch (const NumericalError&) {
+      // defective or nearly defective closed-loop eigenvalues: Psi_total undefined
+    }
+    const RealStabilityRadius rr =
+        real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
+    rows.push_back(form_row(f.name, psi, rr, complex_stability_radius(cl), bounds, stability));
+  }
+  return {{"case", c.name},
+          {"source", c.source},
+          {"description", c.description},
+          {"sample_time", c.sample_time},
+          {"plant_order", c.plant.order()},
+          {"controller_order", k.order()},
+          {"closed_loop_poles", poles_json(poles)},
+          {"closed_loop_stable", stability.verdict == StabilityVerdict::Stable},
+          {"stability", stability_json(stability)},
+          {"bounds", bounds},
+          {"forms", rows},
+          {"skipped_forms", skipped}};
+}
+
+std::string analyze_case_markdown(const json& a) {
+  std::ostringstream md;
+  md << "# keel analyze " << a["case"].get<std::string>() << "\n\n"
+     << a["description"].get<std::string>() << "\n\nSource: " << a["source"].get<std::string>()
+     << "; " << (a["sample_time"].get<double>() > 0 ? "discrete" : "continuous") << " loop"
+     << (a["sample_time"].get<double>() > 0 ? " (h = " + num(a["sample_time"]) + " s)" : "")
+     << ", plant order " << a["plant_order"].get<int>() << ", controller order "
+     << a["controller_order"].get<int>() << "; closed loop " << stability_text(a["stability"])
+     << ".\n\n";
+  if (a.contains("sparse")) {
+    const json& sp = a["sparse"];
+    md << "Sparse plant (" << sp["plant_nonzeros"].get<long long>() << " stored entries). "
+       << (sp["partial"].get<bool>()
+               ? "Psi_total is a PARTIAL sum over the " +
+                     std::to_string(sp["eigenvalues_found"].get<long long>()) +
+                     " closed-loop eigenvalues found nearest the stability boundary (" +
+                     sp["spectrum_method"].get<std::string>() +
+                     "); the radius grid rests on them too, the stability verdict on the dense "
+                     "eigenvalues up to the certificate limit (docs/large-plants.md)."
+               : "Every closed-loop eigenvalue is included (dense eigensolver).")
+       << "\n\n";
+  }
+  md << "| realization | Psi_total | r_R | at (rad/s) | r_C | Psi / bound - 1 | r_R / bound "
+        "|\n|---|---|---|---|---|---|---|\n";
+  std::vector<std::string> notes;
+  for (const json& f : a["forms"]) {
+    md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
+       << radius_cell(f, "real_radius", notes) << " | " << num(f["real_radius_frequency"]) << " | "
+       << radius_cell(f, "complex_radius", notes) << " | " << num(f["psi_certified_gap"]) << " | "
+       << num(f["real_radius_certified_ratio"]) << " |\n";
+  }
+  for (std::size_t i = 0; i < notes.size(); ++i) md << "\n[" << i + 1 << "] " << notes[i] << "\n";
+  md << "\n" << bounds_text(a["bounds"]) << " (docs/certificates.md).\n";
+  if (!a["skipped_forms"].empty()) {
+    md << "\nNot applicable:\n";
+    for (const json& s : a["skipped_forms"]) md << "- " << s.get<std::string>() << "\n";
+  }
+  md << (a.contains("sparse") && a["sparse"]["partial"].get<bool>()
+             ? "\nClosed-loop eigenvalues found: "
+             : "\nClosed-loop poles: ");
+  bool first = true;
+  for (const json& p : a["closed_loop_poles"]) {
+    const double im = p[1].get<double>();
+    if (im < 0.0) continue;
+    md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
+    first = false;
+  }
+  md << ".\n";
+  return md.str();
+}
+
+json realize_case(const CaseFile& c, const std::function<void(const std::string&)>& progress) {
+  const StateSpace& k = require_controller(c);
+  const std::vector<ControllerForm> forms = case_controller_forms(k);
+  json runs = json::array();
+  json stability;
+  std::shared_ptr<const SparseSpectrum> spectrum;  // sparse: one for every search of the case
+  int task_index = 0, realize_tasks = 0;
+  for (const CaseTask& task : c.tasks) {
+    ++task_index;
+    const auto* t = std::get_if<RealizeTask>(&task);
+    if (!t) continue;
+    ++realize_tasks;
+    for (const RealizationObjective objective : t->objectives) {
+      RealizationSearchOptions o = t->options;
+      o.objective = objective;
+      if (c.sparse_plant && !spectrum) {
+        const SparseClosedLoop loop = form_sparse_closed_loop(*c.sparse_plant, k);
+        spectrum = std::make_shared<const SparseSpectrum>(
+            sparse_boundary_spectrum(loop.A_cl, loop.sample_time));
+      }
+      const RealizationSearch search = c.sparse_plant
+                                           ? RealizationSearch(*c.sparse_plant, k, o, spectrum)
+                                           : RealizationSearch(c.plant, k, o);
+      if (stability.is_null()) stability = stability_json(search.stability());
+      for (const std::string& solver_name : t->solvers) {
+        const std::unique_ptr<Solver> solver = make_solver(solver_name);
+        json r = realize(c.name, search, *solver,
+                         realization_solver_options(solver_name, search, t->tolerance), forms);
+        r["task"] = task_index - 1;
+        if (progress) {
+          progress(r["objective"].get<std::string>() + " " + solver_name + ": " +
+                   (r["best"].is_null() ? "no accepted run" : "done"));
+        }
+        runs.push_back(std::move(r));
+      }
+    }
+  }
+  if (realize_tasks == 0) {
+    throw InvalidArgument(c.source + ": run: no realize task (add {\"task\": \"realize\"})");
+  }
+  return {{"case", c.name}, {"source", c.source}, {"stability", stability}, {"runs", runs}};
+}
+
+std::string realize_case_text(const json& report) {
+  std::ostringstream os;
+  os << "case " << report["case"].get<std::string>() << " (" << report["source"].get<std::string>()
+     << "): closed loop " << stability_text(report["stability"]) << "\n";
+  for (const json& r : report["runs"]) {
+    os << "  " << r["objective"].get<std::string>() << " with " << r["solver"].get<std::string>()
+       << ": ";
+    if (r["best"].is_null()) {
+      os << "no accepted run\n";
+      continue;
+    }
+    const json& b = r["best"];
+    os << "Psi_total " << num(b["psi_total"]) << ", r_R " << num(b["real_radius"])
+       << (b.value("real_radius_certified", true) ? "" : " (not certified)") << " (from "
+       << b["start"].get<std::string>() << "; x" << num(b["psi_gain_over_best_standard"])
+       << " in Psi, x" << num(b["real_radius_gain_over_best_standard"])
+       << " in r_R over the best standard form; certified: Psi / bound - 1 = "
+       << num(b["psi_certified_gap"]) << ", r_R / bound = " << num(b["real_radius_certified_ratio"])
+       << ")\n";
+    if (!b.value("real_radius_certified", true)) {
+      os << "    r_R not certified: " << b.value("real_radius_note", std::string()) << "\n";
+    }
+  }
+  return os.str();
+}
+
+}  // namespace keel::studies

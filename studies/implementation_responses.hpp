@@ -1,0 +1,74 @@
+// Open- and closed-loop responses of implemented (quantized) controller realizations (seed
+// sections 4.1-4.2): each discrete realization in fixed point (word length W, per-group
+// coefficient formats, l-infinity signal scaling, rounding, saturation) and in floating point
+// with p mantissa bits, against the exact double-precision response of the same realization.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "synthesis/state_space.hpp"
+
+namespace keel::studies {
+
+/// A named discrete controller realization.
+struct NamedRealization {
+  std::string name;
+  StateSpace controller;
+};
+
+/// The UH-60 pitch-hold controller's standard forms as discrete realizations (Tustin at h s of
+/// the uh60_controller_forms() entries, by name): TF (controllable companion), modal (unscaled),
+/// normalized modal, balanced; named by the full form names.
+std::vector<NamedRealization> uh60_discrete_standard_forms(double h);
+
+/// The UH-60 pitch-hold controller as the discrete realizations of the issue-6 tables (Tustin at
+/// h s of each continuous form): TF (controllable companion), modal (unscaled), normalized
+/// modal, balanced, and the min-Psi optimum of the discrete loop (best_realization() with
+/// `solver` over all starts; NumericalError if no run is accepted).
+std::vector<NamedRealization> uh60_implementation_forms(double h,
+                                                        const std::string& solver = "nlopt:lbfgs");
+
+struct ImplementationResponseOptions {
+  std::vector<int> word_lengths{10, 12, 16};  ///< fixed-point W (bits, sign included)
+  std::vector<int> mantissa_bits{8, 12, 16};  ///< floating-point p (stored fraction bits)
+  double chirp_f0 = 0.1, chirp_f1 = 10.0;     ///< Hz, linear chirp
+  double chirp_duration = 10.0;               ///< s
+  long random_samples = 1000;                 ///< uniform random excitation
+  unsigned seed = 1;
+  /// Amplitude of the open-loop excitations (controller input, rad of pitch error).
+  double amplitude = 0.1;
+  double step = 0.1;            ///< rad, closed-loop pitch reference step
+  double step_duration = 20.0;  ///< s (the ideal loop settles to 2% in 9.6 s)
+  int substeps = 10;            ///< plant output points per sample period
+};
+
+/// For every realization x implementation (fixed W, float p): the open-loop mean absolute error
+/// of the controller output against the exact double-precision realization for the chirp and the
+/// random input; whether the quantized closed loop is stable (eigenvalues); the closed-loop
+/// pitch-step response (sampled-data loop, plant exact between samples) with its MAE against the
+/// ideal loop, rise time, 2% settling time and overshoot; and saturation events (fixed point)
+/// during the step run.
+/// `plant` is the continuous plant; every realization must be discrete with the same sample
+/// time. JSON: {"sample_time", "options", "rows": [{"form", "implementation", "bits",
+/// "mae_chirp", "mae_random", "stable", "mae_step", "rise_time", "settling_time",
+/// "overshoot_percent", "saturations"}], "ideal": {"rise_time", "settling_time",
+/// "overshoot_percent"}}; non-finite values are null.
+nlohmann::json implementation_responses(const StateSpace& plant,
+                                        const std::vector<NamedRealization>& forms,
+                                        const ImplementationResponseOptions& options = {});
+
+/// Markdown tables (open loop, closed loop) of implementation_responses.
+std::string implementation_responses_markdown(const nlohmann::json& report);
+
+/// Report files: responses.md (tables and plots), responses.json, responses.csv, chirp.csv and
+/// step.csv (the responses of every form at the smallest fixed-point word length next to the
+/// exact one), plots.gp, chirp.png, chirp_error.png, step.png (gnuplot).
+std::map<std::string, std::string> implementation_responses_report(
+    const StateSpace& plant, const std::vector<NamedRealization>& forms,
+    const ImplementationResponseOptions& options = {});
+
+}  // namespace keel::studies

@@ -1,0 +1,354 @@
+#include "studies/realize.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
+#include <string>
+
+#include "base/error.hpp"
+#include "solvers/multistart.hpp"
+#include "solvers/registry.hpp"
+#include "studies/bounds.hpp"
+#include "studies/json_util.hpp"
+#include "studies/report.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
+
+namespace keel::studies {
+
+namespace {
+
+using nlohmann::json;
+
+double get_or_nan(const json& v) {
+  return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+}
+
+// Psi and r_R of the standard forms (continuous realizations) in the loop of `search`
+// (discretized like it).
+json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
+  json out = json::array();
+  const double h = search.sample_time();
+  for (const ControllerForm& f : forms) {
+    const StateSpace k = h > 0 && !f.system.is_discrete()
+                             ? discretize(f.system, h, Discretization::Tustin)
+                             : f.system;
+    const RealizationMeasures m = search.measures(k);
+    out.push_back({{"name", f.name},
+                   {"psi_total", number_or_null(m.psi)},
+                   {"real_radius", number_or_null(m.real_radius)},
+                   {"real_radius_certified", m.real_radius_certified},
+                   {"real_radius_note", m.real_radius_note}});
+  }
+  return out;
+}
+
+json run_json(const RealizationSearch& search, const MultiStartRun& r) {
+  double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi;
+  if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
+    try {
+      const Eigen::MatrixXd T = search.transform(r.result.x);
+      psi = search.psi(T);
+      rr = search.real_radius(T);
+    } catch (const std::exception&) {
+    }
+  }
+  double psi0 = std::numeric_limits<double>::quiet_NaN();
+  for (const StartingPoint& s : search.starting_points()) {
+    if (s.name == r.start) {
+      try {
+        psi0 = search.psi(search.transform(s.x));
+      } catch (const std::exception&) {
+      }
+    }
+  }
+  return {{"start", r.start},
+          {"psi_start", number_or_null(psi0)},
+          {"status", to_string(r.result.status)},
+          {"raw_status", r.result.raw_status},
+          {"message", r.result.message},
+          {"objective_start", number_or_null(r.start_objective)},
+          {"objective", number_or_null(r.result.objective)},
+          {"psi_total", number_or_null(psi)},
+          {"real_radius", number_or_null(rr)},
+          {"iterations", r.result.iterations},
+          {"objective_evaluations", r.result.objective_evaluations},
+          {"gradient_evaluations", r.result.gradient_evaluations},
+          {"wall_time_s", r.result.wall_time_seconds},
+          {"accepted", r.accepted}};
+}
+
+ResultValidator validator_for(const RealizationSearch& search) {
+  return [&search](const Eigen::VectorXd& x) {
+    const RealizationValidation v = validate_realization(search, x);
+    return v.passed ? std::string() : v.reasons.front();
+  };
+}
+
+// max r_R by the epigraph form with an exchange of frequencies: solve with the current set, add
+// the true critical frequency of r_R at the solution, repeat until exp(-s) equals r_R(T) (to
+// 1e-6 relative) or max_rounds. Evaluations, iterations and time are summed over rounds; the
+// result's objective is -log r_R(T) (the search's objective), so runs compare with the
+// derivative-free form.
+MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver,
+                           const StartingPoint& start, const SolverOptions& options,
+                           const ResultValidator& validate, int max_rounds = 12) {
+  MultiStartRun run;
+  run.start = start.name;
+  run.start_objective = search.objective(start.x);
+  std::vector<double> freqs{0.0};
+  const RealStabilityRadius r0 = search.real_radius_detail(search.transform(start.x));
+  freqs.push_back(r0.frequency);
+  Eigen::VectorXd x = start.x;
+  SolverResult total;
+  total.solver = solver.name();
+  for (int round = 0; round < max_rounds; ++round) {
+    const RealRadiusEpigraph epi(search, freqs);
+    Eigen::VectorXd z(x.size() + 1);
+    z.head(x.size()) = x;
+    z[x.size()] = epi.max_log_mu(x);
+    const SolverResult r = solver.solve(epi, z, options);
+    total.iterations += r.iterations;
+    total.objective_evaluations += r.objective_evaluations;
+    total.gradient_evaluations += r.gradient_evaluations;
+    total.wall_time_seconds += r.wall_time_seconds;
+    // No history: the epigraph objective s is an auxiliary variable, and its values at the
+    // (infeasible) iterates are not values of -log r_R (a best-so-far of them runs far below).
+    total.status = r.status;
+    total.raw_status = r.raw_status;
+    if (!r.converged()) {
+      total.message = "epigraph round " + std::to_string(round + 1) + ": " + r.message;
+      total.x = r.x.size() ? Eigen::VectorXd(r.x.head(x.size())) : x;
+      break;
+    }
+    x = r.x.head(x.size());
+    const RealStabilityRadius rr = search.real_radius_detail(search.transform(x));
+    const double s = r.x[x.size()];
+    total.x = x;
+    total.objective = -std::log(rr.radius);
+    total.message = std::to_string(round + 1) + " epigraph rounds, " +
+                    std::to_string(freqs.size()) + " frequencies";
+    if (-std::log(rr.radius) <= s + 1e-6) break;  // the set already holds the critical frequency
+    const bool known = std::any_of(freqs.begin(), freqs.end(), [&](double w) {
+      return std::abs(w - rr.frequency) <= 1e-9 * std::max(1.0, rr.frequency);
+    });
+    if (known || round + 1 == max_rounds) {
+      total.status = SolverStatus::Stalled;
+      total.message += known ? ": the exchange stopped adding frequencies before exp(-s) = r_R"
+                             : ": round limit reached before exp(-s) = r_R";
+      break;
+    }
+    freqs.push_back(rr.frequency);
+  }
+  run.result = total;
+  accept_if_valid(run, validate);
+  return run;
+}
+
+// multi_start, or the epigraph exchange for a gradient solver on the max-r_R objective.
+MultiStartResult solve_all(const RealizationSearch& search, const Solver& solver,
+                           const std::vector<StartingPoint>& starts, const SolverOptions& options) {
+  const ResultValidator validate = validator_for(search);
+  if (search.options().objective != RealizationObjective::RealRadius ||
+      !solver.capabilities().needs_gradient) {
+    return multi_start(solver, search, starts, options, validate);
+  }
+  MultiStartResult out;
+  double best = std::numeric_limits<double>::infinity();
+  for (const StartingPoint& s : starts) {
+    out.runs.push_back(epigraph_run(search, solver, s, options, validate));
+    const MultiStartRun& r = out.runs.back();
+    if (r.accepted && r.result.objective < best) {
+      best = r.result.objective;
+      out.best = static_cast<int>(out.runs.size()) - 1;
+    }
+  }
+  return out;
+}
+
+std::string sci(const json& v, int prec = 4) {
+  if (!v.is_number()) return "undef";
+  std::ostringstream os;
+  os << std::setprecision(prec) << std::scientific << v.get<double>();
+  return os.str();
+}
+
+}  // namespace
+
+StateSpace best_realization(const RealizationSearch& search, const std::string& solver_name,
+                            const std::string& label) {
+  const std::unique_ptr<Solver> solver = make_solver(solver_name);
+  const json r =
+      realize(label, search, *solver, realization_solver_options(solver_name, search, 1e-10), {});
+  if (r["best"].is_null()) {
+    throw NumericalError("the " + to_string(search.options().objective) + " search on the " +
+                         label + " loop accepted no run");
+  }
+  const json& b = r["best"];
+  return StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]), matrix_from_json(b["C"]),
+                    matrix_from_json(b["D"]), search.sample_time());
+}
+
+json realization_record(const RealizationSearch& search, const Solver& solver,
+                        const StartingPoint& start, const SolverOptions& options) {
+  const MultiStartResult ms = solve_all(search, solver, {start}, options);
+  const MultiStartRun& run = ms.runs.front();
+  json r = run_json(search, run);
+  r.erase("psi_start");
+  r.erase("raw_status");
+  r["solver"] = solver.name();
+  const SolverResult& res = run.result;
+  r["evaluation_time_s"] =
+      res.objective_evaluations > 0
+          ? json(res.wall_time_seconds / static_cast<double>(res.objective_evaluations))
+          : json(nullptr);
+  json history = json::array();
+  for (double v : res.history) history.push_back(number_or_null(v));
+  r["history"] = std::move(history);
+  return r;
+}
+
+RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
+                                          const RealizationSearchOptions& options) {
+  if (!(sample_time >= 0.0) || !std::isfinite(sample_time)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(sample_time) +
+                          " s, expected 0 (continuous) or a positive number of seconds");
+  }
+  StateSpace plant = models::uh60_plant(variant);
+  StateSpace ctrl = controllable_companion(models::uh60_pitch_controller());
+  if (sample_time > 0.0) {
+    plant = discretize(plant, sample_time);
+    ctrl = discretize(ctrl, sample_time, Discretization::Tustin);
+  }
+  return RealizationSearch(plant, ctrl, options);
+}
+
+SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
+                                         double tolerance) {
+  SolverOptions so;
+  so.tolerance = tolerance;
+  so.backend_options = recommended_options(solver, search);
+  return so;
+}
+
+json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
+             const SolverOptions& options) {
+  return realize(case_name, search, solver, options, uh60_controller_forms());
+}
+
+json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
+             const SolverOptions& options, const std::vector<ControllerForm>& forms) {
+  json out;
+  out["case"] = case_name;
+  out["objective"] = to_string(search.options().objective);
+  out["solver"] = solver.name();
+  out["sample_time"] = search.sample_time();
+  const Eigen::MatrixXd I =
+      Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
+  const RealStabilityRadius given_rr = search.real_radius_detail(I);
+  out["given"] = {{"psi_total", number_or_null(search.psi(I))},
+                  {"real_radius", number_or_null(given_rr.radius)},
+                  {"real_radius_certified", given_rr.certified},
+                  {"real_radius_note", given_rr.not_certified_reason}};
+  out["standard_forms"] = standard_forms(search, forms);
+  out["bounds"] = realization_bounds_json(search.psi_bound(), search.radius_bound());
+  const MultiStartResult ms = solve_all(search, solver, search.starting_points(), options);
+  out["runs"] = json::array();
+  for (const MultiStartRun& r : ms.runs) out["runs"].push_back(run_json(search, r));
+  out["skipped_starts"] = search.skipped_starts();
+  const MultiStartRun* best = ms.best_run();
+  if (best == nullptr) {
+    out["best"] = nullptr;
+    return out;
+  }
+  const Eigen::MatrixXd T = search.transform(best->result.x);
+  const StateSpace k = search.realization(T);
+  const RealizationValidation v = validate_realization(search, best->result.x);
+  double best_psi = std::numeric_limits<double>::infinity(), best_rr = 0.0;
+  for (const json& f : out["standard_forms"]) {
+    if (f["psi_total"].is_number()) best_psi = std::min(best_psi, f["psi_total"].get<double>());
+    if (f["real_radius"].is_number()) best_rr = std::max(best_rr, f["real_radius"].get<double>());
+  }
+  out["best"] = {{"start", best->start},
+                 {"psi_total", number_or_null(v.psi)},
+                 {"real_radius", number_or_null(v.real_radius)},
+                 {"real_radius_certified", v.real_radius_certified},
+                 {"real_radius_note", v.real_radius_note},
+                 {"T", matrix_json(T)},
+                 {"A", matrix_json(k.A())},
+                 {"B", matrix_json(k.B())},
+                 {"C", matrix_json(k.C())},
+                 {"D", matrix_json(k.D())},
+                 {"validation",
+                  {{"condition", v.condition},
+                   {"eigenvalue_error", v.eigenvalue_error},
+                   {"frequency_response_error", v.frequency_response_error}}},
+                 {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
+                 {"real_radius_gain_over_best_standard", number_or_null(v.real_radius / best_rr)}};
+  out["best"].update(
+      certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
+  return out;
+}
+
+// " (r_R not certified: REASON)" after an r_R value whose peak the level sets did not certify.
+static std::string not_certified(const json& m) {
+  if (m.value("real_radius_certified", true)) return "";
+  return " (r_R not certified: " + m.value("real_radius_note", std::string()) + ")";
+}
+
+std::string realize_text(const json& r) {
+  std::ostringstream os;
+  os << "case " << r["case"].get<std::string>() << ", objective "
+     << r["objective"].get<std::string>() << ", solver " << r["solver"].get<std::string>()
+     << "\n\ngiven realization (TF form): Psi_total " << sci(r["given"]["psi_total"]) << ", r_R "
+     << sci(r["given"]["real_radius"]) << not_certified(r["given"]) << "\n\nstandard forms:\n";
+  for (const json& f : r["standard_forms"]) {
+    os << "  " << std::left << std::setw(56) << f["name"].get<std::string>() << std::right
+       << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << not_certified(f)
+       << "\n";
+  }
+  os << "\nstart         Psi(start)    status          Psi_total     r_R        iters  evals   "
+        "time_ms\n";
+  for (const json& run : r["runs"]) {
+    os << std::left << std::setw(14) << run["start"].get<std::string>() << std::right
+       << std::setw(10) << sci(run["psi_start"], 3) << "    " << std::left << std::setw(14)
+       << run["status"].get<std::string>() << std::right << std::setw(12) << sci(run["psi_total"])
+       << std::setw(12) << sci(run["real_radius"]) << std::setw(7) << run["iterations"].get<int>()
+       << std::setw(7) << run["objective_evaluations"].get<long>() << std::setw(10) << std::fixed
+       << std::setprecision(3) << 1e3 * run["wall_time_s"].get<double>() << std::defaultfloat
+       << "\n";
+    if (run["status"] != "converged" && !run["message"].get<std::string>().empty()) {
+      os << "              " << run["message"].get<std::string>() << "\n";
+    }
+  }
+  if (r["best"].is_null()) {
+    os << "\nno start converged to a validated realization\n";
+    return os.str();
+  }
+  const json& b = r["best"];
+  os << "\nbest: start " << b["start"].get<std::string>() << ", Psi_total " << sci(b["psi_total"])
+     << ", r_R " << sci(b["real_radius"]) << not_certified(b)
+     << "\n  best standard Psi / this Psi = " << std::setprecision(4)
+     << get_or_nan(b["psi_gain_over_best_standard"])
+     << ", this r_R / best standard r_R = " << get_or_nan(b["real_radius_gain_over_best_standard"])
+     << "\n"
+     << bounds_text(r["bounds"])
+     << "\ncertified gap: Psi_total / bound - 1 = " << get_or_nan(b["psi_certified_gap"])
+     << ", r_R / bound = " << get_or_nan(b["real_radius_certified_ratio"])
+     << "\nvalidated: cond(T) " << sci(b["validation"]["condition"], 2) << ", eigenvalues moved "
+     << sci(b["validation"]["eigenvalue_error"], 1) << ", frequency response changed "
+     << sci(b["validation"]["frequency_response_error"], 1) << "\n";
+  for (const char* name : {"A", "B", "C", "D"}) {
+    os << name << "_c =\n";
+    for (const json& row : b[name]) {
+      os << " ";
+      for (const json& v : row) os << std::setw(14) << std::setprecision(6) << v.get<double>();
+      os << "\n";
+    }
+  }
+  return os.str();
+}
+
+}  // namespace keel::studies

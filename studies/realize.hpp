@@ -1,0 +1,76 @@
+// `keel realize`: the realization search on a built-in case with a chosen solver and several
+// starts; and one benchmark record of a solver from one start (used by benchmarks/bench_suite.hpp).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/uh60.hpp"
+#include "problems/realization_search.hpp"
+#include "solvers/solver.hpp"
+#include "studies/report.hpp"
+
+namespace keel::studies {
+
+/// The UH-60 pitch-hold loop as a realization search: plant `variant`, the TF-form (controllable
+/// companion) controller as the given realization; continuous when sample_time == 0, else
+/// plant by ZOH and controller by Tustin at sample_time seconds.
+RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
+                                          const RealizationSearchOptions& options);
+
+/// Solver options used by realize and bench: `tolerance` and the backend options the solver
+/// recommends for the search (solvers/registry.hpp; NLopt: the search's initial_step).
+SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
+                                         double tolerance);
+
+/// Runs `solver` from every start of `search` (multi_start with validate_realization) and
+/// reports, as JSON with stable keys:
+///   {"case", "objective", "solver", "sample_time" (s, 0 = continuous),
+///    "given": {"psi_total", "real_radius"},
+///    "standard_forms": [{"name", "psi_total", "real_radius"}],
+///    "runs": [{"start", "psi_start", "status", "raw_status", "message", "objective_start",
+///    "objective",
+///              "psi_total", "real_radius", "iterations", "objective_evaluations",
+///              "gradient_evaluations", "wall_time_s", "accepted"}],
+///    "bounds": {...} (studies/bounds.hpp: Psi_total lower and r_R upper bound over every
+///    realization), "best": null | {"start", "psi_total", "real_radius", "T", "A", "B", "C", "D",
+///                    "validation": {"condition", "eigenvalue_error",
+///                                   "frequency_response_error"},
+///                    "psi_gain_over_best_standard", "real_radius_gain_over_best_standard",
+///                    "psi_certified_gap", "real_radius_certified_ratio"}}
+/// Standard forms: those of uh60_controller_forms() (same options as the search). Gains are
+/// (best standard Psi) / (found Psi) and (found r_R) / (best standard r_R); the certified gaps
+/// are (found Psi) / bound - 1 and (found r_R) / bound (null where there is no bound).
+nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
+                       const Solver& solver, const SolverOptions& options);
+/// realize() with the standard forms given: realizations of the search's controller; continuous
+/// ones are discretized by Tustin at the search's sample time when its loop is discrete,
+/// discrete ones are used as they are.
+nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
+                       const Solver& solver, const SolverOptions& options,
+                       const std::vector<ControllerForm>& forms);
+
+/// The best accepted realization of realize() on `search` with `solver` (every start, tolerance
+/// 1e-10), as a model at the search's sample time. NumericalError naming `label` when no run is
+/// accepted.
+StateSpace best_realization(const RealizationSearch& search, const std::string& solver,
+                            const std::string& label);
+
+/// One benchmark record of `solver` from one `start` of `search` (multi-start with the
+/// solver-independent validation; the epigraph exchange for gradient solvers on max r_R), in the
+/// record format of benchmarks/bench_report.hpp without "case" and "problem": {"solver", "start",
+/// "status", "message", "accepted", "objective_start", "objective", "psi_total", "real_radius",
+/// "iterations", "objective_evaluations", "gradient_evaluations", "wall_time_s",
+/// "evaluation_time_s", "history"}; the history is empty for the epigraph exchange, whose
+/// objective (an auxiliary bound) is not -log r_R at infeasible iterates. A solver that cannot
+/// take the problem gives status "refused" with the reason.
+nlohmann::json realization_record(const RealizationSearch& search, const Solver& solver,
+                                  const StartingPoint& start, const SolverOptions& options);
+
+/// Terminal rendering of realize().
+std::string realize_text(const nlohmann::json& report);
+
+}  // namespace keel::studies

@@ -1,0 +1,230 @@
+#include "studies/report.hpp"
+
+#include <fcntl.h>
+#include <stdio.h>
+
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "studies/json_util.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/realization.hpp"
+
+namespace keel::studies {
+
+namespace {
+
+using cd = std::complex<double>;
+using nlohmann::json;
+
+// Largest relative difference of two SISO frequency responses over a log grid 0.01..1000 rad/s.
+double max_tf_error(const StateSpace& a, const StateSpace& b) {
+  double worst = 0.0;
+  for (int k = 0; k <= 50; ++k) {
+    const double w = std::pow(10.0, -2.0 + 5.0 * k / 50.0);
+    const cd ga = a.frequency_response(w)(0, 0), gb = b.frequency_response(w)(0, 0);
+    worst = std::max(worst, std::abs(ga - gb) / std::abs(gb));
+  }
+  return worst;
+}
+
+// Entries of X = [D C; B A] that are not exactly 0 or +-1 (they cost precision when rounded).
+int nontrivial_parameters(const StateSpace& k) {
+  const Eigen::MatrixXd X = controller_matrix(k);
+  int count = 0;
+  for (Eigen::Index j = 0; j < X.cols(); ++j)
+    for (Eigen::Index i = 0; i < X.rows(); ++i)
+      if (X(i, j) != 0.0 && std::abs(X(i, j)) != 1.0) ++count;
+  return count;
+}
+
+std::string fmt(double v, int prec = 6) {
+  std::ostringstream os;
+  os << std::setprecision(prec) << v;
+  return os.str();
+}
+
+std::string pole_str(const json& p) {
+  const double re = p[0], im = p[1];
+  if (im == 0.0) return fmt(re);
+  return fmt(re) + (im < 0 ? " - " : " + ") + fmt(std::abs(im)) + "j";
+}
+
+std::string matrix_block(const json& M) {
+  std::ostringstream os;
+  for (const auto& row : M) {
+    for (const auto& v : row) os << std::setw(14) << fmt(v.get<double>(), 7);
+    os << "\n";
+  }
+  return os.str();
+}
+
+}  // namespace
+
+std::vector<ControllerForm> uh60_controller_forms() {
+  const TransferFunction ctf = models::uh60_pitch_controller();
+  const StateSpace tf_form = controllable_companion(ctf);
+  ModalOptions unit;
+  unit.scaling = ModalScaling::UnitOutputGain;
+  auto form = [](std::string name, const TransformedRealization& r) {
+    return ControllerForm{std::move(name), r.system, r.structure_residual};
+  };
+  return {
+      {"transfer-function (controllable companion)", tf_form, 0.0},
+      {"observable companion (adjoint)", observable_companion(ctf), 0.0},
+      form("modal (real Jordan, unscaled)", modal_form(tf_form)),
+      form("normalized modal (equal input/output norm)", normalized_modal_form(tf_form)),
+      form("modal, unit output gains", modal_form(tf_form, unit)),
+      form("balanced (stable part) + normalized modal integrator", balanced_realization(tf_form)),
+      form("ordered real Schur", schur_form(tf_form))};
+}
+
+json uh60_overview(models::Uh60Variant variant) {
+  const StateSpace plant = models::uh60_plant(variant);
+  const TransferFunction ctf = models::uh60_pitch_controller();
+  const std::vector<ControllerForm> forms = uh60_controller_forms();
+  const StateSpace& tf_form = forms.front().system;  // the reference for TF agreement
+
+  json out;
+  out["case"] = models::uh60_variant_name(variant);
+  out["plant"] = {{"states", {"u (ft/s)", "q (rad/s)", "theta (rad)"}},
+                  {"input", "B_lc"},
+                  {"output", "theta"},
+                  {"A", matrix_json(plant.A())},
+                  {"B", matrix_json(plant.B())},
+                  {"C", matrix_json(plant.C())},
+                  {"D", matrix_json(plant.D())},
+                  {"poles", poles_json(plant.poles())}};
+  out["controller_tf"] = {{"num", ctf.num().coefficients()},
+                          {"den", ctf.den().coefficients()},
+                          {"order", "descending powers of s"}};
+  json reals = json::array();
+  for (const ControllerForm& f : forms) {
+    const Eigen::MatrixXd Acl = form_closed_loop(plant, f.system).A_cl();
+    reals.push_back({{"name", f.name},
+                     {"A", matrix_json(f.system.A())},
+                     {"B", matrix_json(f.system.B())},
+                     {"C", matrix_json(f.system.C())},
+                     {"D", matrix_json(f.system.D())},
+                     {"tf_max_rel_error", max_tf_error(f.system, tf_form)},
+                     {"structure_residual", f.structure_residual},
+                     {"nontrivial_parameters", nontrivial_parameters(f.system)},
+                     {"closed_loop_poles",
+                      poles_json(Eigen::EigenSolver<Eigen::MatrixXd>(Acl).eigenvalues())}});
+  }
+  out["realizations"] = reals;
+  out["closed_loop_poles"] = reals[0]["closed_loop_poles"];
+  return out;
+}
+
+std::string uh60_overview_markdown(const json& o) {
+  std::ostringstream md;
+  md << "# keel: UH-60 hover pitch-hold loop (`" << o["case"].get<std::string>() << "`)\n\n";
+  md << "Plant (seed eqs. 15-16): states u (ft/s), q (rad/s), theta (rad); input B_lc; output "
+        "theta.\n\n```\nA =\n"
+     << matrix_block(o["plant"]["A"]) << "B^T =\n"
+     << matrix_block(
+            json::array({o["plant"]["B"][0][0], o["plant"]["B"][1][0], o["plant"]["B"][2][0]}))
+     << "```\n\nOpen-loop plant poles: ";
+  bool first = true;
+  for (const auto& p : o["plant"]["poles"]) {
+    md << (first ? "" : ", ") << pole_str(p);
+    first = false;
+  }
+  md << "\n\nController (seed eq. 17, realized map theta -> B_lc): "
+        "625 (s + 2)^2 / (s (s + 50)^2).\n\n";
+  md << "## Realizations of the controller\n\n";
+  md << "| form | max rel. TF error vs TF form | structure residual | entries not 0/+-1 |\n";
+  md << "|---|---|---|---|\n";
+  for (const auto& r : o["realizations"]) {
+    md << "| " << r["name"].get<std::string>() << " | " << fmt(r["tf_max_rel_error"], 3) << " | "
+       << fmt(r["structure_residual"], 3) << " | " << r["nontrivial_parameters"] << " |\n";
+  }
+  md << "\nTF error: max over 51 log-spaced frequencies in [0.01, 1000] rad/s. Structure "
+        "residual: how far exact canonical entries moved A from the computed similarity.\n\n";
+  for (const auto& r : o["realizations"]) {
+    md << "### " << r["name"].get<std::string>() << "\n\n```\nX = [D C; B A]\nA =\n"
+       << matrix_block(r["A"]) << "B =\n"
+       << matrix_block(r["B"]) << "C =\n"
+       << matrix_block(r["C"]) << "D =\n"
+       << matrix_block(r["D"]) << "```\n\n";
+  }
+  md << "## Closed-loop poles (continuous)\n\n";
+  for (const auto& p : o["closed_loop_poles"]) md << "- " << pole_str(p) << "\n";
+  md << "\nEvery realization gives the same closed-loop poles (to rounding); how much each "
+        "one's poles move when its coefficients are rounded is the subject of the fragility "
+        "measures.\n";
+  return md.str();
+}
+
+std::string uh60_overview_text(const json& o) {
+  std::ostringstream t;
+  t << "case " << o["case"].get<std::string>() << "\nplant poles:";
+  for (const auto& p : o["plant"]["poles"]) t << "  " << pole_str(p);
+  t << "\nclosed-loop poles:";
+  for (const auto& p : o["closed_loop_poles"]) t << "  " << pole_str(p);
+  t << "\nrealizations (max rel. TF error vs TF form, entries not 0/+-1):\n";
+  for (const auto& r : o["realizations"]) {
+    t << "  " << std::left << std::setw(54) << r["name"].get<std::string>() << std::right
+      << std::setw(11) << fmt(r["tf_max_rel_error"], 2) << std::setw(4)
+      << r["nontrivial_parameters"].get<int>() << "\n";
+  }
+  return t.str();
+}
+
+void write_files_atomically(const std::filesystem::path& dir,
+                            const std::map<std::string, std::string>& files) {
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(dir).lexically_normal();
+  const fs::path parent = target.parent_path();
+  std::error_code ec;
+  fs::create_directories(parent, ec);
+  if (ec) throw std::runtime_error(parent.string() + ": cannot create directory: " + ec.message());
+  const auto stamp = std::chrono::steady_clock::now().time_since_epoch().count();
+  // Hidden sibling names; built with append (GCC 12 -O3 warns falsely on "." + string).
+  auto sibling = [&](const char* kind) {
+    std::string name(".");
+    name.append(target.filename().string()).append(kind).append(std::to_string(stamp));
+    return parent / name;
+  };
+  const fs::path tmp = sibling(".tmp-");
+  fs::create_directory(tmp, ec);
+  if (ec) throw std::runtime_error(tmp.string() + ": cannot create directory: " + ec.message());
+  try {
+    for (const auto& [name, contents] : files) {
+      std::ofstream f(tmp / name, std::ios::binary);
+      f << contents;
+      f.close();
+      if (!f) throw std::runtime_error((tmp / name).string() + ": write failed");
+    }
+    const bool had_old = fs::exists(target);
+    // Linux: swap the two folders in one step, so that `dir` always holds a complete report
+    // (the old or the new one), even if the process is killed right here.
+    if (had_old &&
+        renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target.c_str(), RENAME_EXCHANGE) == 0) {
+      fs::remove_all(tmp, ec);  // now the previous report
+      return;
+    }
+    const fs::path old = sibling(".old-");
+    if (had_old) fs::rename(target, old);
+    try {
+      fs::rename(tmp, target);
+    } catch (...) {
+      if (had_old) fs::rename(old, target, ec);  // put the previous report back
+      throw;
+    }
+    fs::remove_all(old, ec);
+  } catch (...) {
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+}
+
+}  // namespace keel::studies

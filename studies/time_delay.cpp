@@ -1,0 +1,454 @@
+#include "studies/time_delay.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <memory>
+#include <sstream>
+
+#include "base/error.hpp"
+#include "models/uh60.hpp"
+#include "problems/realization_search.hpp"
+#include "solvers/registry.hpp"
+#include "studies/gnuplot.hpp"
+#include "studies/implementation_responses.hpp"
+#include "studies/json_util.hpp"
+#include "studies/realize.hpp"
+#include "studies/report.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/simulation.hpp"
+#include "synthesis/stability_radius.hpp"
+#include "synthesis/time_delay.hpp"
+
+namespace keel::studies {
+
+using json = nlohmann::json;
+using Eigen::Index;
+using Eigen::MatrixXd;
+
+namespace {
+
+const double kPi = std::acos(-1.0);
+
+struct StepRun {
+  std::vector<double> t;
+  Eigen::RowVectorXd y;
+  bool diverged = false;
+};
+
+StepRun run_step(const StateSpace& plant, const StateSpace& controller, double h, double tau,
+                 bool reference_input, const DelayReportOptions& o) {
+  const Index N = static_cast<Index>(std::floor(o.step_duration / h + 1e-9)) + 1;
+  SampledLoopOptions so;
+  so.h = h;
+  so.substeps = 1;
+  so.input_delay = tau;
+  so.reference_input = reference_input;
+  const SampledLoopResponse r =
+      simulate_sampled_loop(plant, exact_step(controller), MatrixXd::Constant(1, N, o.step), so);
+  StepRun s;
+  s.t = r.t;
+  s.y = r.y_samples.row(0);
+  s.diverged = !s.y.allFinite() || s.y.cwiseAbs().maxCoeff() > 1e3 * std::abs(o.step);
+  return s;
+}
+
+json step_json(const StepRun& run, const StepRun& ideal, const DelayReportOptions& o) {
+  json j = {{"diverged", run.diverged}};
+  if (run.diverged) {
+    for (const char* k : {"rise_time", "settling_time", "overshoot_percent", "mae_vs_ideal"}) {
+      j[k] = nullptr;
+    }
+    return j;
+  }
+  const StepMetrics m = step_metrics(run.t, run.y, o.step);
+  j["rise_time"] = number_or_null(m.rise_time);
+  j["settling_time"] = number_or_null(m.settling_time);
+  j["overshoot_percent"] = number_or_null(m.overshoot_percent);
+  j["mae_vs_ideal"] = mean_absolute_error(run.y, ideal.y);
+  return j;
+}
+
+json measures(const std::string& name, const StateSpace& plant, const StateSpace& controller) {
+  const ClosedLoop cl = form_closed_loop(plant, controller);
+  json psi = nullptr;
+  try {
+    psi = number_or_null(psi_total(cl));
+  } catch (const NumericalError&) {
+    // A defective (or nearly defective) eigenvalue: the sensitivity is unbounded.
+  }
+  return {{"name", name},
+          {"psi_total", psi},
+          {"real_radius", number_or_null(real_stability_radius(cl).radius)}};
+}
+
+// Smallest damping ratio -Re(s)/|s| of the slow closed-loop poles, s = log(z)/h, |z| >= 0.5
+// (faster poles decay by half or more per sample: the delay line's dead-beat modes, and the
+// computed copies of a defective eigenvalue 0, which spread to |z| ~ eps^(1/k)).
+double min_damping(const StateSpace& plant, const StateSpace& controller) {
+  const Eigen::VectorXcd ev = form_closed_loop(plant, controller).A_cl().eigenvalues();
+  double zeta = 1.0;
+  for (const std::complex<double>& z : ev) {
+    if (std::abs(z) < 0.5) continue;
+    const std::complex<double> sl = std::log(z);
+    if (std::abs(sl) == 0.0) return 0.0;
+    zeta = std::min(zeta, -sl.real() / std::abs(sl));
+  }
+  return zeta;
+}
+
+// The largest modulus among the `count` smallest closed-loop eigenvalues: where double precision
+// puts a defective eigenvalue 0 of multiplicity `count`.
+double zero_cluster_radius(const StateSpace& plant, const StateSpace& controller, int count) {
+  if (count <= 0) return 0.0;
+  Eigen::VectorXd r = form_closed_loop(plant, controller).A_cl().eigenvalues().cwiseAbs();
+  std::sort(r.begin(), r.end());
+  return r[count - 1];
+}
+
+std::string num(const json& v, int digits = 4) {
+  if (v.is_null()) return "-";
+  if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
+  std::ostringstream os;
+  os << std::setprecision(digits) << v.get<double>();
+  return os.str();
+}
+
+}  // namespace
+
+json delay_report(const DelayReportOptions& o) {
+  const double h = o.sample_time;
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
+  }
+  for (int d : o.delays) {
+    if (d < 0) throw InvalidArgument("delay: --delays: " + std::to_string(d) + ", expected >= 0");
+  }
+  for (int d : o.compensate) {
+    if (d < 0) {
+      throw InvalidArgument("delay: --compensate: " + std::to_string(d) + ", expected >= 0");
+    }
+  }
+  if (!(o.step_duration > 0.0) || !(o.step_duration <= 1e4)) {
+    throw InvalidArgument("delay: step duration must be in (0, 1e4] s");
+  }
+  if (!(o.process_noise > 0.0) || !std::isfinite(o.process_noise)) {
+    throw InvalidArgument("delay: process noise must be finite and > 0");
+  }
+  solver_info(o.solver);  // an unknown name fails before any work
+
+  const StateSpace P = models::uh60_plant();
+  const StateSpace Pd = discretize(P, h);
+  std::vector<NamedRealization> forms = uh60_implementation_forms(h, o.solver);
+  forms.back().name = "optimal (d = 0)";
+  const StateSpace K = forms.front().controller;  // TF form, Tustin
+
+  json report = {{"case", "uh60"}, {"sample_time", h}};
+
+  // Margins: the continuous loop (exact, e^{-s tau}) and the sampled one (eigenvalues).
+  const StateSpace Kc = controllable_companion(models::uh60_pitch_controller());
+  const PhaseDelayMargin pc = phase_delay_margin(P, Kc);
+  report["continuous"] = {{"delay", number_or_null(pc.delay)},
+                          {"frequency", number_or_null(pc.frequency)},
+                          {"phase_deg", number_or_null(pc.phase * 180.0 / kPi)}};
+  const SampledDelayMargin sm = sampled_delay_margin(P, K);
+  if (!sm.stable_without_delay) throw NumericalError("delay_report: the sampled loop is unstable");
+  const PhaseDelayMargin pdm = phase_delay_margin(Pd, K);
+  report["sampled"] = {
+      {"delay", number_or_null(sm.delay)},
+      {"delay_samples", number_or_null(sm.delay_samples)},
+      {"integer_margin", sm.integer_margin},
+      {"critical_eigenvalue", {sm.critical_eigenvalue.real(), sm.critical_eigenvalue.imag()}},
+      {"critical_frequency", sm.critical_frequency},
+      {"phase_estimate_samples", number_or_null(pdm.delay / h)}};
+
+  // The spectral radius against the delay, past the margin, for the plot.
+  {
+    json ds = json::array(), rs = json::array();
+    const int per_sample = 8;
+    const int last = (sm.integer_margin + 3) * per_sample;
+    for (int i = 0; i <= last; ++i) {
+      const double samples = static_cast<double>(i) / per_sample;
+      ds.push_back(samples);
+      rs.push_back(closed_loop_spectral_radius(discretize_with_input_delay(P, h, samples * h), K));
+    }
+    report["scan"] = {{"delay_samples", ds}, {"spectral_radius", rs}};
+  }
+
+  const StepRun ideal = run_step(P, K, h, 0.0, false, o);
+  std::vector<int> delays = o.delays;
+  if (delays.empty()) {
+    for (int d = 0; d <= sm.integer_margin + 1; ++d) delays.push_back(d);
+  }
+  json rows = json::array();
+  for (int d : delays) {
+    const StateSpace Pdel = delay_input(Pd, d);
+    const double rho = closed_loop_spectral_radius(Pdel, K);
+    json row = {{"d", d},
+                {"spectral_radius", rho},
+                {"min_damping", min_damping(Pdel, K)},
+                {"stable", rho < 1.0}};
+    row["step"] = step_json(run_step(P, K, h, d * h, false, o), ideal, o);
+    json real = json::array();
+    if (rho < 1.0) {
+      for (const NamedRealization& f : forms) real.push_back(measures(f.name, Pdel, f.controller));
+      if (d > 0) {
+        real.push_back(measures("optimal (this d)", Pdel,
+                                best_realization(RealizationSearch(Pdel, K, {}), o.solver,
+                                                 "uh60 delay " + std::to_string(d))));
+      } else {
+        json again = real.back();
+        again["name"] = "optimal (this d)";
+        real.push_back(again);
+      }
+    }
+    row["realizations"] = real;
+    rows.push_back(row);
+  }
+  report["delays"] = rows;
+
+  // Compensation: Kalman predictor + the TF-form controller on the predicted output.
+  std::vector<int> comp = o.compensate;
+  if (comp.empty()) comp = {std::max(1, sm.integer_margin / 2), sm.integer_margin + 1};
+  const MatrixXd W = o.process_noise * Pd.B() * Pd.B().transpose();
+  const MatrixXd L = kalman_predictor_gain(Pd, W, MatrixXd::Identity(1, 1));
+  json cases = json::array();
+  for (int d : comp) {
+    const StateSpace Pdel = delay_input(Pd, d);
+    const DelayPredictor pr = delay_predictor(Pd, K, d, L);
+    const StateSpace Kfb = pr.feedback_part();
+    const StepRun plain = run_step(P, K, h, d * h, false, o);
+    const StepRun comped = run_step(P, pr.compensator, h, d * h, true, o);
+    json uncomp = {{"spectral_radius", closed_loop_spectral_radius(Pdel, K)},
+                   {"min_damping", min_damping(Pdel, K)},
+                   {"step", step_json(plain, ideal, o)}};
+    DelayMarginOptions mo;
+    mo.base_delay_samples = d;
+    mo.max_delay_samples = 4.0 * (sm.integer_margin + 1);
+    const SampledDelayMargin extra = sampled_delay_margin(P, Kfb, mo);
+    json m = measures("predictor", Pdel, Kfb);
+    // The same predictor around the min-Psi realization of the undelayed loop.
+    const StateSpace Kopt_fb = delay_predictor(Pd, forms.back().controller, d, L).feedback_part();
+    const json m_opt = measures("predictor (optimal)", Pdel, Kopt_fb);
+    json c = {{"order", Kfb.order()},
+              {"spectral_radius", closed_loop_spectral_radius(Pdel, Kfb)},
+              {"extra_delay_margin", number_or_null(extra.delay)},
+              {"extra_delay_margin_samples", number_or_null(extra.delay_samples)},
+              {"min_damping", min_damping(Pdel, Kfb)},
+              {"zero_cluster_radius", zero_cluster_radius(Pdel, Kfb, 2 * d)},
+              {"real_radius", m["real_radius"]},
+              {"real_radius_optimal_realization", m_opt["real_radius"]},
+              {"psi_total", m["psi_total"]},
+              {"step", step_json(comped, ideal, o)}};
+    const Index n = ideal.y.size() - d;
+    c["mae_vs_ideal_delayed"] = comped.diverged
+                                    ? json(nullptr)
+                                    : json(mean_absolute_error(comped.y.tail(n), ideal.y.head(n)));
+    cases.push_back({{"d", d}, {"uncompensated", uncomp}, {"compensated", c}});
+  }
+  report["compensation"] = {{"observer_poles", poles_json((Pd.A() - L * Pd.C()).eigenvalues())},
+                            {"process_noise", o.process_noise},
+                            {"cases", cases}};
+  return report;
+}
+
+std::string delay_report_markdown(const json& r) {
+  std::ostringstream md;
+  const double h = r["sample_time"].get<double>();
+  md << "# Computational delay in the UH-60 pitch-hold loop\n\n"
+     << "Plant by ZOH and the TF-form controller by Tustin at h = " << h
+     << " s; a delay of d samples between the controller output and the plant input "
+        "(keel's convention u_plant[k] = u[k - d], docs/simulation.md).\n\n"
+     << "## Delay margins\n\n"
+     << "| loop | delay margin | in samples | at | how |\n|---|---|---|---|---|\n";
+  const json& c = r["continuous"];
+  md << "| continuous, e^{-s tau} | " << num(c["delay"], 6) << " s | - | " << num(c["frequency"])
+     << " rad/s | phase margin " << num(c["phase_deg"]) << " deg / crossover frequency |\n";
+  const json& s = r["sampled"];
+  md << "| sampled, tau >= 0 | " << num(s["delay"], 6) << " s | " << num(s["delay_samples"], 6)
+     << " | " << num(s["critical_frequency"])
+     << " rad/s | eigenvalues of the delay-augmented loop (split ZOH), bisection |\n"
+     << "| sampled, integer d | " << s["integer_margin"].get<int>() << " samples stable | "
+     << "phase estimate " << num(s["phase_estimate_samples"], 5) << " | - | "
+     << "every d <= margin stable; phase estimate = discrete phase margin / (w_c h) |\n\n"
+     << "The sampled loop loses about h/2 to the hold: continuous margin - sampled margin = "
+     << num(json(c["delay"].get<double>() - s["delay"].get<double>()), 4)
+     << " s against h/2 = " << h / 2 << " s.\n\n![spectral radius](radius.png)\n\n";
+
+  md << "## Effect of d samples of delay\n\nSpectral radius of the closed loop (stable < 1), the "
+        "pitch step ("
+     << "MAE against the undelayed loop), and Psi_total / r_R of each "
+        "realization on the delay-augmented loop (the delay line is part of the plant; only the "
+        "controller coefficients are perturbed).\n\n";
+  std::vector<std::string> names;
+  for (const json& row : r["delays"]) {
+    if (!row["realizations"].empty()) {
+      for (const json& f : row["realizations"]) names.push_back(f["name"].get<std::string>());
+      break;
+    }
+  }
+  md << "| d | spectral radius | min damping | overshoot % | 2% settling s | MAE |";
+  for (const std::string& n : names) md << " Psi " << n << " |";
+  for (const std::string& n : names) md << " r_R " << n << " |";
+  md << "\n|---|---|---|---|---|---|";
+  for (std::size_t i = 0; i < 2 * names.size(); ++i) md << "---|";
+  md << "\n";
+  for (const json& row : r["delays"]) {
+    const json& st = row["step"];
+    md << "| " << row["d"].get<int>() << " | " << num(row["spectral_radius"], 6) << " | "
+       << num(row["min_damping"], 3) << " | "
+       << (row["stable"].get<bool>() ? num(st["overshoot_percent"])
+                                     : "unstable (" + num(st["overshoot_percent"]) + ")")
+       << " | " << num(st["settling_time"]) << " | " << num(st["mae_vs_ideal"]) << " |";
+    if (row["realizations"].empty()) {
+      for (std::size_t i = 0; i < 2 * names.size(); ++i) md << " unstable |";
+    } else {
+      for (const json& f : row["realizations"]) md << " " << num(f["psi_total"]) << " |";
+      for (const json& f : row["realizations"]) md << " " << num(f["real_radius"]) << " |";
+    }
+    md << "\n";
+  }
+  md << "\n![Psi_total and r_R against d](fragility.png)\n\n";
+
+  const json& comp = r["compensation"];
+  md << "## Compensation: observer-based predictor\n\n"
+        "A steady-state Kalman predictor (W = "
+     << num(comp["process_noise"])
+     << " B B^T, V = 1) estimates the plant state, the known "
+        "last d controller outputs predict it d samples ahead, and the unchanged controller acts "
+        "on the predicted pitch (synthesis/time_delay.hpp). With the exact model the loop has the "
+        "undelayed loop's poles, the observer's and 2d at 0, and from rest it reproduces the "
+        "undelayed response d samples later. Observer poles: ";
+  bool first = true;
+  for (const json& p : comp["observer_poles"]) {
+    const double im = p[1].get<double>();
+    if (im < 0.0) continue;  // listed once per conjugate pair
+    md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
+    first = false;
+  }
+  md << ".\n\n| d | plain: radius | plain: min damping | plain: overshoot % | plain: settling s "
+        "| predictor: order | radius | min damping | overshoot % | settling s | MAE vs ideal "
+        "delayed d | extra delay margin (samples) | r_R (TF inside) | r_R (optimal inside) | "
+        "Psi_total | computed zeros up to "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const json& cs : comp["cases"]) {
+    const json &u = cs["uncompensated"], &k = cs["compensated"];
+    const bool plain_stable = u["spectral_radius"].get<double>() < 1.0;
+    md << "| " << cs["d"].get<int>() << " | " << num(u["spectral_radius"], 6) << " | "
+       << num(u["min_damping"], 3) << " | "
+       << (plain_stable ? num(u["step"]["overshoot_percent"])
+                        : "unstable (" + num(u["step"]["overshoot_percent"]) + ")")
+       << " | " << num(u["step"]["settling_time"]) << " | " << k["order"].get<int>() << " | "
+       << num(k["spectral_radius"], 6) << " | " << num(k["min_damping"], 3) << " | "
+       << num(k["step"]["overshoot_percent"]) << " | " << num(k["step"]["settling_time"]) << " | "
+       << num(k["mae_vs_ideal_delayed"], 3) << " | " << num(k["extra_delay_margin_samples"])
+       << " | " << num(k["real_radius"]) << " | " << num(k["real_radius_optimal_realization"])
+       << " | " << (k["psi_total"].is_null() ? "undefined (defective 0)" : num(k["psi_total"]))
+       << " | " << num(k["zero_cluster_radius"], 3) << " |\n";
+  }
+  md << "\nPsi_total of the predictor loop is not defined: the two delay lines (the plant's and "
+        "the predictor's copy of the last d outputs) give a defective eigenvalue 0, whose "
+        "sensitivity to coefficient perturbations is unbounded (it moves like eps^(1/k)): "
+        "already the rounding of the eigenvalue computation puts the 2d computed zeros at the "
+        "radius of the last column. r_R, which asks only for stability, stays finite. The "
+        "minimum damping counts the poles with |z| >= 0.5.\n\n![step responses](step.png)\n";
+  return md.str();
+}
+
+std::map<std::string, std::string> delay_report_files(const DelayReportOptions& o) {
+  const json r = delay_report(o);
+  std::map<std::string, std::string> files;
+  files["report.json"] = r.dump(2) + "\n";
+  files["report.md"] = delay_report_markdown(r);
+  const double h = r["sample_time"].get<double>();
+
+  std::ostringstream scan;
+  scan << std::setprecision(10) << "delay_samples,spectral_radius\n";
+  for (std::size_t i = 0; i < r["scan"]["delay_samples"].size(); ++i) {
+    scan << r["scan"]["delay_samples"][i].get<double>() << ","
+         << r["scan"]["spectral_radius"][i].get<double>() << "\n";
+  }
+  files["radius.csv"] = scan.str();
+
+  std::ostringstream eff;
+  eff << std::setprecision(10) << "d,spectral_radius";
+  std::vector<std::string> names;
+  for (const json& row : r["delays"]) {
+    if (!row["realizations"].empty()) {
+      for (const json& f : row["realizations"]) names.push_back(f["name"].get<std::string>());
+      break;
+    }
+  }
+  for (const std::string& n : names) eff << ",\"psi " << n << "\"";
+  for (const std::string& n : names) eff << ",\"r_R " << n << "\"";
+  eff << "\n";
+  for (const json& row : r["delays"]) {
+    if (row["realizations"].empty()) continue;
+    eff << row["d"].get<int>() << "," << row["spectral_radius"].get<double>();
+    for (const json& f : row["realizations"]) eff << "," << num(f["psi_total"], 10);
+    for (const json& f : row["realizations"]) eff << "," << num(f["real_radius"], 10);
+    eff << "\n";
+  }
+  files["effect.csv"] = eff.str();
+
+  // Step responses: recomputed (the JSON keeps only the figures).
+  const StateSpace P = models::uh60_plant();
+  const StateSpace Pd = discretize(P, h);
+  const StateSpace K = uh60_discrete_standard_forms(h).front().controller;
+  const MatrixXd L = kalman_predictor_gain(Pd, o.process_noise * Pd.B() * Pd.B().transpose(),
+                                           MatrixXd::Identity(1, 1));
+  std::vector<StepRun> runs{run_step(P, K, h, 0.0, false, o)};
+  std::vector<std::string> titles{"no delay"};
+  for (const json& cs : r["compensation"]["cases"]) {
+    const int d = cs["d"].get<int>();
+    runs.push_back(run_step(P, K, h, d * h, false, o));
+    titles.push_back("d = " + std::to_string(d) + " plain");
+    runs.push_back(run_step(P, delay_predictor(Pd, K, d, L).compensator, h, d * h, true, o));
+    titles.push_back("d = " + std::to_string(d) + " predictor");
+  }
+  std::ostringstream step;
+  step << std::setprecision(10) << "t";
+  for (const std::string& t : titles) step << ",\"" << t << "\"";
+  step << "\n";
+  for (Index i = 0; i < runs.front().y.size(); ++i) {
+    step << runs.front().t[static_cast<std::size_t>(i)];
+    for (const StepRun& run : runs) step << "," << run.y[i];
+    step << "\n";
+  }
+  files["step.csv"] = step.str();
+
+  const double y_hi = 2.5 * o.step, y_lo = -1.0 * o.step;
+  std::ostringstream gp;
+  gp << "set datafile separator ','\nset terminal pngcairo size 900,600 noenhanced\nset grid\n"
+        "set key autotitle columnhead\n"
+        "set output 'radius.png'\nset title 'closed-loop spectral radius against the delay "
+        "(unstable above 1)'\nset xlabel 'delay (samples of h)'\nset ylabel 'max |z|'\n"
+        "plot 'radius.csv' u 1:2 w l lw 2, 1 w l dt 2 lc rgb 'red' t 'stability boundary'\n"
+        "set output 'fragility.png'\nset multiplot layout 1,2\nset logscale y\n"
+        "set xlabel 'delay d (samples)'\nset title 'Psi_total'\nset ylabel 'Psi_total'\n"
+        "set key top right font ',9'\nplot ";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    gp << (i ? ", " : "") << "'effect.csv' u 1:" << 3 + i << " w lp lw 2";
+  }
+  gp << "\nset title 'r_R'\nset ylabel 'r_R'\nset key bottom left font ',9'\nplot ";
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    gp << (i ? ", " : "") << "'effect.csv' u 1:" << 3 + names.size() + i << " w lp lw 2";
+  }
+  gp << "\nunset multiplot\nunset logscale y\n"
+        "set output 'step.png'\nset key top right font ',10'\nset title 'pitch step: plain "
+        "delayed loop against the predictor (predictor = the no-delay curve, d h later)'\n"
+        "set xlabel 't (s)'\nset ylabel 'theta (rad)'\nset xrange [0:5]\nset yrange ["
+     << y_lo << ":" << y_hi << "]\nplot ";
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    gp << (i ? ", " : "") << "'step.csv' u 1:" << i + 2 << " w l lw 2";
+  }
+  gp << "\n";
+  files["plots.gp"] = gp.str();
+  render_gnuplot(files, "plots.gp", {"radius.png", "fragility.png", "step.png"});
+  return files;
+}
+
+}  // namespace keel::studies

@@ -1,0 +1,67 @@
+// `keel delay`: a computational delay of d samples in the UH-60 pitch-hold loop (the
+// seed's "time delay compensation"): delay margins, the effect of d on the closed-loop poles,
+// Psi_total and r_R of every realization, and the observer-based predictor that compensates it,
+// with before/after step responses.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace keel::studies {
+
+struct DelayReportOptions {
+  double sample_time = 0.01;  ///< h, s (plant by ZOH, controller by Tustin)
+  /// Delays (samples) of the effect table; empty = 0, 1, ..., integer margin + 1.
+  std::vector<int> delays;
+  /// Delays (samples) to compensate; empty = {max(1, margin / 2), margin + 1}: one that the
+  /// plain loop survives with degraded damping, and the first that destabilizes it.
+  std::vector<int> compensate;
+  double step = 0.1;            ///< rad, pitch reference step
+  double step_duration = 20.0;  ///< s
+  /// Kalman predictor weights: process noise W = process_noise B B^T at the plant input,
+  /// measurement noise V = 1 (rad^2).
+  double process_noise = 1.0;
+  std::string solver = "nlopt:lbfgs";  ///< the min-Psi searches (d = 0 and each delayed loop)
+};
+
+/// The analysis as JSON with stable keys:
+///   {"case": "uh60", "sample_time",
+///    "continuous": {"delay", "frequency", "phase_deg"}   (exact, e^{-s tau}),
+///    "sampled": {"delay", "delay_samples", "integer_margin", "critical_eigenvalue": [re, im],
+///                "critical_frequency", "phase_estimate_samples"},
+///    "delays": [{"d", "spectral_radius", "min_damping", "stable",
+///                "step": {"rise_time", "settling_time", "overshoot_percent", "mae_vs_ideal",
+///                         "diverged"},
+///                "realizations": [{"name", "psi_total", "real_radius"}]}],
+///    "compensation": {"observer_poles", "process_noise",
+///                     "cases": [{"d",
+///                                "uncompensated": {"spectral_radius", "min_damping", "step"},
+///                                "compensated": {"order", "spectral_radius", "min_damping",
+///                                  "extra_delay_margin", "extra_delay_margin_samples",
+///                                  "zero_cluster_radius", "real_radius",
+///                                  "real_radius_optimal_realization",
+///                                  "psi_total" (null: defective eigenvalue 0), "step",
+///                                  "mae_vs_ideal_delayed"}}]},
+///    "scan": {"delay_samples": [...], "spectral_radius": [...]}}
+/// Realizations: the discrete TF, modal, normalized modal and balanced forms, the min-Psi optimum
+/// of the undelayed loop, and the min-Psi optimum re-searched on each delayed loop (stable d
+/// only). min_damping: smallest -Re(s)/|s|, s = log(z)/h, over the poles with |z| >= 0.5;
+/// zero_cluster_radius: the largest of the 2d smallest |z| (the computed defective zeros).
+/// "compensated" is the predictor around the TF-form controller; real_radius_optimal_realization
+/// the same predictor around the d = 0 optimum. InvalidArgument for h <= 0, negative delays,
+/// step_duration <= 0 or an unknown solver.
+nlohmann::json delay_report(const DelayReportOptions& options = {});
+
+/// Markdown rendering of delay_report's JSON.
+std::string delay_report_markdown(const nlohmann::json& report);
+
+/// Report files: report.md, report.json, step.csv (t and the pitch of the ideal loop and of the
+/// uncompensated and compensated loops per compensated d), radius.csv (the scan), effect.csv
+/// (d, spectral radius, Psi_total and r_R per realization), plots.gp and step.png, radius.png,
+/// fragility.png (gnuplot).
+std::map<std::string, std::string> delay_report_files(const DelayReportOptions& options = {});
+
+}  // namespace keel::studies

@@ -1,0 +1,85 @@
+// The UH-60 overview report and the atomic report writer.
+#include <gtest/gtest.h>
+
+#include <complex>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "studies/analyze.hpp"
+#include "studies/report.hpp"
+
+namespace keel::studies {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(Uh60Overview, AllRealizationsAgreeAndCarryTheReferencePoles) {
+  const nlohmann::json o = uh60_overview(models::Uh60Variant::RadianConsistent);
+  ASSERT_EQ(o["realizations"].size(), 7u);
+  const auto& ref = o["closed_loop_poles"];
+  ASSERT_EQ(ref.size(), 6u);
+  // docs/references.md section 1: slowest closed-loop pole -0.0352, fastest -70.3596.
+  EXPECT_NEAR(ref[0][0].get<double>(), -0.0352, 5e-5);
+  EXPECT_NEAR(ref[5][0].get<double>(), -70.3596, 5e-2);
+  for (const auto& r : o["realizations"]) {
+    EXPECT_LT(r["tf_max_rel_error"].get<double>(), 1e-10) << r["name"];
+    ASSERT_EQ(r["closed_loop_poles"].size(), 6u);
+    for (std::size_t k = 0; k < 6; ++k) {
+      const std::complex<double> a(r["closed_loop_poles"][k][0], r["closed_loop_poles"][k][1]);
+      const std::complex<double> b(ref[k][0], ref[k][1]);
+      EXPECT_LT(std::abs(a - b), 1e-6 * 70.0) << r["name"];
+    }
+  }
+  const std::string md = uh60_overview_markdown(o);
+  EXPECT_NE(md.find("## Closed-loop poles"), std::string::npos);
+  EXPECT_NE(md.find("normalized modal"), std::string::npos);
+}
+
+TEST(WriteFilesAtomically, ReplacesTheFolderAndLeavesNoTemporaries) {
+  const fs::path base = fs::temp_directory_path() / "keel_atomic_test";
+  fs::remove_all(base);
+  const fs::path dir = base / "report";
+  write_files_atomically(dir, {{"a.txt", "one"}, {"b.txt", "two"}});
+  write_files_atomically(dir, {{"a.txt", "three"}});
+  std::ifstream f(dir / "a.txt");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  EXPECT_EQ(ss.str(), "three");
+  EXPECT_FALSE(fs::exists(dir / "b.txt"));  // the folder is replaced, not merged
+  // A failing write (a file name that is a directory path) keeps the previous report intact.
+  EXPECT_THROW(write_files_atomically(dir, {{"sub/x.txt", "bad"}}), std::exception);
+  EXPECT_TRUE(fs::exists(dir / "a.txt"));
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(base)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);  // no .tmp or .old siblings left behind
+  fs::remove_all(base);
+}
+
+TEST(FragilityTable, TfFormIsFarMoreFragileThanModalAndBalanced) {
+  const nlohmann::json t = uh60_fragility_table(models::Uh60Variant::RadianConsistent, 0.01);
+  ASSERT_EQ(t["loops"].size(), 2u);
+  for (const auto& loop : t["loops"]) {
+    ASSERT_EQ(loop["forms"].size(), 7u);
+    std::map<std::string, nlohmann::json> by_name;
+    for (const auto& r : loop["forms"]) {
+      by_name[r["name"]] = r;
+      // The complex radius never exceeds the real one; both are positive for a stable loop.
+      EXPECT_GT(r["complex_radius"].get<double>(), 0.0);
+      EXPECT_LE(r["complex_radius"].get<double>(), r["real_radius"].get<double>() * (1 + 1e-9));
+    }
+    const double tf = by_name["transfer-function (controllable companion)"]["psi_total"];
+    const double nm = by_name["normalized modal (equal input/output norm)"]["psi_total"];
+    const double bal = by_name["balanced (stable part) + normalized modal integrator"]["psi_total"];
+    EXPECT_GT(tf / nm, 100.0) << loop["loop"];
+    EXPECT_GT(tf / bal, 100.0) << loop["loop"];
+  }
+  EXPECT_THROW(uh60_fragility_table(models::Uh60Variant::RadianConsistent, -1.0), std::exception);
+}
+
+}  // namespace
+}  // namespace keel::studies
