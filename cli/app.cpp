@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -589,6 +590,332 @@ int run_certify(const std::string& case_name, double h, int bits,
   return all_stable ? 0 : 1;
 }
 
+// What every subcommand shares: the output folder (--out, on the top-level command) and the MPI
+// ranks (one process unless started by mpirun).
+struct Context {
+  const keel::bench::BenchMpi& mpi;
+  std::string out_dir = "out";
+};
+
+// A registered subcommand and what it runs once the command line is parsed into its options.
+struct Command {
+  CLI::App* app;
+  std::function<int()> action;
+};
+
+Command add_uh60(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string variant = "uh60";
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "uh60",
+      "UH-60 pitch-hold loop: plant poles, controller realizations, closed-loop poles "
+      "(the default when no subcommand is given)");
+  sub->add_option("--variant", a->variant, "uh60 (radian-consistent, default) or uh60-deg")
+      ->capture_default_str();
+  sub->add_flag("--json", a->json, "print the JSON report on stdout instead of the summary");
+  return {sub, [a, &ctx] { return run_uh60(a->variant, ctx.out_dir, a->json); }};
+}
+
+Command add_analyze(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60";
+    double h = 0.01;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "analyze", "fragility table of a built-in case or a case file: Psi_total, r_R, r_C per form");
+  sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
+      ->capture_default_str();
+  sub->add_option("--h", a->h, "sample time of the discrete loop, s")->capture_default_str();
+  sub->add_flag("--json", a->json, "print the table as JSON on stdout");
+  return {sub, [a, &ctx] { return run_analyze(a->case_name, a->h, ctx.out_dir, a->json); }};
+}
+
+Command add_realize(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60", objective = "psi", solver = "nlopt:lbfgs";
+    int random_starts = 2;
+    double h = 0.0;
+    bool json = false;
+    CLI::Option* objective_option = nullptr;
+    CLI::Option* solver_option = nullptr;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "realize", "search a realization of the controller: min Psi_total, max r_R, or a mix");
+  sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
+      ->capture_default_str();
+  a->objective_option = sub->add_option("--objective", a->objective, "psi, rs (max r_R) or mix")
+                            ->capture_default_str();
+  a->solver_option = sub->add_option("--solver", a->solver, "solver name (keel bench lists them)")
+                         ->capture_default_str();
+  sub->add_option("--starts", a->random_starts, "seeded random starts besides the named ones")
+      ->capture_default_str();
+  sub->add_option("--h", a->h, "sample time, s (0 = continuous loop)")->capture_default_str();
+  sub->add_flag("--json", a->json, "print the JSON report on stdout");
+  return {sub, [a, &ctx] {
+            if (is_case_file(a->case_name)) {
+              return run_realize_file(
+                  a->case_name,
+                  a->objective_option->count() ? std::optional(a->objective) : std::nullopt,
+                  a->solver_option->count() ? std::optional(a->solver) : std::nullopt, ctx.out_dir,
+                  a->json);
+            }
+            return run_realize(a->case_name, a->objective, a->solver, a->random_starts, a->h,
+                               ctx.out_dir, a->json);
+          }};
+}
+
+Command add_bench(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string suite = "default", solvers = "all", sizes = "100,400,1000,4000,10000";
+    int repetitions = 1, jobs = 1;
+    unsigned seed = 1;
+    bool quiet = false, fresh = false;
+    long dense_limit = 1000, nyquist_dense_limit = 400;
+    std::vector<CLI::Option*> large_only;  // --sizes, --dense-limit, --nyquist-dense-limit
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "bench",
+      "every (case, problem, solver, start) of a suite or a case file; solver comparison report");
+  sub->add_option("suite", a->suite,
+                  "uh60, quadrotor, random, carex, large, default (uh60 + quadrotor), all, or a "
+                  "case file")
+      ->capture_default_str();
+  sub->add_option("--jobs", a->jobs, "worker threads")->capture_default_str();
+  sub->add_option("--seed", a->seed, "seed of the random suite")->capture_default_str();
+  sub->add_option("--repetitions", a->repetitions, "solves per entry (median time)")
+      ->capture_default_str();
+  sub->add_option("--solvers", a->solvers, "comma-separated solver names, or all")
+      ->capture_default_str();
+  a->large_only = {
+      sub->add_option("--sizes", a->sizes, "large suite: plant orders, comma-separated")
+          ->capture_default_str(),
+      sub->add_option("--dense-limit", a->dense_limit,
+                      "large suite: the dense r_R runs up to this plant order")
+          ->capture_default_str(),
+      sub->add_option("--nyquist-dense-limit", a->nyquist_dense_limit,
+                      "large suite: the dense Nyquist sweep runs up to this plant order")
+          ->capture_default_str()};
+  sub->add_flag("--quiet", a->quiet, "no progress bar on stderr");
+  sub->add_flag(
+      "--fresh", a->fresh,
+      "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
+  return {sub, [a, &ctx] {
+            const bool large_option_given =
+                std::any_of(a->large_only.begin(), a->large_only.end(),
+                            [](const CLI::Option* o) { return o->count() > 0; });
+            if (large_option_given &&
+                (is_case_file(a->suite) || !keel::bench::suite_has_scaling(a->suite))) {
+              throw keel::InvalidArgument(
+                  "--sizes, --dense-limit and --nyquist-dense-limit apply to the large suite only");
+            }
+            keel::bench::ScalingOptions scaling;
+            scaling.sizes.clear();
+            for (int n : parse_int_list(a->sizes, "--sizes", 4, 1000000)) {
+              scaling.sizes.push_back(n);
+            }
+            if (a->dense_limit < 0) {
+              throw keel::InvalidArgument("--dense-limit: " + std::to_string(a->dense_limit) +
+                                          ", expected >= 0 states");
+            }
+            if (a->nyquist_dense_limit < 0) {
+              throw keel::InvalidArgument(
+                  "--nyquist-dense-limit: " + std::to_string(a->nyquist_dense_limit) +
+                  ", expected >= 0 states");
+            }
+            scaling.dense_limit = a->dense_limit;
+            scaling.nyquist_dense_limit = a->nyquist_dense_limit;
+            return ::run_bench(ctx.mpi, a->suite, a->repetitions, a->solvers, a->jobs, a->seed,
+                               ctx.out_dir, a->quiet, a->fresh, scaling, a->sizes);
+          }};
+}
+
+Command add_simulate(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60", word_lengths = "10,12,16", mantissas = "8,12,16";
+    double h = 0.01;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "simulate",
+      "implemented (quantized) realizations: open-loop chirp/random and closed-loop "
+      "step errors per form and word length");
+  sub->add_option("case", a->case_name, "uh60")->capture_default_str();
+  sub->add_option("--h", a->h, "sample time, s")->capture_default_str();
+  sub->add_option("--word-lengths", a->word_lengths, "fixed-point word lengths, bits")
+      ->capture_default_str();
+  sub->add_option("--mantissa-bits", a->mantissas, "floating-point mantissa bits")
+      ->capture_default_str();
+  return {sub, [a, &ctx] {
+            return run_simulate(a->case_name, a->h, a->word_lengths, a->mantissas, ctx.out_dir);
+          }};
+}
+
+Command add_finite_precision(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60", solver = "nlopt:lbfgs";
+    double h = 0.01;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "finite-precision",
+      "smallest stable fixed-point word length and float mantissa per realization");
+  sub->add_option("case", a->case_name, "uh60 or uh60-deg")->capture_default_str();
+  sub->add_option("--h", a->h, "sample time, s")->capture_default_str();
+  sub->add_option("--solver", a->solver, "solver of the min-Psi search")->capture_default_str();
+  sub->add_flag("--json", a->json, "print the JSON report on stdout");
+  return {sub, [a, &ctx] {
+            return run_finite_precision(a->case_name, a->h, a->solver, ctx.out_dir, a->json);
+          }};
+}
+
+Command add_certify(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60", realization;
+    double h = 0.01;
+    int bits = 0;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "certify",
+      "exact stability of the implemented (quantized) loop: rational Jury / Routh test and a "
+      "rigorous eigenvalue margin per realization");
+  sub->add_option("case", a->case_name, "uh60, uh60-deg, quadrotor or a case file (FILE.json)")
+      ->capture_default_str();
+  sub->add_option("--h", a->h, "sample time, s (0 = continuous loop, Routh-Hurwitz)")
+      ->capture_default_str();
+  sub->add_option("--bits", a->bits,
+                  "fixed-point word length of the controller coefficients (0 = doubles)")
+      ->capture_default_str();
+  sub->add_option(
+      "--realization", a->realization,
+      "one realization to certify instead of the standard forms: {A,B,C,D,sample_time} JSON or "
+      "a keel realize report.json");
+  sub->add_flag("--json", a->json, "print the JSON report on stdout");
+  return {sub, [a, &ctx] {
+            return run_certify(a->case_name, a->h, a->bits, a->realization, ctx.out_dir, a->json);
+          }};
+}
+
+// `keel nyquist` and `keel circle`: one study (stability_analysis_report), two names.
+std::vector<Command> add_stability(CLI::App& app, const Context& ctx) {
+  auto o = std::make_shared<keel::studies::StabilityAnalysisOptions>();
+  CLI::App* nyquist = app.add_subcommand(
+      "nyquist", "generalized Nyquist (encirclements vs closed-loop poles), margins, circle test");
+  CLI::App* circle = app.add_subcommand(
+      "circle", "circle criterion: largest certified sector, simulations inside/outside it");
+  for (CLI::App* sub : {nyquist, circle}) {
+    sub->add_option("case", o->case_name, "uh60, uh60-deg or quadrotor")->capture_default_str();
+    sub->add_option("--h", o->sample_time,
+                    "sample time of the sampled loop, s (0 = continuous only)")
+        ->capture_default_str();
+    sub->add_option("--t-end", o->t_end, "length of the simulations, s")->capture_default_str();
+  }
+  auto action = [o, &ctx] { return run_stability(*o, ctx.out_dir); };
+  return {{nyquist, action}, {circle, action}};
+}
+
+Command add_delay(CLI::App& app, const Context& ctx) {
+  struct Args {
+    keel::studies::DelayReportOptions options;
+    std::string case_name = "uh60", delays = "auto", compensate = "auto";
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "delay", "computational delay: margins, effect on poles/Psi/r_R, predictor compensation");
+  sub->add_option("case", a->case_name, "uh60")->capture_default_str();
+  sub->add_option("--h", a->options.sample_time, "sample time, s")->capture_default_str();
+  sub->add_option("--delays", a->delays,
+                  "delays of the effect table, samples (auto: 0 .. integer margin + 1)")
+      ->capture_default_str();
+  sub->add_option("--compensate", a->compensate,
+                  "delays to compensate, samples (auto: margin / 2 and margin + 1)")
+      ->capture_default_str();
+  sub->add_option("--solver", a->options.solver, "solver of the min-Psi searches")
+      ->capture_default_str();
+  return {sub, [a, &ctx] {
+            return run_delay(a->case_name, a->options, a->delays, a->compensate, ctx.out_dir);
+          }};
+}
+
+// `keel quadrotor simulate | envelope | realize | tune`.
+std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
+  CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
+  quadrotor->require_subcommand(1);
+  std::vector<Command> commands;
+
+  CLI::App* simulate = quadrotor->add_subcommand(
+      "simulate", "hover LQR from the seed's initial condition: CSV, PNG plots, report");
+  auto sim = std::make_shared<std::pair<double, double>>(10.0, 0.0);  // t_end, max_omega
+  simulate->add_option("--t-end", sim->first, "simulated time, s")->capture_default_str();
+  simulate->add_option("--max-omega", sim->second, "rotor speed limit, rad/s (0 = none)")
+      ->capture_default_str();
+  commands.push_back(
+      {simulate, [sim, &ctx] { return run_quadrotor(sim->first, sim->second, ctx.out_dir); }});
+
+  CLI::App* envelope = quadrotor->add_subcommand(
+      "envelope", "one-state-at-a-time LQR envelope sweep, gain schedule, hover vs scheduled runs");
+  auto env = std::make_shared<keel::studies::QuadrotorEnvelopeReportOptions>();
+  envelope->add_option("--t-end", env->t_end, "simulated time per run, s")->capture_default_str();
+  envelope
+      ->add_option("--max-omega", env->max_omega,
+                   "rotor speed limit of the clamped runs, rad/s (0 = no clamped runs)")
+      ->capture_default_str();
+  envelope
+      ->add_option("--attitude", env->attitude,
+                   "phi = theta = psi of the large initial condition, rad")
+      ->capture_default_str();
+  envelope->add_option("--rate", env->rate, "angular rates of the large initial condition, rad/s")
+      ->capture_default_str();
+  envelope->add_option("--points", env->points, "grid points per swept state (odd)")
+      ->capture_default_str();
+  commands.push_back({envelope, [env, &ctx] { return run_envelope(*env, ctx.out_dir); }});
+
+  CLI::App* realize = quadrotor->add_subcommand(
+      "realize", "realization table of the hover LQG controller: standard forms and optima");
+  auto real = std::make_shared<std::pair<double, int>>(0.01, 0);  // h, random starts
+  realize->add_option("--h", real->first, "sample time of the discrete columns, s (0 = none)")
+      ->capture_default_str();
+  realize->add_option("--starts", real->second, "seeded random starts besides the named ones")
+      ->capture_default_str();
+  commands.push_back({realize, [real, &ctx] {
+                        return run_quadrotor_realize(real->first, real->second, ctx.out_dir);
+                      }});
+
+  struct TuneArgs {
+    std::string objective = "psi", solvers = "all";
+    int starts = 0;
+    double cost_margin = 0.1;
+    bool json = false, quiet = false;
+  };
+  auto t = std::make_shared<TuneArgs>();
+  CLI::App* tune = quadrotor->add_subcommand(
+      "tune", "LQR weight tuning at hover (min Psi or max r_R wrt K), every solver");
+  tune->add_option("--objective", t->objective, "psi or rs (max r_R)")->capture_default_str();
+  tune->add_option("--solvers", t->solvers, "comma-separated solver names, or all")
+      ->capture_default_str();
+  tune->add_option("--starts", t->starts, "seeded random starts besides the nominal weights")
+      ->capture_default_str();
+  tune->add_option("--cost-margin", t->cost_margin,
+                   "allowed cost increase over the nominal LQR from the seed state (fraction)")
+      ->capture_default_str();
+  tune->add_flag("--json", t->json, "print the JSON report on stdout");
+  tune->add_flag("--quiet", t->quiet, "no progress lines on stderr");
+  commands.push_back({tune, [t, &ctx] {
+                        return run_tune(t->objective, t->solvers, t->starts, t->cost_margin,
+                                        ctx.out_dir, t->json, t->quiet);
+                      }});
+  return commands;
+}
+
 }  // namespace
 
 int keel::cli::run(int argc, char** argv) {
@@ -600,225 +927,24 @@ int keel::cli::run(int argc, char** argv) {
   if (mpi.launched_without_mpi()) {
     return mpi.fail("keel: started by an MPI launcher, but built without -DKEEL_WITH_MPI=ON", 2);
   }
+  Context ctx{mpi};
   CLI::App app{"keel: non-fragile controller synthesis"};
   app.require_subcommand(0, 1);
   app.fallthrough();  // `keel analyze uh60 --out DIR` as well as `keel --out DIR analyze uh60`
-  std::string out_dir = "out";
-  std::string variant = "uh60";
-  bool json_stdout = false;
-  app.add_option("--out", out_dir, "output folder for reports")->capture_default_str();
+  app.add_option("--out", ctx.out_dir, "output folder for reports")->capture_default_str();
 
-  CLI::App* uh60 = app.add_subcommand(
-      "uh60",
-      "UH-60 pitch-hold loop: plant poles, controller realizations, closed-loop poles "
-      "(the default when no subcommand is given)");
-  uh60->add_option("--variant", variant, "uh60 (radian-consistent, default) or uh60-deg")
-      ->capture_default_str();
-  uh60->add_flag("--json", json_stdout, "print the JSON report on stdout instead of the summary");
-
-  CLI::App* analyze = app.add_subcommand(
-      "analyze", "fragility table of a built-in case or a case file: Psi_total, r_R, r_C per form");
-  std::string analyze_case = "uh60";
-  double sample_time = 0.01;
-  bool analyze_json = false;
-  analyze->add_option("case", analyze_case, "uh60, uh60-deg or a case file (FILE.json)")
-      ->capture_default_str();
-  analyze->add_option("--h", sample_time, "sample time of the discrete loop, s")
-      ->capture_default_str();
-  analyze->add_flag("--json", analyze_json, "print the table as JSON on stdout");
-
-  CLI::App* realize = app.add_subcommand(
-      "realize", "search a realization of the controller: min Psi_total, max r_R, or a mix");
-  std::string realize_case = "uh60", objective = "psi", solver = "nlopt:lbfgs";
-  int random_starts = 2;
-  double realize_h = 0.0;
-  bool realize_json = false;
-  realize->add_option("case", realize_case, "uh60, uh60-deg or a case file (FILE.json)")
-      ->capture_default_str();
-  CLI::Option* objective_option =
-      realize->add_option("--objective", objective, "psi, rs (max r_R) or mix")
-          ->capture_default_str();
-  CLI::Option* solver_option =
-      realize->add_option("--solver", solver, "solver name (keel bench lists them)")
-          ->capture_default_str();
-  realize->add_option("--starts", random_starts, "seeded random starts besides the named ones")
-      ->capture_default_str();
-  realize->add_option("--h", realize_h, "sample time, s (0 = continuous loop)")
-      ->capture_default_str();
-  realize->add_flag("--json", realize_json, "print the JSON report on stdout");
-
-  CLI::App* bench = app.add_subcommand(
-      "bench",
-      "every (case, problem, solver, start) of a suite or a case file; solver comparison report");
-  std::string bench_case = "default", bench_solvers = "all";
-  int repetitions = 1, jobs = 1;
-  unsigned bench_seed = 1;
-  bool quiet = false, fresh = false;
-  bench
-      ->add_option(
-          "suite", bench_case,
-          "uh60, quadrotor, random, carex, large, default (uh60 + quadrotor), all, or a case "
-          "file")
-      ->capture_default_str();
-  bench->add_option("--jobs", jobs, "worker threads")->capture_default_str();
-  bench->add_option("--seed", bench_seed, "seed of the random suite")->capture_default_str();
-  bench->add_option("--repetitions", repetitions, "solves per entry (median time)")
-      ->capture_default_str();
-  bench->add_option("--solvers", bench_solvers, "comma-separated solver names, or all")
-      ->capture_default_str();
-  std::string bench_sizes = "100,400,1000,4000,10000";
-  long dense_limit = 1000, nyquist_dense_limit = 400;
-  CLI::Option* sizes_option =
-      bench->add_option("--sizes", bench_sizes, "large suite: plant orders, comma-separated")
-          ->capture_default_str();
-  CLI::Option* dense_limit_option =
-      bench
-          ->add_option("--dense-limit", dense_limit,
-                       "large suite: the dense r_R runs up to this plant order")
-          ->capture_default_str();
-  CLI::Option* nyquist_dense_option =
-      bench
-          ->add_option("--nyquist-dense-limit", nyquist_dense_limit,
-                       "large suite: the dense Nyquist sweep runs up to this plant order")
-          ->capture_default_str();
-  bench->add_flag("--quiet", quiet, "no progress bar on stderr");
-  bench->add_flag(
-      "--fresh", fresh,
-      "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
-
-  CLI::App* simulate_fp = app.add_subcommand(
-      "simulate",
-      "implemented (quantized) realizations: open-loop chirp/random and closed-loop "
-      "step errors per form and word length");
-  std::string simulate_case = "uh60", word_lengths = "10,12,16", mantissas = "8,12,16";
-  double simulate_h = 0.01;
-  simulate_fp->add_option("case", simulate_case, "uh60")->capture_default_str();
-  simulate_fp->add_option("--h", simulate_h, "sample time, s")->capture_default_str();
-  simulate_fp->add_option("--word-lengths", word_lengths, "fixed-point word lengths, bits")
-      ->capture_default_str();
-  simulate_fp->add_option("--mantissa-bits", mantissas, "floating-point mantissa bits")
-      ->capture_default_str();
-
-  CLI::App* finite = app.add_subcommand(
-      "finite-precision",
-      "smallest stable fixed-point word length and float mantissa per realization");
-  std::string finite_case = "uh60", finite_solver = "nlopt:lbfgs";
-  double finite_h = 0.01;
-  bool finite_json = false;
-  finite->add_option("case", finite_case, "uh60 or uh60-deg")->capture_default_str();
-  finite->add_option("--h", finite_h, "sample time, s")->capture_default_str();
-  finite->add_option("--solver", finite_solver, "solver of the min-Psi search")
-      ->capture_default_str();
-  finite->add_flag("--json", finite_json, "print the JSON report on stdout");
-
-  CLI::App* certify = app.add_subcommand(
-      "certify",
-      "exact stability of the implemented (quantized) loop: rational Jury / Routh test and a "
-      "rigorous eigenvalue margin per realization");
-  std::string certify_case = "uh60", certify_realization;
-  double certify_h = 0.01;
-  int certify_bits = 0;
-  bool certify_json = false;
-  certify->add_option("case", certify_case, "uh60, uh60-deg, quadrotor or a case file (FILE.json)")
-      ->capture_default_str();
-  certify->add_option("--h", certify_h, "sample time, s (0 = continuous loop, Routh-Hurwitz)")
-      ->capture_default_str();
-  certify
-      ->add_option("--bits", certify_bits,
-                   "fixed-point word length of the controller coefficients (0 = doubles)")
-      ->capture_default_str();
-  certify->add_option(
-      "--realization", certify_realization,
-      "one realization to certify instead of the standard forms: {A,B,C,D,sample_time} JSON or "
-      "a keel realize report.json");
-  certify->add_flag("--json", certify_json, "print the JSON report on stdout");
-
-  keel::studies::StabilityAnalysisOptions stability_options;
-  CLI::App* nyquist = app.add_subcommand(
-      "nyquist", "generalized Nyquist (encirclements vs closed-loop poles), margins, circle test");
-  CLI::App* circle = app.add_subcommand(
-      "circle", "circle criterion: largest certified sector, simulations inside/outside it");
-  for (CLI::App* sub : {nyquist, circle}) {
-    sub->add_option("case", stability_options.case_name, "uh60, uh60-deg or quadrotor")
-        ->capture_default_str();
-    sub->add_option("--h", stability_options.sample_time,
-                    "sample time of the sampled loop, s (0 = continuous only)")
-        ->capture_default_str();
-    sub->add_option("--t-end", stability_options.t_end, "length of the simulations, s")
-        ->capture_default_str();
-  }
-
-  CLI::App* delay = app.add_subcommand(
-      "delay", "computational delay: margins, effect on poles/Psi/r_R, predictor compensation");
-  keel::studies::DelayReportOptions delay_options;
-  std::string delay_case = "uh60", delay_list = "auto", compensate_list = "auto";
-  delay->add_option("case", delay_case, "uh60")->capture_default_str();
-  delay->add_option("--h", delay_options.sample_time, "sample time, s")->capture_default_str();
-  delay
-      ->add_option("--delays", delay_list,
-                   "delays of the effect table, samples (auto: 0 .. integer margin + 1)")
-      ->capture_default_str();
-  delay
-      ->add_option("--compensate", compensate_list,
-                   "delays to compensate, samples (auto: margin / 2 and margin + 1)")
-      ->capture_default_str();
-  delay->add_option("--solver", delay_options.solver, "solver of the min-Psi searches")
-      ->capture_default_str();
-
-  CLI::App* quadrotor = app.add_subcommand("quadrotor", "quadrotor attitude loop");
-  quadrotor->require_subcommand(1);
-  CLI::App* simulate = quadrotor->add_subcommand(
-      "simulate", "hover LQR from the seed's initial condition: CSV, PNG plots, report");
-  double t_end = 10.0, max_omega = 0.0;
-  simulate->add_option("--t-end", t_end, "simulated time, s")->capture_default_str();
-  simulate->add_option("--max-omega", max_omega, "rotor speed limit, rad/s (0 = none)")
-      ->capture_default_str();
-
-  CLI::App* envelope = quadrotor->add_subcommand(
-      "envelope", "one-state-at-a-time LQR envelope sweep, gain schedule, hover vs scheduled runs");
-  keel::studies::QuadrotorEnvelopeReportOptions envelope_options;
-  envelope->add_option("--t-end", envelope_options.t_end, "simulated time per run, s")
-      ->capture_default_str();
-  envelope
-      ->add_option("--max-omega", envelope_options.max_omega,
-                   "rotor speed limit of the clamped runs, rad/s (0 = no clamped runs)")
-      ->capture_default_str();
-  envelope
-      ->add_option("--attitude", envelope_options.attitude,
-                   "phi = theta = psi of the large initial condition, rad")
-      ->capture_default_str();
-  envelope
-      ->add_option("--rate", envelope_options.rate,
-                   "angular rates of the large initial condition, rad/s")
-      ->capture_default_str();
-  envelope->add_option("--points", envelope_options.points, "grid points per swept state (odd)")
-      ->capture_default_str();
-
-  CLI::App* quad_realize = quadrotor->add_subcommand(
-      "realize", "realization table of the hover LQG controller: standard forms and optima");
-  double quad_h = 0.01;
-  int quad_starts = 0;
-  quad_realize->add_option("--h", quad_h, "sample time of the discrete columns, s (0 = none)")
-      ->capture_default_str();
-  quad_realize->add_option("--starts", quad_starts, "seeded random starts besides the named ones")
-      ->capture_default_str();
-
-  CLI::App* tune = quadrotor->add_subcommand(
-      "tune", "LQR weight tuning at hover (min Psi or max r_R wrt K), every solver");
-  std::string tune_objective = "psi", tune_solvers = "all";
-  int tune_starts = 0;
-  double cost_margin = 0.1;
-  bool tune_json = false, tune_quiet = false;
-  tune->add_option("--objective", tune_objective, "psi or rs (max r_R)")->capture_default_str();
-  tune->add_option("--solvers", tune_solvers, "comma-separated solver names, or all")
-      ->capture_default_str();
-  tune->add_option("--starts", tune_starts, "seeded random starts besides the nominal weights")
-      ->capture_default_str();
-  tune->add_option("--cost-margin", cost_margin,
-                   "allowed cost increase over the nominal LQR from the seed state (fraction)")
-      ->capture_default_str();
-  tune->add_flag("--json", tune_json, "print the JSON report on stdout");
-  tune->add_flag("--quiet", tune_quiet, "no progress lines on stderr");
+  // The order of registration is the order of `keel --help`.
+  const Command uh60 = add_uh60(app, ctx);
+  std::vector<Command> commands = {uh60,
+                                   add_analyze(app, ctx),
+                                   add_realize(app, ctx),
+                                   add_bench(app, ctx),
+                                   add_simulate(app, ctx),
+                                   add_finite_precision(app, ctx),
+                                   add_certify(app, ctx)};
+  for (const Command& c : add_stability(app, ctx)) commands.push_back(c);
+  commands.push_back(add_delay(app, ctx));
+  for (const Command& c : add_quadrotor(app, ctx)) commands.push_back(c);
 
   try {
     app.parse(argc, argv);
@@ -830,66 +956,12 @@ int keel::cli::run(int argc, char** argv) {
     return rc == 0 ? 0 : mpi.fail("", 2);
   }
   try {
-    if (mpi.size() > 1 && !bench->parsed()) {
+    const auto parsed = std::find_if(commands.begin(), commands.end(),
+                                     [](const Command& c) { return c.app->parsed(); });
+    if (mpi.size() > 1 && (parsed == commands.end() || parsed->app->get_name() != "bench")) {
       return mpi.fail("keel: only `keel bench` runs under mpirun with more than one process", 2);
     }
-    if (analyze->parsed()) return run_analyze(analyze_case, sample_time, out_dir, analyze_json);
-    if (realize->parsed() && is_case_file(realize_case)) {
-      return run_realize_file(
-          realize_case,
-          objective_option->count() ? std::optional<std::string>(objective) : std::nullopt,
-          solver_option->count() ? std::optional<std::string>(solver) : std::nullopt, out_dir,
-          realize_json);
-    }
-    if (realize->parsed()) {
-      return run_realize(realize_case, objective, solver, random_starts, realize_h, out_dir,
-                         realize_json);
-    }
-    if (bench->parsed()) {
-      keel::bench::ScalingOptions scaling;
-      if (sizes_option->count() || dense_limit_option->count() || nyquist_dense_option->count()) {
-        if (is_case_file(bench_case) || !keel::bench::suite_has_scaling(bench_case)) {
-          throw keel::InvalidArgument(
-              "--sizes, --dense-limit and --nyquist-dense-limit apply to the large suite only");
-        }
-      }
-      scaling.sizes.clear();
-      for (int n : parse_int_list(bench_sizes, "--sizes", 4, 1000000)) scaling.sizes.push_back(n);
-      if (dense_limit < 0) {
-        throw keel::InvalidArgument("--dense-limit: " + std::to_string(dense_limit) +
-                                    ", expected >= 0 states");
-      }
-      if (nyquist_dense_limit < 0) {
-        throw keel::InvalidArgument("--nyquist-dense-limit: " +
-                                    std::to_string(nyquist_dense_limit) + ", expected >= 0 states");
-      }
-      scaling.dense_limit = dense_limit;
-      scaling.nyquist_dense_limit = nyquist_dense_limit;
-      return ::run_bench(mpi, bench_case, repetitions, bench_solvers, jobs, bench_seed, out_dir,
-                         quiet, fresh, scaling, bench_sizes);
-    }
-    if (certify->parsed()) {
-      return run_certify(certify_case, certify_h, certify_bits, certify_realization, out_dir,
-                         certify_json);
-    }
-    if (simulate->parsed()) return run_quadrotor(t_end, max_omega, out_dir);
-    if (nyquist->parsed() || circle->parsed()) return run_stability(stability_options, out_dir);
-    if (delay->parsed()) {
-      return run_delay(delay_case, delay_options, delay_list, compensate_list, out_dir);
-    }
-    if (finite->parsed()) {
-      return run_finite_precision(finite_case, finite_h, finite_solver, out_dir, finite_json);
-    }
-    if (simulate_fp->parsed()) {
-      return run_simulate(simulate_case, simulate_h, word_lengths, mantissas, out_dir);
-    }
-    if (envelope->parsed()) return run_envelope(envelope_options, out_dir);
-    if (quad_realize->parsed()) return run_quadrotor_realize(quad_h, quad_starts, out_dir);
-    if (tune->parsed()) {
-      return run_tune(tune_objective, tune_solvers, tune_starts, cost_margin, out_dir, tune_json,
-                      tune_quiet);
-    }
-    return run_uh60(variant, out_dir, json_stdout);
+    return parsed == commands.end() ? uh60.action() : parsed->action();
   } catch (const keel::InvalidArgument& e) {
     return mpi.fail("keel: " + std::string(e.what()), 2);
   } catch (const std::exception& e) {
