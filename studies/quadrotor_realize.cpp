@@ -247,24 +247,26 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
       const RealizationSearch search = quadrotor_realization_search(hs, so);
       if (skipped_starts.empty()) skipped_starts = search.skipped_starts();
       double best_f = std::numeric_limits<double>::infinity(), best_psi = best_f;
-      json best_report;
-      std::string best_solver;
+      std::string best_solver, best_start;
+      Eigen::MatrixXd best_T;
       for (const std::string& name : *obj.solvers) {
         const std::unique_ptr<Solver> solver = make_solver(name);
-        const json r = realize(out["case"].get<std::string>(), search, *solver,
-                               realization_solver_options(name, search, opt.tolerance), cforms);
+        const RealizeResult result =
+            realize_search(out["case"].get<std::string>(), search, *solver,
+                           realization_solver_options(name, search, opt.tolerance), cforms);
+        const json& r = result.report;
         json s = {{"loop", loop},
                   {"objective", to_string(obj.objective)},
                   {"solver", name},
                   {"runs", r["runs"]},
                   {"best", nullptr}};
-        if (!r["best"].is_null()) {
+        if (result.best) {
           const json& b = r["best"];
           s["best"] = {{"start", b["start"]},
                        {"psi_total", b["psi_total"]},
                        {"real_radius", b["real_radius"]}};
-          const double psi = b["psi_total"].is_number() ? b["psi_total"].get<double>() : kNaN;
-          const double rr = b["real_radius"].is_number() ? b["real_radius"].get<double>() : kNaN;
+          const double psi = std::isfinite(result.best_psi) ? result.best_psi : kNaN;
+          const double rr = std::isfinite(result.best_real_radius) ? result.best_real_radius : kNaN;
           const double f =
               obj.objective == RealizationObjective::Psi ? std::log(psi)
               : obj.objective == RealizationObjective::RealRadius
@@ -274,17 +276,18 @@ json quadrotor_realization_table(const QuadrotorRealizeOptions& opt) {
           if (f < best_f - 1e-6 || (f <= best_f + 1e-6 && psi < best_psi)) {
             best_f = std::min(f, best_f);
             best_psi = psi;
-            best_report = b;
+            best_T = result.best_T;
+            best_start = result.best_start;
             best_solver = name;
           }
         }
         searches.push_back(s);
       }
-      if (best_report.is_null()) continue;
-      const Eigen::MatrixXd T = matrix_from_json(best_report["T"]);
+      if (best_solver.empty()) continue;
+      const Eigen::MatrixXd& T = best_T;
       std::string source(loop);
       source.append(" search, ").append(best_solver).append(" from ");
-      source.append(best_report["start"].get<std::string>());
+      source.append(best_start);
       std::string name(obj.label);
       name.append(" optimum (").append(loop).append(" loop)");
       rows.push_back(

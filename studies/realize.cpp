@@ -180,15 +180,13 @@ std::string sci(const json& v, int prec = 4) {
 StateSpace best_realization(const RealizationSearch& search, const std::string& solver_name,
                             const std::string& label) {
   const std::unique_ptr<Solver> solver = make_solver(solver_name);
-  const json r =
-      realize(label, search, *solver, realization_solver_options(solver_name, search, 1e-10), {});
-  if (r["best"].is_null()) {
+  const RealizeResult r = realize_search(
+      label, search, *solver, realization_solver_options(solver_name, search, 1e-10), {});
+  if (!r.best) {
     throw NumericalError("the " + to_string(search.options().objective) + " search on the " +
                          label + " loop accepted no run");
   }
-  const json& b = r["best"];
-  return StateSpace(matrix_from_json(b["A"]), matrix_from_json(b["B"]), matrix_from_json(b["C"]),
-                    matrix_from_json(b["D"]), search.sample_time());
+  return *r.best;
 }
 
 json realization_record(const RealizationSearch& search, const Solver& solver,
@@ -240,7 +238,14 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
 
 json realize(const std::string& case_name, const RealizationSearch& search, const Solver& solver,
              const SolverOptions& options, const std::vector<ControllerForm>& forms) {
-  json out;
+  return realize_search(case_name, search, solver, options, forms).report;
+}
+
+RealizeResult realize_search(const std::string& case_name, const RealizationSearch& search,
+                             const Solver& solver, const SolverOptions& options,
+                             const std::vector<ControllerForm>& forms) {
+  RealizeResult result;
+  json& out = result.report;
   out["case"] = case_name;
   out["objective"] = to_string(search.options().objective);
   out["solver"] = solver.name();
@@ -261,11 +266,16 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
   const MultiStartRun* best = ms.best_run();
   if (best == nullptr) {
     out["best"] = nullptr;
-    return out;
+    return result;
   }
   const Eigen::MatrixXd T = search.transform(best->result.x);
   const StateSpace k = search.realization(T);
   const RealizationValidation v = validate_realization(search, best->result.x);
+  result.best_start = best->start;
+  result.best_T = T;
+  result.best = k;
+  result.best_psi = v.psi;
+  result.best_real_radius = v.real_radius;
   double best_psi = std::numeric_limits<double>::infinity(), best_rr = 0.0;
   for (const json& f : out["standard_forms"]) {
     if (f["psi_total"].is_number()) best_psi = std::min(best_psi, f["psi_total"].get<double>());
@@ -289,7 +299,7 @@ json realize(const std::string& case_name, const RealizationSearch& search, cons
                  {"real_radius_gain_over_best_standard", number_or_null(v.real_radius / best_rr)}};
   out["best"].update(
       certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
-  return out;
+  return result;
 }
 
 // " (r_R not certified: REASON)" after an r_R value whose peak the level sets did not certify.

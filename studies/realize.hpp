@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,20 @@ nlohmann::json realize(const std::string& case_name, const RealizationSearch& se
 nlohmann::json realize(const std::string& case_name, const RealizationSearch& search,
                        const Solver& solver, const SolverOptions& options,
                        const std::vector<ControllerForm>& forms);
+
+/// realize() as a typed result: the report and, when a run was accepted, the best realization
+/// as data (no JSON round trip for callers that go on with it).
+struct RealizeResult {
+  nlohmann::json report;           ///< what realize() returns
+  std::string best_start;          ///< report["best"]["start"]; empty when no run was accepted
+  Eigen::MatrixXd best_T;          ///< the similarity transform of the best run (0 x 0 if none)
+  std::optional<StateSpace> best;  ///< (T^-1 A T, T^-1 B, C T, D) at the search's sample time
+  double best_psi = 0.0;           ///< Psi_total of the best realization (NaN if undefined)
+  double best_real_radius = 0.0;   ///< r_R of the best realization (NaN if undefined)
+};
+RealizeResult realize_search(const std::string& case_name, const RealizationSearch& search,
+                             const Solver& solver, const SolverOptions& options,
+                             const std::vector<ControllerForm>& forms);
 
 /// The best accepted realization of realize() on `search` with `solver` (every start, tolerance
 /// 1e-10), as a model at the search's sample time. NumericalError naming `label` when no run is
