@@ -66,13 +66,15 @@ std::vector<std::string> local_solvers() {
   return out;
 }
 
-const std::vector<std::string> kRadiusSolvers{"ipopt",       "nlopt:slsqp",  "nlopt:mma",
-                                              "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla"};
+// The suites' solver lists name the built-in backends; a build without one of them runs the rest.
+std::vector<std::string> radius_solvers() {
+  return registered_solvers(
+      {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla"});
+}
 
 // A built-in case file (compiled in), parsed as `keel analyze FILE` would.
 CaseFile builtin_case(const std::string& name) {
-  CaseFileOptions po;
-  po.known_solvers = solver_names();
+  CaseFileOptions po;  // solver names checked for form only: the suites name their own solvers
   return parse_case_json(std::string(builtin_case_json(name)), "problems/cases/" + name + ".json",
                          po);
 }
@@ -83,7 +85,7 @@ BenchCase uh60_case() {
   c.search.fragility = f.fragility;
   c.forms = studies::uh60_controller_forms();
   c.search.random_starts = 2;
-  c.problems = {{"min-psi", local_solvers()}, {"max-rs", kRadiusSolvers}};
+  c.problems = {{"min-psi", local_solvers()}, {"max-rs", radius_solvers()}};
   return c;
 }
 
@@ -92,9 +94,10 @@ BenchCase quadrotor_case() {
   BenchCase c("quadrotor", "quadrotor", f.plant, *f.controller);
   c.search.fragility = f.fragility;
   c.forms = studies::quadrotor_controller_forms();
-  c.problems = {{"min-psi", local_solvers()},
-                {"max-rs", {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq"}},
-                {"lqr-psi", local_solvers()}};
+  c.problems = {
+      {"min-psi", local_solvers()},
+      {"max-rs", registered_solvers({"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq"})},
+      {"lqr-psi", local_solvers()}};
   c.lqr = BenchLqr{f.plant, f.lqr->q, f.lqr->r, f.lqr->x0, {}};
   return c;
 }
@@ -105,7 +108,8 @@ std::vector<BenchCase> random_cases(unsigned seed) {
     BenchCase c(l.name, "random", l.plant, l.controller);
     c.forms = studies::case_controller_forms(l.controller);
     c.time_limit = 10.0;
-    c.problems = {{"min-psi", {"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs"}}};
+    c.problems = {
+        {"min-psi", registered_solvers({"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs"})}};
     out.push_back(std::move(c));
   }
   return out;

@@ -47,6 +47,16 @@
 
 namespace {
 
+// The default of --solver: keel::default_solver(), or empty (then --solver is needed) in a build
+// with none of its solvers.
+std::string default_solver_name() {
+  try {
+    return keel::default_solver();
+  } catch (const keel::InvalidArgument&) {
+    return "";
+  }
+}
+
 // --starts: false (after the one-line error) for a negative count.
 bool starts_ok(int random_starts) {
   if (random_starts >= 0) return true;
@@ -637,7 +647,7 @@ Command add_analyze(CLI::App& app, const Context& ctx) {
 
 Command add_realize(CLI::App& app, const Context& ctx) {
   struct Args {
-    std::string case_name = "uh60", objective = "psi", solver = "nlopt:lbfgs";
+    std::string case_name = "uh60", objective = "psi", solver = default_solver_name();
     int random_starts = 2;
     double h = 0.0;
     bool json = false;
@@ -759,7 +769,7 @@ Command add_simulate(CLI::App& app, const Context& ctx) {
 
 Command add_finite_precision(CLI::App& app, const Context& ctx) {
   struct Args {
-    std::string case_name = "uh60", solver = "nlopt:lbfgs";
+    std::string case_name = "uh60", solver = default_solver_name();
     double h = 0.01;
     bool json = false;
   };

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/sparse_loop.hpp"
@@ -570,7 +571,17 @@ std::vector<std::string> Parser::solvers(const json& j, const std::string& path)
     if (!options_.known_solvers.empty()) {
       const auto& known = options_.known_solvers;
       if (std::find(known.begin(), known.end(), name) == known.end()) {
-        fail(p, "unknown solver \"" + name + "\" (known: " + join(known) + ")");
+        std::string message = "unknown solver \"" + name + "\"";
+        try {
+          solver_info(name);  // a name of a backend this build leaves out says so
+        } catch (const InvalidArgument& e) {
+          const std::string what = e.what();
+          const std::size_t at = what.find("this keel is built without");
+          if (at != std::string::npos) {
+            message = "solver \"" + name + "\": " + what.substr(at, what.find(';', at) - at);
+          }
+        }
+        fail(p, message + " (known: " + join(known) + ")");
       }
     } else {
       const std::size_t colon = name.find(':');
@@ -1035,7 +1046,7 @@ CaseFile Parser::parse(const json& root) const {
                     "max_condition", "variable_bound", "tolerance"});
         RealizeTask r;
         r.objectives = {RealizationObjective::Psi};
-        r.solvers = {"nlopt:lbfgs"};
+        r.solvers = {default_solver()};
         r.options.random_starts = 2;
         if (task.contains("objectives")) {
           const std::string p = key_path(path, "objectives");

@@ -5,15 +5,21 @@
 #include <utility>
 
 #include "base/error.hpp"
+#if KEEL_WITH_CERES
 #include "solvers/ceres_solver.hpp"
+#endif
+#if KEEL_WITH_IPOPT
 #include "solvers/ipopt_solver.hpp"
+#endif
+#if KEEL_WITH_NLOPT
 #include "solvers/nlopt_solver.hpp"
+#endif
 
 namespace keel {
 
 namespace {
 
-void append(std::deque<RegisteredSolver>& to, std::vector<RegisteredSolver> from) {
+[[maybe_unused]] void append(std::deque<RegisteredSolver>& to, std::vector<RegisteredSolver> from) {
   for (RegisteredSolver& e : from) to.push_back(std::move(e));
 }
 
@@ -21,9 +27,15 @@ void append(std::deque<RegisteredSolver>& to, std::vector<RegisteredSolver> from
 // registering appends without moving the entries, so solver_info's references stay valid.
 struct Registry {
   Registry() {
+#if KEEL_WITH_IPOPT
     append(entries, ipopt_solvers());
+#endif
+#if KEEL_WITH_NLOPT
     append(entries, nlopt_solvers());
+#endif
+#if KEEL_WITH_CERES
     append(entries, ceres_solvers());
+#endif
   }
   std::mutex mutex;
   std::deque<RegisteredSolver> entries;
@@ -40,9 +52,35 @@ std::string valid_names(const std::deque<RegisteredSolver>& entries) {
   return valid;
 }
 
+// The built-in backends this build leaves out (configured OFF), with the switch that adds them:
+// {name prefix, backend, CMake option}.
+struct MissingBackend {
+  const char* prefix;
+  const char* backend;
+  const char* option;
+};
+constexpr MissingBackend kMissingBackends[] = {
+#if !KEEL_WITH_IPOPT
+    {"ipopt", "Ipopt", "KEEL_WITH_IPOPT"},
+#endif
+#if !KEEL_WITH_NLOPT
+    {"nlopt:", "NLopt", "KEEL_WITH_NLOPT"},
+#endif
+#if !KEEL_WITH_CERES
+    {"ceres:", "Ceres", "KEEL_WITH_CERES"},
+#endif
+    {nullptr, nullptr, nullptr}};
+
 const RegisteredSolver& find(const std::deque<RegisteredSolver>& entries, const std::string& name) {
   for (const RegisteredSolver& e : entries) {
     if (e.info.name == name) return e;
+  }
+  for (const MissingBackend& m : kMissingBackends) {
+    if (m.prefix != nullptr && name.rfind(m.prefix, 0) == 0) {
+      throw InvalidArgument("solver '" + name + "': this keel is built without " + m.backend +
+                            " (configure with -D" + m.option +
+                            "=ON); valid names: " + valid_names(entries));
+    }
   }
   throw InvalidArgument("unknown solver '" + name + "'; valid names: " + valid_names(entries));
 }
@@ -71,6 +109,28 @@ std::unique_ptr<Solver> make_solver(const std::string& name) {
     make = find(r.entries, name).make;
   }
   return make();
+}
+
+std::string default_solver() {
+  const std::vector<std::string> built =
+      registered_solvers({"nlopt:lbfgs", "ceres:lbfgs", "ipopt"});
+  if (built.empty()) {
+    throw InvalidArgument(
+        "no default solver: this keel is built without NLopt, Ceres and Ipopt; name a solver");
+  }
+  return built.front();
+}
+
+std::vector<std::string> registered_solvers(const std::vector<std::string>& names) {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  std::vector<std::string> out;
+  for (const std::string& name : names) {
+    for (const RegisteredSolver& e : r.entries) {
+      if (e.info.name == name) out.push_back(name);
+    }
+  }
+  return out;
 }
 
 std::map<std::string, std::string> recommended_options(const std::string& name,

@@ -48,12 +48,22 @@ struct RegisteredSolver {
 /// then the ones added by register_solver in the order added.
 std::vector<std::string> solver_names();
 
-/// The entry for `name`. Throws InvalidArgument, listing the valid names, for an unknown name.
+/// The entry for `name`. Throws InvalidArgument, listing the valid names, for an unknown name
+/// (and the backends this build leaves out, for a name of theirs).
 const SolverInfo& solver_info(const std::string& name);
 
 /// A new solver for `name` (one of solver_names()). Throws InvalidArgument, listing the valid
 /// names, for an unknown name.
 std::unique_ptr<Solver> make_solver(const std::string& name);
+
+/// The solver keel uses where a caller names none (`keel realize --solver`, the min-Psi searches
+/// of the studies): "nlopt:lbfgs"; in a build without NLopt "ceres:lbfgs", then "ipopt".
+/// InvalidArgument when none of them is built.
+std::string default_solver();
+
+/// The names in `names` that are registered, in their order: a built-in solver list (a bench
+/// suite's, a study's default) in a build without some backend.
+std::vector<std::string> registered_solvers(const std::vector<std::string>& names);
 
 /// solver_info(name).recommended_options(problem), or none.
 std::map<std::string, std::string> recommended_options(const std::string& name,

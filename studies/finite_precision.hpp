@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "models/uh60.hpp"
+#include "solvers/registry.hpp"
 
 namespace keel::studies {
 
@@ -33,7 +34,7 @@ namespace keel::studies {
 /// min_stable_* are -1 when the longest word tried is unstable. Throws InvalidArgument for a bad
 /// h or solver name; the optimum row is omitted (and "optimum" says why) when the search fails.
 nlohmann::json uh60_finite_precision(models::Uh60Variant variant, double h = 0.01,
-                                     const std::string& solver = "nlopt:lbfgs");
+                                     const std::string& solver = default_solver());
 
 /// Markdown rendering of uh60_finite_precision (the table and the notes).
 std::string uh60_finite_precision_markdown(const nlohmann::json& report);

@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solvers/registry.hpp"
 #include "synthesis/state_space.hpp"
 
 namespace keel::studies {
@@ -29,8 +30,8 @@ std::vector<NamedRealization> uh60_discrete_standard_forms(double h);
 /// h s of each continuous form): TF (controllable companion), modal (unscaled), normalized
 /// modal, balanced, and the min-Psi optimum of the discrete loop (best_realization() with
 /// `solver` over all starts; NumericalError if no run is accepted).
-std::vector<NamedRealization> uh60_implementation_forms(double h,
-                                                        const std::string& solver = "nlopt:lbfgs");
+std::vector<NamedRealization> uh60_implementation_forms(
+    double h, const std::string& solver = default_solver());
 
 struct ImplementationResponseOptions {
   std::vector<int> word_lengths{10, 12, 16};  ///< fixed-point W (bits, sign included)

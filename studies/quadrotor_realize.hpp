@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "problems/realization_search.hpp"
+#include "solvers/registry.hpp"
 #include "studies/report.hpp"
 
 namespace keel::studies {
@@ -36,9 +37,11 @@ struct QuadrotorRealizeOptions {
   double sample_time = 0.01;
   /// Solvers per objective (names of solvers/registry.hpp). Gradient solvers on the r_R
   /// objective run the epigraph exchange (studies/realize.hpp).
-  std::vector<std::string> psi_solvers{"nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs", "ipopt"};
-  std::vector<std::string> radius_solvers{"nlopt:slsqp", "ipopt", "nlopt:bobyqa"};
-  std::vector<std::string> mixed_solvers{"nlopt:bobyqa"};
+  std::vector<std::string> psi_solvers =
+      registered_solvers({"nlopt:lbfgs", "nlopt:slsqp", "ceres:lbfgs", "ipopt"});
+  std::vector<std::string> radius_solvers =
+      registered_solvers({"nlopt:slsqp", "ipopt", "nlopt:bobyqa"});
+  std::vector<std::string> mixed_solvers = registered_solvers({"nlopt:bobyqa"});
   /// Searches on the sampled loop as well (its own optima rows); needs sample_time > 0.
   bool discrete_search = true;
   int random_starts = 0;     ///< RealizationSearchOptions::random_starts

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "solvers/registry.hpp"
+
 namespace keel::studies {
 
 struct DelayReportOptions {
@@ -24,7 +26,7 @@ struct DelayReportOptions {
   /// Kalman predictor weights: process noise W = process_noise B B^T at the plant input,
   /// measurement noise V = 1 (rad^2).
   double process_noise = 1.0;
-  std::string solver = "nlopt:lbfgs";  ///< the min-Psi searches (d = 0 and each delayed loop)
+  std::string solver = default_solver();  ///< the min-Psi searches (d = 0, each delayed loop)
 };
 
 /// The analysis as JSON with stable keys:

@@ -21,6 +21,10 @@ add_library(keel_test_paths STATIC ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
 
 function(keel_add_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
+  # The walkthrough backend is NLopt's C API behind keel::Solver (docs/add-a-solver.md).
+  if(NOT KEEL_WITH_NLOPT)
+    list(REMOVE_ITEM sources ${CMAKE_CURRENT_SOURCE_DIR}/solvers/test_walkthrough_backend.cpp)
+  endif()
   if(NOT sources)
     return()
   endif()
@@ -42,37 +46,55 @@ keel_add_test_folder(problems keel_problems keel_models)
 # test_case_file checks solver names against the registry and reads problems/cases, tests/cases.
 target_link_libraries(keel_problems_tests PRIVATE keel_solvers)
 keel_add_test_folder(solvers keel_solvers)
+# The registry test checks solver_names() against the backends this build has.
+target_compile_definitions(keel_solvers_tests PRIVATE KEEL_WITH_IPOPT=$<BOOL:${KEEL_WITH_IPOPT}>
+                           KEEL_WITH_NLOPT=$<BOOL:${KEEL_WITH_NLOPT}>
+                           KEEL_WITH_CERES=$<BOOL:${KEEL_WITH_CERES}>)
 keel_add_test_folder(studies keel_studies keel_synthesis)
 keel_add_test_folder(benchmarks keel_benchmarks)
 
-# End-to-end run of the keel executable.
+# End-to-end run of the keel executable. The scripts run the built-in cases and case files, which
+# name solvers of every backend: without one of them only the studies part runs.
 # Two or three tests each for the longest scripts (under the sanitizers each part stays near a
 # minute).
-foreach(part core quadrotor studies)
+if(KEEL_WITH_IPOPT AND KEEL_WITH_NLOPT AND KEEL_WITH_CERES)
+  set(KEEL_ALL_BACKENDS ON)
+  set(keel_smoke_parts core quadrotor studies)
+else()
+  set(KEEL_ALL_BACKENDS OFF)
+  set(keel_smoke_parts studies)
+endif()
+foreach(part ${keel_smoke_parts})
   add_test(NAME cli.smoke.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_smoke.sh
            $<TARGET_FILE:keel> ${part})
 endforeach()
-foreach(part malformed good)
-  add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
-           $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
-endforeach()
-# The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
-foreach(part dense zero stable)
-  add_test(NAME cli.sparse_verdict.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh
-           $<TARGET_FILE:keel> ${part})
-endforeach()
+if(KEEL_ALL_BACKENDS)
+  foreach(part malformed good)
+    add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
+             $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
+  endforeach()
+  # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
+  foreach(part dense zero stable)
+    add_test(NAME cli.sparse_verdict.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh $<TARGET_FILE:keel> ${part})
+  endforeach()
+endif()
 # A solver registered by one line outside keel, through a case file, keel realize and keel bench:
 # keel_toy (tests/toy/, outside the globbed test folders) is the keel command (cli/app.hpp) with
-# "toy:bobyqa" registered first.
-keel_add_command_executable(keel_toy toy/keel_toy.cpp)
-add_test(NAME cli.toy_solver COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/toy_solver.sh
-         $<TARGET_FILE:keel_toy> $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
+# "toy:bobyqa" (NLopt's BOBYQA behind another name) registered first.
+if(KEEL_WITH_NLOPT)
+  keel_add_command_executable(keel_toy toy/keel_toy.cpp)
+  add_test(NAME cli.toy_solver COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/toy_solver.sh
+           $<TARGET_FILE:keel_toy> $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
+endif()
 # keel bench interrupted by SIGINT and SIGKILL, resumed from its results cache.
-add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
-         $<TARGET_FILE:keel>)
-set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+if(KEEL_ALL_BACKENDS)
+  add_test(NAME cli.bench_interrupt COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_interrupt.sh
+           $<TARGET_FILE:keel>)
+  set_tests_properties(cli.bench_interrupt PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+endif()
 # mpirun -np 2 keel bench: the same report as one process, with the results cache.
-if(KEEL_WITH_MPI)
+if(KEEL_WITH_MPI AND KEEL_ALL_BACKENDS)
   foreach(part report faults)
     add_test(NAME cli.bench_mpi.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/bench_mpi.sh
              $<TARGET_FILE:keel> ${MPIEXEC_EXECUTABLE} ${part})

@@ -13,6 +13,7 @@
 
 #include "benchmarks/bench_report.hpp"
 #include "benchmarks/bench_suite.hpp"
+#include "require_solvers.hpp"
 #include "synthesis/realization.hpp"
 
 namespace keel::bench {
@@ -47,6 +48,7 @@ struct TempDir {
 };
 
 TEST(BenchCache, InterruptedRunResumesToTheUninterruptedResults) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const std::vector<BenchCase> cases = small_cases();
   const TempDir dir;
   BenchRunOptions o;
@@ -108,6 +110,7 @@ TEST(BenchCache, StopBeforeTheFirstEntrySolvesNothing) {
 }
 
 TEST(BenchCache, ChangedCaseOrOptionDoesNotReuseRecords) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const TempDir dir;
   BenchRunOptions o;
   o.cache_path = (dir.path / "cache.jsonl").string();
@@ -132,6 +135,7 @@ TEST(BenchCache, ChangedCaseOrOptionDoesNotReuseRecords) {
 }
 
 TEST(BenchCache, TimingsAndResultsSplitExactly) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   BenchRunOptions o;
   o.suite = "small";
   const nlohmann::json r = run_bench(small_cases(), o);
@@ -158,6 +162,7 @@ TEST(BenchCache, TimingsAndResultsSplitExactly) {
 // the todo entries in reverse order gets the results of the thread pool; the cache keys it sees are
 // those of every entry; a helper process (false) gets null; a missing record is an interrupt.
 TEST(BenchCache, DistributorGetsTheSameResultsAsThePool) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const std::vector<BenchCase> cases = small_cases();
   BenchRunOptions o;
   const nlohmann::json reference = run_bench(cases, o);

@@ -15,6 +15,7 @@
 #include "benchmarks/embedded_data.hpp"
 #include "models/uh60.hpp"
 #include "problems/case_file.hpp"
+#include "require_solvers.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "test_paths.hpp"
@@ -39,6 +40,7 @@ nlohmann::json without_timings(const nlohmann::json& results) {
 }
 
 TEST(BenchSuite, RecordsAreCompleteOrderedValidAndDeterministic) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const std::vector<BenchCase> cases = small_cases();
   BenchRunOptions o;
   o.suite = "small";
@@ -123,6 +125,7 @@ TEST(BenchSuite, BuiltInCasesAreTheCaseFiles) {
 }
 
 TEST(BenchSuite, SuitesAndCaseFiles) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   EXPECT_EQ(suite_cases("default").size(), 2u);
   EXPECT_EQ(suite_cases("all").size(), 10u);  // uh60, quadrotor and 8 random loops
   EXPECT_THROW(suite_cases("nowhere"), InvalidArgument);

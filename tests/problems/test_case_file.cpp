@@ -20,6 +20,7 @@
 #include "models/uh60.hpp"
 #include "problems/case_file.hpp"
 #include "problems/lqr_tuning.hpp"
+#include "require_solvers.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
@@ -75,6 +76,7 @@ const std::string kLeadLag =
     "\"den\": [1, 10.01, 0.1]}";
 
 TEST(CaseFile, Uh60CaseFilesAreTheBuiltInModels) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   for (const auto& [file, variant] : {std::pair{"uh60.json", models::Uh60Variant::RadianConsistent},
                                       std::pair{"uh60-deg.json", models::Uh60Variant::Tabulated}}) {
     SCOPED_TRACE(file);
@@ -109,6 +111,7 @@ TEST(CaseFile, Uh60CaseFilesAreTheBuiltInModels) {
 }
 
 TEST(CaseFile, QuadrotorCaseFileIsTheBuiltInLqgLoop) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = load("quadrotor.json");
   const models::AttitudeLqg lqg = models::hover_attitude_lqg();
   const models::QuadrotorParameters p;
@@ -143,6 +146,7 @@ TEST(CaseFile, QuadrotorCaseFileIsTheBuiltInLqgLoop) {
 }
 
 TEST(CaseFile, LeadLagExampleStabilizesTheUnstablePlant) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = load("example_lead_lag.json");
   // G(s) = 1/(s^2 - 1): poles +-1.
   EXPECT_FALSE(c.plant.is_stable());
@@ -219,6 +223,7 @@ TEST(CaseFile, DefaultsAndLeadingZerosOfTheNumerator) {
 }
 
 TEST(CaseFile, TaskFieldsMapOntoTheExistingOptions) {
+  KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ipopt", "nlopt:slsqp");
   const std::string text =
       with(kPlant + ", " + kLeadLag +
            ", \"interconnection\": {\"feedback_sign\": -1}, "
@@ -291,6 +296,7 @@ TEST(CaseFile, TaskFieldsMapOntoTheExistingOptions) {
 }
 
 TEST(CaseFile, RealizeDefaultsAreThoseOfKeelRealize) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const CaseFile c = parse_case_json(
       with(kPlant + ", " + kLeadLag +
            ", \"interconnection\": {\"feedback_sign\": -1}, \"run\": [{\"task\": \"realize\"}]"),
@@ -473,6 +479,7 @@ std::vector<Expectation> expectations() {
 }
 
 TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:lbfgs", "ceres:lbfgs");
   const std::vector<Expectation> expected = expectations();
   std::set<std::string> listed, present;
   for (const Expectation& e : expected) {
@@ -513,6 +520,7 @@ namespace {
 // the chain) holds the same plant as models::mass_spring_chain and the controller of the large
 // suite.
 TEST(CaseFileSparse, ChainFileEqualsTheGenerator) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = load("chain-1000.json");
   ASSERT_TRUE(c.sparse_plant.has_value());
   const SparseStateSpace ref = models::mass_spring_chain(1000);
@@ -532,6 +540,7 @@ TEST(CaseFileSparse, ChainFileEqualsTheGenerator) {
 }
 
 TEST(CaseFileSparse, LargerThanTheDenseLimitKeepsNoDenseCopy) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   CaseFileOptions o = registry();
   o.dense_plant_limit = 500;
   const CaseFile c = parse_case_file(kCases + "chain-1000.json", o);

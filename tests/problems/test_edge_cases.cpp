@@ -20,6 +20,7 @@
 #include "loop_util.hpp"
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
+#include "require_solvers.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/conversions.hpp"
@@ -385,6 +386,7 @@ StateSpace nonminimal_controller() {
 }
 
 TEST(EdgeCases, NonMinimalControllerSearchKeepsTheTransferFunction) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:lbfgs");
   const StateSpace plant = ss(2, 1, 1, {0, 1, -2, -3}, {0, 1}, {1, 0}, {0});  // 1/((s+1)(s+2))
   const StateSpace K = nonminimal_controller();
   for (double w : {0.0, 0.5, 2.0}) {
@@ -467,6 +469,7 @@ TEST(EdgeCases, NonMinimalControllerSearchKeepsTheTransferFunction) {
 // so Psi decreases towards its infimum as t -> infinity, i.e. as T becomes singular... (checked
 // below: Psi(diag(1, 1, t)) is decreasing in t).
 TEST(EdgeCases, SingularTransformsAreGuardedAndReported) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:lbfgs", "nlopt:neldermead");
   const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
   const Index n = search.controller_order();
   // Exactly singular T: the objective throws NumericalError with the reason.
@@ -572,6 +575,8 @@ class FaultySearch : public Problem {
 };
 
 TEST(EdgeCases, NanInfAndExceptionsInARealSearchAreFailed) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:lbfgs", "nlopt:neldermead",
+                       "nlopt:slsqp");
   const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
   const std::vector<StartingPoint> starts{search.starting_points()[0]};  // identity: far away
   struct Expect {
@@ -608,6 +613,7 @@ TEST(EdgeCases, NanInfAndExceptionsInARealSearchAreFailed) {
 }
 
 TEST(EdgeCases, TimeLimitOnARealSearchIsMaxTime) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:lbfgs");
   const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
   const FaultySearch slow(search, FaultySearch::Fault::Slow, 0);  // 2 ms per evaluation
   for (const std::string name : {"nlopt:lbfgs", "ceres:lbfgs", "ipopt", "nlopt:bobyqa"}) {
@@ -650,6 +656,7 @@ long peak_rss_kib() {
 // Order 100 (order 40 under the sanitizers, where the dense eigenvector work of 102 states
 // takes minutes).
 TEST(EdgeCases, ControllerOfOrder100) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const int order = test::kInstrumented ? 40 : 100;
   const auto t0 = std::chrono::steady_clock::now();
   const long rss0 = peak_rss_kib();

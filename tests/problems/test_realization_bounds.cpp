@@ -103,9 +103,10 @@ std::vector<MatrixXd> transforms(std::mt19937& rng, const MatrixXd& T_opt, int c
   return out;
 }
 
-// The min-Psi optimum of `search` (nlopt:lbfgs from the Schur/QR start, tolerance 1e-10).
+// The min-Psi optimum of `search` (default_solver(), nlopt:lbfgs where built, from the Schur/QR
+// start, tolerance 1e-10).
 MatrixXd min_psi_transform(const RealizationSearch& search) {
-  const auto solver = make_solver("nlopt:lbfgs");
+  const auto solver = make_solver(default_solver());
   SolverOptions so;
   so.tolerance = 1e-10;
   so.max_evaluations = 3000;

@@ -12,6 +12,7 @@
 #include "base/error.hpp"
 #include "models/large_plants.hpp"
 #include "problems/realization_search.hpp"
+#include "require_solvers.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
@@ -189,6 +190,7 @@ TEST(SparseRealizationSearch, PartialPsiAndRadiusAgreeWithTheDenseTransformedLoo
 // response, objective recomputed from the realization alone) and lies between the start and the
 // bound; a realization that is not a similarity of the controller is rejected.
 TEST(SparseRealizationSearch, SolvesAndValidatesOnAThousandStateChain) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const SparseStateSpace plant = models::mass_spring_chain(1000);
   const StateSpace K = models::passive_lowpass_controller(3, 0.5, 0.5, 5.0);
   RealizationSearchOptions o;

@@ -28,6 +28,7 @@
 
 #include "synthesis/eigen.hpp"
 
+#include "require_solvers.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
@@ -152,6 +153,7 @@ TEST(WalkthroughProblem, AnalyticDerivativesMatchFiniteDifferences) {
 
 // With zeta_min = 0.5 the constraint is inactive: the optimum is the LQR gain of (A, B, Q, r).
 TEST(WalkthroughProblem, UnconstrainedOptimumIsTheLqrGain) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:slsqp");
   const Eigen::Vector2d k_star(1.0 / std::sqrt(kR), std::sqrt(2.0) / std::pow(kR, 0.25));
   const double j_star = std::sqrt(2.0) * std::pow(kR, 0.25);
   ASSERT_NEAR(k_star[0], 2.0, 1e-15);
@@ -182,6 +184,7 @@ TEST(WalkthroughProblem, UnconstrainedOptimumIsTheLqrGain) {
 
 // With zeta_min = 1 (no overshoot) the damping constraint is active at the optimum.
 TEST(WalkthroughProblem, ConstrainedOptimumLiesOnTheDampingBoundary) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:slsqp");
   const double zeta = 1.0;
   const double kp = std::sqrt((1.0 + 4.0 * zeta * zeta) / (3.0 * kR));
   const Eigen::Vector2d k_star(kp, 2.0 * zeta * std::sqrt(kp));

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "nlp_test_problems.hpp"
+#include "require_solvers.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 
@@ -12,6 +13,7 @@ namespace keel {
 namespace {
 
 TEST(solvers, MultiStartKeepsTheBestAcceptedRun) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const testing::Rosenbrock problem;
   const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");
   const std::vector<StartingPoint> starts{{"classic", Eigen::Vector2d(-1.2, 1.0)},

@@ -7,6 +7,7 @@
 #include <ostream>
 #include <string>
 
+#include "require_solvers.hpp"
 #include "solvers/nlp_test_problems.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
@@ -72,6 +73,7 @@ void expect_consistent_bookkeeping(const SolverResult& r) {
 class RosenbrockTest : public ::testing::TestWithParam<OptimumCase> {};
 
 TEST_P(RosenbrockTest, ReachesTheMinimizer) {
+  KEEL_REQUIRE_SOLVERS(GetParam().solver);
   const OptimumCase& c = GetParam();
   const Rosenbrock problem({.bounded = c.bounded});
   const auto solver = make_solver(c.solver);
@@ -116,6 +118,7 @@ INSTANTIATE_TEST_SUITE_P(solvers, RosenbrockTest,
 class Hs71Test : public ::testing::TestWithParam<OptimumCase> {};
 
 TEST_P(Hs71Test, ReachesTheKnownOptimum) {
+  KEEL_REQUIRE_SOLVERS(GetParam().solver);
   const OptimumCase& c = GetParam();
   const Hs71 problem;
   const SolverResult r = make_solver(c.solver)->solve(problem, problem.starting_points()[0].x,
@@ -148,6 +151,7 @@ INSTANTIATE_TEST_SUITE_P(solvers, Hs71Test,
 class ProductConstrainedTest : public ::testing::TestWithParam<OptimumCase> {};
 
 TEST_P(ProductConstrainedTest, ReachesTheDerivedOptimum) {
+  KEEL_REQUIRE_SOLVERS(GetParam().solver);
   const OptimumCase& c = GetParam();
   const ProductConstrained problem;
   const SolverResult r = make_solver(c.solver)->solve(problem, problem.starting_points()[0].x,

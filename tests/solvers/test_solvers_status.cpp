@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "require_solvers.hpp"
 #include "solvers/monitored_problem.hpp"
 #include "solvers/nlp_test_problems.hpp"
 #include "solvers/problem.hpp"
@@ -47,12 +48,36 @@ TEST(solvers, TestProblemDerivativesMatchFiniteDifferences) {
 
 // ---------------------------------------------------------------------------------------------
 TEST(solvers, RegistryNamesAndUnknownName) {
-  const std::vector<std::string> expected = {
-      "ipopt",          "nlopt:lbfgs",  "nlopt:slsqp",      "nlopt:mma",   "nlopt:ccsaq",
-      "nlopt:bobyqa",   "nlopt:cobyla", "nlopt:neldermead", "nlopt:sbplx", "nlopt:isres",
-      "nlopt:direct_l", "ceres:lbfgs",  "ceres:bfgs",       "ceres:ncg"};
-  // The built-in backends first, in this order; a test of the same process may have registered
-  // the walk-through backend after them (test_walkthrough_backend.cpp).
+  // The built-in backends first, in this order, each only when built (KEEL_WITH_*, set for this
+  // test target by tests/CMakeLists.txt).
+  struct Backend {
+    bool built;
+    std::vector<std::string> names;
+    const char* library;
+    const char* option;
+  };
+  const std::vector<Backend> backends = {
+      {KEEL_WITH_IPOPT != 0, {"ipopt"}, "Ipopt", "KEEL_WITH_IPOPT"},
+      {KEEL_WITH_NLOPT != 0,
+       {"nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla",
+        "nlopt:neldermead", "nlopt:sbplx", "nlopt:isres", "nlopt:direct_l"},
+       "NLopt",
+       "KEEL_WITH_NLOPT"},
+      {KEEL_WITH_CERES != 0,
+       {"ceres:lbfgs", "ceres:bfgs", "ceres:ncg"},
+       "Ceres",
+       "KEEL_WITH_CERES"}};
+  std::vector<std::string> expected;
+  std::string valid;
+  for (const Backend& b : backends) {
+    if (!b.built) continue;
+    for (const std::string& n : b.names) {
+      expected.push_back(n);
+      valid += (valid.empty() ? "" : ", ") + n;
+    }
+  }
+  // A test of the same process may have registered the walk-through backend after them
+  // (test_walkthrough_backend.cpp).
   std::vector<std::string> names = solver_names();
   if (names.size() > expected.size() && names.back() == "nlopt:tnewton") names.pop_back();
   EXPECT_EQ(names, expected);
@@ -73,20 +98,35 @@ TEST(solvers, RegistryNamesAndUnknownName) {
     EXPECT_EQ(info.requirements.global, r.global) << name;
     EXPECT_EQ(info.thread_safe, name != "ipopt") << name;
   }
+  // A backend left out lists none of its names, and asking for one says how to build it in.
+  for (const Backend& b : backends) {
+    if (b.built) continue;
+    for (const std::string& name : b.names) {
+      try {
+        make_solver(name);
+        FAIL() << name << ": expected InvalidArgument";
+      } catch (const InvalidArgument& e) {
+        EXPECT_TRUE(contains(e.what(), std::string("built without ") + b.library)) << e.what();
+        EXPECT_TRUE(contains(e.what(), std::string("-D") + b.option + "=ON")) << e.what();
+        EXPECT_TRUE(contains(e.what(), "valid names: " + valid)) << e.what();
+      }
+    }
+  }
+  // "nlopt:magic" is unknown in every build (with NLopt, or without: then a name of NLopt's).
   EXPECT_THROW(solver_info("nlopt:magic"), InvalidArgument);
+  EXPECT_THROW(solver_info("magic"), InvalidArgument);
   try {
-    make_solver("nlopt:magic");
+    make_solver("magic");
     FAIL() << "expected InvalidArgument";
   } catch (const InvalidArgument& e) {
-    EXPECT_TRUE(contains(e.what(), "'nlopt:magic'")) << e.what();
-    EXPECT_TRUE(contains(e.what(), "ipopt, nlopt:lbfgs")) << e.what();
-    EXPECT_TRUE(contains(e.what(), "ceres:ncg")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "unknown solver 'magic'; valid names: " + valid)) << e.what();
   }
 }
 
 // NLopt recommends the problem's own initial step (shortest decimal that reads back as the same
 // double); Ipopt and Ceres recommend nothing; a problem without a suggestion gets none.
 TEST(solvers, RecommendedOptionsComeFromTheProblem) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:sbplx", "nlopt:slsqp");
   class Scaled : public testing::Rosenbrock {
    public:
     explicit Scaled(double step) : step_(step) {}
@@ -150,6 +190,7 @@ TEST(solvers, EvaluationBudgetIsMaxIterations) {
 }
 
 TEST(solvers, IpoptDetectsInfeasibleConstraints) {
+  KEEL_REQUIRE_SOLVERS("ipopt");
   const InfeasibleLinear problem;
   const SolverResult r =
       make_solver("ipopt")->solve(problem, problem.starting_points()[0].x, SolverOptions{});
@@ -160,6 +201,8 @@ TEST(solvers, IpoptDetectsInfeasibleConstraints) {
 }
 
 TEST(solvers, NoSolverCallsAnInfeasibleProblemConverged) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:ccsaq", "nlopt:cobyla", "nlopt:isres", "nlopt:mma",
+                       "nlopt:slsqp");
   const InfeasibleLinear unbounded;
   struct Boxed : InfeasibleLinear {
     Eigen::VectorXd lower_bounds() const override { return Eigen::VectorXd::Constant(2, -3.0); }
@@ -189,6 +232,7 @@ void expect_refused(const SolverResult& r, const std::string& part) {
 }
 
 TEST(solvers, CeresRefusesBoundsAndConstraints) {
+  KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ceres:lbfgs", "ceres:ncg");
   for (const std::string name : {"ceres:lbfgs", "ceres:bfgs", "ceres:ncg"}) {
     SCOPED_TRACE(name);
     const auto solver = make_solver(name);
@@ -202,6 +246,7 @@ TEST(solvers, CeresRefusesBoundsAndConstraints) {
 }
 
 TEST(solvers, GradientSolversRefuseProblemsWithoutGradient) {
+  KEEL_REQUIRE_SOLVERS("nlopt:direct_l");
   const Rosenbrock no_gradient({.bounded = true, .gradient = false});
   const Rosenbrock no_gradient_unbounded({.bounded = false, .gradient = false});
   for (const std::string& name : solver_names()) {
@@ -225,6 +270,7 @@ TEST(solvers, GradientSolversRefuseProblemsWithoutGradient) {
 }
 
 TEST(solvers, GlobalMethodsNeedFiniteBounds) {
+  KEEL_REQUIRE_SOLVERS("nlopt:direct_l", "nlopt:isres");
   for (const std::string name : {"nlopt:isres", "nlopt:direct_l"}) {
     SCOPED_TRACE(name);
     expect_refused(make_solver(name)->solve(Rosenbrock(), kRosenbrockStart, {}),
@@ -233,6 +279,8 @@ TEST(solvers, GlobalMethodsNeedFiniteBounds) {
 }
 
 TEST(solvers, RefusesConstraintKindsItCannotHandle) {
+  KEEL_REQUIRE_SOLVERS("nlopt:bobyqa", "nlopt:ccsaq", "nlopt:direct_l", "nlopt:lbfgs", "nlopt:mma",
+                       "nlopt:neldermead", "nlopt:sbplx");
   const Hs71 hs71;
   for (const std::string name : {"nlopt:mma", "nlopt:ccsaq"}) {
     SCOPED_TRACE(name);
@@ -251,6 +299,8 @@ TEST(solvers, RefusesConstraintKindsItCannotHandle) {
 }
 
 TEST(solvers, RefusesUnknownOrInvalidBackendOptions) {
+  KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ceres:lbfgs", "ceres:ncg", "ipopt", "nlopt:cobyla",
+                       "nlopt:lbfgs", "nlopt:slsqp");
   const Rosenbrock bounded({.bounded = true});
   const Rosenbrock unbounded;
   struct Case {
@@ -277,6 +327,7 @@ TEST(solvers, RefusesUnknownOrInvalidBackendOptions) {
 }
 
 TEST(solvers, RefusesBadStartAndOptions) {
+  KEEL_REQUIRE_SOLVERS("ipopt");
   const auto solver = make_solver("ipopt");
   expect_refused(solver->solve(Rosenbrock(), Eigen::Vector3d(0, 0, 0), {}),
                  "x0 has 3 entries, expected 2");
@@ -290,6 +341,7 @@ TEST(solvers, RefusesBadStartAndOptions) {
 }
 
 TEST(solvers, ValidBackendOptionsAreApplied) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:lbfgs");
   SolverOptions o;
   o.backend_options["max_iter"] = "2";  // overrides max_iterations = 1000
   SolverResult r = make_solver("ipopt")->solve(Rosenbrock(), kRosenbrockStart, o);
@@ -334,6 +386,7 @@ TEST(solvers, ExceptionInObjectiveIsFailedWithMessage) {
 }
 
 TEST(solvers, ExceptionInConstraintsIsFailed) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:cobyla", "nlopt:isres", "nlopt:slsqp");
   struct BrokenConstraints : Hs71 {
     Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>&) const override {
       throw std::runtime_error("constraint model broke");
@@ -368,7 +421,7 @@ TEST(solvers, TimeLimitIsMaxTime) {
 TEST(solvers, SilentAtVerbosityZero) {
   const Rosenbrock rosenbrock;
   const Hs71 hs71;
-  for (const std::string name : {"ipopt", "nlopt:slsqp", "ceres:lbfgs"}) {
+  for (const std::string& name : registered_solvers({"ipopt", "nlopt:slsqp", "ceres:lbfgs"})) {
     SCOPED_TRACE(name);
     ::testing::internal::CaptureStdout();
     ::testing::internal::CaptureStderr();

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "require_solvers.hpp"
 #include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
 
@@ -55,6 +56,7 @@ class SparseConstraints : public Problem {
 };
 
 TEST(solvers, IpoptUsesTheDeclaredJacobianStructure) {
+  KEEL_REQUIRE_SOLVERS("ipopt");
   const SparseConstraints problem(true);
   const Eigen::VectorXd x0 = problem.starting_points()[0].x;
   EXPECT_TRUE(check_derivatives(problem, x0).passed);

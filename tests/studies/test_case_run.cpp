@@ -15,6 +15,7 @@
 #include "base/error.hpp"
 #include "models/large_plants.hpp"
 #include "problems/case_file.hpp"
+#include "require_solvers.hpp"
 #include "solvers/registry.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -55,6 +56,7 @@ CaseFile write_and_parse(const std::string& text, const std::string& name) {
 }
 
 TEST(CaseRun, NewProblemFromACaseFileEndToEnd) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = write_and_parse(motor_case(0.0), "keel_test_motor.json");
   const nlohmann::json a = analyze_case(c);
   EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
@@ -97,6 +99,7 @@ TEST(CaseRun, NewProblemFromACaseFileEndToEnd) {
 }
 
 TEST(CaseRun, TheSameCaseSampled) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = write_and_parse(motor_case(0.05), "keel_test_motor_d.json");
   EXPECT_EQ(c.sample_time, 0.05);
   const nlohmann::json a = analyze_case(c);
@@ -213,6 +216,7 @@ TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
 // `keel realize` of a sparse case: the search runs on the sparse loop and its best realization
 // is validated; its Psi is below the given realization's and above the bound.
 TEST(CaseRunSparse, RealizeRunsTheSparseSearch) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const SparseStateSpace P = models::mass_spring_chain(400);
   const StateSpace K = models::passive_lowpass_controller(3, 0.5, 0.5, 5.0);
   const CaseFile c = write_and_parse(

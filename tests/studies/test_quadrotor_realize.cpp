@@ -10,6 +10,7 @@
 #include <random>
 
 #include "models/quadrotor_lqg.hpp"
+#include "require_solvers.hpp"
 #include "solvers/registry.hpp"
 #include "studies/quadrotor_realize.hpp"
 #include "studies/realize.hpp"
@@ -66,6 +67,7 @@ TEST(QuadrotorRealization, BlockCompanionFormsHaveCompanionStructure) {
 }
 
 TEST(QuadrotorRealization, MinPsiOptimumIsALocalMinimumBelowEveryForm) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const RealizationSearch search = quadrotor_realization_search(0.0);
   const Eigen::VectorXd x0 = start_named(search.starting_points(), "schur-qr").x;
   const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");
@@ -97,6 +99,7 @@ TEST(QuadrotorRealization, MinPsiOptimumIsALocalMinimumBelowEveryForm) {
 }
 
 TEST(QuadrotorRealization, MaxRealRadiusBeatsEveryFormAndItsPerturbationDestabilizes) {
+  KEEL_REQUIRE_SOLVERS("nlopt:slsqp");
   RealizationSearchOptions o;
   o.objective = RealizationObjective::RealRadius;
   const RealizationSearch search = quadrotor_realization_search(0.0, o);
@@ -145,6 +148,7 @@ TEST(QuadrotorRealization, SampledLoopOfATransformIsThatOfItsTustinImage) {
 }
 
 TEST(QuadrotorRealization, TableOptimaDominateEveryStandardRow) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   QuadrotorRealizeOptions o;
   o.psi_solvers = {"nlopt:lbfgs"};
   o.radius_solvers = {"nlopt:slsqp"};

@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "require_solvers.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/realize.hpp"
@@ -22,6 +23,8 @@ const StartingPoint& start_named(const std::vector<StartingPoint>& starts, const
 }
 
 TEST(RealizeUh60, GradientBackendsAgreeOnTheMinPsiOptimum) {
+  KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ceres:lbfgs", "ceres:ncg", "ipopt", "nlopt:ccsaq",
+                       "nlopt:lbfgs", "nlopt:mma", "nlopt:slsqp");
   const RealizationSearch search =
       uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.0, {});
   const Eigen::VectorXd x0 = start_named(search.starting_points(), "schur-qr").x;
@@ -45,6 +48,7 @@ TEST(RealizeUh60, GradientBackendsAgreeOnTheMinPsiOptimum) {
 // The search's variables are relative to the reference transform: the registry's NLopt entries
 // take its first step of 0.1 (RealizationSearch::initial_step), the other backends none.
 TEST(RealizeUh60, SolverOptionsTakeTheSearchsInitialStep) {
+  KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa");
   const RealizationSearch search =
       uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.0, {});
   const SolverOptions nlopt = realization_solver_options("nlopt:bobyqa", search, 1e-10);
@@ -55,6 +59,7 @@ TEST(RealizeUh60, SolverOptionsTakeTheSearchsInitialStep) {
 }
 
 TEST(RealizeUh60, MaxRealRadiusBeatsEveryStandardForm) {
+  KEEL_REQUIRE_SOLVERS("nlopt:bobyqa");
   RealizationSearchOptions o;
   o.objective = RealizationObjective::RealRadius;
   const RealizationSearch search =

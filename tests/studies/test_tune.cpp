@@ -7,6 +7,7 @@
 #include <cmath>
 #include <string>
 
+#include "require_solvers.hpp"
 #include "studies/tune.hpp"
 #include "synthesis/riccati.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -50,6 +51,7 @@ void expect_tuned_design_valid(const LqrWeightTuning& problem, const nlohmann::j
 }
 
 TEST(QuadrotorTune, PsiIsReducedByEveryConstrainedGradientBackend) {
+  KEEL_REQUIRE_SOLVERS("ipopt", "nlopt:lbfgs", "nlopt:slsqp");
   const LqrWeightTuning problem = quadrotor_lqr_tuning({});
   const nlohmann::json report =
       lqr_tuning_report("quadrotor", problem, {"ipopt", "nlopt:slsqp", "nlopt:lbfgs"}, {});
@@ -72,6 +74,7 @@ TEST(QuadrotorTune, PsiIsReducedByEveryConstrainedGradientBackend) {
 }
 
 TEST(QuadrotorTune, RealRadiusIsIncreasedBySlsqp) {
+  KEEL_REQUIRE_SOLVERS("nlopt:slsqp");
   LqrTuningOptions o;
   o.objective = LqrTuningObjective::RealRadius;
   const LqrWeightTuning problem = quadrotor_lqr_tuning(o);
