@@ -93,6 +93,10 @@ add_subdirectory(studies)
 add_subdirectory(benchmarks)
 add_subdirectory(cli)
 
+# cmake --install: headers under include/keel/<folder>/, the libraries, the keel command and
+# keelConfig.cmake with keel:: targets (cmake/keelConfig.cmake.in; examples/consumer uses them).
+include(cmake/install.cmake)
+
 if(KEEL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

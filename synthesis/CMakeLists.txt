@@ -9,7 +9,6 @@ add_library(keel_synthesis ${KEEL_SYNTHESIS_SOURCES})
 find_path(KEEL_KLU_INCLUDE_DIR klu.h PATH_SUFFIXES suitesparse REQUIRED)
 find_library(KEEL_KLU_LIBRARY klu REQUIRED)
 find_path(KEEL_SPECTRA_INCLUDE_DIR Spectra/GenEigsSolver.h REQUIRED)
-target_include_directories(keel_synthesis PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(keel_synthesis SYSTEM PRIVATE ${KEEL_KLU_INCLUDE_DIR}
                            ${KEEL_SPECTRA_INCLUDE_DIR})
 target_link_libraries(keel_synthesis
