@@ -57,6 +57,14 @@ std::string default_solver_name() {
   }
 }
 
+// OUT/NAME for a report, checked before any work (studies::check_report_target): keel refuses a
+// target it did not write, with exit 2.
+std::filesystem::path report_dir(const std::string& out_dir, const std::string& name) {
+  std::filesystem::path dir = std::filesystem::path(out_dir) / name;
+  keel::studies::check_report_target(dir);
+  return dir;
+}
+
 // --starts: false (after the one-line error) for a negative count.
 bool starts_ok(int random_starts) {
   if (random_starts >= 0) return true;
@@ -75,8 +83,8 @@ int run_uh60(const std::string& variant_name, const std::string& out_dir, bool j
               << "', expected uh60 or uh60-deg\n";
     return 2;
   }
+  const std::filesystem::path dir = report_dir(out_dir, variant_name);
   const nlohmann::json overview = keel::studies::uh60_overview(variant);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / variant_name;
   keel::studies::write_files_atomically(
       dir, {{"report.md", keel::studies::uh60_overview_markdown(overview)},
             {"report.json", overview.dump(2) + "\n"}});
@@ -133,9 +141,9 @@ int stability_exit_code(const nlohmann::json& stability) {
 // `keel analyze FILE`: the fragility table of the loop a case file defines.
 int run_analyze_file(const std::string& path, const std::string& out_dir, bool json_stdout) {
   const keel::CaseFile c = load_case_file(path);  // CaseFileError: exit 2, nothing written
+  const std::filesystem::path dir = report_dir(out_dir, "analyze-" + c.name);
   const nlohmann::json a = keel::studies::analyze_case(c);
   const std::string md = keel::studies::analyze_case_markdown(a);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + c.name);
   write_report(dir, md, a, json_stdout, "table.json");
   return stability_exit_code(a["stability"]);
 }
@@ -147,6 +155,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
                      const std::optional<std::string>& solver, const std::string& out_dir,
                      bool json_stdout) {
   keel::CaseFile c = load_case_file(path);
+  const std::filesystem::path dir = report_dir(out_dir, "realize-" + c.name);
   if (objective || solver) {
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
@@ -167,7 +176,6 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   const nlohmann::json report = keel::studies::realize_case(
       c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
   const std::string text = keel::studies::realize_case_text(report);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("realize-" + c.name);
   keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel realize " + path + "\n\n```\n" + text + "```\n"},
             {"report.json", report.dump(2) + "\n"}});
@@ -190,9 +198,9 @@ int run_analyze(const std::string& case_name, double h, const std::string& out_d
     std::cerr << "keel: analyze: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
+  const std::filesystem::path dir = report_dir(out_dir, "analyze-" + case_name);
   const nlohmann::json table = keel::studies::uh60_fragility_table(*variant, h);
   const std::string text = keel::studies::fragility_table_text(table);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("analyze-" + case_name);
   keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel analyze " + case_name +
                               "\n\nFragility of each controller realization "
@@ -215,6 +223,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
     std::cerr << "keel: realize: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
+  const std::filesystem::path dir = report_dir(out_dir, "realize-" + case_name + "-" + objective);
   if (!starts_ok(random_starts)) return 2;
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
@@ -225,8 +234,6 @@ int run_realize(const std::string& case_name, const std::string& objective,
       keel::studies::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
   const std::string text = keel::studies::realize_text(report);
-  const std::filesystem::path dir =
-      std::filesystem::path(out_dir) / ("realize-" + case_name + "-" + objective);
   keel::studies::write_files_atomically(
       dir, {{"report.md", "# keel realize " + case_name + " --objective " + objective +
                               " --solver " + solver_name + "\n\n```\n" + text + "```\n"},
@@ -307,9 +314,9 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
   o.repetitions = repetitions;
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
+  const std::filesystem::path dir = report_dir(out_dir, "bench-" + o.suite);
   const bool root = mpi.rank() == 0;
   if (!quiet && root) o.progress = keel::bench::stderr_progress();
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("bench-" + o.suite);
   o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
   if (!root) o.cache_path.clear();
   if (fresh && root) std::filesystem::remove(o.cache_path);
@@ -378,8 +385,8 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
 }
 
 int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
+  const std::filesystem::path dir = report_dir(out_dir, "quadrotor-simulate");
   const auto files = keel::studies::quadrotor_simulation_report(t_end, max_omega);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-simulate";
   keel::studies::write_files_atomically(dir, files);
   std::cout << files.at("report.md").substr(0, files.at("report.md").find("Closed-loop"))
             << "report: " << (dir / "report.md").string() << "\n";
@@ -396,8 +403,8 @@ std::string markdown_section(const std::string& md, const std::string& heading) 
 
 int run_envelope(const keel::studies::QuadrotorEnvelopeReportOptions& o,
                  const std::string& out_dir) {
+  const std::filesystem::path dir = report_dir(out_dir, "quadrotor-envelope");
   const auto files = keel::studies::quadrotor_envelope_report(o);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-envelope";
   keel::studies::write_files_atomically(dir, files);
   std::cout << markdown_section(files.at("envelope.md"), "## Comparison")
             << "report: " << (dir / "envelope.md").string() << "\n";
@@ -414,8 +421,8 @@ int run_quadrotor_realize(double h, int random_starts, const std::string& out_di
   o.sample_time = h;
   o.discrete_search = h > 0.0;
   o.random_starts = random_starts;
+  const std::filesystem::path dir = report_dir(out_dir, "quadrotor-realize");
   const auto files = keel::studies::quadrotor_realization_report(o);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / "quadrotor-realize";
   keel::studies::write_files_atomically(dir, files);
   std::cout << files.at("report.md") << "report: " << (dir / "report.md").string() << "\n";
   return 0;
@@ -460,10 +467,10 @@ int run_simulate(const std::string& case_name, double h, const std::string& word
   keel::studies::ImplementationResponseOptions o;
   o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
   o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
+  const std::filesystem::path dir = report_dir(out_dir, "simulate-" + case_name);
   const auto forms = keel::studies::uh60_implementation_forms(h);
   const auto files =
       keel::studies::implementation_responses_report(keel::models::uh60_plant(), forms, o);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("simulate-" + case_name);
   keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("responses.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
@@ -480,18 +487,17 @@ int run_finite_precision(const std::string& case_name, double h, const std::stri
     return 2;
   }
   keel::solver_info(solver);  // an unknown name fails here, before any work
+  const std::filesystem::path dir = report_dir(out_dir, "finite-precision-" + case_name);
   const nlohmann::json report = keel::studies::uh60_finite_precision(*variant, h, solver);
   const std::string md = keel::studies::uh60_finite_precision_markdown(report);
-  const std::filesystem::path dir =
-      std::filesystem::path(out_dir) / ("finite-precision-" + case_name);
   write_report(dir, md, report, json_stdout);
   return 0;
 }
 
 // `keel nyquist` and `keel circle`: one report holds both analyses.
 int run_stability(const keel::studies::StabilityAnalysisOptions& o, const std::string& out_dir) {
+  const std::filesystem::path dir = report_dir(out_dir, "stability-" + o.case_name);
   const auto files = keel::studies::stability_analysis_report(o);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("stability-" + o.case_name);
   keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
@@ -509,8 +515,8 @@ int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
   }
   if (delays != "auto") o.delays = parse_int_list(delays, "--delays", 0, 1000);
   if (compensate != "auto") o.compensate = parse_int_list(compensate, "--compensate", 0, 1000);
+  const std::filesystem::path dir = report_dir(out_dir, "delay-" + case_name);
   const auto files = keel::studies::delay_report_files(o);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("delay-" + case_name);
   keel::studies::write_files_atomically(dir, files);
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
@@ -526,13 +532,12 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
   o.random_starts = random_starts;
   o.cost_margin = cost_margin;
   const std::vector<std::string> solvers = parse_solver_list(solvers_csv);
+  const std::filesystem::path dir = report_dir(out_dir, "quadrotor-tune-" + objective);
   const keel::LqrWeightTuning problem = keel::studies::quadrotor_lqr_tuning(o);
   const nlohmann::json report = keel::studies::lqr_tuning_report(
       "quadrotor hover", problem, solvers, [quiet](const std::string& line) {
         if (!quiet) std::cerr << "tune: " << line << "\n";
       });
-  const std::filesystem::path dir =
-      std::filesystem::path(out_dir) / ("quadrotor-tune-" + objective);
   keel::studies::write_files_atomically(dir,
                                         {{"report.md", keel::studies::lqr_tuning_markdown(report)},
                                          {"runs.csv", keel::studies::lqr_tuning_csv(report)},
@@ -586,13 +591,13 @@ int run_certify(const std::string& case_name, double h, int bits,
     return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
   keel::studies::CertifyCase c = load();
+  const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   if (!realization_file.empty()) {
     c.forms = {
         {"file " + realization_file, keel::studies::read_realization_file(realization_file), 0.0}};
   }
   const nlohmann::json report = keel::studies::certify_report(c, h, bits);
   const std::string md = keel::studies::certify_markdown(report);
-  const std::filesystem::path dir = std::filesystem::path(out_dir) / ("certify-" + c.name);
   write_report(dir, md, report, json_stdout);
   bool all_stable = true;
   for (const nlohmann::json& r : report["rows"])

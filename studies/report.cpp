@@ -8,9 +8,12 @@
 #include <complex>
 #include <fstream>
 #include <iomanip>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
+
+#include "base/error.hpp"
 
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -179,10 +182,47 @@ std::string uh60_overview_text(const json& o) {
   return t.str();
 }
 
+namespace {
+
+// The file in every report folder keel writes: the names of the other files, one per line.
+constexpr const char* kReportMarker = ".keel-report";
+
+}  // namespace
+
+void check_report_target(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  const fs::path target = fs::absolute(dir).lexically_normal();
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target, ec);
+  if (ec || st.type() == fs::file_type::not_found) return;
+  const std::string advice = "; move it away or choose another --out";
+  if (st.type() != fs::file_type::directory) {
+    throw InvalidArgument(target.string() + ": exists and is a " +
+                          (st.type() == fs::file_type::symlink ? "symbolic link" : "file") +
+                          ", not a report folder keel wrote" + advice);
+  }
+  std::set<std::string> listed;
+  const bool marked = fs::is_regular_file(target / kReportMarker, ec);
+  if (marked) {
+    std::ifstream in(target / kReportMarker);
+    for (std::string line; std::getline(in, line);) listed.insert(line);
+  }
+  for (const fs::directory_entry& e : fs::directory_iterator(target, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name == kReportMarker || listed.count(name) > 0) continue;
+    throw InvalidArgument(
+        target.string() + ": holds " + name +
+        (marked ? ", which keel did not write" : " and is not a report folder keel wrote") +
+        advice);
+  }
+  if (ec) throw InvalidArgument(target.string() + ": cannot read the folder: " + ec.message());
+}
+
 void write_files_atomically(const std::filesystem::path& dir,
                             const std::map<std::string, std::string>& files) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();
+  check_report_target(target);
   const fs::path parent = target.parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
@@ -203,6 +243,12 @@ void write_files_atomically(const std::filesystem::path& dir,
       f << contents;
       f.close();
       if (!f) throw std::runtime_error((tmp / name).string() + ": write failed");
+    }
+    {
+      std::ofstream marker(tmp / kReportMarker, std::ios::binary);
+      for (const auto& entry : files) marker << entry.first << "\n";
+      marker.close();
+      if (!marker) throw std::runtime_error((tmp / kReportMarker).string() + ": write failed");
     }
     const bool had_old = fs::exists(target);
     // Linux: swap the two folders in one step, so that `dir` always holds a complete report

@@ -40,7 +40,13 @@ std::string uh60_overview_markdown(const nlohmann::json& overview);
 /// Short plain-text summary for the terminal.
 std::string uh60_overview_text(const nlohmann::json& overview);
 
-/// Writes each (file name -> contents) into `dir` atomically: everything is first written to a
+/// Throws InvalidArgument (one line, with the path) unless `dir` is absent, an empty folder, or a
+/// report folder keel wrote (its `.keel-report` file lists every other entry): keel never
+/// replaces a file or a folder it did not write, nor a report folder someone added files to.
+void check_report_target(const std::filesystem::path& dir);
+
+/// Writes each (file name -> contents) into `dir` atomically, after check_report_target(dir),
+/// with the `.keel-report` list of the names: everything is first written to a
 /// fresh hidden sibling directory, which then replaces `dir` (an atomic exchange by
 /// renameat2(RENAME_EXCHANGE) when `dir` exists, else a rename), so an interrupted, killed or
 /// failed run never leaves a partial report: `dir` holds the old report or the new one. Throws

@@ -34,6 +34,26 @@ test ! -e "$tmp/bad"
 "$keel" analyze uh60 --json --out "$tmp/an" > "$tmp/analyze.json"
 grep -q '"real_radius"' "$tmp/analyze.json"
 test -s "$tmp/an/analyze-uh60/table.json"
+# keel's own report folder is replaced; a file or folder of the user's in its place is kept and
+# the run refused (exit 2, one line, before any work).
+"$keel" analyze uh60 --out "$tmp/an" > /dev/null
+mkdir -p "$tmp/own"
+echo precious > "$tmp/own/analyze-uh60"
+mkdir -p "$tmp/own/realize-uh60-psi"
+echo mine > "$tmp/own/realize-uh60-psi/notes.txt"
+for cmd in "analyze uh60" "realize uh60 --objective psi"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" --out "$tmp/own" $cmd > /dev/null 2> "$tmp/own_stderr.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "$cmd onto a user's file: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/own_stderr.txt")" -eq 1
+  grep -q "^keel: .*not a report folder keel wrote\|^keel: .*holds notes.txt" "$tmp/own_stderr.txt"
+done
+test "$(cat "$tmp/own/analyze-uh60")" = precious
+test "$(cat "$tmp/own/realize-uh60-psi/notes.txt")" = mine
+test "$(ls -A "$tmp/own/realize-uh60-psi")" = notes.txt
 set +e
 "$keel" --out "$tmp/anbad" analyze uh60 --h -1 2> "$tmp/stderr2.txt"
 rc=$?

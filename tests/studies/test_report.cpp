@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "base/error.hpp"
 #include "studies/analyze.hpp"
 #include "studies/report.hpp"
 
@@ -57,6 +58,53 @@ TEST(WriteFilesAtomically, ReplacesTheFolderAndLeavesNoTemporaries) {
     ++entries;
   }
   EXPECT_EQ(entries, 1);  // no .tmp or .old siblings left behind
+  fs::remove_all(base);
+}
+
+// keel replaces only what it wrote: a user's file or folder in the report's place, or a file a
+// user added to a report folder, is refused (and kept), an empty folder is used.
+TEST(WriteFilesAtomically, NeverReplacesWhatKeelDidNotWrite) {
+  const fs::path base = fs::temp_directory_path() / "keel_owned_test";
+  fs::remove_all(base);
+  fs::create_directories(base);
+  auto read = [](const fs::path& p) {
+    std::ifstream f(p);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  auto write = [](const fs::path& p, const std::string& text) {
+    std::ofstream f(p);
+    f << text;
+  };
+  // A regular file where the report folder would go.
+  write(base / "file", "precious");
+  EXPECT_THROW(write_files_atomically(base / "file", {{"a.txt", "x"}}), InvalidArgument);
+  EXPECT_EQ(read(base / "file"), "precious");
+  // A user's folder with a file of its own.
+  fs::create_directories(base / "folder");
+  write(base / "folder" / "notes.txt", "mine");
+  try {
+    write_files_atomically(base / "folder", {{"a.txt", "x"}});
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_NE(std::string(e.what()).find("holds notes.txt"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read(base / "folder" / "notes.txt"), "mine");
+  EXPECT_FALSE(fs::exists(base / "folder" / "a.txt"));
+  // A symbolic link is not followed.
+  fs::create_directory_symlink(base / "folder", base / "link");
+  EXPECT_THROW(write_files_atomically(base / "link", {{"a.txt", "x"}}), InvalidArgument);
+  // An empty folder is used; keel's own report is replaced; a file added to it is refused.
+  fs::create_directories(base / "empty");
+  write_files_atomically(base / "empty", {{"a.txt", "one"}});
+  EXPECT_EQ(read(base / "empty" / "a.txt"), "one");
+  write_files_atomically(base / "empty", {{"b.txt", "two"}});
+  EXPECT_EQ(read(base / "empty" / "b.txt"), "two");
+  write(base / "empty" / "added.txt", "mine");
+  EXPECT_THROW(write_files_atomically(base / "empty", {{"b.txt", "three"}}), InvalidArgument);
+  EXPECT_EQ(read(base / "empty" / "added.txt"), "mine");
+  EXPECT_EQ(read(base / "empty" / "b.txt"), "two");
   fs::remove_all(base);
 }
 
