@@ -65,11 +65,19 @@ std::filesystem::path report_dir(const std::string& out_dir, const std::string& 
   return dir;
 }
 
-// --starts: false (after the one-line error) for a negative count.
+// --starts: false (after the one-line error) for a count outside 0..100000 (the range of a
+// case file's "starts").
 bool starts_ok(int random_starts) {
-  if (random_starts >= 0) return true;
-  std::cerr << "keel: --starts: " << random_starts << ", expected >= 0 random starts\n";
+  if (random_starts >= 0 && random_starts <= 100000) return true;
+  std::cerr << "keel: --starts: " << random_starts << ", expected 0 to 100000 random starts\n";
   return false;
+}
+
+// An option given on the command line that the input has no use for is an error naming it.
+void refuse_if_given(const CLI::Option* option, const std::string& why) {
+  if (option->count() > 0) {
+    throw keel::InvalidArgument(option->get_name() + ": does not apply " + why);
+  }
 }
 
 int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
@@ -261,6 +269,10 @@ std::vector<std::string> parse_solver_list(const std::string& solvers_csv) {
       item.clear();
     }
   }
+  if (solvers.empty()) {
+    throw keel::InvalidArgument("--solvers: '" + solvers_csv +
+                                "' names no solver (a comma-separated list, or all)");
+  }
   return solvers;
 }
 
@@ -299,14 +311,25 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
                                                   : keel::bench::suite_cases(target, seed);
   if (solvers_csv != "all") {
     const std::vector<std::string> keep = parse_solver_list(solvers_csv);
+    std::size_t before = 0, after = 0;
     for (keel::bench::BenchCase& c : cases) {
       for (keel::bench::BenchProblem& p : c.problems) {
         std::vector<std::string> kept;
         for (const std::string& s : p.solvers) {
           if (std::find(keep.begin(), keep.end(), s) != keep.end()) kept.push_back(s);
         }
+        before += p.solvers.size();
+        after += kept.size();
         p.solvers = kept;
       }
+    }
+    if (before == 0) {
+      throw keel::InvalidArgument("--solvers: does not apply to " + target +
+                                  ", which runs no solver");
+    }
+    if (after == 0) {
+      throw keel::InvalidArgument("--solvers: none of " + solvers_csv +
+                                  " is among the solvers of " + target);
     }
   }
   keel::bench::BenchRunOptions o;
@@ -645,9 +668,16 @@ Command add_analyze(CLI::App& app, const Context& ctx) {
       "analyze", "fragility table of a built-in case or a case file: Psi_total, r_R, r_C per form");
   sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
       ->capture_default_str();
-  sub->add_option("--h", a->h, "sample time of the discrete loop, s")->capture_default_str();
+  CLI::Option* h =
+      sub->add_option("--h", a->h, "sample time of the discrete loop, s (built-in cases)")
+          ->capture_default_str();
   sub->add_flag("--json", a->json, "print the table as JSON on stdout");
-  return {sub, [a, &ctx] { return run_analyze(a->case_name, a->h, ctx.out_dir, a->json); }};
+  return {sub, [a, h, &ctx] {
+            if (is_case_file(a->case_name)) {
+              refuse_if_given(h, "to a case file (its sample_time is the loop's)");
+            }
+            return run_analyze(a->case_name, a->h, ctx.out_dir, a->json);
+          }};
 }
 
 Command add_realize(CLI::App& app, const Context& ctx) {
@@ -668,12 +698,17 @@ Command add_realize(CLI::App& app, const Context& ctx) {
                             ->capture_default_str();
   a->solver_option = sub->add_option("--solver", a->solver, "solver name (keel bench lists them)")
                          ->capture_default_str();
-  sub->add_option("--starts", a->random_starts, "seeded random starts besides the named ones")
-      ->capture_default_str();
-  sub->add_option("--h", a->h, "sample time, s (0 = continuous loop)")->capture_default_str();
+  CLI::Option* starts =
+      sub->add_option("--starts", a->random_starts, "seeded random starts besides the named ones")
+          ->capture_default_str();
+  CLI::Option* h =
+      sub->add_option("--h", a->h, "sample time, s (0 = continuous loop; built-in cases)")
+          ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
-  return {sub, [a, &ctx] {
+  return {sub, [a, starts, h, &ctx] {
             if (is_case_file(a->case_name)) {
+              refuse_if_given(starts, "to a case file (its realize tasks' \"starts\" decide)");
+              refuse_if_given(h, "to a case file (its sample_time is the loop's)");
               return run_realize_file(
                   a->case_name,
                   a->objective_option->count() ? std::optional(a->objective) : std::nullopt,

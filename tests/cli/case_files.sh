@@ -37,6 +37,36 @@ while IFS=$'\t' read -r file field message; do
   count=$((count + 1))
 done < "$bad/expected.txt"
 test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
+
+# Options that do not apply to the input are errors naming the option (exit 2, one line, nothing
+# written), not ignored: --h and --starts with a case file, --solvers that select no entry or
+# name none, --solvers on a suite without solvers, --starts out of range.
+example="$src/problems/cases/example_lead_lag.json"
+n=0
+while IFS='|' read -r option args; do
+  out="$tmp/option-$n"
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" $args --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "$args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr.txt")" -eq 1 || { echo "$args: stderr is not one line"; exit 1; }
+  grep -q -- "^keel: $option: " "$tmp/stderr.txt" ||
+    { echo "$args: no 'keel: $option:' in: $(cat "$tmp/stderr.txt")"; exit 1; }
+  test ! -e "$out" || { echo "$args: wrote $out"; exit 1; }
+  n=$((n + 1))
+done << EOF_OPTIONS
+--h|analyze $example --h -1
+--h|analyze $example --h 0.01
+--starts|realize $example --starts 3
+--h|realize $example --h 0.1
+--solvers|bench $example --solvers ipopt
+--solvers|bench $example --solvers ,
+--solvers|bench carex --solvers ipopt
+--starts|realize uh60 --starts 100000000
+EOF_OPTIONS
+test "$n" -eq 8
 fi
 
 if [ "$part" != malformed ]; then
@@ -78,4 +108,4 @@ test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
 test ! -e "$tmp/sp-certify"
 fi
-echo "case files ($part): ${count:-no} malformed files x 4 commands ok; example and sparse chain-1000: $([ "$part" = malformed ] && echo skipped || echo ok)"
+echo "case files ($part): ${count:-no} malformed files x 4 commands and ${n:-no} inapplicable options ok; example and sparse chain-1000: $([ "$part" = malformed ] && echo skipped || echo ok)"
