@@ -787,6 +787,12 @@ CaseFile Parser::parse(const json& root) const {
     }
   }
   if (name == "." || name == "..") fail("name", "\"" + name + "\" is not a usable folder name");
+  // Output folders are named "<command>-NAME[-objective]" beside hidden temporaries with a time
+  // stamp; 100 characters keep them all under the 255 bytes of a file name.
+  if (name.size() > 100) {
+    fail("name", std::to_string(name.size()) +
+                     " characters, expected at most 100 (it names output folders)");
+  }
   const std::string description =
       root.contains("description") ? string(root.at("description"), "description") : "";
 

@@ -192,6 +192,12 @@ constexpr const char* kReportMarker = ".keel-report";
 void check_report_target(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();
+  // The hidden temporaries beside it add 26 characters ("." ".tmp-" and a 20-digit stamp).
+  if (target.filename().string().size() > 200) {
+    throw InvalidArgument(target.string() + ": the folder name has " +
+                          std::to_string(target.filename().string().size()) +
+                          " characters, expected at most 200");
+  }
   std::error_code ec;
   const fs::file_status st = fs::symlink_status(target, ec);
   if (ec || st.type() == fs::file_type::not_found) return;

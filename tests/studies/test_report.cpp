@@ -105,6 +105,9 @@ TEST(WriteFilesAtomically, NeverReplacesWhatKeelDidNotWrite) {
   EXPECT_THROW(write_files_atomically(base / "empty", {{"b.txt", "three"}}), InvalidArgument);
   EXPECT_EQ(read(base / "empty" / "added.txt"), "mine");
   EXPECT_EQ(read(base / "empty" / "b.txt"), "two");
+  // A name whose temporaries would not fit in a file name is refused before any work.
+  EXPECT_NO_THROW(check_report_target(base / std::string(200, 'n')));
+  EXPECT_THROW(check_report_target(base / std::string(201, 'n')), InvalidArgument);
   fs::remove_all(base);
 }
 
