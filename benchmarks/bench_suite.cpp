@@ -237,14 +237,21 @@ class CacheWriter {
   ~CacheWriter() {
     if (f_) std::fclose(f_);
   }
+  // A failed write (a full disk, a file size limit) is kept, not thrown from the worker thread
+  // that stores the record: the run checks error() when the entries are done.
   void append(const std::string& key, const json& record) {
-    if (!f_) return;
+    if (!f_ || !error_.empty()) return;
     const std::string line = json{{"key", json::parse(key)}, {"record", record}}.dump() + "\n";
-    std::fwrite(line.data(), 1, line.size(), f_);
-    std::fflush(f_);
+    errno = 0;
+    if (std::fwrite(line.data(), 1, line.size(), f_) != line.size() || std::fflush(f_) != 0) {
+      error_ = std::strerror(errno != 0 ? errno : EIO);
+    }
   }
+  /// Empty, or why a record could not be appended (then every later one was skipped).
+  const std::string& error() const { return error_; }
 
  private:
+  std::string error_;
   std::FILE* f_ = nullptr;
 };
 
@@ -569,6 +576,10 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
     }
     for (std::thread& t : pool) t.join();
     if (failure) std::rethrow_exception(failure);
+  }
+  if (!cache.error().empty()) {
+    throw std::runtime_error("bench: results cache " + o.cache_path + ": write failed (" +
+                             cache.error() + "); the results of this run are not all cached");
   }
   if (done.load() < todo.size()) throw BenchInterrupted(resumed + done.load(), entries.size());
 

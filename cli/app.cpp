@@ -163,7 +163,16 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
                      const std::optional<std::string>& solver, const std::string& out_dir,
                      bool json_stdout) {
   keel::CaseFile c = load_case_file(path);
-  const std::filesystem::path dir = report_dir(out_dir, "realize-" + c.name);
+  // The folder says what ran: realize-NAME for the file's tasks, with -OBJECTIVE and -SOLVER
+  // (':' as '-') when the command line replaced them, so that runs do not replace each other.
+  std::string folder = "realize-" + c.name;
+  if (objective) folder += "-" + *objective;
+  if (solver) {
+    std::string s = *solver;
+    std::replace(s.begin(), s.end(), ':', '-');
+    folder += "-" + s;
+  }
+  const std::filesystem::path dir = report_dir(out_dir, folder);
   if (objective || solver) {
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {

@@ -82,11 +82,25 @@ test -s "$tmp/good/analyze-example-lead-lag/table.json"
 # The case asks for objectives psi and rs with solvers nlopt:slsqp and nlopt:bobyqa; with
 # --objective and --solver every realize task becomes the same run: it runs once.
 test "$(grep -c "psi with nlopt:slsqp: Psi_total" "$tmp/realize.txt")" -eq 1
-test -s "$tmp/good/realize-example-lead-lag/report.json"
+test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 # One solver of the two the case names (the other, nlopt:bobyqa, spends 3.7 s on max-r_s).
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
+# A results cache that cannot be written (here a file size limit of 8 KiB, as a full disk would)
+# fails the run loudly (exit 1, one line naming the cache) instead of leaving it torn silently.
+set +e
+(
+  ulimit -f 8
+  trap '' XFSZ
+  "$keel" bench "$example" --solvers nlopt:slsqp --quiet --fresh --out "$tmp/full" \
+    > /dev/null 2> "$tmp/full_stderr.txt"
+)
+rc=$?
+set -e
+test "$rc" -eq 1 || { echo "bench with an unwritable cache: expected exit 1, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/full_stderr.txt")" -eq 1
+grep -q "^keel: error: bench: results cache .*: write failed" "$tmp/full_stderr.txt"
 # A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
 # sparse path; certify refuses a loop of that size in one line, writing nothing.
 sparse="$src/problems/cases/chain-1000.json"
