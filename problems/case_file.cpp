@@ -160,6 +160,9 @@ std::string location(const std::string& text, std::size_t pos) {
   return "line " + std::to_string(line) + " column " + std::to_string(column);
 }
 
+// Deepest nesting of arrays and objects a case file may have (docs/case-format.md).
+constexpr std::size_t kMaxNesting = 32;
+
 // JSON text to a document; syntax errors and duplicate keys as CaseFileError.
 json parse_document(const std::string& text, const std::string& source) {
   struct Frame {
@@ -179,6 +182,13 @@ json parse_document(const std::string& text, const std::string& source) {
     switch (event) {
       case json::parse_event_t::object_start:
       case json::parse_event_t::array_start: {
+        // Each level keeps its JSON path, so that errors can name it: depth d costs O(d^2)
+        // memory. A case file needs 5 levels; deeper text is refused before it grows.
+        if (stack.size() >= kMaxNesting) {
+          throw CaseFileError(source, next_path(),
+                              "nested deeper than " + std::to_string(kMaxNesting) +
+                                  " levels of arrays and objects");
+        }
         Frame f;
         f.array = event == json::parse_event_t::array_start;
         f.path = next_path();

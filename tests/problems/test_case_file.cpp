@@ -3,6 +3,7 @@
 // onto the existing options, and every malformed file under tests/cases/bad/ gives its one-line
 // error naming the file, the JSON path of the bad field and what is wrong.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <algorithm>
 #include <filesystem>
@@ -476,6 +477,65 @@ std::vector<Expectation> expectations() {
     out.push_back({line.substr(0, a), line.substr(a + 1, b - a - 1), line.substr(b + 1)});
   }
   return out;
+}
+
+// Peak resident memory of this process, MB.
+double peak_rss_mb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+// 1 MB of any shape is refused or parsed without growing: deep nesting (which cost memory
+// quadratic in the depth, 4.6 GB for 100 KB) is refused at 32 levels, naming where; wide arrays,
+// many keys and long strings fail on their first wrong field. The ceiling is the 200 MB
+// over the process's earlier peak (each shape measured at under 34 MB for the whole keel run).
+TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
+  const std::size_t n = 1000000;
+  const std::string deep_arrays = std::string(n / 2, '[') + std::string(n / 2, ']');
+  std::string deep_objects;
+  for (std::size_t i = 0; i < n / 5; ++i) deep_objects += "{\"a\":";
+  deep_objects += "0" + std::string(n / 5, '}');
+  std::string wide = "{\"name\":\"w\",\"plant\":{\"type\":\"state_space\",\"A\":[0";
+  while (wide.size() < n) wide += ",0";
+  wide += "]}}";
+  std::string keys = "{\"k0\":0";
+  for (std::size_t i = 1; keys.size() < n; ++i) keys += ",\"k" + std::to_string(i) + "\":0";
+  keys += "}";
+  const std::string long_name = "{\"name\":\"" + std::string(n, 'a') + "\"}";
+  struct Shape {
+    const char* name;
+    const std::string& text;
+    std::string field, message;
+  };
+  const std::string deep32 = [] {
+    std::string p;
+    for (int i = 0; i < 32; ++i) p += "[0]";
+    return p;
+  }();
+  const std::string a32 = [] {
+    std::string p = "a";
+    for (int i = 1; i < 32; ++i) p += ".a";
+    return p;
+  }();
+  const std::vector<Shape> shapes = {
+      {"deep arrays", deep_arrays, deep32, "nested deeper than 32 levels of arrays and objects"},
+      {"deep objects", deep_objects, a32, "nested deeper than 32 levels"},
+      {"wide array", wide, "plant.A[0]", "expected a row"},
+      {"many keys", keys, "k0", "unknown key"},
+      {"long string", long_name, "name", "expected at most 100"}};
+  const double before = peak_rss_mb();
+  for (const Shape& shape : shapes) {
+    try {
+      parse_case_json(shape.text, "big.json", {});
+      ADD_FAILURE() << shape.name << ": parsed";
+    } catch (const CaseFileError& e) {
+      EXPECT_EQ(e.field(), shape.field) << shape.name;
+      EXPECT_NE(e.message().find(shape.message), std::string::npos)
+          << shape.name << ": " << e.what();
+    }
+    EXPECT_LT(peak_rss_mb() - before, 200.0) << shape.name;
+  }
 }
 
 TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
