@@ -125,8 +125,12 @@ std::optional<keel::models::Uh60Variant> parse_case(const std::string& name) {
 
 // A case argument names a case file when it ends in ".json" or contains a '/'.
 bool is_case_file(const std::string& name) {
-  return name.find('/') != std::string::npos ||
-         (name.size() > 5 && name.compare(name.size() - 5, 5, ".json") == 0);
+  if (name.find('/') != std::string::npos) return true;
+  if (name.size() <= 5) return false;
+  std::string suffix = name.substr(name.size() - 5);
+  std::transform(suffix.begin(), suffix.end(), suffix.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return suffix == ".json";  // FILE.JSON too
 }
 
 keel::CaseFile load_case_file(const std::string& path) {
@@ -407,10 +411,15 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
   keel::studies::write_files_atomically(dir, files);
   std::size_t ok = 0;
   for (const nlohmann::json& r : results["records"]) ok += keel::bench::is_success(r);
+  // The threads that ran: --jobs, or fewer when fewer entries were left to solve.
+  const std::size_t solved =
+      results["records"].size() - results["resumed_entries"].get<std::size_t>();
+  const std::size_t threads =
+      std::min<std::size_t>(static_cast<std::size_t>(jobs), std::max<std::size_t>(solved, 1));
   std::cout << "bench " << o.suite << ": " << results["records"].size() << " entries, " << ok
             << " converged and validated, " << std::fixed << std::setprecision(1)
-            << results["total_time_s"].get<double>() << " s on " << jobs << " thread"
-            << (jobs == 1 ? "" : "s");
+            << results["total_time_s"].get<double>() << " s on " << threads << " thread"
+            << (threads == 1 ? "" : "s");
   if (mpi.size() > 1) std::cout << " x " << mpi.size() << " MPI ranks";
   std::cout << "\nreport: " << (dir / "report.md").string() << "\n";
   return 0;
@@ -1011,8 +1020,10 @@ int keel::cli::run(int argc, char** argv) {
     if (mpi.rank() != 0) {  // the same arguments on every rank, usually: rank 0 prints
       return e.get_exit_code() == 0 ? 0 : mpi.fail("keel: " + std::string(e.what()), 2);
     }
-    const int rc = app.exit(e);  // prints help, or the one-line parse error
-    return rc == 0 ? 0 : mpi.fail("", 2);
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    // One line, as every other error: CLI11's message and where the usage is.
+    return mpi.fail("keel: " + std::string(e.what()) + " (keel --help, or keel SUBCOMMAND --help)",
+                    2);
   }
   try {
     const auto parsed = std::find_if(commands.begin(), commands.end(),

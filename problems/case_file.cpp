@@ -1218,7 +1218,10 @@ CaseFile parse_case_json(const std::string& text, const std::string& source_name
 
 CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw CaseFileError(path, "", "no such file");
+  if (!std::filesystem::exists(path, ec)) {
+    // exists() is false on any error: say which (a loop of symbolic links, no permission, ...).
+    throw CaseFileError(path, "", ec ? ec.message() : std::string("no such file"));
+  }
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw CaseFileError(path, "", "not a regular file");
   }

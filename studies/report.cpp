@@ -2,10 +2,13 @@
 
 #include <fcntl.h>
 #include <stdio.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstring>
 #include <fstream>
 #include <iomanip>
 #include <set>
@@ -199,6 +202,25 @@ void check_report_target(const std::filesystem::path& dir) {
                           " characters, expected at most 200");
   }
   std::error_code ec;
+  // The folder it goes into must be creatable and writable: created for the test, and what was
+  // created removed again, so that a refused run leaves nothing behind.
+  {
+    const fs::path parent = target.parent_path();
+    std::vector<fs::path> created;
+    for (fs::path p = parent; !p.empty() && !fs::exists(fs::symlink_status(p, ec));
+         p = p.parent_path()) {
+      created.push_back(p);
+      if (p == p.parent_path()) break;
+    }
+    fs::create_directories(parent, ec);
+    std::string problem = ec ? ec.message() : "";
+    if (problem.empty() && access(parent.c_str(), W_OK | X_OK) != 0) problem = std::strerror(errno);
+    for (const fs::path& p : created) fs::remove(p, ec);  // deepest first; empty folders only
+    if (!problem.empty()) {
+      throw InvalidArgument(parent.string() + ": cannot write a report there (" + problem +
+                            "); choose another --out");
+    }
+  }
   const fs::file_status st = fs::symlink_status(target, ec);
   if (ec || st.type() == fs::file_type::not_found) return;
   const std::string advice = "; move it away or choose another --out";

@@ -67,6 +67,43 @@ done << EOF_OPTIONS
 --starts|realize uh60 --starts 100000000
 EOF_OPTIONS
 test "$n" -eq 8
+
+# The same cause, the same one-line error and exit code in every subcommand: an --out that cannot
+# hold a report (under a regular file), an unknown option; a loop of symbolic links says so; an
+# upper-case FILE.JSON is a case file, not a built-in name.
+echo file > "$tmp/plain"
+for args in "analyze uh60" "realize uh60" "bench carex" "certify uh60" "analyze $example"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" $args --out "$tmp/plain/out" > /dev/null 2> "$tmp/stderr.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "$args --out under a file: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr.txt")" -eq 1
+  grep -q "^keel: .*cannot write a report there (Not a directory); choose another --out" \
+    "$tmp/stderr.txt"
+done
+for args in "analyze --bogus" "bench --jobs" "realize uh60 --objective"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" $args > /dev/null 2> "$tmp/stderr.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "$args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr.txt")" -eq 1 || { echo "$args: not one line"; exit 1; }
+  grep -q "^keel: .*(keel --help, or keel SUBCOMMAND --help)$" "$tmp/stderr.txt"
+done
+ln -s "$tmp/loop-b.json" "$tmp/loop-a.json"
+ln -s "$tmp/loop-a.json" "$tmp/loop-b.json"
+set +e
+"$keel" analyze "$tmp/loop-a.json" --out "$tmp/loop-out" 2> "$tmp/stderr.txt"
+rc=$?
+set -e
+test "$rc" -eq 2
+grep -q "loop-a.json: Too many levels of symbolic links" "$tmp/stderr.txt"
+cp "$example" "$tmp/UPPER.JSON"
+(cd "$tmp" && "$keel" analyze UPPER.JSON --out "$tmp/upper" > /dev/null)
+test -s "$tmp/upper/analyze-example-lead-lag/table.json"
 fi
 
 if [ "$part" != malformed ]; then
