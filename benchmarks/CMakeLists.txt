@@ -29,7 +29,7 @@ if(NOT keel_git_result EQUAL 0 OR KEEL_GIT_COMMIT STREQUAL "")
   set(KEEL_GIT_COMMIT "unknown")
 endif()
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/bench_suite.cpp PROPERTIES
-  COMPILE_DEFINITIONS "KEEL_GIT_COMMIT=\"${KEEL_GIT_COMMIT}\";KEEL_VERSION=\"${PROJECT_VERSION}\"")
+  COMPILE_DEFINITIONS "KEEL_GIT_COMMIT=\"${KEEL_GIT_COMMIT}\";KEEL_VERSION=\"${PROJECT_VERSION}\";KEEL_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\"")
 
 # Data compiled into keel_benchmarks as byte arrays (the runner must not depend on the source tree):
 # - tests/fixtures/riccati.json, the CAREX/DAREX data of `keel bench carex` (SLICOT benchmark

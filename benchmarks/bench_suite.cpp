@@ -45,6 +45,9 @@
 #ifndef KEEL_GIT_COMMIT
 #define KEEL_GIT_COMMIT "unknown"
 #endif
+#ifndef KEEL_BUILD_TYPE
+#define KEEL_BUILD_TYPE "unknown"
+#endif
 #ifndef KEEL_VERSION
 #define KEEL_VERSION "unknown"
 #endif
@@ -600,6 +603,12 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
           {"mpi_ranks", o.mpi_ranks},
           {"cases", cases_json},
           {"records", records}};
+}
+
+std::string version_string() {
+  const std::string type = std::string(KEEL_BUILD_TYPE).empty() ? "unknown" : KEEL_BUILD_TYPE;
+  return std::string("keel ") + KEEL_VERSION + " (commit " + KEEL_GIT_COMMIT + ", " + type +
+         " build)";
 }
 
 std::function<void(std::size_t, std::size_t, const std::string&)> stderr_progress() {

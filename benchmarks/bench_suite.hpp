@@ -153,4 +153,8 @@ nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOpti
 /// redrawn in place, otherwise a line at every further 10%. Thread-safe (run_bench serializes).
 std::function<void(std::size_t, std::size_t, const std::string&)> stderr_progress();
 
+/// "keel VERSION (commit COMMIT, BUILD_TYPE build)", the commit and build type as configured
+/// (what `keel --version` prints; the commit is the one recorded in bench results).
+std::string version_string();
+
 }  // namespace keel::bench

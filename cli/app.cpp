@@ -1000,6 +1000,8 @@ int keel::cli::run(int argc, char** argv) {
   app.require_subcommand(0, 1);
   app.fallthrough();  // `keel analyze uh60 --out DIR` as well as `keel --out DIR analyze uh60`
   app.add_option("--out", ctx.out_dir, "output folder for reports")->capture_default_str();
+  app.set_version_flag("--version", keel::bench::version_string(),
+                       "print the version, commit and build type and exit");
 
   // The order of registration is the order of `keel --help`.
   const Command uh60 = add_uh60(app, ctx);
@@ -1013,6 +1015,12 @@ int keel::cli::run(int argc, char** argv) {
   for (const Command& c : add_stability(app, ctx)) commands.push_back(c);
   commands.push_back(add_delay(app, ctx));
   for (const Command& c : add_quadrotor(app, ctx)) commands.push_back(c);
+
+  // Subcommand help shows the options of the top-level command, which every subcommand takes.
+  const std::string global =
+      "Global options (before or after the subcommand): --out DIR (output folder for reports, "
+      "default out), --version";
+  for (const Command& c : commands) c.app->footer(global);
 
   try {
     app.parse(argc, argv);

@@ -31,6 +31,10 @@ test "$rc" -eq 2 || { echo "expected exit 2, got $rc"; exit 1; }
 grep -q -- "--variant: unknown case 'bogus'" "$tmp/stderr.txt"
 test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 test ! -e "$tmp/bad"
+# --version: version, commit and build type; every subcommand's help names the global options.
+"$keel" --version | grep -qE '^keel [0-9]+\.[0-9]+\.[0-9]+ \(commit ([0-9a-f]+|unknown), [A-Za-z]* ?build\)$'
+"$keel" analyze --help | grep -q "^Global options (before or after the subcommand): --out DIR"
+"$keel" quadrotor tune --help | grep -q "^Global options"
 "$keel" analyze uh60 --json --out "$tmp/an" > "$tmp/analyze.json"
 grep -q '"real_radius"' "$tmp/analyze.json"
 test -s "$tmp/an/analyze-uh60/table.json"
