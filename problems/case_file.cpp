@@ -313,6 +313,17 @@ class Parser {
     if (!std::isfinite(v)) fail(path, "not finite");
     return v;
   }
+  // An entry of a model (matrix, polynomial coefficient): 0 or a magnitude in [1e-100, 1e100],
+  // so that the products of entries that form the closed loop stay finite and normal in double.
+  double coefficient(const json& j, const std::string& path) const {
+    const double v = number(j, path);
+    if (v != 0.0 && !(std::abs(v) >= 1e-100 && std::abs(v) <= 1e100)) {
+      fail(path, num(v) +
+                     " is out of range (expected 0 or a magnitude from 1e-100 to 1e100, so "
+                     "that the loop's products stay finite)");
+    }
+    return v;
+  }
   std::int64_t integer(const json& j, const std::string& path) const {
     if (j.is_number_unsigned()) {
       const auto u = j.get<std::uint64_t>();
@@ -350,6 +361,12 @@ class Parser {
     const double h = number(j, path);
     if (h < 0.0)
       fail(path, "negative sample time " + num(h) + " s (expected >= 0; 0 = continuous)");
+    // Below 1 ns a discretized plant is the identity to within rounding for any physical model.
+    if (h != 0.0 && !(h >= 1e-9 && h <= 1e6)) {
+      fail(path, "sample time " + num(h) +
+                     " s is out of range (expected 0 = continuous, or 1e-9 "
+                     "to 1e6 s)");
+    }
     return h;
   }
 
@@ -359,7 +376,7 @@ class Parser {
     if (j.empty()) fail(path, "empty (expected at least one coefficient)");
     VectorXd v(static_cast<Index>(j.size()));
     for (Index i = 0; i < v.size(); ++i)
-      v[i] = number(j[static_cast<std::size_t>(i)], index_path(path, i));
+      v[i] = coefficient(j[static_cast<std::size_t>(i)], index_path(path, i));
     return v;
   }
 
@@ -395,8 +412,8 @@ class Parser {
     MatrixXd M(r, c);
     for (Index i = 0; i < r; ++i) {
       for (Index k = 0; k < c; ++k) {
-        M(i, k) = number(j[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)],
-                         index_path(index_path(path, i), k));
+        M(i, k) = coefficient(j[static_cast<std::size_t>(i)][static_cast<std::size_t>(k)],
+                              index_path(index_path(path, i), k));
       }
     }
     return M;
@@ -431,7 +448,7 @@ class Parser {
                                     count(cols, cols_what.substr(0, cols_what.size() - 1)) +
                                     ", columns 0.." + std::to_string(cols - 1) + ")");
       }
-      const double v = number(e[2], index_path(pk, 2));
+      const double v = coefficient(e[2], index_path(pk, 2));
       t.emplace_back(static_cast<int>(r), static_cast<int>(c), v);
       where.push_back({{r, c}, static_cast<Index>(k)});
     }
