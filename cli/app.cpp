@@ -586,7 +586,7 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
   if (json_stdout) {
     std::cout << report.dump(2) << "\n";
   } else if (report["best"].is_null()) {
-    std::cout << "no accepted run\n";
+    std::cout << "no accepted run: " << keel::studies::why_no_accepted_run(report) << "\n";
   } else {
     const nlohmann::json& b = report["best"];
     auto num = [](const nlohmann::json& v) {

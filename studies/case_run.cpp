@@ -286,7 +286,7 @@ json realize_case(const CaseFile& c, const std::function<void(const std::string&
         r["task"] = task_index - 1;
         if (progress) {
           progress(r["objective"].get<std::string>() + " " + solver_name + ": " +
-                   (r["best"].is_null() ? "no accepted run" : "done"));
+                   (r["best"].is_null() ? "no accepted run: " + why_no_accepted_run(r) : "done"));
         }
         runs.push_back(std::move(r));
       }
@@ -306,7 +306,7 @@ std::string realize_case_text(const json& report) {
     os << "  " << r["objective"].get<std::string>() << " with " << r["solver"].get<std::string>()
        << ": ";
     if (r["best"].is_null()) {
-      os << "no accepted run\n";
+      os << "no accepted run: " << why_no_accepted_run(r) << "\n";
       continue;
     }
     const json& b = r["best"];

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -177,6 +178,36 @@ std::string sci(const json& v, int prec = 4) {
 
 }  // namespace
 
+std::string why_no_accepted_run(const json& report) {
+  const json& runs = report.at("runs");
+  if (runs.empty()) return "no start to run";
+  std::map<std::string, int> count;
+  bool alike = true;
+  for (const json& r : runs) {
+    ++count[r.value("status", std::string("?"))];
+    alike = alike && r.value("status", std::string()) == runs[0].value("status", std::string()) &&
+            r.value("message", std::string()) == runs[0].value("message", std::string());
+  }
+  const std::string first = runs[0].value("message", std::string());
+  if (alike) {
+    return "every start " + runs[0].value("status", std::string("?")) +
+           (first.empty() ? std::string() : ": " + first);
+  }
+  std::string out;
+  for (const auto& [status, n] : count) {
+    out += (out.empty() ? "" : ", ") + std::to_string(n) + " " + status;
+  }
+  for (const json& r : runs) {
+    const std::string m = r.value("message", std::string());
+    if (!m.empty()) {
+      const std::string who =
+          r.contains("start") ? r.value("start", std::string()) : r.value("solver", std::string());
+      return out + " (" + who + ": " + m + ")";
+    }
+  }
+  return out;
+}
+
 StateSpace best_realization(const RealizationSearch& search, const std::string& solver_name,
                             const std::string& label) {
   const std::unique_ptr<Solver> solver = make_solver(solver_name);
@@ -184,7 +215,7 @@ StateSpace best_realization(const RealizationSearch& search, const std::string& 
       label, search, *solver, realization_solver_options(solver_name, search, 1e-10), {});
   if (!r.best) {
     throw NumericalError("the " + to_string(search.options().objective) + " search on the " +
-                         label + " loop accepted no run");
+                         label + " loop accepted no run: " + why_no_accepted_run(r.report));
   }
   return *r.best;
 }
@@ -334,7 +365,7 @@ std::string realize_text(const json& r) {
     }
   }
   if (r["best"].is_null()) {
-    os << "\nno start converged to a validated realization\n";
+    os << "\nno start converged to a validated realization: " << why_no_accepted_run(r) << "\n";
     return os.str();
   }
   const json& b = r["best"];

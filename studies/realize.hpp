@@ -85,6 +85,11 @@ StateSpace best_realization(const RealizationSearch& search, const std::string& 
 nlohmann::json realization_record(const RealizationSearch& search, const Solver& solver,
                                   const StartingPoint& start, const SolverOptions& options);
 
+/// Why a report with "runs" ({"start", "status", "message", ...}) has no accepted run, in one
+/// line: "every start refused: <message>" when all runs ended alike, else the count of each
+/// status and the first message, e.g. "2 refused, 1 failed (identity: <message>)".
+std::string why_no_accepted_run(const nlohmann::json& report);
+
 /// Terminal rendering of realize().
 std::string realize_text(const nlohmann::json& report);
 

@@ -124,6 +124,21 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
+# A search with no accepted run says why (here every start refused: nlopt:lbfgs takes no
+# constraints, the task asks for cond(T) <= 100); exit 1.
+cat > "$tmp/refused.json" << 'EOF_CASE'
+{"name": "refused",
+ "plant": {"type": "state_space", "A": [[0, 1], [1, 0]], "B": [[0], [1]], "C": [[1, 0]]},
+ "controller": {"type": "transfer_function", "num": [50, 30, 2.5], "den": [1, 10.01, 0.1]},
+ "interconnection": {"feedback_sign": -1},
+ "run": [{"task": "realize", "solvers": ["nlopt:lbfgs"], "max_condition": 100}]}
+EOF_CASE
+set +e
+"$keel" realize "$tmp/refused.json" --out "$tmp/refused" > "$tmp/refused.txt" 2> /dev/null
+rc=$?
+set -e
+test "$rc" -eq 1
+grep -q "psi with nlopt:lbfgs: no accepted run: every start refused: .*does not support inequality constraints" "$tmp/refused.txt"
 # A results cache that cannot be written (here a file size limit of 8 KiB, as a full disk would)
 # fails the run loudly (exit 1, one line naming the cache) instead of leaving it torn silently.
 set +e

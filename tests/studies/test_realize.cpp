@@ -77,3 +77,26 @@ TEST(RealizeUh60, MaxRealRadiusBeatsEveryStandardForm) {
 
 }  // namespace
 }  // namespace keel::studies
+
+namespace keel::studies {
+namespace {
+
+// "no accepted run" says why: the common status and message, or the count of each status.
+TEST(RealizeReport, NoAcceptedRunSaysWhy) {
+  const nlohmann::json alike = {
+      {"runs",
+       {{{"start", "identity"}, {"status", "refused"}, {"message", "no constraints"}},
+        {{"start", "modal"}, {"status", "refused"}, {"message", "no constraints"}}}}};
+  EXPECT_EQ(why_no_accepted_run(alike), "every start refused: no constraints");
+  const nlohmann::json mixed = {
+      {"runs",
+       {{{"start", "identity"}, {"status", "failed"}, {"message", ""}},
+        {{"start", "modal"}, {"status", "refused"}, {"message", "bounds"}},
+        {{"start", "balanced"}, {"status", "refused"}, {"message", "bounds"}}}}};
+  EXPECT_EQ(why_no_accepted_run(mixed), "1 failed, 2 refused (modal: bounds)");
+  EXPECT_EQ(why_no_accepted_run(nlohmann::json{{"runs", nlohmann::json::array()}}),
+            "no start to run");
+}
+
+}  // namespace
+}  // namespace keel::studies
