@@ -124,6 +124,15 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
+# A sparse plant of more than 10^5 states says up front what it will cost (one line on stderr).
+cat > "$tmp/wide.json" << 'EOF_CASE'
+{"name": "wide", "plant": {"type": "sparse_state_space", "states": 100001, "inputs": 1,
+ "outputs": 1, "A": [], "B": [[0, 0, 1]], "C": [[0, 0, 1]]},
+ "controller": {"type": "transfer_function", "num": [1, 2], "den": [1, 3]},
+ "interconnection": {"feedback_sign": -1}, "run": [{"task": "analyze"}]}
+EOF_CASE
+"$keel" analyze "$tmp/wide.json" --out "$tmp/wide" > /dev/null 2> "$tmp/wide.err"
+grep -q "^keel: analyze: .*wide.json: a sparse plant of 100001 states: about 0.047 GB of memory and 0.9 s of analyze" "$tmp/wide.err"
 # A search with no accepted run says why (here every start refused: nlopt:lbfgs takes no
 # constraints, the task asks for cond(T) <= 100); exit 1.
 cat > "$tmp/refused.json" << 'EOF_CASE'
