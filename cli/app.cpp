@@ -59,8 +59,14 @@ std::string default_solver_name() {
 
 // OUT/NAME for a report, checked before any work (studies::check_report_target): keel refuses a
 // target it did not write, with exit 2.
-std::filesystem::path report_dir(const std::string& out_dir, const std::string& name) {
+// The target is locked until keel exits (studies::ReportLock): a second run into the same folder
+// meanwhile is refused. Under mpirun only rank 0 writes, so only it locks (lock = false on the
+// others).
+std::filesystem::path report_dir(const std::string& out_dir, const std::string& name,
+                                 bool lock = true) {
+  static std::vector<std::unique_ptr<keel::studies::ReportLock>> held;
   std::filesystem::path dir = std::filesystem::path(out_dir) / name;
+  if (lock) held.push_back(std::make_unique<keel::studies::ReportLock>(dir));
   keel::studies::check_report_target(dir);
   return dir;
 }
@@ -174,8 +180,8 @@ void announce_sparse_work(const keel::CaseFile& c, const std::string& command) {
 // `keel analyze FILE`: the fragility table of the loop a case file defines.
 int run_analyze_file(const std::string& path, const std::string& out_dir, bool json_stdout) {
   const keel::CaseFile c = load_case_file(path);  // CaseFileError: exit 2, nothing written
-  announce_sparse_work(c, "analyze");
   const std::filesystem::path dir = report_dir(out_dir, "analyze-" + c.name);
+  announce_sparse_work(c, "analyze");
   const nlohmann::json a = keel::studies::analyze_case(c);
   const std::string md = keel::studies::analyze_case_markdown(a);
   write_report(dir, md, a, json_stdout, "table.json");
@@ -189,7 +195,6 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
                      const std::optional<std::string>& solver, const std::string& out_dir,
                      bool json_stdout) {
   keel::CaseFile c = load_case_file(path);
-  announce_sparse_work(c, "realize");
   // The folder says what ran: realize-NAME for the file's tasks, with -OBJECTIVE and -SOLVER
   // (':' as '-') when the command line replaced them, so that runs do not replace each other.
   std::string folder = "realize-" + c.name;
@@ -200,6 +205,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
     folder += "-" + s;
   }
   const std::filesystem::path dir = report_dir(out_dir, folder);
+  announce_sparse_work(c, "realize");
   if (objective || solver) {
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
@@ -373,8 +379,8 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
   o.repetitions = repetitions;
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
-  const std::filesystem::path dir = report_dir(out_dir, "bench-" + o.suite);
   const bool root = mpi.rank() == 0;
+  const std::filesystem::path dir = report_dir(out_dir, "bench-" + o.suite, root);
   if (!quiet && root) o.progress = keel::bench::stderr_progress();
   o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
   if (!root) o.cache_path.clear();

@@ -2,12 +2,14 @@
 
 #include <fcntl.h>
 #include <stdio.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <iomanip>
@@ -244,6 +246,30 @@ void check_report_target(const std::filesystem::path& dir) {
         advice);
   }
   if (ec) throw InvalidArgument(target.string() + ": cannot read the folder: " + ec.message());
+}
+
+ReportLock::ReportLock(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  const std::string target = fs::absolute(dir).lexically_normal().string();
+  // FNV-1a of the path: a stable name for the lock of this target.
+  std::uint64_t h = 1469598103934665603ull;
+  for (const unsigned char c : target) h = (h ^ c) * 1099511628211ull;
+  std::ostringstream name;
+  name << "keel-" << std::hex << std::setw(16) << std::setfill('0') << h << ".lock";
+  std::error_code ec;
+  const fs::path lock = fs::temp_directory_path(ec) / name.str();
+  fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd_ < 0) return;  // no lock possible (a read-only temp folder): run unguarded
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd_);
+    fd_ = -1;
+    throw InvalidArgument(target + ": another keel run is writing this report now (lock " +
+                          lock.string() + "); wait for it or choose another --out");
+  }
+}
+
+ReportLock::~ReportLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
 }
 
 void write_files_atomically(const std::filesystem::path& dir,

@@ -45,6 +45,21 @@ std::string uh60_overview_text(const nlohmann::json& overview);
 /// replaces a file or a folder it did not write, nor a report folder someone added files to.
 void check_report_target(const std::filesystem::path& dir);
 
+/// An exclusive lock on a report target for the lifetime of the object, so that two runs on one
+/// machine never write the same report folder (or its bench cache) at once: flock on
+/// TMPDIR/keel-<hash of the absolute path>.lock, released when the object or the process goes.
+/// Throws InvalidArgument (one line, with the path) when another process holds it.
+class ReportLock {
+ public:
+  explicit ReportLock(const std::filesystem::path& dir);
+  ~ReportLock();
+  ReportLock(const ReportLock&) = delete;
+  ReportLock& operator=(const ReportLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 /// Writes each (file name -> contents) into `dir` atomically, after check_report_target(dir),
 /// with the `.keel-report` list of the names: everything is first written to a
 /// fresh hidden sibling directory, which then replaces `dir` (an atomic exchange by

@@ -6,15 +6,16 @@
 set -euo pipefail
 keel=$1
 src=$2
-part=${3:-all}  # malformed (the bad files), good (the example and sparse files) or all
-case "$part" in malformed | good | all) ;; *)
-  echo "case_files.sh: PART must be malformed, good or all, got '$part'" >&2
+part=${3:-all}  # malformed (the bad files), good (the example and sparse files), limits (costs,
+# concurrent runs, failed writes) or all
+case "$part" in malformed | good | limits | all) ;; *)
+  echo "case_files.sh: PART must be malformed, good, limits or all, got '$part'" >&2
   exit 2
   ;;
 esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-if [ "$part" != good ]; then
+if [ "$part" = malformed ] || [ "$part" = all ]; then
 bad="$src/tests/cases/bad"
 count=0
 while IFS=$'\t' read -r file field message; do
@@ -106,7 +107,7 @@ cp "$example" "$tmp/UPPER.JSON"
 test -s "$tmp/upper/analyze-example-lead-lag/table.json"
 fi
 
-if [ "$part" != malformed ]; then
+if [ "$part" = good ] || [ "$part" = all ]; then
 
 example="$src/problems/cases/example_lead_lag.json"
 "$keel" certify "$example" --out "$tmp/good" > "$tmp/certify.txt"
@@ -124,14 +125,54 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag/report.md"
-# A sparse plant of more than 10^5 states says up front what it will cost (one line on stderr).
+# A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
+# sparse path; certify refuses a loop of that size in one line, writing nothing.
+sparse="$src/problems/cases/chain-1000.json"
+"$keel" analyze "$sparse" --out "$tmp/sp" > "$tmp/sp-analyze.txt"
+grep -q "Psi_total is a PARTIAL sum over the" "$tmp/sp-analyze.txt"
+grep -q "^| given | " "$tmp/sp-analyze.txt"
+grep -q "^bounds over all realizations: Psi_total >= " "$tmp/sp-analyze.txt"
+test -s "$tmp/sp/analyze-chain-1000/table.json"
+"$keel" realize "$sparse" --out "$tmp/sp" > "$tmp/sp-realize.txt" 2> /dev/null
+grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
+grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
+test -s "$tmp/sp/realize-chain-1000/report.json"
+set +e
+"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr.txt")" -eq 1
+grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
+test ! -e "$tmp/sp-certify"
+fi
+if [ "$part" = limits ] || [ "$part" = all ]; then
+example="$src/problems/cases/example_lead_lag.json"
+# A sparse plant of more than 10^5 states says up front what it will cost (one line on stderr);
+# a second run into the same report folder while it runs is refused (exit 2, one line), and the
+# first finishes with its report.
 cat > "$tmp/wide.json" << 'EOF_CASE'
 {"name": "wide", "plant": {"type": "sparse_state_space", "states": 100001, "inputs": 1,
  "outputs": 1, "A": [], "B": [[0, 0, 1]], "C": [[0, 0, 1]]},
  "controller": {"type": "transfer_function", "num": [1, 2], "den": [1, 3]},
  "interconnection": {"feedback_sign": -1}, "run": [{"task": "analyze"}]}
 EOF_CASE
-"$keel" analyze "$tmp/wide.json" --out "$tmp/wide" > /dev/null 2> "$tmp/wide.err"
+"$keel" analyze "$tmp/wide.json" --out "$tmp/wide" > /dev/null 2> "$tmp/wide.err" &
+first=$!
+for _ in $(seq 1 500); do  # until the first run has announced its work (it holds the lock by then)
+  [ -s "$tmp/wide.err" ] && break
+  sleep 0.01
+done
+set +e
+"$keel" analyze "$tmp/wide.json" --out "$tmp/wide" > /dev/null 2> "$tmp/twice.err"
+rc=$?
+wait "$first"
+rc_first=$?
+set -e
+test "$rc" -eq 2 || { echo "second concurrent analyze: expected exit 2, got $rc"; exit 1; }
+grep -q "^keel: .*analyze-wide: another keel run is writing this report now" "$tmp/twice.err"
+test "$rc_first" -eq 0
+test -s "$tmp/wide/analyze-wide/report.md"
 grep -q "^keel: analyze: .*wide.json: a sparse plant of 100001 states: about 0.047 GB of memory and 0.9 s of analyze" "$tmp/wide.err"
 # A search with no accepted run says why (here every start refused: nlopt:lbfgs takes no
 # constraints, the task asks for cond(T) <= 100); exit 1.
@@ -162,25 +203,5 @@ set -e
 test "$rc" -eq 1 || { echo "bench with an unwritable cache: expected exit 1, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/full_stderr.txt")" -eq 1
 grep -q "^keel: error: bench: results cache .*: write failed" "$tmp/full_stderr.txt"
-# A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
-# sparse path; certify refuses a loop of that size in one line, writing nothing.
-sparse="$src/problems/cases/chain-1000.json"
-"$keel" analyze "$sparse" --out "$tmp/sp" > "$tmp/sp-analyze.txt"
-grep -q "Psi_total is a PARTIAL sum over the" "$tmp/sp-analyze.txt"
-grep -q "^| given | " "$tmp/sp-analyze.txt"
-grep -q "^bounds over all realizations: Psi_total >= " "$tmp/sp-analyze.txt"
-test -s "$tmp/sp/analyze-chain-1000/table.json"
-"$keel" realize "$sparse" --out "$tmp/sp" > "$tmp/sp-realize.txt" 2> /dev/null
-grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
-grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
-test -s "$tmp/sp/realize-chain-1000/report.json"
-set +e
-"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
-rc=$?
-set -e
-test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
-test "$(wc -l < "$tmp/stderr.txt")" -eq 1
-grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
-test ! -e "$tmp/sp-certify"
 fi
-echo "case files ($part): ${count:-no} malformed files x 4 commands and ${n:-no} inapplicable options ok; example and sparse chain-1000: $([ "$part" = malformed ] && echo skipped || echo ok)"
+echo "case files ($part): ${count:-no} malformed files x 4 commands and ${n:-no} inapplicable options ok; part $part ok"
