@@ -638,7 +638,7 @@ int run_tune(const std::string& objective, const std::string& solvers_csv, int r
 constexpr long kCertifyMaxOrder = 30;
 
 // `keel certify CASE [--bits N] [--realization FILE]`: exact stability of the implemented loop.
-int run_certify(const std::string& case_name, double h, int bits,
+int run_certify(const std::string& case_name, double h, bool h_given, int bits,
                 const std::string& realization_file, const std::string& out_dir, bool json_stdout) {
   const auto load = [&]() -> keel::studies::CertifyCase {
     if (!is_case_file(case_name)) return keel::studies::builtin_certify_case(case_name);
@@ -656,7 +656,14 @@ int run_certify(const std::string& case_name, double h, int bits,
     }
     // A discrete case keeps its own sample time; a continuous one is discretized at --h with
     // the case's methods (the realization forms are those of the discretized controller).
-    if (f.sample_time > 0.0) h = f.sample_time;
+    if (f.sample_time > 0.0) {
+      if (h_given && h != f.sample_time) {
+        throw keel::InvalidArgument(
+            "--h: does not apply to a discrete case file (its sample_time, " +
+            std::to_string(f.sample_time) + " s, is the loop's)");
+      }
+      h = f.sample_time;
+    }
     const auto [plant, controller] = keel::case_models_at(f, h);
     return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
@@ -785,7 +792,8 @@ Command add_bench(CLI::App& app, const Context& ctx) {
                   "case file")
       ->capture_default_str();
   sub->add_option("--jobs", a->jobs, "worker threads")->capture_default_str();
-  sub->add_option("--seed", a->seed, "seed of the random suite")->capture_default_str();
+  CLI::Option* seed =
+      sub->add_option("--seed", a->seed, "seed of the random suite")->capture_default_str();
   sub->add_option("--repetitions", a->repetitions, "solves per entry (median time)")
       ->capture_default_str();
   sub->add_option("--solvers", a->solvers, "comma-separated solver names, or all")
@@ -803,7 +811,12 @@ Command add_bench(CLI::App& app, const Context& ctx) {
   sub->add_flag(
       "--fresh", a->fresh,
       "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
-  return {sub, [a, &ctx] {
+  return {sub, [a, seed, &ctx] {
+            if (a->suite != "random" && a->suite != "all") {
+              refuse_if_given(seed, "to " + a->suite +
+                                        " (only the random suite, alone or in all, is seeded; a "
+                                        "case file's tasks have their own seed)");
+            }
             const bool large_option_given =
                 std::any_of(a->large_only.begin(), a->large_only.end(),
                             [](const CLI::Option* o) { return o->count() > 0; });
@@ -887,8 +900,9 @@ Command add_certify(CLI::App& app, const Context& ctx) {
       "rigorous eigenvalue margin per realization");
   sub->add_option("case", a->case_name, "uh60, uh60-deg, quadrotor or a case file (FILE.json)")
       ->capture_default_str();
-  sub->add_option("--h", a->h, "sample time, s (0 = continuous loop, Routh-Hurwitz)")
-      ->capture_default_str();
+  CLI::Option* h =
+      sub->add_option("--h", a->h, "sample time, s (0 = continuous loop, Routh-Hurwitz)")
+          ->capture_default_str();
   sub->add_option("--bits", a->bits,
                   "fixed-point word length of the controller coefficients (0 = doubles)")
       ->capture_default_str();
@@ -897,8 +911,9 @@ Command add_certify(CLI::App& app, const Context& ctx) {
       "one realization to certify instead of the standard forms: {A,B,C,D,sample_time} JSON or "
       "a keel realize report.json");
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
-  return {sub, [a, &ctx] {
-            return run_certify(a->case_name, a->h, a->bits, a->realization, ctx.out_dir, a->json);
+  return {sub, [a, h, &ctx] {
+            return run_certify(a->case_name, a->h, h->count() > 0, a->bits, a->realization,
+                               ctx.out_dir, a->json);
           }};
 }
 

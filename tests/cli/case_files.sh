@@ -41,8 +41,15 @@ test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
 
 # Options that do not apply to the input are errors naming the option (exit 2, one line, nothing
 # written), not ignored: --h and --starts with a case file, --solvers that select no entry or
-# name none, --solvers on a suite without solvers, --starts out of range.
+# name none, --solvers on a suite without solvers, --starts out of range, --seed on an unseeded
+# suite or a case file, certify --h other than a discrete case file's sample time.
 example="$src/problems/cases/example_lead_lag.json"
+cat > "$tmp/discrete.json" << 'EOF_CASE'
+{"name": "discrete", "plant": {"type": "state_space", "A": [[0.5, 0.1], [0, 0.8]], "B": [[0], [1]],
+ "C": [[1, 0]]}, "controller": {"type": "state_space", "A": [[0.2]], "B": [[1]], "C": [[0.1]],
+ "D": [[0]]}, "interconnection": {"feedback_sign": -1}, "sample_time": 0.1,
+ "run": [{"task": "analyze"}]}
+EOF_CASE
 n=0
 while IFS='|' read -r option args; do
   out="$tmp/option-$n"
@@ -66,8 +73,11 @@ done << EOF_OPTIONS
 --solvers|bench $example --solvers ,
 --solvers|bench carex --solvers ipopt
 --starts|realize uh60 --starts 100000000
+--seed|bench uh60 --seed 3
+--seed|bench $example --seed 3
+--h|certify $tmp/discrete.json --h 0.2
 EOF_OPTIONS
-test "$n" -eq 8
+test "$n" -eq 11
 
 # The same cause, the same one-line error and exit code in every subcommand: an --out that cannot
 # hold a report (under a regular file), an unknown option; a loop of symbolic links says so; an
