@@ -339,11 +339,14 @@ void on_bench_signal(int sig) {
 // finished entry goes to out/bench-NAME.cache.jsonl at once, so an interrupted run resumes.
 // Under mpirun the entries are shared among the ranks (benchmarks/bench_mpi.hpp): only rank 0
 // touches the cache, prints and writes the report.
-int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int repetitions,
-              const std::string& solvers_csv, int jobs, unsigned seed, const std::string& out_dir,
-              bool quiet, bool fresh, const keel::bench::ScalingOptions& scaling_options,
-              const std::string& sizes_csv) {
+int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
+              std::optional<int> repetitions_option, const std::string& solvers_csv, int jobs,
+              unsigned seed, const std::string& out_dir, bool quiet, bool fresh,
+              const keel::bench::ScalingOptions& scaling_options, const std::string& sizes_csv) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
+  // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
+  // equation, 3 timed runs per large-suite measurement.
+  const int repetitions = repetitions_option.value_or(1);
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
                                 ", expected >= 1");
@@ -415,7 +418,7 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
   nlohmann::json riccati;
   if (!is_case_file(target) && keel::bench::suite_has_riccati(target)) {
     const auto t0 = std::chrono::steady_clock::now();
-    riccati = keel::bench::riccati_benchmark(5);
+    riccati = keel::bench::riccati_benchmark(repetitions_option.value_or(5));
     results["riccati"] = riccati;
     results["total_time_s"] =
         results["total_time_s"].get<double>() +
@@ -425,7 +428,9 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target, int r
   if (!is_case_file(target) && keel::bench::suite_has_scaling(target)) {
     const auto t0 = std::chrono::steady_clock::now();
     if (!quiet) std::cerr << "bench: large suite, sizes " << sizes_csv << "\n";
-    scaling = keel::bench::scaling_benchmark(scaling_options);
+    keel::bench::ScalingOptions scaling_run = scaling_options;
+    scaling_run.repetitions = repetitions_option.value_or(scaling_run.repetitions);
+    scaling = keel::bench::scaling_benchmark(scaling_run);
     results["scaling"] = scaling;
     results["total_time_s"] =
         results["total_time_s"].get<double>() +
@@ -794,8 +799,9 @@ Command add_bench(CLI::App& app, const Context& ctx) {
   sub->add_option("--jobs", a->jobs, "worker threads")->capture_default_str();
   CLI::Option* seed =
       sub->add_option("--seed", a->seed, "seed of the random suite")->capture_default_str();
-  sub->add_option("--repetitions", a->repetitions, "solves per entry (median time)")
-      ->capture_default_str();
+  CLI::Option* repetitions = sub->add_option(
+      "--repetitions", a->repetitions,
+      "solves per entry, median time (default 1; carex: 5 per equation; large: 3 timed runs)");
   sub->add_option("--solvers", a->solvers, "comma-separated solver names, or all")
       ->capture_default_str();
   a->large_only = {
@@ -811,7 +817,7 @@ Command add_bench(CLI::App& app, const Context& ctx) {
   sub->add_flag(
       "--fresh", a->fresh,
       "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
-  return {sub, [a, seed, &ctx] {
+  return {sub, [a, seed, repetitions, &ctx] {
             if (a->suite != "random" && a->suite != "all") {
               refuse_if_given(seed, "to " + a->suite +
                                         " (only the random suite, alone or in all, is seeded; a "
@@ -841,8 +847,10 @@ Command add_bench(CLI::App& app, const Context& ctx) {
             }
             scaling.dense_limit = a->dense_limit;
             scaling.nyquist_dense_limit = a->nyquist_dense_limit;
-            return ::run_bench(ctx.mpi, a->suite, a->repetitions, a->solvers, a->jobs, a->seed,
-                               ctx.out_dir, a->quiet, a->fresh, scaling, a->sizes);
+            return ::run_bench(
+                ctx.mpi, a->suite,
+                repetitions->count() > 0 ? std::optional(a->repetitions) : std::nullopt, a->solvers,
+                a->jobs, a->seed, ctx.out_dir, a->quiet, a->fresh, scaling, a->sizes);
           }};
 }
 
