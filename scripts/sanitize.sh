@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Hardening run (docs/hardening.md): the whole project built with clang under AddressSanitizer +
 # UndefinedBehaviorSanitizer (any report aborts), every ctest test run on that build, then each
-# libFuzzer target run for a fixed time on a scratch copy of its committed seed corpus.
+# libFuzzer target run for a fixed time on a scratch copy of its committed seed corpus (and the
+# case-file target once more on large inputs, up to 1 MB).
 # Exits non-zero on any sanitizer report, test failure or fuzzer finding; a finding's input is
 # saved under BUILD_DIR/fuzz-findings/ (add it to fuzz/regressions/<target>/ once fixed).
 # Usage: scripts/sanitize.sh   (env: KEEL_ASAN_BUILD_DIR, KEEL_JOBS, KEEL_FUZZ_SECONDS per target)
@@ -27,27 +28,42 @@ ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
 
 findings="$BUILD_DIR/fuzz-findings"
 mkdir -p "$findings"
-for target in case_file fragility; do
+# Large case files (up to 1 MB: deep nesting, long arrays) in a run of their own, so that a cost
+# that grows faster than the input is a finding: every input must parse within 5 s and 1 GB.
+large_seeds=$(mktemp -d)
+printf '%.0s[' $(seq 1 5000) > "$large_seeds/deep.json"
+printf '%.0s]' $(seq 1 5000) >> "$large_seeds/deep.json"
+{
+  printf '{"name": "wide", "plant": {"type": "state_space", "A": [['
+  printf '%.0s0, ' $(seq 1 50000)
+  printf '0]], "B": [[1]], "C": [[1]]}, "interconnection": {"feedback_sign": -1}}'
+} > "$large_seeds/wide.json"
+for run in case_file fragility case_file_large; do
+  target=${run%_large}
   corpus=$(mktemp -d)
   seeds=(fuzz/corpus/$target fuzz/regressions/$target)
-  extra=()
-  if [ "$target" = case_file ]; then
+  extra=(-timeout=20 -rss_limit_mb=4096)
+  if [ "$run" = case_file ]; then
     seeds+=(problems/cases tests/cases/bad)
-    extra=(-dict=fuzz/case_file.dict -max_len=4096)
+    extra+=(-dict=fuzz/case_file.dict -max_len=4096)
+  elif [ "$run" = case_file_large ]; then
+    seeds=("$large_seeds" problems/cases)
+    extra=(-timeout=5 -rss_limit_mb=1024 -dict=fuzz/case_file.dict -max_len=1048576)
   fi
-  log="$BUILD_DIR/fuzz-$target.log"
+  log="$BUILD_DIR/fuzz-$run.log"
   # New inputs go to the scratch directory (the first one); the committed seeds are read only.
   if ! "$BUILD_DIR/fuzz/keel_fuzz_$target" -max_total_time="$FUZZ_SECONDS" -print_final_stats=1 \
-      -timeout=20 -rss_limit_mb=4096 -artifact_prefix="$findings/$target-" "${extra[@]}" \
+      -artifact_prefix="$findings/$run-" "${extra[@]}" \
       "$corpus" "${seeds[@]}" > "$log" 2>&1; then
     tail -n 60 "$log"
-    echo "sanitize: fuzz_$target: FINDING (input saved in $findings)"
+    echo "sanitize: fuzz_$run: FINDING (input saved in $findings)"
     exit 1
   fi
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log")
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
   cov=$(grep -o 'cov: [0-9]*' "$log" | tail -n 1)
-  echo "sanitize: fuzz_$target: ${execs} executions in ${FUZZ_SECONDS} s (${rate}/s), ${cov}, $(ls "$corpus" | wc -l) new corpus inputs, no findings"
+  echo "sanitize: fuzz_$run: ${execs} executions in ${FUZZ_SECONDS} s (${rate}/s), ${cov}, $(ls "$corpus" | wc -l) new corpus inputs, no findings"
   rm -rf "$corpus"
 done
+rm -rf "$large_seeds"
 echo "sanitize: clean (ASan + UBSan tests, fuzzers)"
