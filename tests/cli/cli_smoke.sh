@@ -80,6 +80,13 @@ for args in "--solver nlopt:nosuch" "--objective psy" "--starts -1"; do
   test "$(wc -l < "$tmp/stderr3.txt")" -eq 1 || { cat "$tmp/stderr3.txt"; exit 1; }
   test ! -e "$tmp/rebad"
 done
+# --repetitions reaches every part of a suite: the CAREX/DAREX timings solve each equation that
+# many times (5 when not given; fewer only once 0.2 s are spent, far from it here).
+"$keel" bench carex --repetitions 2 --quiet --out "$tmp/rep" > /dev/null
+grep -q '"solves": 2' "$tmp/rep/bench-carex/timings.json"
+! grep -qE '"solves": ([3-9]|[1-9][0-9])' "$tmp/rep/bench-carex/timings.json"
+"$keel" bench carex --quiet --out "$tmp/rep5" > /dev/null
+grep -q '"solves": 5' "$tmp/rep5/bench-carex/timings.json"
 # bench on two solvers and two threads: the report, its data and its plots; an unknown suite
 # or --jobs 0: exit 2, one line, nothing written.
 "$keel" bench uh60 --solvers nlopt:lbfgs,nlopt:bobyqa --jobs 2 --quiet --out "$tmp/be" \
