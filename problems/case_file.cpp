@@ -598,17 +598,10 @@ std::vector<std::string> Parser::solvers(const json& j, const std::string& path)
     if (!options_.known_solvers.empty()) {
       const auto& known = options_.known_solvers;
       if (std::find(known.begin(), known.end(), name) == known.end()) {
-        std::string message = "unknown solver \"" + name + "\"";
-        try {
-          solver_info(name);  // a name of a backend this build leaves out says so
-        } catch (const InvalidArgument& e) {
-          const std::string what = e.what();
-          const std::size_t at = what.find("this keel is built without");
-          if (at != std::string::npos) {
-            message = "solver \"" + name + "\": " + what.substr(at, what.find(';', at) - at);
-          }
-        }
-        fail(p, message + " (known: " + join(known) + ")");
+        const std::string not_built = solver_not_built_reason(name);
+        fail(p, (not_built.empty() ? "unknown solver \"" + name + "\""
+                                   : "solver \"" + name + "\": " + not_built) +
+                    " (known: " + join(known) + ")");
       }
     } else {
       const std::size_t colon = name.find(':');

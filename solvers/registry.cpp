@@ -75,17 +75,25 @@ const RegisteredSolver& find(const std::deque<RegisteredSolver>& entries, const 
   for (const RegisteredSolver& e : entries) {
     if (e.info.name == name) return e;
   }
-  for (const MissingBackend& m : kMissingBackends) {
-    if (m.prefix != nullptr && name.rfind(m.prefix, 0) == 0) {
-      throw InvalidArgument("solver '" + name + "': this keel is built without " + m.backend +
-                            " (configure with -D" + m.option +
-                            "=ON); valid names: " + valid_names(entries));
-    }
+  const std::string not_built = solver_not_built_reason(name);
+  if (!not_built.empty()) {
+    throw InvalidArgument("solver '" + name + "': " + not_built +
+                          "; valid names: " + valid_names(entries));
   }
   throw InvalidArgument("unknown solver '" + name + "'; valid names: " + valid_names(entries));
 }
 
 }  // namespace
+
+std::string solver_not_built_reason(const std::string& name) {
+  for (const MissingBackend& m : kMissingBackends) {
+    if (m.prefix != nullptr && name.rfind(m.prefix, 0) == 0) {
+      return std::string("this keel is built without ") + m.backend + " (configure with -D" +
+             m.option + "=ON)";
+    }
+  }
+  return "";
+}
 
 std::vector<std::string> solver_names() {
   Registry& r = registry();

@@ -52,6 +52,10 @@ std::vector<std::string> solver_names();
 /// (and the backends this build leaves out, for a name of theirs).
 const SolverInfo& solver_info(const std::string& name);
 
+/// For a name of a built-in backend this build leaves out ("nlopt:..." without NLopt): "this keel
+/// is built without NLopt (configure with -DKEEL_WITH_NLOPT=ON)"; empty for any other name.
+std::string solver_not_built_reason(const std::string& name);
+
 /// A new solver for `name` (one of solver_names()). Throws InvalidArgument, listing the valid
 /// names, for an unknown name.
 std::unique_ptr<Solver> make_solver(const std::string& name);

@@ -97,11 +97,15 @@ TEST(solvers, RegistryNamesAndUnknownName) {
     EXPECT_EQ(info.requirements.derivative_free, r.derivative_free) << name;
     EXPECT_EQ(info.requirements.global, r.global) << name;
     EXPECT_EQ(info.thread_safe, name != "ipopt") << name;
+    EXPECT_EQ(solver_not_built_reason(name), "") << name;
   }
   // A backend left out lists none of its names, and asking for one says how to build it in.
   for (const Backend& b : backends) {
     if (b.built) continue;
     for (const std::string& name : b.names) {
+      EXPECT_EQ(solver_not_built_reason(name), std::string("this keel is built without ") +
+                                                   b.library + " (configure with -D" + b.option +
+                                                   "=ON)");
       try {
         make_solver(name);
         FAIL() << name << ": expected InvalidArgument";
