@@ -86,47 +86,37 @@ void refuse_if_given(const CLI::Option* option, const std::string& why) {
   }
 }
 
-int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
-  keel::models::Uh60Variant variant;
-  if (variant_name == "uh60") {
-    variant = keel::models::Uh60Variant::RadianConsistent;
-  } else if (variant_name == "uh60-deg") {
-    variant = keel::models::Uh60Variant::Tabulated;
+std::optional<keel::models::Uh60Variant> parse_case(const std::string& name) {
+  if (name == "uh60") return keel::models::Uh60Variant::RadianConsistent;
+  if (name == "uh60-deg") return keel::models::Uh60Variant::Tabulated;
+  return std::nullopt;
+}
+
+// Writes report.md (`md`) and the JSON `j` (as json_name) into dir atomically, then prints the
+// JSON (--json) or `text` (the Markdown when empty) followed by the report's path.
+void write_report(const std::filesystem::path& dir, const std::string& md, const nlohmann::json& j,
+                  bool json_stdout, const std::string& json_name = "report.json",
+                  const std::string& text = "") {
+  keel::studies::write_files_atomically(dir, {{"report.md", md}, {json_name, j.dump(2) + "\n"}});
+  if (json_stdout) {
+    std::cout << j.dump(2) << "\n";
   } else {
+    std::cout << (text.empty() ? md : text) << "report: " << (dir / "report.md").string() << "\n";
+  }
+}
+
+int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
+  const auto variant = parse_case(variant_name);
+  if (!variant) {
     std::cerr << "keel: --variant: unknown case '" << variant_name
               << "', expected uh60 or uh60-deg\n";
     return 2;
   }
   const std::filesystem::path dir = report_dir(out_dir, variant_name);
-  const nlohmann::json overview = keel::studies::uh60_overview(variant);
-  keel::studies::write_files_atomically(
-      dir, {{"report.md", keel::studies::uh60_overview_markdown(overview)},
-            {"report.json", overview.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << overview.dump(2) << "\n";
-  } else {
-    std::cout << keel::studies::uh60_overview_text(overview);
-    std::cout << "report: " << (dir / "report.md").string() << "\n";
-  }
+  const nlohmann::json overview = keel::studies::uh60_overview(*variant);
+  write_report(dir, keel::studies::uh60_overview_markdown(overview), overview, json_stdout,
+               "report.json", keel::studies::uh60_overview_text(overview));
   return 0;
-}
-
-// Writes report.md and the JSON (as json_name) into dir atomically, then prints the JSON
-// (--json) or the Markdown followed by the report's path.
-void write_report(const std::filesystem::path& dir, const std::string& md, const nlohmann::json& j,
-                  bool json_stdout, const std::string& json_name = "report.json") {
-  keel::studies::write_files_atomically(dir, {{"report.md", md}, {json_name, j.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << j.dump(2) << "\n";
-  } else {
-    std::cout << md << "report: " << (dir / "report.md").string() << "\n";
-  }
-}
-
-std::optional<keel::models::Uh60Variant> parse_case(const std::string& name) {
-  if (name == "uh60") return keel::models::Uh60Variant::RadianConsistent;
-  if (name == "uh60-deg") return keel::models::Uh60Variant::Tabulated;
-  return std::nullopt;
 }
 
 // A case argument names a case file when it ends in ".json" or contains a '/'.
@@ -226,14 +216,8 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   const nlohmann::json report = keel::studies::realize_case(
       c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
   const std::string text = keel::studies::realize_case_text(report);
-  keel::studies::write_files_atomically(
-      dir, {{"report.md", "# keel realize " + path + "\n\n```\n" + text + "```\n"},
-            {"report.json", report.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << report.dump(2) << "\n";
-  } else {
-    std::cout << text << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir, "# keel realize " + path + "\n\n```\n" + text + "```\n", report, json_stdout,
+               "report.json", text);
   bool any = false;
   for (const nlohmann::json& r : report["runs"]) any = any || !r["best"].is_null();
   if (!any) return 1;
@@ -251,17 +235,11 @@ int run_analyze(const std::string& case_name, double h, const std::string& out_d
   const std::filesystem::path dir = report_dir(out_dir, "analyze-" + case_name);
   const nlohmann::json table = keel::studies::uh60_fragility_table(*variant, h);
   const std::string text = keel::studies::fragility_table_text(table);
-  keel::studies::write_files_atomically(
-      dir, {{"report.md", "# keel analyze " + case_name +
-                              "\n\nFragility of each controller realization "
-                              "(docs/fragility.md).\n\n```\n" +
-                              text + "```\n"},
-            {"table.json", table.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << table.dump(2) << "\n";
-  } else {
-    std::cout << text << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir,
+               "# keel analyze " + case_name +
+                   "\n\nFragility of each controller realization (docs/fragility.md).\n\n```\n" +
+                   text + "```\n",
+               table, json_stdout, "table.json", text);
   return 0;
 }
 
@@ -284,15 +262,10 @@ int run_realize(const std::string& case_name, const std::string& objective,
       keel::studies::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
   const std::string text = keel::studies::realize_text(report);
-  keel::studies::write_files_atomically(
-      dir, {{"report.md", "# keel realize " + case_name + " --objective " + objective +
-                              " --solver " + solver_name + "\n\n```\n" + text + "```\n"},
-            {"report.json", report.dump(2) + "\n"}});
-  if (json_stdout) {
-    std::cout << report.dump(2) << "\n";
-  } else {
-    std::cout << text << "report: " << (dir / "report.md").string() << "\n";
-  }
+  write_report(dir,
+               "# keel realize " + case_name + " --objective " + objective + " --solver " +
+                   solver_name + "\n\n```\n" + text + "```\n",
+               report, json_stdout, "report.json", text);
   return report["best"].is_null() ? 1 : 0;
 }
 
