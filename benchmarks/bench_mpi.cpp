@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "base/error.hpp"
+#include "base/hash.hpp"
 
 namespace keel::bench {
 namespace {
@@ -64,13 +65,8 @@ void wait_polling(MPI_Request* request) {
 
 // 64-bit FNV-1a of the keys, each followed by a 0 byte.
 std::uint64_t keys_hash(const std::vector<std::string>& keys) {
-  std::uint64_t h = 1469598103934665603ULL;
-  for (const std::string& k : keys) {
-    for (const char c : k + '\0') {
-      h ^= static_cast<unsigned char>(c);
-      h *= 1099511628211ULL;
-    }
-  }
+  std::uint64_t h = kFnv1aOffset;
+  for (const std::string& k : keys) h = fnv1a(k.c_str(), k.size() + 1, h);  // with its 0 byte
   return h;
 }
 

@@ -23,6 +23,7 @@
 #include <variant>
 
 #include "base/error.hpp"
+#include "base/hash.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
@@ -187,11 +188,8 @@ class Fingerprint {
   }
 
  private:
-  void bytes(const void* p, std::size_t n) {
-    const auto* c = static_cast<const unsigned char*>(p);
-    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ c[i]) * 0x100000001b3ULL;
-  }
-  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+  void bytes(const void* p, std::size_t n) { h_ = fnv1a(p, n, h_); }
+  std::uint64_t h_ = kFnv1aOffset;
 };
 
 // What the problem itself fixes beyond its starts: variable and constraint bounds (they carry

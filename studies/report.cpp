@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "base/hash.hpp"
 
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -251,9 +252,7 @@ void check_report_target(const std::filesystem::path& dir) {
 ReportLock::ReportLock(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
   const std::string target = fs::absolute(dir).lexically_normal().string();
-  // FNV-1a of the path: a stable name for the lock of this target.
-  std::uint64_t h = 1469598103934665603ull;
-  for (const unsigned char c : target) h = (h ^ c) * 1099511628211ull;
+  const std::uint64_t h = fnv1a(target.data(), target.size());  // a stable name for this target
   std::ostringstream name;
   name << "keel-" << std::hex << std::setw(16) << std::setfill('0') << h << ".lock";
   std::error_code ec;
