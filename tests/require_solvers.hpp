@@ -2,7 +2,6 @@
 // without their backend (KEEL_WITH_IPOPT, KEEL_WITH_NLOPT, KEEL_WITH_CERES).
 #pragma once
 
-#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -14,9 +13,8 @@ namespace keel::test {
 
 /// The first of `names` that this build does not have, or empty when it has them all.
 inline std::string missing_solver(const std::vector<std::string>& names) {
-  const std::vector<std::string> built = solver_names();
   for (const std::string& n : names) {
-    if (std::find(built.begin(), built.end(), n) == built.end()) return n;
+    if (registered_solvers({n}).empty()) return n;
   }
   return "";
 }
