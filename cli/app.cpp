@@ -16,6 +16,7 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <string>
 #include <variant>
@@ -24,6 +25,7 @@
 #include <CLI/CLI.hpp>
 
 #include "base/error.hpp"
+#include "base/hash.hpp"
 #include "benchmarks/bench_mpi.hpp"
 #include "benchmarks/bench_report.hpp"
 #include "benchmarks/bench_riccati.hpp"
@@ -307,6 +309,9 @@ void on_bench_signal(int sig) {
   std::signal(sig, SIG_DFL);  // a second signal ends the process
 }
 
+// The seed of the random suite when --seed is not given.
+constexpr unsigned kDefaultBenchSeed = 1;
+
 // `keel bench SUITE|FILE`: every (case, problem, solver, start) entry of a suite or a case file,
 // on --jobs threads; the report (profiles, tables, plots, CSV/JSON) under out/bench-NAME. Each
 // finished entry goes to out/bench-NAME.cache.jsonl at once, so an interrupted run resumes.
@@ -327,18 +332,32 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   std::vector<keel::bench::BenchCase> cases = is_case_file(target)
                                                   ? keel::bench::case_file_cases(target)
                                                   : keel::bench::suite_cases(target, seed);
+  // The report folder (and its cache) says which entries ran: bench-NAME for the whole suite or
+  // file, with -SOLVERS (the solvers kept, ':' as '-', joined by '+'), -seed-N, -sizes-N+N... and
+  // -dense-N / -nyquist-dense-N when those options select other entries than the defaults, so
+  // that runs of different entries into one --out do not replace each other's report.
+  std::string variant;
   if (solvers_csv != "all") {
     const std::vector<std::string> keep = parse_solver_list(solvers_csv);
     std::size_t before = 0, after = 0;
+    std::set<std::string> kept_names, all_names;
     for (keel::bench::BenchCase& c : cases) {
       for (keel::bench::BenchProblem& p : c.problems) {
         std::vector<std::string> kept;
         for (const std::string& s : p.solvers) {
+          all_names.insert(s);
           if (std::find(keep.begin(), keep.end(), s) != keep.end()) kept.push_back(s);
         }
         before += p.solvers.size();
         after += kept.size();
+        kept_names.insert(kept.begin(), kept.end());
         p.solvers = kept;
+      }
+    }
+    if (kept_names != all_names) {
+      for (std::string s : kept_names) {
+        std::replace(s.begin(), s.end(), ':', '-');
+        variant += (variant.empty() ? "-" : "+") + s;
       }
     }
     if (before == 0) {
@@ -355,10 +374,35 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   o.repetitions = repetitions;
   o.seed = seed;
   o.suite = is_case_file(target) ? cases.front().name : target;
+  if (seed != kDefaultBenchSeed) variant += "-seed-" + std::to_string(seed);
+  if (!is_case_file(target) && keel::bench::suite_has_scaling(target)) {
+    const keel::bench::ScalingOptions defaults;
+    if (scaling_options.sizes != defaults.sizes) {
+      const char* separator = "-sizes-";
+      for (const Eigen::Index n : scaling_options.sizes) {
+        variant += separator + std::to_string(n);
+        separator = "+";
+      }
+    }
+    if (scaling_options.dense_limit != defaults.dense_limit) {
+      variant += "-dense-" + std::to_string(scaling_options.dense_limit);
+    }
+    if (scaling_options.nyquist_dense_limit != defaults.nyquist_dense_limit) {
+      variant += "-nyquist-dense-" + std::to_string(scaling_options.nyquist_dense_limit);
+    }
+  }
+  // A long selection becomes its hash (a folder name stays well under the file system's 255).
+  if (variant.size() > 80) {
+    char hex[17];
+    std::snprintf(hex, sizeof hex, "%016llx",
+                  static_cast<unsigned long long>(keel::fnv1a(variant.data(), variant.size())));
+    variant = std::string("-selection-") + hex;
+  }
+  const std::string name = "bench-" + o.suite + variant;
   const bool root = mpi.rank() == 0;
-  const std::filesystem::path dir = report_dir(out_dir, "bench-" + o.suite, root);
+  const std::filesystem::path dir = report_dir(out_dir, name, root);
   if (!quiet && root) o.progress = keel::bench::stderr_progress();
-  o.cache_path = (std::filesystem::path(out_dir) / ("bench-" + o.suite + ".cache.jsonl")).string();
+  o.cache_path = (std::filesystem::path(out_dir) / (name + ".cache.jsonl")).string();
   if (!root) o.cache_path.clear();
   if (fresh && root) std::filesystem::remove(o.cache_path);
   o.distribute = mpi.distributor();
@@ -756,7 +800,7 @@ Command add_bench(CLI::App& app, const Context& ctx) {
   struct Args {
     std::string suite = "default", solvers = "all", sizes = "100,400,1000,4000,10000";
     int repetitions = 1, jobs = 1;
-    unsigned seed = 1;
+    unsigned seed = kDefaultBenchSeed;
     bool quiet = false, fresh = false;
     long dense_limit = 1000, nyquist_dense_limit = 400;
     std::vector<CLI::Option*> large_only;  // --sizes, --dense-limit, --nyquist-dense-limit
@@ -789,7 +833,8 @@ Command add_bench(CLI::App& app, const Context& ctx) {
   sub->add_flag("--quiet", a->quiet, "no progress bar on stderr");
   sub->add_flag(
       "--fresh", a->fresh,
-      "ignore and clear the results cache OUT/bench-NAME.cache.jsonl (solve every entry)");
+      "ignore and clear the results cache beside the report folder, OUT/FOLDER.cache.jsonl "
+      "(solve every entry)");
   return {sub, [a, seed, repetitions, &ctx] {
             if (a->suite != "random" && a->suite != "all") {
               refuse_if_given(seed, "to " + a->suite +

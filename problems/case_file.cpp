@@ -1235,12 +1235,26 @@ CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options
   if (!std::filesystem::is_regular_file(path, ec)) {
     throw CaseFileError(path, "", "not a regular file");
   }
+  // The size is checked before anything is read: parsing costs about 11 bytes of memory and
+  // 0.1 us per byte of text (a 228 MB file of 10^7 sparse entries: 2.4 GB, 22 s).
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (ec) throw CaseFileError(path, "", "cannot read its size: " + ec.message());
+  if (bytes > kMaxCaseFileBytes) {
+    throw CaseFileError(path, "",
+                        "a file of " + std::to_string(bytes) + " bytes, more than the " +
+                            std::to_string(kMaxCaseFileBytes) + " (256 MiB) a case file may have");
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CaseFileError(path, "", std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
+  std::string text(static_cast<std::size_t>(bytes), '\0');
+  in.read(text.data(), static_cast<std::streamsize>(bytes));
+  // A file that changed size meanwhile: read what is there now.
+  text.resize(static_cast<std::size_t>(in.gcount()));
   if (in.bad()) throw CaseFileError(path, "", "read error");
-  return parse_case_json(text.str(), path, options);
+  if (in.peek() != std::char_traits<char>::eof()) {
+    throw CaseFileError(path, "", "the file grew while it was read");
+  }
+  return parse_case_json(text, path, options);
 }
 
 const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who) {

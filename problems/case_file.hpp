@@ -5,6 +5,7 @@
 // a one-line message "<file>: <json path>: <what is wrong>".
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -131,8 +132,12 @@ struct CaseFile {
 /// than its dense_plant_limit.
 const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who);
 
+/// The largest case file parse_case_file reads, in bytes (256 MiB: room for 10^7 sparse entries).
+inline constexpr std::uintmax_t kMaxCaseFileBytes = 256u << 20;
+
 /// Reads and validates the case file at `path`. Throws CaseFileError (source = path) for an
-/// unreadable or invalid file; never returns a partly valid case.
+/// unreadable, invalid or too large file (over kMaxCaseFileBytes, refused before reading);
+/// never returns a partly valid case.
 CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options = {});
 
 /// The same for JSON text; `source_name` starts every error message.

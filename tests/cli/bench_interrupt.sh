@@ -16,6 +16,7 @@ cleanup() {
 trap cleanup EXIT
 # Min-Psi only (none of these solvers is in the uh60 max-r_R list): quick solves that finish far
 # inside their time limit, so that the records are deterministic.
+name=bench-uh60-ceres-bfgs+ceres-lbfgs+ceres-ncg+nlopt-lbfgs  # the report folder names the solvers kept
 args=(bench uh60 --solvers nlopt:lbfgs,ceres:lbfgs,ceres:bfgs,ceres:ncg --repetitions 5 --quiet)
 fail() {
   echo "FAIL: $*"
@@ -27,12 +28,12 @@ lines() { if [ -f "$1" ]; then grep -c . "$1" || true; else echo 0; fi; }
 "$keel" "${args[@]}" --jobs 2 --out "$work/ref" > "$work/ref.out"
 total=$(sed -n 's/^bench uh60: \([0-9]*\) entries.*/\1/p' "$work/ref.out")
 [ -n "$total" ] && [ "$total" -ge 20 ] || fail "reference run: no entry count in $(cat "$work/ref.out")"
-ref="$work/ref/bench-uh60/results.json"
+ref="$work/ref/$name/results.json"
 [ -s "$ref" ] || fail "reference run wrote no results.json"
 ! grep -q '"status": "max_time"' "$ref" || fail "a reference solve hit its time limit (not deterministic)"
 
 run="$work/run"
-cache="$run/bench-uh60.cache.jsonl"
+cache="$run/$name.cache.jsonl"
 # Starts a run in the background and waits until the cache holds at least $1 records.
 start_and_wait() {
   "$keel" "${args[@]}" --jobs 1 --out "$run" 2> "$work/bg.err" &
@@ -45,8 +46,8 @@ start_and_wait() {
   fail "no $1 cached records after 300 s"
 }
 no_report() {
-  [ ! -e "$run/bench-uh60" ] || fail "$1: a report folder exists"
-  leftovers=$(find "$run" -mindepth 1 -maxdepth 1 ! -name bench-uh60.cache.jsonl)
+  [ ! -e "$run/$name" ] || fail "$1: a report folder exists"
+  leftovers=$(find "$run" -mindepth 1 -maxdepth 1 ! -name "$name.cache.jsonl")
   [ -z "$leftovers" ] || fail "$1: left behind: $leftovers"
 }
 
@@ -80,16 +81,16 @@ resumed=$(sed -n 's/^keel bench: \([0-9]*\) of \([0-9]*\) entries from the resul
   "$work/resume.err")
 [ -n "$resumed" ] && [ "$resumed" -ge $((k2 - 1)) ] && [ "$resumed" -lt "$total" ] ||
   fail "resume: resumed '$resumed' entries, expected >= $((k2 - 1)) of $total"
-cmp "$ref" "$run/bench-uh60/results.json" || fail "resumed results.json differs from the reference"
-[ -s "$run/bench-uh60/report.md" ] && [ -s "$run/bench-uh60/timings.json" ] ||
+cmp "$ref" "$run/$name/results.json" || fail "resumed results.json differs from the reference"
+[ -s "$run/$name/report.md" ] && [ -s "$run/$name/timings.json" ] ||
   fail "resume: report incomplete"
 
 # 4. Everything cached: nothing solved, same bytes; --fresh solves again, same bytes.
 "$keel" "${args[@]}" --jobs 1 --out "$run" > /dev/null 2> "$work/again.err"
 grep -q "^keel bench: $total of $total entries from the results cache" "$work/again.err" ||
   fail "second rerun: $(cat "$work/again.err")"
-cmp "$ref" "$run/bench-uh60/results.json" || fail "cached results.json differs"
+cmp "$ref" "$run/$name/results.json" || fail "cached results.json differs"
 "$keel" "${args[@]}" --jobs 1 --fresh --out "$run" > /dev/null 2> "$work/fresh.err"
 ! grep -q "results cache" "$work/fresh.err" || fail "--fresh still used the cache"
-cmp "$ref" "$run/bench-uh60/results.json" || fail "--fresh --jobs 1 results.json differs"
+cmp "$ref" "$run/$name/results.json" || fail "--fresh --jobs 1 results.json differs"
 echo "bench_interrupt: $total entries; SIGINT after $k1, SIGKILL after $k2, resumed $resumed; results.json identical"

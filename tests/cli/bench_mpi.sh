@@ -40,6 +40,8 @@ export OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none
 mpi=("$mpiexec" -q --oversubscribe -np 2)
 # Min-Psi only, quick solves far inside their time limit (deterministic records).
 # --repetitions 5: entries long enough (a few ms) for both ranks to get some.
+name=bench-uh60-ceres-bfgs+ceres-lbfgs+ceres-ncg+nlopt-lbfgs  # the report folders name the solvers kept
+slow_name=bench-uh60-nlopt-bobyqa+nlopt-cobyla+nlopt-mma
 args=(bench uh60 --solvers nlopt:lbfgs,ceres:lbfgs,ceres:bfgs,ceres:ncg --repetitions 5 --jobs 1
   --quiet)
 
@@ -85,7 +87,7 @@ same_report() {
 "$keel" "${args[@]}" --out "$work/single" > "$work/single.out"
 total=$(sed -n 's/^bench uh60: \([0-9]*\) entries.*/\1/p' "$work/single.out")
 [ -n "$total" ] && [ "$total" -ge 20 ] || fail "single run: no entry count in $(cat "$work/single.out")"
-single="$work/single/bench-uh60"
+single="$work/single/$name"
 ! grep -q '"status": "max_time"' "$single/results.json" || fail "a solve hit its time limit"
 grep -q '"mpi_ranks": 1' "$single/timings.json" || fail "single run: no mpi_ranks 1 in timings.json"
 
@@ -97,13 +99,13 @@ grep -q "^bench uh60: $total entries, .* x 2 MPI ranks$" "$work/mpi.out" ||
   fail "mpirun -np 2: summary: $(cat "$work/mpi.out")"
 [ "$(wc -l < "$work/mpi.out")" -eq 2 ] || fail "mpirun -np 2: stdout: $(cat "$work/mpi.out")"
 [ ! -s "$work/mpi.err" ] || fail "mpirun -np 2: stderr: $(cat "$work/mpi.err")"
-dist="$work/mpi/bench-uh60"
+dist="$work/mpi/$name"
 grep -q '"mpi_ranks": 2' "$dist/timings.json" || fail "no mpi_ranks 2 in timings.json"
 same_report "$single" "$dist" || fail "the 2-rank report differs from the single-process one"
 # Both ranks solved entries (timings.json says which rank solved each record).
 grep -q '"mpi_rank": 1' "$dist/timings.json" || fail "rank 1 solved no entry"
 grep -q '"mpi_rank": 0' "$dist/timings.json" || fail "rank 0 solved no entry"
-cache="$work/mpi/bench-uh60.cache.jsonl"
+cache="$work/mpi/$name.cache.jsonl"
 [ "$(grep -c . "$cache")" -eq "$total" ] || fail "cache: $(grep -c . "$cache") lines, expected $total"
 
 # 3. The comparison catches a changed record (here one iteration count).
@@ -162,14 +164,14 @@ set -e
 [ "$(grep -c . "$work/odd.err")" -eq 1 ] &&
   grep -q "^keel: rank 1: error: bench: this rank built 6 entries, rank 0 built $total" \
     "$work/odd.err" || fail "rank-1 failure: stderr: $(cat "$work/odd.err")"
-[ ! -e "$work/odd/bench-uh60" ] || fail "rank-1 failure: a report was written"
+[ ! -e "$work/odd/bench-uh60-nlopt-lbfgs" ] || fail "rank-1 failure: a report was written"
 
 # 8. SIGINT to rank 0 during a run (three derivative-free or MMA solvers: 48 entries, the min-Psi
 # ones in milliseconds, then max-r_s solves of up to a second, about 4.6 s of work in all: long
 # enough to interrupt after the first few): the running entries finish into the cache, status 130
 # from every rank, one line, no report; the rerun under mpirun resumes every cached entry.
 run="$work/int"
-icache="$run/bench-uh60.cache.jsonl"
+icache="$run/$slow_name.cache.jsonl"
 slow=(bench uh60 --solvers nlopt:mma,nlopt:bobyqa,nlopt:cobyla --jobs 1 --quiet --out "$run")
 "${mpi[@]}" "$keel" "${slow[@]}" > "$work/int.out" 2> "$work/int.err" &
 pid=$!
@@ -202,12 +204,12 @@ kept=$(sed -n 's/^keel bench: interrupted after \([0-9]*\) of \([0-9]*\) entries
   "$work/int.err")
 [ -n "$kept" ] && [ "$kept" -eq "$(grep -c . "$icache")" ] ||
   fail "interrupt: '$(cat "$work/int.err")' against $(grep -c . "$icache") cached lines"
-[ ! -e "$run/bench-uh60" ] || fail "interrupt: a report was written"
+[ ! -e "$run/$slow_name" ] || fail "interrupt: a report was written"
 timeout 300 "${mpi[@]}" "$keel" "${slow[@]}" > /dev/null 2> "$work/resume.err" ||
   fail "interrupt: resume: exit status $?"
 grep -q "^keel bench: $kept of [0-9]* entries from the results cache" "$work/resume.err" ||
   fail "interrupt: resume: $(cat "$work/resume.err")"
-[ -s "$run/bench-uh60/results.json" ] || fail "interrupt: resume wrote no report"
+[ -s "$run/$slow_name/results.json" ] || fail "interrupt: resume wrote no report"
 
 fi
 

@@ -134,7 +134,7 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 # One solver of the two the case names (the other, nlopt:bobyqa, spends 3.7 s on max-r_s).
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
-test -s "$tmp/good/bench-example-lead-lag/report.md"
+test -s "$tmp/good/bench-example-lead-lag-nlopt-slsqp/report.md"  # the folder names it
 # A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
 # sparse path; certify refuses a loop of that size in one line, writing nothing.
 sparse="$src/problems/cases/chain-1000.json"
@@ -199,6 +199,25 @@ rc=$?
 set -e
 test "$rc" -eq 1
 grep -q "psi with nlopt:lbfgs: no accepted run: every start refused: .*does not support inequality constraints" "$tmp/refused.txt"
+# Two benches of different solvers into one --out keep both reports: the folder (and its cache)
+# names the solvers kept; a run of all the file's solvers goes to bench-NAME.
+cat > "$tmp/two.json" << 'EOF_CASE'
+{"name": "two",
+ "plant": {"type": "state_space", "A": [[0, 1], [1, 0]], "B": [[0], [1]], "C": [[1, 0]]},
+ "controller": {"type": "transfer_function", "num": [50, 30, 2.5], "den": [1, 10.01, 0.1]},
+ "interconnection": {"feedback_sign": -1},
+ "run": [{"task": "realize", "objectives": ["psi"], "solvers": ["nlopt:slsqp", "nlopt:lbfgs"]}]}
+EOF_CASE
+"$keel" bench "$tmp/two.json" --solvers nlopt:slsqp --quiet --out "$tmp/two" > /dev/null
+cp "$tmp/two/bench-two-nlopt-slsqp/results.json" "$tmp/first-results.json"
+"$keel" bench "$tmp/two.json" --solvers nlopt:lbfgs,nlopt:slsqp,ipopt --quiet --out "$tmp/two" > /dev/null
+"$keel" bench "$tmp/two.json" --solvers nlopt:lbfgs --quiet --out "$tmp/two" > /dev/null
+cmp "$tmp/first-results.json" "$tmp/two/bench-two-nlopt-slsqp/results.json"
+grep -q '"solver": "nlopt:lbfgs"' "$tmp/two/bench-two-nlopt-lbfgs/results.json"
+! grep -q '"solver": "nlopt:slsqp"' "$tmp/two/bench-two-nlopt-lbfgs/results.json"
+grep -q '"solver": "nlopt:slsqp"' "$tmp/two/bench-two/results.json"  # both: the whole run
+test -s "$tmp/two/bench-two-nlopt-slsqp.cache.jsonl"
+test -s "$tmp/two/bench-two-nlopt-lbfgs.cache.jsonl"
 # A results cache that cannot be written (here a file size limit of 8 KiB, as a full disk would)
 # fails the run loudly (exit 1, one line naming the cache) instead of leaving it torn silently.
 set +e

@@ -89,14 +89,15 @@ grep -q '"solves": 2' "$tmp/rep/bench-carex/timings.json"
 grep -q '"solves": 5' "$tmp/rep5/bench-carex/timings.json"
 # bench on two solvers and two threads: the report, its data and its plots; an unknown suite
 # or --jobs 0: exit 2, one line, nothing written.
+uh60=bench-uh60-nlopt-bobyqa+nlopt-lbfgs  # the folder names the solvers kept
 "$keel" bench uh60 --solvers nlopt:lbfgs,nlopt:bobyqa --jobs 2 --quiet --out "$tmp/be" \
   > "$tmp/bench.txt"
 grep -q "^bench uh60: 18 entries" "$tmp/bench.txt"
 for f in report.md results.csv results.json profiles.csv profile_time.png \
   profile_evaluations.png convergence.png; do
-  test -s "$tmp/be/bench-uh60/$f"
+  test -s "$tmp/be/$uh60/$f"
 done
-grep -q "^uh60,min-psi,nlopt:lbfgs,schur-qr,converged,true" "$tmp/be/bench-uh60/results.csv"
+grep -q "^uh60,min-psi,nlopt:lbfgs,schur-qr,converged,true" "$tmp/be/$uh60/results.csv"
 for args in "nowhere" "uh60 --jobs 0" "uh60 --solvers nlopt:nope"; do
   set +e
   # shellcheck disable=SC2086
@@ -109,15 +110,16 @@ for args in "nowhere" "uh60 --jobs 0" "uh60 --solvers nlopt:nope"; do
 done
 # bench large (small sizes): the scaling table and plot; sparse and dense values agree to 1e-8
 # wherever both ran; timings only in timings.json; bad sizes or limits: exit 2, nothing written.
+large=bench-large-sizes-40+80-dense-80-nyquist-dense-40  # the folder names the options
 "$keel" bench large --sizes 40,80 --dense-limit 80 --nyquist-dense-limit 40 --quiet \
   --out "$tmp/bl" > "$tmp/large.txt"
 grep -q "^bench large: 0 entries" "$tmp/large.txt"
-grep -q "^## Scaling: sparse and dense paths" "$tmp/bl/bench-large/report.md"
-grep -q "^| heat-80 | 80 |" "$tmp/bl/bench-large/report.md"
-head -c 4 "$tmp/bl/bench-large/scaling.png" | grep -q PNG
-grep -q '"scaling"' "$tmp/bl/bench-large/results.json"
-! grep -q median_time_s "$tmp/bl/bench-large/results.json"
-grep -q median_time_s "$tmp/bl/bench-large/timings.json"
+grep -q "^## Scaling: sparse and dense paths" "$tmp/bl/$large/report.md"
+grep -q "^| heat-80 | 80 |" "$tmp/bl/$large/report.md"
+head -c 4 "$tmp/bl/$large/scaling.png" | grep -q PNG
+grep -q '"scaling"' "$tmp/bl/$large/results.json"
+! grep -q median_time_s "$tmp/bl/$large/results.json"
+grep -q median_time_s "$tmp/bl/$large/timings.json"
 awk -F, 'NR > 1 { v[$2 "," $4 "," $5] = $6 }
   END {
     pairs = 0
@@ -129,7 +131,7 @@ awk -F, 'NR > 1 { v[$2 "," $4 "," $5] = $6 }
       if (r > 1e-8) { print "sparse/dense differ: " k " " s " " d; exit 1 }
     }
     if (pairs != 6) { print "expected 6 sparse/dense pairs, got " pairs; exit 1 }
-  }' "$tmp/bl/bench-large/scaling.csv"
+  }' "$tmp/bl/$large/scaling.csv"
 for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
   "large --nyquist-dense-limit -1"; do
   set +e

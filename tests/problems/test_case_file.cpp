@@ -4,10 +4,13 @@
 // error naming the file, the JSON path of the bad field and what is wrong.
 #include <gtest/gtest.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -536,6 +539,61 @@ TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
     }
     EXPECT_LT(peak_rss_mb() - before, 200.0) << shape.name;
   }
+}
+
+// A sparse plant of 10^6 entries (a 20 MB file; 10^5 under the sanitizers): parsed within 400
+// bytes of memory per entry (about 215 measured here; 250 for the whole `keel analyze` process
+// that reads such a file and refuses its last field: 0.25 GB for 10^6 entries, 2.4 GB for 10^7)
+// and, uninstrumented, within 10 s (1.7 s measured; 22 s for 10^7 entries).
+TEST(CaseFile, AMillionSparseEntriesStayWithinTheirCeiling) {
+  const int n = test::kInstrumented ? 100000 : 1000000;
+  std::string text =
+      "{\"name\": \"sp\", \"plant\": {\"type\": \"sparse_state_space\", \"states\": " +
+      std::to_string(n) + ", \"inputs\": 1, \"outputs\": 1, \"A\": [";
+  for (int i = 0; i < n; ++i) {
+    if (i > 0) text += ",";
+    text += "[" + std::to_string(i) + "," + std::to_string(i) + ",-" + std::to_string(1 + i % 7) +
+            ".5]";
+  }
+  text += "], \"B\": [[0,0,1]], \"C\": [[0,0,1]]}}";
+  const double before = peak_rss_mb();
+  const auto t0 = std::chrono::steady_clock::now();
+  const CaseFile c = parse_case_json(text, "sparse.json", {});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double bytes_per_entry = (peak_rss_mb() - before) * 1048576.0 / n;
+  ASSERT_TRUE(c.sparse_plant.has_value());
+  const SparseMatrixD& A = c.sparse_plant->A();
+  ASSERT_EQ(A.nonZeros(), n);
+  for (int i : {0, 1, 6, n / 2, n - 1}) EXPECT_EQ(A.coeff(i, i), -(1 + i % 7) - 0.5) << i;
+  EXPECT_LT(bytes_per_entry, 400.0);
+  if (!test::kInstrumented) EXPECT_LT(seconds, 10.0);
+  std::cout << "  " << n << " sparse entries: " << seconds << " s, " << bytes_per_entry
+            << " bytes of peak memory per entry\n";
+}
+
+// A file over kMaxCaseFileBytes is refused from its size, before anything is read (a sparse
+// file of 256 MiB + 1 byte: no disk space used, no memory).
+TEST(CaseFile, FilesOverTheSizeLimitAreRefusedBeforeReading) {
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("keel-size-limit-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path big = dir / "big.json";
+  std::ofstream(big) << "{";
+  std::filesystem::resize_file(big, kMaxCaseFileBytes + 1);
+  const double before = peak_rss_mb();
+  try {
+    parse_case_file(big.string());
+    ADD_FAILURE() << "parsed";
+  } catch (const CaseFileError& e) {
+    EXPECT_EQ(e.field(), "");
+    EXPECT_EQ(e.message(),
+              "a file of 268435457 bytes, more than the 268435456 (256 MiB) a case file may have");
+  }
+  EXPECT_LT(peak_rss_mb() - before, 10.0);
+  std::filesystem::resize_file(big, 100);  // at the limit and below: read (and refused as JSON)
+  EXPECT_THROW(parse_case_file(big.string()), CaseFileError);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
