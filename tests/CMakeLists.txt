@@ -101,3 +101,12 @@ if(KEEL_WITH_MPI AND KEEL_ALL_BACKENDS)
     set_tests_properties(cli.bench_mpi.${part} PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
   endforeach()
 endif()
+# The shell tests see KEEL_TEST_INSTRUMENTED=1 in sanitizer builds (as the C++ tests see
+# test::kInstrumented), where they skip waiting for runs whose end they check in the plain build.
+if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT OR KEEL_BUILD_FUZZERS)
+  get_property(keel_cli_tests DIRECTORY PROPERTY TESTS)
+  list(FILTER keel_cli_tests INCLUDE REGEX "^cli\\.")
+  if(keel_cli_tests)
+    set_tests_properties(${keel_cli_tests} PROPERTIES ENVIRONMENT KEEL_TEST_INSTRUMENTED=1)
+  endif()
+endif()

@@ -160,7 +160,8 @@ if [ "$part" = limits ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"
 # A sparse plant of more than 10^5 states says up front what it will cost (one line on stderr);
 # a second run into the same report folder while it runs is refused (exit 2, one line), and the
-# first finishes with its report.
+# first finishes with its report (0.9 s here; under the sanitizers, where it takes a minute, the
+# first run is stopped once the second has been refused).
 cat > "$tmp/wide.json" << 'EOF_CASE'
 {"name": "wide", "plant": {"type": "sparse_state_space", "states": 100001, "inputs": 1,
  "outputs": 1, "A": [], "B": [[0, 0, 1]], "C": [[0, 0, 1]]},
@@ -176,13 +177,16 @@ done
 set +e
 "$keel" analyze "$tmp/wide.json" --out "$tmp/wide" > /dev/null 2> "$tmp/twice.err"
 rc=$?
+[ "${KEEL_TEST_INSTRUMENTED:-0}" = 1 ] && kill "$first"
 wait "$first"
 rc_first=$?
 set -e
 test "$rc" -eq 2 || { echo "second concurrent analyze: expected exit 2, got $rc"; exit 1; }
 grep -q "^keel: .*analyze-wide: another keel run is writing this report now" "$tmp/twice.err"
-test "$rc_first" -eq 0
-test -s "$tmp/wide/analyze-wide/report.md"
+if [ "${KEEL_TEST_INSTRUMENTED:-0}" != 1 ]; then
+  test "$rc_first" -eq 0
+  test -s "$tmp/wide/analyze-wide/report.md"
+fi
 grep -q "^keel: analyze: .*wide.json: a sparse plant of 100001 states: about 0.047 GB of memory and 0.9 s of analyze" "$tmp/wide.err"
 # A search with no accepted run says why (here every start refused: nlopt:lbfgs takes no
 # constraints, the task asks for cond(T) <= 100); exit 1.
