@@ -23,3 +23,13 @@ if [ -z "${KEEL_NO_CCACHE:-}" ] && command -v ccache > /dev/null; then
   export CCACHE_BASEDIR=${CCACHE_BASEDIR:-$PWD}
   export CCACHE_NOHASHDIR=${CCACHE_NOHASHDIR:-true}
 fi
+# keel_seed_test_costs BUILD_DIR FILE: a build folder without ctest cost data of its own gets FILE
+# (tests/ctest-costs*.txt, written by scripts/test-costs.sh), so that its first `ctest -j` starts
+# the longest tests first rather than in the order they were declared.
+keel_seed_test_costs() {
+  local costs="$1/Testing/Temporary/CTestCostData.txt"
+  if [ ! -s "$costs" ]; then
+    mkdir -p "$(dirname "$costs")"
+    cp "$2" "$costs"
+  fi
+}

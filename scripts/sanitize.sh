@@ -24,6 +24,7 @@ cmake --build "$BUILD_DIR" -j "$JOBS"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-abort_on_error=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan.supp:print_suppressions=0}
+keel_seed_test_costs "$BUILD_DIR" tests/ctest-costs-instrumented.txt
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
 
 findings="$BUILD_DIR/fuzz-findings"

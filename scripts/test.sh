@@ -12,4 +12,5 @@ source scripts/build-env.sh "$BUILD_DIR"
 cmake -S . -B "$BUILD_DIR" "${KEEL_CMAKE_ARGS[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DKEEL_WITH_MPI=ON "$@"
 cmake --build "$BUILD_DIR" -j "$JOBS"
+keel_seed_test_costs "$BUILD_DIR" tests/ctest-costs.txt
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS"
