@@ -717,6 +717,31 @@ struct Command {
   std::function<int()> action;
 };
 
+// A CLI11 check that parses the option's value at once: the parser's InvalidArgument becomes the
+// option's one-line error, "--NAME: what" (with the parser's own "drop" prefix left out).
+CLI::Validator parsed_by(std::function<void(const std::string&)> parse, std::string drop = "") {
+  return CLI::Validator(
+      [parse = std::move(parse), drop = std::move(drop)](std::string& value) -> std::string {
+        try {
+          parse(value);
+          return "";
+        } catch (const keel::InvalidArgument& e) {
+          std::string what = e.what();
+          if (!drop.empty() && what.rfind(drop, 0) == 0) what = what.substr(drop.size());
+          return what;
+        }
+      },
+      "");
+}
+
+const CLI::Validator kSolverName = parsed_by([](const std::string& s) { keel::solver_info(s); });
+const CLI::Validator kSolverList =
+    parsed_by([](const std::string& s) { parse_solver_list(s); }, "--solvers: ");
+const CLI::Validator kRealizationObjective =
+    parsed_by([](const std::string& s) { keel::parse_realization_objective(s); }, "objective: ");
+const CLI::Validator kTuningObjective =
+    parsed_by([](const std::string& s) { keel::parse_lqr_tuning_objective(s); }, "objective: ");
+
 Command add_uh60(CLI::App& app, const Context& ctx) {
   struct Args {
     std::string variant = "uh60";
@@ -771,8 +796,10 @@ Command add_realize(CLI::App& app, const Context& ctx) {
   sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
       ->capture_default_str();
   a->objective_option = sub->add_option("--objective", a->objective, "psi, rs (max r_R) or mix")
+                            ->check(kRealizationObjective)
                             ->capture_default_str();
   a->solver_option = sub->add_option("--solver", a->solver, "solver name (keel bench lists them)")
+                         ->check(kSolverName)
                          ->capture_default_str();
   CLI::Option* starts =
       sub->add_option("--starts", a->random_starts, "seeded random starts besides the named ones")
@@ -820,6 +847,7 @@ Command add_bench(CLI::App& app, const Context& ctx) {
       "--repetitions", a->repetitions,
       "solves per entry, median time (default 1; carex: 5 per equation; large: 3 timed runs)");
   sub->add_option("--solvers", a->solvers, "comma-separated solver names, or all")
+      ->check(kSolverList)
       ->capture_default_str();
   a->large_only = {
       sub->add_option("--sizes", a->sizes, "large suite: plant orders, comma-separated")
@@ -905,7 +933,9 @@ Command add_finite_precision(CLI::App& app, const Context& ctx) {
       "smallest stable fixed-point word length and float mantissa per realization");
   sub->add_option("case", a->case_name, "uh60 or uh60-deg")->capture_default_str();
   sub->add_option("--h", a->h, "sample time, s")->capture_default_str();
-  sub->add_option("--solver", a->solver, "solver of the min-Psi search")->capture_default_str();
+  sub->add_option("--solver", a->solver, "solver of the min-Psi search")
+      ->check(kSolverName)
+      ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
   return {sub, [a, &ctx] {
             return run_finite_precision(a->case_name, a->h, a->solver, ctx.out_dir, a->json);
@@ -978,6 +1008,7 @@ Command add_delay(CLI::App& app, const Context& ctx) {
                   "delays to compensate, samples (auto: margin / 2 and margin + 1)")
       ->capture_default_str();
   sub->add_option("--solver", a->options.solver, "solver of the min-Psi searches")
+      ->check(kSolverName)
       ->capture_default_str();
   return {sub, [a, &ctx] {
             return run_delay(a->case_name, a->options, a->delays, a->compensate, ctx.out_dir);
@@ -1037,8 +1068,11 @@ std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
   auto t = std::make_shared<TuneArgs>();
   CLI::App* tune = quadrotor->add_subcommand(
       "tune", "LQR weight tuning at hover (min Psi or max r_R wrt K), every solver");
-  tune->add_option("--objective", t->objective, "psi or rs (max r_R)")->capture_default_str();
+  tune->add_option("--objective", t->objective, "psi or rs (max r_R)")
+      ->check(kTuningObjective)
+      ->capture_default_str();
   tune->add_option("--solvers", t->solvers, "comma-separated solver names, or all")
+      ->check(kSolverList)
       ->capture_default_str();
   tune->add_option("--starts", t->starts, "seeded random starts besides the nominal weights")
       ->capture_default_str();

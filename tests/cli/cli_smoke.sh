@@ -78,6 +78,7 @@ for args in "--solver nlopt:nosuch" "--objective psy" "--starts -1"; do
   set -e
   test "$rc" -eq 2 || { echo "realize $args: expected exit 2, got $rc"; exit 1; }
   test "$(wc -l < "$tmp/stderr3.txt")" -eq 1 || { cat "$tmp/stderr3.txt"; exit 1; }
+  grep -q "^keel: ${args%% *}: " "$tmp/stderr3.txt" || { cat "$tmp/stderr3.txt"; exit 1; }
   test ! -e "$tmp/rebad"
 done
 # --repetitions reaches every part of a suite: the CAREX/DAREX timings solve each equation that
@@ -108,6 +109,7 @@ for args in "nowhere" "uh60 --jobs 0" "uh60 --solvers nlopt:nope"; do
   test "$(wc -l < "$tmp/stderr10.txt")" -eq 1 || { cat "$tmp/stderr10.txt"; exit 1; }
   test ! -e "$tmp/bebad"
 done
+grep -q "^keel: --solvers: unknown solver 'nlopt:nope'" "$tmp/stderr10.txt"  # the option named
 # bench large (small sizes): the scaling table and plot; sparse and dense values agree to 1e-8
 # wherever both ran; timings only in timings.json; bad sizes or limits: exit 2, nothing written.
 large=bench-large-sizes-40+80-dense-80-nyquist-dense-40  # the folder names the options
@@ -169,7 +171,7 @@ rc=$?
 set -e
 test "$rc" -eq 2 || { echo "quadrotor tune --objective max: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr5.txt")" -eq 1
-grep -q "objective" "$tmp/stderr5.txt"
+grep -q "^keel: --objective: unknown 'max', expected psi or rs" "$tmp/stderr5.txt"
 test ! -e "$tmp/tbad"
 # quadrotor envelope: tables, CSVs and PNGs; quadrotor realize with a bad --starts: exit 2.
 # Three grid points per state (the smallest grid; the sweep of 13 took a minute under the
