@@ -570,19 +570,39 @@ int run_simulate(const std::string& case_name, double h, const std::string& word
   return 0;
 }
 
-int run_finite_precision(const std::string& case_name, double h, const std::string& solver,
-                         const std::string& out_dir, bool json_stdout) {
-  const auto variant = parse_case(case_name);
-  if (!variant) {
-    std::cerr << "keel: finite-precision: unknown case '" << case_name
-              << "', expected uh60 or uh60-deg\n";
-    return 2;
+// The sample time of a study of a discrete loop on a case file: a discrete case's own (--h, when
+// given, must equal it); a continuous case is discretized at --h.
+double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
+  if (c.sample_time > 0.0) {
+    if (h_given && h != c.sample_time) {
+      throw keel::InvalidArgument("--h: does not apply to a discrete case file (its sample_time, " +
+                                  std::to_string(c.sample_time) + " s, is the loop's)");
+    }
+    return c.sample_time;
   }
-  keel::solver_info(solver);  // an unknown name fails here, before any work
-  const std::filesystem::path dir = report_dir(out_dir, "finite-precision-" + case_name);
-  const nlohmann::json report = keel::studies::uh60_finite_precision(*variant, h, solver);
-  const std::string md = keel::studies::uh60_finite_precision_markdown(report);
-  write_report(dir, md, report, json_stdout);
+  return h;
+}
+
+int run_finite_precision(const std::string& case_name, double h, bool h_given,
+                         const std::string& solver, const std::string& out_dir, bool json_stdout) {
+  nlohmann::json report;
+  std::filesystem::path dir;
+  if (is_case_file(case_name)) {
+    const keel::CaseFile c = load_case_file(case_name);
+    h = case_sample_time(c, h, h_given);
+    dir = report_dir(out_dir, "finite-precision-" + c.name);
+    report = keel::studies::case_finite_precision(c, h, solver);
+  } else {
+    const auto variant = parse_case(case_name);
+    if (!variant) {
+      std::cerr << "keel: finite-precision: unknown case '" << case_name
+                << "', expected uh60, uh60-deg or a case file (FILE.json)\n";
+      return 2;
+    }
+    dir = report_dir(out_dir, "finite-precision-" + case_name);
+    report = keel::studies::uh60_finite_precision(*variant, h, solver);
+  }
+  write_report(dir, keel::studies::finite_precision_markdown(report), report, json_stdout);
   return 0;
 }
 
@@ -678,14 +698,7 @@ int run_certify(const std::string& case_name, double h, bool h_given, int bits,
     }
     // A discrete case keeps its own sample time; a continuous one is discretized at --h with
     // the case's methods (the realization forms are those of the discretized controller).
-    if (f.sample_time > 0.0) {
-      if (h_given && h != f.sample_time) {
-        throw keel::InvalidArgument(
-            "--h: does not apply to a discrete case file (its sample_time, " +
-            std::to_string(f.sample_time) + " s, is the loop's)");
-      }
-      h = f.sample_time;
-    }
+    h = case_sample_time(f, h, h_given);
     const auto [plant, controller] = keel::case_models_at(f, h);
     return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
@@ -931,14 +944,17 @@ Command add_finite_precision(CLI::App& app, const Context& ctx) {
   CLI::App* sub = app.add_subcommand(
       "finite-precision",
       "smallest stable fixed-point word length and float mantissa per realization");
-  sub->add_option("case", a->case_name, "uh60 or uh60-deg")->capture_default_str();
-  sub->add_option("--h", a->h, "sample time, s")->capture_default_str();
+  sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
+      ->capture_default_str();
+  CLI::Option* h = sub->add_option("--h", a->h, "sample time, s (a discrete case file has its own)")
+                       ->capture_default_str();
   sub->add_option("--solver", a->solver, "solver of the min-Psi search")
       ->check(kSolverName)
       ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
-  return {sub, [a, &ctx] {
-            return run_finite_precision(a->case_name, a->h, a->solver, ctx.out_dir, a->json);
+  return {sub, [a, h, &ctx] {
+            return run_finite_precision(a->case_name, a->h, h->count() > 0, a->solver, ctx.out_dir,
+                                        a->json);
           }};
 }
 

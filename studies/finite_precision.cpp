@@ -10,6 +10,7 @@
 #include "base/error.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
+#include "studies/case_run.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/json_util.hpp"
 #include "studies/realize.hpp"
@@ -89,21 +90,29 @@ std::string num(const json& v) {
 
 }  // namespace
 
-json uh60_finite_precision(models::Uh60Variant variant, double h, const std::string& solver_name) {
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("--h: sample time " + std::to_string(h) +
-                          " s, expected a positive number of seconds");
+json finite_precision_report(const std::string& case_name, const StateSpace& plant,
+                             const std::vector<NamedRealization>& forms,
+                             const RealizationSearch& search, const std::string& solver_name,
+                             const std::string& loop_note) {
+  if (!plant.is_discrete()) {
+    throw InvalidArgument("finite_precision_report: the plant must be discrete");
+  }
+  const double h = plant.sample_time();
+  for (const NamedRealization& f : forms) {
+    if (!f.controller.is_discrete() || f.controller.sample_time() != h) {
+      throw InvalidArgument("finite_precision_report: realization '" + f.name +
+                            "' must be discrete with the plant's sample time " + num(h) + " s");
+    }
   }
   const std::unique_ptr<Solver> solver = make_solver(solver_name);
-  const StateSpace plant = discretize(models::uh60_plant(variant), h);
   json out;
-  out["case"] = models::uh60_variant_name(variant);
+  out["case"] = case_name;
   out["sample_time"] = h;
   out["solver"] = solver_name;
   out["word_length_range"] = {2, kMaxWord};
   out["mantissa_range"] = {1, 52};
   out["notes"] = {
-      {"loop", "plant by ZOH, controller forms by Tustin, sample time h"},
+      {"loop", loop_note},
       {"fixed_point",
        "W bits per coefficient group A_c, B_c, C_c, D_c, fractional bits per group as large as "
        "the group's largest magnitude allows (coefficient_format), rounding to nearest; "
@@ -117,16 +126,11 @@ json uh60_finite_precision(models::Uh60Variant variant, double h, const std::str
        "fwl_stability_measure: additive -> fractional bits f with 2^-(f+1) < mu; "
        "multiplicative -> mantissa bits b with 2^-b < mu"}};
   json rows = json::array();
-  for (const NamedRealization& f : uh60_discrete_standard_forms(h)) {
-    rows.push_back(form_row(f.name, plant, f.controller));
-  }
+  for (const NamedRealization& f : forms) rows.push_back(form_row(f.name, plant, f.controller));
 
   // The min-Psi optimum from the schur-qr start.
-  RealizationSearchOptions ro;
-  ro.objective = RealizationObjective::Psi;
   json opt;
   try {
-    const RealizationSearch search = uh60_realization_search(variant, h, ro);
     std::vector<StartingPoint> starts;
     for (const StartingPoint& s : search.starting_points())
       if (s.name == "schur-qr") starts.push_back(s);
@@ -165,13 +169,54 @@ json uh60_finite_precision(models::Uh60Variant variant, double h, const std::str
   return out;
 }
 
-std::string uh60_finite_precision_markdown(const json& r) {
+json uh60_finite_precision(models::Uh60Variant variant, double h, const std::string& solver_name) {
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(h) +
+                          " s, expected a positive number of seconds");
+  }
+  make_solver(solver_name);  // an unknown name fails before any work
+  RealizationSearchOptions ro;
+  ro.objective = RealizationObjective::Psi;
+  return finite_precision_report(
+      models::uh60_variant_name(variant), discretize(models::uh60_plant(variant), h),
+      uh60_discrete_standard_forms(h), uh60_realization_search(variant, h, ro), solver_name,
+      "plant by ZOH, controller forms by Tustin, sample time h");
+}
+
+json case_finite_precision(const CaseFile& c, double h, const std::string& solver_name) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(h) +
+                          " s, expected a positive number of seconds");
+  }
+  make_solver(solver_name);
+  const auto [plant, controller] = case_models_at(c, h);
+  std::vector<NamedRealization> forms;
+  for (const ControllerForm& f : case_controller_forms(controller)) {
+    forms.push_back({f.name, f.system});
+  }
+  RealizationSearchOptions ro;
+  ro.objective = RealizationObjective::Psi;
+  ro.fragility = c.fragility;
+  const std::string note =
+      c.sample_time > 0.0
+          ? "the case's discrete loop (sample time h); the forms are realizations of its controller"
+          : "the case's continuous models discretized at h with its methods (plant: " +
+                case_name_of(c.plant_discretization) +
+                ", controller: " + case_name_of(c.controller_discretization) +
+                "); the forms are realizations of the discrete controller";
+  return finite_precision_report(c.name, plant, forms, RealizationSearch(plant, controller, ro),
+                                 solver_name, note);
+}
+
+std::string finite_precision_markdown(const json& r) {
   std::ostringstream md;
-  md << "# keel: finite-precision implementation of the UH-60 pitch-hold controller (`"
-     << r["case"].get<std::string>() << "`, h = " << r["sample_time"].get<double>() << " s)\n\n";
-  md << "Smallest word lengths that keep the discrete loop stable (plant by ZOH, controller by "
-        "Tustin). \"W_min\": smallest W from which every W up to "
-     << r["word_length_range"][1] << " is stable; \"none\" if even that is unstable.\n\n";
+  md << "# keel: finite-precision implementation of the `" << r["case"].get<std::string>()
+     << "` controller (h = " << r["sample_time"].get<double>() << " s)\n\n";
+  md << "Smallest word lengths that keep the discrete loop stable ("
+     << r["notes"]["loop"].get<std::string>()
+     << "). \"W_min\": smallest W from which every W up to " << r["word_length_range"][1]
+     << " is stable; \"none\" if even that is unstable.\n\n";
   md << "| form | Psi_total | W_min fixed (round) | W_min fixed (trunc) | W_min fixed, l-inf "
         "scaled | common F_min | FWL est. f | float p_min | FWL est. p | W=8 | W=12 | W=16 | "
         "W=24 |\n";

@@ -135,6 +135,22 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag-nlopt-slsqp/report.md"  # the folder names it
+# keel finite-precision on a continuous SISO case (discretized at --h) and a discrete MIMO one
+# (its own sample time; another --h is refused): the report and, with --json, its JSON.
+"$keel" finite-precision "$example" --h 0.02 --json --out "$tmp/good" > "$tmp/fp.json"
+grep -q '"case": "example-lead-lag"' "$tmp/fp.json"
+grep -q '"sample_time": 0.02' "$tmp/fp.json"
+test -s "$tmp/good/finite-precision-example-lead-lag/report.json"
+mimo="$src/problems/cases/discrete_mimo.json"
+"$keel" finite-precision "$mimo" --out "$tmp/good" > "$tmp/fp.txt"
+grep -q '^| given | ' "$tmp/fp.txt"
+grep -q '^| optimal (min Psi' "$tmp/fp.txt"
+set +e
+"$keel" finite-precision "$mimo" --h 0.2 --out "$tmp/fpbad" 2> "$tmp/fp.err"
+rc=$?
+set -e
+test "$rc" -eq 2 && test "$(wc -l < "$tmp/fp.err")" -eq 1 && test ! -e "$tmp/fpbad"
+grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/fp.err"
 # A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
 # sparse path; certify refuses a loop of that size in one line, writing nothing.
 sparse="$src/problems/cases/chain-1000.json"
