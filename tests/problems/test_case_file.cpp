@@ -541,10 +541,11 @@ TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
   }
 }
 
-// A sparse plant of 10^6 entries (a 20 MB file; 10^5 under the sanitizers): parsed within 400
-// bytes of memory per entry (about 215 measured here; 250 for the whole `keel analyze` process
-// that reads such a file and refuses its last field: 0.25 GB for 10^6 entries, 2.4 GB for 10^7)
-// and, uninstrumented, within 10 s (1.7 s measured; 22 s for 10^7 entries).
+// A sparse plant of 10^6 entries (a 20 MB file): parsed
+// within 400 bytes of memory per entry (about 215 measured here; 250 for the whole `keel analyze`
+// process that reads such a file and refuses its last field: 0.25 GB for 10^6 entries, 2.4 GB for
+// 10^7) and within 10 s (1.7 s measured; 22 s for 10^7 entries). Under the sanitizers 10^5
+// entries are parsed and checked, without the ceilings.
 TEST(CaseFile, AMillionSparseEntriesStayWithinTheirCeiling) {
   const int n = test::kInstrumented ? 100000 : 1000000;
   std::string text =
@@ -566,8 +567,12 @@ TEST(CaseFile, AMillionSparseEntriesStayWithinTheirCeiling) {
   const SparseMatrixD& A = c.sparse_plant->A();
   ASSERT_EQ(A.nonZeros(), n);
   for (int i : {0, 1, 6, n / 2, n - 1}) EXPECT_EQ(A.coeff(i, i), -(1 + i % 7) - 0.5) << i;
-  EXPECT_LT(bytes_per_entry, 400.0);
-  if (!test::kInstrumented) EXPECT_LT(seconds, 10.0);
+  // The ceilings hold for the plain build; the sanitizers' allocator pads and quarantines every
+  // block (about 1 KB per entry there) and runs several times slower.
+  if (!test::kInstrumented) {
+    EXPECT_LT(bytes_per_entry, 400.0);
+    EXPECT_LT(seconds, 10.0);
+  }
   std::cout << "  " << n << " sparse entries: " << seconds << " s, " << bytes_per_entry
             << " bytes of peak memory per entry\n";
 }
