@@ -606,11 +606,42 @@ int run_finite_precision(const std::string& case_name, double h, bool h_given,
   return 0;
 }
 
-// `keel nyquist` and `keel circle`: one report holds both analyses.
-int run_stability(const keel::studies::StabilityAnalysisOptions& o, const std::string& out_dir) {
-  const std::filesystem::path dir = report_dir(out_dir, "stability-" + o.case_name);
-  const auto files = keel::studies::stability_analysis_report(o);
+// `keel nyquist` and `keel circle`: one report holds both analyses, of a built-in loop or a case
+// file's (its continuous loop and the loop sampled at --h, or at the file's sample_time; a
+// discrete file's loop alone).
+int run_stability(const std::string& command, const std::string& case_name,
+                  keel::studies::StabilityAnalysisOptions o, bool h_given,
+                  const std::string& out_dir, bool json_stdout) {
+  const bool builtin = case_name == "uh60" || case_name == "uh60-deg" || case_name == "quadrotor";
+  if (!builtin && !is_case_file(case_name)) {
+    std::cerr << "keel: " << command << ": unknown case '" << case_name
+              << "', expected uh60, uh60-deg, quadrotor or a case file (FILE.json)\n";
+    return 2;
+  }
+  const keel::studies::StabilityLoop loop = [&] {
+    if (builtin) return keel::studies::builtin_stability_loop(case_name);
+    const keel::CaseFile c = load_case_file(case_name);
+    keel::studies::StabilityLoop l = keel::studies::case_stability_loop(c);
+    if (l.plant.is_discrete()) {
+      if (h_given) {
+        throw keel::InvalidArgument(
+            "--h: does not apply to a discrete case file (its loop, at "
+            "its sample_time " +
+            std::to_string(c.sample_time) + " s, is the one analyzed)");
+      }
+      o.sample_time = 0.0;
+    } else {
+      o.sample_time = case_sample_time(c, o.sample_time, h_given);
+    }
+    return l;
+  }();
+  const std::filesystem::path dir = report_dir(out_dir, "stability-" + loop.name);
+  const auto files = keel::studies::stability_analysis_report(loop, o);
   keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("analysis.json") << "\n";
+    return 0;
+  }
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
             << "\n";
@@ -991,20 +1022,34 @@ Command add_certify(CLI::App& app, const Context& ctx) {
 
 // `keel nyquist` and `keel circle`: one study (stability_analysis_report), two names.
 std::vector<Command> add_stability(CLI::App& app, const Context& ctx) {
-  auto o = std::make_shared<keel::studies::StabilityAnalysisOptions>();
+  struct Args {
+    keel::studies::StabilityAnalysisOptions options;
+    std::string case_name = "uh60";
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
   CLI::App* nyquist = app.add_subcommand(
       "nyquist", "generalized Nyquist (encirclements vs closed-loop poles), margins, circle test");
   CLI::App* circle = app.add_subcommand(
       "circle", "circle criterion: largest certified sector, simulations inside/outside it");
+  std::vector<Command> commands;
   for (CLI::App* sub : {nyquist, circle}) {
-    sub->add_option("case", o->case_name, "uh60, uh60-deg or quadrotor")->capture_default_str();
-    sub->add_option("--h", o->sample_time,
-                    "sample time of the sampled loop, s (0 = continuous only)")
+    sub->add_option("case", a->case_name, "uh60, uh60-deg, quadrotor or a case file (FILE.json)")
         ->capture_default_str();
-    sub->add_option("--t-end", o->t_end, "length of the simulations, s")->capture_default_str();
+    CLI::Option* h = sub->add_option("--h", a->options.sample_time,
+                                     "sample time of the sampled loop, s (0 = continuous only; a "
+                                     "case file with a sample_time has its own)")
+                         ->capture_default_str();
+    sub->add_option("--t-end", a->options.t_end, "length of the simulations, s")
+        ->capture_default_str();
+    sub->add_flag("--json", a->json, "print the JSON analysis on stdout");
+    const std::string name = sub->get_name();
+    commands.push_back({sub, [a, h, name, &ctx] {
+                          return run_stability(name, a->case_name, a->options, h->count() > 0,
+                                               ctx.out_dir, a->json);
+                        }});
   }
-  auto action = [o, &ctx] { return run_stability(*o, ctx.out_dir); };
-  return {{nyquist, action}, {circle, action}};
+  return commands;
 }
 
 Command add_delay(CLI::App& app, const Context& ctx) {

@@ -8,6 +8,7 @@
 #include "base/error.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "models/uh60.hpp"
+#include "problems/case_file.hpp"
 #include "studies/gnuplot.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/circle.hpp"
@@ -24,32 +25,6 @@ namespace {
 
 const double kPi = std::acos(-1.0);
 using cd_t = std::complex<double>;
-
-struct Case {
-  StateSpace plant, controller;
-  Eigen::VectorXd x0;  // closed-loop initial state [x_p; x_c]
-};
-
-Case make_case(const std::string& name) {
-  if (name == "uh60" || name == "uh60-deg") {
-    const auto v =
-        name == "uh60" ? models::Uh60Variant::RadianConsistent : models::Uh60Variant::Tabulated;
-    Case c{models::uh60_plant(v), controllable_companion(models::uh60_pitch_controller()),
-           Eigen::VectorXd::Zero(6)};
-    c.x0(2) = 0.1;  // theta, rad
-    return c;
-  }
-  if (name == "quadrotor") {
-    const models::AttitudeLqg lqg = models::hover_attitude_lqg();
-    Case c{lqg.plant, lqg.controller, Eigen::VectorXd::Zero(12)};
-    c.x0.head(6).setConstant(0.5);  // seed: angles 0.5 rad, rates 0.5 rad/s
-    return c;
-  }
-  std::string msg("--case: unknown case '");
-  msg += name;
-  msg += "', expected uh60, uh60-deg or quadrotor";
-  throw InvalidArgument(msg);
-}
 
 struct Run {
   std::string name;
@@ -177,16 +152,62 @@ std::string fmt(const json& v, int digits = 5) {
 
 }  // namespace
 
-json stability_analysis(const StabilityAnalysisOptions& options) {
+StabilityLoop builtin_stability_loop(const std::string& name) {
+  if (name == "uh60" || name == "uh60-deg") {
+    const auto v =
+        name == "uh60" ? models::Uh60Variant::RadianConsistent : models::Uh60Variant::Tabulated;
+    StabilityLoop c{name, models::uh60_plant(v),
+                    controllable_companion(models::uh60_pitch_controller()),
+                    Eigen::VectorXd::Zero(6)};
+    c.x0(2) = 0.1;  // theta, rad
+    return c;
+  }
+  if (name == "quadrotor") {
+    const models::AttitudeLqg lqg = models::hover_attitude_lqg();
+    StabilityLoop c{name, lqg.plant, lqg.controller, Eigen::VectorXd::Zero(12)};
+    c.x0.head(6).setConstant(0.5);  // seed: angles 0.5 rad, rates 0.5 rad/s
+    return c;
+  }
+  std::string msg("case: unknown case '");
+  msg += name;
+  msg += "', expected uh60, uh60-deg or quadrotor";
+  throw InvalidArgument(msg);
+}
+
+StabilityLoop case_stability_loop(const CaseFile& c) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  const StateSpace& plant = dense_case_plant(c, "the stability analysis");
+  // The case's models as given: continuous ones before any discretization, or discrete ones
+  // (whose loop is then the only one analyzed).
+  const bool sampled = c.continuous_plant && c.continuous_controller;
+  StabilityLoop loop{c.name, sampled ? *c.continuous_plant : plant,
+                     sampled ? *c.continuous_controller : *c.controller, Eigen::VectorXd()};
+  loop.x0 = Eigen::VectorXd::Zero(loop.plant.order() + loop.controller.order());
+  loop.x0.head(loop.plant.order()).setConstant(0.1);
+  loop.plant_discretization = c.plant_discretization;
+  loop.controller_discretization = c.controller_discretization;
+  return loop;
+}
+
+json stability_analysis(const StabilityLoop& c, const StabilityAnalysisOptions& options) {
   if (!(options.sample_time >= 0.0) || !std::isfinite(options.sample_time)) {
-    throw InvalidArgument("--sample-time: expected a finite value >= 0 (s)");
+    throw InvalidArgument("--h: expected a finite sample time >= 0 (s)");
   }
   if (!(options.t_end > 0.0) || !(options.t_end <= 1e5)) {
     throw InvalidArgument("--t-end: expected 0 < t_end <= 1e5 (s)");
   }
-  const Case c = make_case(options.case_name);
+  if (c.plant.is_discrete() && options.sample_time > 0.0) {
+    throw InvalidArgument("--h: does not apply to the discrete loop of " + c.name +
+                          " (it is analyzed at its own sample time, " +
+                          std::to_string(c.plant.sample_time()) + " s)");
+  }
+  if (c.x0.size() != c.plant.order() + c.controller.order()) {
+    throw InvalidArgument(
+        "stability_analysis: x0 has " + std::to_string(c.x0.size()) + " entries, expected the " +
+        std::to_string(c.plant.order() + c.controller.order()) + " plant and controller states");
+  }
   json out;
-  out["case"] = options.case_name;
+  out["case"] = c.name;
   out["convention"] =
       "u = K(s) y added to the plant input; L = -K P; N_cw = clockwise encirclements of 0 by "
       "det(I + L); Z = P_ol + N_cw; nonlinearity u = phi(v) at the plant input";
@@ -194,8 +215,9 @@ json stability_analysis(const StabilityAnalysisOptions& options) {
   out["loops"] = json::array();
   out["loops"].push_back(analyze_loop(c.plant, c.controller, c.x0, options.t_end, art));
   if (options.sample_time > 0.0) {
-    const StateSpace Pd = discretize(c.plant, options.sample_time);
-    const StateSpace Kd = discretize(c.controller, options.sample_time, Discretization::Tustin);
+    const StateSpace Pd = discretize(c.plant, options.sample_time, c.plant_discretization);
+    const StateSpace Kd =
+        discretize(c.controller, options.sample_time, c.controller_discretization);
     LoopArtifacts dart;
     out["loops"].push_back(analyze_loop(Pd, Kd, c.x0, options.t_end, dart));
   }
@@ -260,16 +282,15 @@ std::string stability_analysis_markdown(const json& a) {
   }
   md << "![eigenloci](nyquist.png)\n\n![det](det.png)\n\n![circle](circle.png)\n\n"
         "![simulations](simulation.png)\n\nData: nyquist.csv, circle.csv, simulation.csv, "
-        "analysis.json. Plots are of the continuous loop; for MIMO loops the disk drawn beside "
+        "analysis.json. Plots are of the first loop above; for MIMO loops the disk drawn beside "
         "the eigenloci is only an illustration (the MIMO certificate is the positive-realness "
         "test).\n";
   return md.str();
 }
 
 std::map<std::string, std::string> stability_analysis_report(
-    const StabilityAnalysisOptions& options) {
-  const json a = stability_analysis(options);
-  const Case c = make_case(options.case_name);
+    const StabilityLoop& c, const StabilityAnalysisOptions& options) {
+  const json a = stability_analysis(c, options);
   LoopArtifacts art;
   art.nyquist = generalized_nyquist(c.plant, c.controller);
   art.sector = largest_certified_sector(c.plant, c.controller, SectorFamily::AroundNominal, true);

@@ -1,6 +1,7 @@
 // Stability-analysis report (seed section 5; docs/stability-analysis.md): generalized Nyquist
 // counts, margins and the circle-criterion sector of a loop, with simulations inside and outside
-// the certified sector, for the UH-60 pitch-hold loop (default) or the quadrotor MIMO LQG loop.
+// the certified sector, for any loop: the UH-60 pitch-hold loop, the quadrotor MIMO LQG loop or
+// the loop of a case file.
 #pragma once
 
 #include <map>
@@ -8,18 +9,42 @@
 
 #include <nlohmann/json.hpp>
 
+#include "problems/case_file.hpp"
+#include "synthesis/discretize.hpp"
+#include "synthesis/state_space.hpp"
+
 namespace keel::studies {
 
+/// A loop to analyze: plant and controller in keel's convention (u = K y added to the plant
+/// input), both continuous or both discrete with one sample time; the simulations' initial state
+/// [x_p; x_c]; and how a continuous loop is sampled.
+struct StabilityLoop {
+  std::string name;
+  StateSpace plant, controller;
+  Eigen::VectorXd x0;
+  Discretization plant_discretization = Discretization::ZeroOrderHold;
+  Discretization controller_discretization = Discretization::Tustin;
+};
+
+/// "uh60" (radian-consistent plant), "uh60-deg" (tabulated): the continuous pitch loop, x0 theta =
+/// 0.1 rad; "quadrotor": the hover LQG loop (3x3), x0 the seed's 0.5 rad / 0.5 rad/s.
+/// InvalidArgument for another name.
+StabilityLoop builtin_stability_loop(const std::string& name);
+
+/// A case file's loop as it gives the models: continuous (before any discretization, sampled with
+/// the case's methods) or discrete; x0: every plant state 0.1, the controller's 0. InvalidArgument
+/// without a controller or for a sparse plant above the dense limit.
+StabilityLoop case_stability_loop(const CaseFile& c);
+
 struct StabilityAnalysisOptions {
-  /// "uh60" (radian-consistent plant), "uh60-deg" (tabulated) or "quadrotor" (hover LQG, 3x3).
-  std::string case_name = "uh60";
-  /// The sampled loop too (ZOH plant, Tustin controller) at this period, s; 0 = continuous only.
+  /// A continuous loop is also analyzed sampled at this period, s (0 = continuous only); must be
+  /// 0 for a discrete loop.
   double sample_time = 0.01;
   /// Length of the simulations, s.
   double t_end = 600.0;
 };
 
-/// Analysis of the continuous loop (and the sampled one). JSON with stable keys:
+/// Analysis of the loop (and, for a continuous one, of the sampled loop). JSON with stable keys:
 ///   {"case", "convention", "loops": [{"loop" ("continuous" | "discrete"), "sample_time",
 ///     "open_loop_unstable", "open_loop_boundary", "clockwise_encirclements", "winding",
 ///     "closed_loop_unstable_nyquist", "closed_loop_unstable_eigenvalues", "reliable",
@@ -33,10 +58,11 @@ struct StabilityAnalysisOptions {
 ///     "simulations": [{"name", "inside", "diverged", "final_ratio", "t_end"}]}]}
 /// gain_* null = infinite / none. Simulations: phi(v) = v (1 + 0.95 e cos(v / 0.01)) and a
 /// switching gain 1 +- 0.95 e (inside the certified sector); constant gains 1.02 x gain_increase
-/// and 0.98 x gain_decrease (outside; SISO loops with finite margins only). Initial state: UH-60
-/// theta = 0.1 rad; quadrotor the seed's 0.5 rad / 0.5 rad/s; controller state 0.
-/// InvalidArgument for an unknown case, a negative sample time or t_end out of (0, 1e5].
-nlohmann::json stability_analysis(const StabilityAnalysisOptions& options = {});
+/// and 0.98 x gain_decrease (outside; SISO loops with finite margins only), from loop.x0.
+/// InvalidArgument for a negative sample time, one given for a discrete loop, t_end out of
+/// (0, 1e5] or an x0 of the wrong size.
+nlohmann::json stability_analysis(const StabilityLoop& loop,
+                                  const StabilityAnalysisOptions& options = {});
 
 /// Markdown rendering of stability_analysis's JSON.
 std::string stability_analysis_markdown(const nlohmann::json& analysis);
@@ -46,8 +72,8 @@ std::string stability_analysis_markdown(const nlohmann::json& analysis);
 /// the certified sector), simulation.csv (t and the state norm of every run), and the PNGs
 /// nyquist.png (eigenloci with the critical point -1), det.png (det(I + L) with radius
 /// compressed r -> r/(1 + r), origin = critical point), circle.png (Nyquist plot of L and the
-/// disk), simulation.png. All of the continuous loop.
+/// disk), simulation.png. All of the loop itself (the continuous one when it is sampled too).
 std::map<std::string, std::string> stability_analysis_report(
-    const StabilityAnalysisOptions& options = {});
+    const StabilityLoop& loop, const StabilityAnalysisOptions& options = {});
 
 }  // namespace keel::studies

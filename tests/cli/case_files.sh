@@ -151,6 +151,20 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/fp.err")" -eq 1 && test ! -e "$tmp/fpbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/fp.err"
+# keel nyquist and keel circle on the same two files: the continuous loop and the sampled one, or
+# the discrete loop alone (another --h refused); --json prints the analysis.
+"$keel" nyquist "$example" --t-end 20 --out "$tmp/good" > "$tmp/nq.txt"
+grep -q '^## continuous loop' "$tmp/nq.txt" && grep -q '^## discrete loop (h = 0.01 s)' "$tmp/nq.txt"
+test -s "$tmp/good/stability-example-lead-lag/nyquist.png"
+"$keel" circle "$mimo" --t-end 20 --json --out "$tmp/good" > "$tmp/circle.json"
+grep -q '"case": "discrete-mimo"' "$tmp/circle.json"
+! grep -q '"loop": "continuous"' "$tmp/circle.json"
+set +e
+"$keel" circle "$mimo" --h 0.05 --out "$tmp/cbad" 2> "$tmp/circle.err"
+rc=$?
+set -e
+test "$rc" -eq 2 && test "$(wc -l < "$tmp/circle.err")" -eq 1 && test ! -e "$tmp/cbad"
+grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/circle.err"
 # A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
 # sparse path; certify refuses a loop of that size in one line, writing nothing.
 sparse="$src/problems/cases/chain-1000.json"
