@@ -546,30 +546,6 @@ std::vector<int> parse_int_list(const std::string& csv, const std::string& optio
   return out;
 }
 
-int run_simulate(const std::string& case_name, double h, const std::string& word_lengths,
-                 const std::string& mantissas, const std::string& out_dir) {
-  if (case_name != "uh60") {
-    std::cerr << "keel: simulate: unknown case '" << case_name << "', expected uh60\n";
-    return 2;
-  }
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    std::cerr << "keel: --h: " << h << ", expected a sample time > 0 s\n";
-    return 2;
-  }
-  keel::studies::ImplementationResponseOptions o;
-  o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
-  o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
-  const std::filesystem::path dir = report_dir(out_dir, "simulate-" + case_name);
-  const auto forms = keel::studies::uh60_implementation_forms(h);
-  const auto files =
-      keel::studies::implementation_responses_report(keel::models::uh60_plant(), forms, o);
-  keel::studies::write_files_atomically(dir, files);
-  const std::string& md = files.at("responses.md");
-  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
-            << "\n";
-  return 0;
-}
-
 // The sample time of a study of a discrete loop on a case file: a discrete case's own (--h, when
 // given, must equal it); a continuous case is discretized at --h.
 double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
@@ -581,6 +557,50 @@ double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
     return c.sample_time;
   }
   return h;
+}
+
+int run_simulate(const std::string& case_name, double h, bool h_given,
+                 const std::string& word_lengths, const std::string& mantissas,
+                 const std::string& out_dir, bool json_stdout) {
+  if (case_name != "uh60" && !is_case_file(case_name)) {
+    std::cerr << "keel: simulate: unknown case '" << case_name
+              << "', expected uh60 or a case file (FILE.json)\n";
+    return 2;
+  }
+  keel::studies::ImplementationResponseOptions o;
+  o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
+  o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
+  std::map<std::string, std::string> files;
+  std::filesystem::path dir;
+  if (is_case_file(case_name)) {
+    const keel::CaseFile c = load_case_file(case_name);
+    h = case_sample_time(c, h, h_given);
+    if (!(h > 0.0) || !std::isfinite(h)) {
+      throw keel::InvalidArgument("--h: " + std::to_string(h) + ", expected a sample time > 0 s");
+    }
+    dir = report_dir(out_dir, "simulate-" + c.name);
+    keel::studies::CaseResponsesLoop loop = keel::studies::case_responses_loop(c, h);
+    loop.options.word_lengths = o.word_lengths;
+    loop.options.mantissa_bits = o.mantissa_bits;
+    files = keel::studies::implementation_responses_report(loop.plant, loop.forms, loop.options);
+  } else {
+    if (!(h > 0.0) || !std::isfinite(h)) {
+      std::cerr << "keel: --h: " << h << ", expected a sample time > 0 s\n";
+      return 2;
+    }
+    dir = report_dir(out_dir, "simulate-" + case_name);
+    files = keel::studies::implementation_responses_report(
+        keel::models::uh60_plant(), keel::studies::uh60_implementation_forms(h), o);
+  }
+  keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("responses.json");
+    return 0;
+  }
+  const std::string& md = files.at("responses.md");
+  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
+            << "\n";
+  return 0;
 }
 
 int run_finite_precision(const std::string& case_name, double h, bool h_given,
@@ -948,20 +968,25 @@ Command add_simulate(CLI::App& app, const Context& ctx) {
   struct Args {
     std::string case_name = "uh60", word_lengths = "10,12,16", mantissas = "8,12,16";
     double h = 0.01;
+    bool json = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand(
       "simulate",
       "implemented (quantized) realizations: open-loop chirp/random and closed-loop "
       "step errors per form and word length");
-  sub->add_option("case", a->case_name, "uh60")->capture_default_str();
-  sub->add_option("--h", a->h, "sample time, s")->capture_default_str();
+  sub->add_option("case", a->case_name, "uh60 or a case file (FILE.json)")->capture_default_str();
+  CLI::Option* h =
+      sub->add_option("--h", a->h, "sample time, s (a case file with a sample_time has its own)")
+          ->capture_default_str();
   sub->add_option("--word-lengths", a->word_lengths, "fixed-point word lengths, bits")
       ->capture_default_str();
   sub->add_option("--mantissa-bits", a->mantissas, "floating-point mantissa bits")
       ->capture_default_str();
-  return {sub, [a, &ctx] {
-            return run_simulate(a->case_name, a->h, a->word_lengths, a->mantissas, ctx.out_dir);
+  sub->add_flag("--json", a->json, "print the JSON report (responses.json) on stdout");
+  return {sub, [a, h, &ctx] {
+            return run_simulate(a->case_name, a->h, h->count() > 0, a->word_lengths, a->mantissas,
+                                ctx.out_dir, a->json);
           }};
 }
 

@@ -8,10 +8,12 @@
 
 #include "base/error.hpp"
 #include "solvers/registry.hpp"
+#include "studies/case_run.hpp"
 #include "studies/gnuplot.hpp"
 #include "studies/json_util.hpp"
 #include "studies/realize.hpp"
 #include "studies/report.hpp"
+#include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/simulation.hpp"
@@ -50,6 +52,62 @@ json metrics_json(const StepMetrics& m) {
   return {{"rise_time", number_or_null(m.rise_time)},
           {"settling_time", number_or_null(m.settling_time)},
           {"overshoot_percent", number_or_null(m.overshoot_percent)}};
+}
+
+// The closed loop with a reference step: simulate_sampled_loop for a continuous plant (exact
+// between samples), or the discrete plant stepped with the controller at its samples (u[k] =
+// controller(y[k] - r[k]) as simulate_sampled_loop does; the plant must be strictly proper).
+SampledLoopResponse run_loop(const StateSpace& plant, const DiscreteControllerStep& controller,
+                             const MatrixXd& reference, const SampledLoopOptions& lo) {
+  if (!plant.is_discrete()) return simulate_sampled_loop(plant, controller, reference, lo);
+  if (plant.D().norm() != 0.0) {
+    throw InvalidArgument("implementation_responses: the plant must be strictly proper (D = 0)");
+  }
+  SampledLoopResponse r;
+  const Index n = reference.cols();
+  r.y.resize(plant.outputs(), n);
+  r.u.resize(plant.inputs(), n);
+  VectorXd x = VectorXd::Zero(plant.order());
+  for (Index k = 0; k < n; ++k) {
+    r.t.push_back(static_cast<double>(k) * lo.h);
+    r.y.col(k) = plant.C() * x;
+    r.u.col(k) = controller(VectorXd(r.y.col(k) - reference.col(k)));
+    x = plant.A() * x + plant.B() * r.u.col(k);
+  }
+  r.y_samples = r.y;
+  return r;
+}
+
+// The first output's steady state for the constant reference `step` on every output, of the
+// discrete loop (plant_d, the exact controller k; u = k(y - r)): the value the step metrics
+// measure against (the reference itself with integral action). `step` when the loop has no
+// unique steady state.
+double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step) {
+  const Index n = plant_d.order(), nc = k.order();
+  const MatrixXd& A = plant_d.A();
+  const MatrixXd& B = plant_d.B();
+  const MatrixXd& C = plant_d.C();
+  MatrixXd M(n + nc, n + nc);
+  M.topLeftCorner(n, n) = MatrixXd::Identity(n, n) - A - B * k.D() * C;
+  M.topRightCorner(n, nc) = -B * k.C();
+  M.bottomLeftCorner(nc, n) = -k.B() * C;
+  M.bottomRightCorner(nc, nc) = MatrixXd::Identity(nc, nc) - k.A();
+  const VectorXd r = VectorXd::Constant(C.rows(), step);
+  VectorXd rhs(n + nc);
+  rhs.head(n) = -B * k.D() * r;
+  rhs.tail(nc) = -k.B() * r;
+  const Eigen::FullPivLU<MatrixXd> lu(M);
+  if (!lu.isInvertible()) return step;
+  const VectorXd x = lu.solve(rhs);
+  const double y = (C * x.head(n))(0);
+  if (!std::isfinite(y) || y == 0.0) return step;
+  // A loop that tracks the reference (integral action) has y = step but for rounding.
+  return std::abs(y - step) <= 1e-12 * std::abs(step) ? step : y;
+}
+
+// Every one of `rows` channels gets the same signal.
+MatrixXd on_every_channel(const Eigen::RowVectorXd& signal, Index rows) {
+  return signal.replicate(rows, 1);
 }
 
 std::string cell(const json& v, const char* f = "%.3g") {
@@ -97,11 +155,26 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
                             "' must be discrete with sample time " + std::to_string(h));
     }
   }
-  const StateSpace plant_d = discretize(plant, h);
-  const MatrixXd chirp = o.amplitude * linear_chirp(o.chirp_f0, o.chirp_f1, o.chirp_duration, h);
-  const MatrixXd noise = random_excitation(1, o.random_samples, o.seed, o.amplitude);
+  if (plant.is_discrete() && plant.sample_time() != h) {
+    throw InvalidArgument("implementation_responses: the discrete plant's sample time " +
+                          std::to_string(plant.sample_time()) + " s is not the realizations' " +
+                          std::to_string(h) + " s");
+  }
+  const Index p = plant.outputs();
+  if (forms.front().controller.inputs() != p ||
+      forms.front().controller.outputs() != plant.inputs()) {
+    throw InvalidArgument("implementation_responses: the realizations take " +
+                          std::to_string(forms.front().controller.inputs()) + " inputs and give " +
+                          std::to_string(forms.front().controller.outputs()) +
+                          " outputs; the plant has " + std::to_string(p) + " outputs and " +
+                          std::to_string(plant.inputs()) + " inputs");
+  }
+  const StateSpace plant_d = plant.is_discrete() ? plant : discretize(plant, h);
+  const MatrixXd chirp =
+      on_every_channel(o.amplitude * linear_chirp(o.chirp_f0, o.chirp_f1, o.chirp_duration, h), p);
+  const MatrixXd noise = random_excitation(p, o.random_samples, o.seed, o.amplitude);
   const Index n_step = static_cast<Index>(std::floor(o.step_duration / h + 1e-9)) + 1;
-  const MatrixXd reference = MatrixXd::Constant(1, n_step, o.step);
+  const MatrixXd reference = MatrixXd::Constant(p, n_step, o.step);
   SampledLoopOptions lo;
   lo.h = h;
   lo.substeps = o.substeps;
@@ -109,8 +182,11 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
 
   // The ideal loop (any realization in double precision gives the same response).
   const SampledLoopResponse ideal =
-      simulate_sampled_loop(plant, exact_step(forms.front().controller), reference, lo);
+      run_loop(plant, exact_step(forms.front().controller), reference, lo);
+  const double final_value = first_output_steady_state(plant_d, forms.front().controller, o.step);
   json report = {{"sample_time", h},
+                 {"plant", plant.is_discrete() ? "discrete" : "continuous"},
+                 {"channels", p},
                  {"options",
                   {{"word_lengths", o.word_lengths},
                    {"mantissa_bits", o.mantissa_bits},
@@ -121,7 +197,8 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
                    {"amplitude", o.amplitude},
                    {"step", o.step},
                    {"step_duration", o.step_duration}}},
-                 {"ideal", metrics_json(step_metrics(ideal.t, ideal.y.row(0), o.step))},
+                 {"steady_state", final_value},
+                 {"ideal", metrics_json(step_metrics(ideal.t, ideal.y.row(0), final_value))},
                  {"rows", json::array()}};
   for (const NamedRealization& f : forms) {
     const MatrixXd exact_chirp = simulate_discrete(f.controller, chirp);
@@ -136,7 +213,7 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
       const double mae_noise = mean_absolute_error(simulate_steps(im.step, noise), exact_noise);
       im = make_implementation(f.controller, kind, bits, y_max);
       const bool stable = quantized_loop(plant_d, im.values).stable;
-      const SampledLoopResponse r = simulate_sampled_loop(plant, im.step, reference, lo);
+      const SampledLoopResponse r = run_loop(plant, im.step, reference, lo);
       const double mae_step = mean_absolute_error(r.y, ideal.y);
       json row = {{"form", f.name},
                   {"implementation", kind},
@@ -146,13 +223,36 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
                   {"stable", stable},
                   {"mae_step", number_or_null(mae_step)},
                   {"saturations", im.fixed ? json(im.fixed->saturations()) : json(nullptr)}};
-      const json m = r.y.allFinite() ? metrics_json(step_metrics(r.t, r.y.row(0), o.step))
+      const json m = r.y.allFinite() ? metrics_json(step_metrics(r.t, r.y.row(0), final_value))
                                      : metrics_json({NAN, NAN, NAN});
       row.update(m);
       report["rows"].push_back(row);
     }
   }
   return report;
+}
+
+CaseResponsesLoop case_responses_loop(const CaseFile& c, double h) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  const auto [plant_h, controller_h] = case_models_at(c, h);
+  // The plant as the case gives it: continuous (simulated exactly between samples) or discrete.
+  const StateSpace& given = dense_case_plant(c, "simulate");
+  CaseResponsesLoop loop{
+      c.continuous_plant ? *c.continuous_plant : (given.is_discrete() ? plant_h : given), {}, {}};
+  for (const ControllerForm& f : case_controller_forms(controller_h)) {
+    loop.forms.push_back({f.name, f.system});
+  }
+  loop.options.chirp_f1 = std::min(loop.options.chirp_f1, 0.8 * 0.5 / h);
+  // Long enough for the slowest closed-loop pole (spectral radius rho, time constant
+  // -h / ln rho) to decay ten time constants: at least the default 20 s, at most 10^4 s.
+  const Eigen::VectorXcd poles =
+      Eigen::EigenSolver<MatrixXd>(form_closed_loop(plant_h, controller_h).A_cl()).eigenvalues();
+  const double rho = poles.size() ? poles.cwiseAbs().maxCoeff() : 0.0;
+  if (rho > 0.0 && rho < 1.0) {
+    loop.options.step_duration =
+        std::clamp(-10.0 * h / std::log(rho), loop.options.step_duration, 1e4);
+  }
+  return loop;
 }
 
 std::string implementation_responses_markdown(const json& report) {
@@ -163,9 +263,14 @@ std::string implementation_responses_markdown(const json& report) {
      << cell(o["chirp_hz"][0]) << "-" << cell(o["chirp_hz"][1]) << " Hz over "
      << cell(o["chirp_duration"]) << " s and " << o["random_samples"].get<long>()
      << " uniform random samples (seed " << o["seed"].get<unsigned>() << "), amplitude "
-     << cell(o["amplitude"]) << " rad. Closed loop: pitch step of " << cell(o["step"])
-     << " rad, plant exact between samples (ZOH), MAE of the pitch against the ideal loop "
-        "(rise 10-90%, settling 2%). Fixed point: W bits per coefficient group (largest "
+     << cell(o["amplitude"]) << " on every controller input. Closed loop: a reference step of "
+     << cell(o["step"]) << " on every plant output, "
+     << (report["plant"] == "discrete" ? "the discrete plant stepped at the samples"
+                                       : "plant exact between samples (ZOH)")
+     << ", MAE of the outputs against the ideal loop (rise 10-90% and settling 2% of the first "
+        "output, to its steady state "
+     << cell(report["steady_state"])
+     << "). Fixed point: W bits per coefficient group (largest "
         "fractional bits that fit), l-infinity signal scaling, rounding, saturation. Floating "
         "point: p mantissa bits on every coefficient and operation.\n\n";
   const json& id = report["ideal"];
@@ -213,7 +318,9 @@ std::map<std::string, std::string> implementation_responses_report(
   // Time series at the smallest fixed-point word length: chirp outputs and step responses.
   const int W = *std::min_element(o.word_lengths.begin(), o.word_lengths.end());
   const double h = forms.front().controller.sample_time();
-  const MatrixXd chirp = o.amplitude * linear_chirp(o.chirp_f0, o.chirp_f1, o.chirp_duration, h);
+  const Index p = plant.outputs();
+  const MatrixXd chirp =
+      on_every_channel(o.amplitude * linear_chirp(o.chirp_f0, o.chirp_f1, o.chirp_duration, h), p);
   const double y_max = 2.0 * std::max(o.amplitude, std::abs(o.step));
   const MatrixXd exact = simulate_discrete(forms.front().controller, chirp);
   std::vector<MatrixXd> outs;
@@ -232,16 +339,16 @@ std::map<std::string, std::string> implementation_responses_report(
   }
   files["chirp.csv"] = cc.str();
   const Index n_step = static_cast<Index>(std::floor(o.step_duration / h + 1e-9)) + 1;
-  const MatrixXd reference = MatrixXd::Constant(1, n_step, o.step);
+  const MatrixXd reference = MatrixXd::Constant(p, n_step, o.step);
   SampledLoopOptions lo;
   lo.h = h;
   lo.substeps = o.substeps;
   const SampledLoopResponse ideal =
-      simulate_sampled_loop(plant, exact_step(forms.front().controller), reference, lo);
+      run_loop(plant, exact_step(forms.front().controller), reference, lo);
   std::vector<SampledLoopResponse> steps;
   for (const NamedRealization& f : forms) {
-    steps.push_back(simulate_sampled_loop(
-        plant, make_implementation(f.controller, "fixed", W, y_max).step, reference, lo));
+    steps.push_back(
+        run_loop(plant, make_implementation(f.controller, "fixed", W, y_max).step, reference, lo));
   }
   std::ostringstream sc;
   sc << std::setprecision(10) << "t,ideal";
@@ -268,7 +375,8 @@ std::map<std::string, std::string> implementation_responses_report(
     gp << (i ? ", " : "") << "'chirp.csv' u 1:($" << 4 + i << "-$3) w l t '" << forms[i].name
        << "'";
   }
-  gp << "\nset output 'step.png'\nset ylabel 'pitch (rad)'\nset title 'closed-loop pitch step, "
+  gp << "\nset output 'step.png'\nset ylabel 'first plant output'\nset title 'closed-loop "
+        "reference step, "
         "fixed point W = "
      << W << "'\nplot 'step.csv' u 1:2 w l lw 3";
   for (std::size_t i = 0; i < forms.size(); ++i) gp << ", '' u 1:" << 3 + i << " w l";

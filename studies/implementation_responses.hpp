@@ -1,7 +1,8 @@
 // Open- and closed-loop responses of implemented (quantized) controller realizations (seed
 // sections 4.1-4.2): each discrete realization in fixed point (word length W, per-group
 // coefficient formats, l-infinity signal scaling, rounding, saturation) and in floating point
-// with p mantissa bits, against the exact double-precision response of the same realization.
+// with p mantissa bits, against the exact double-precision response of the same realization;
+// for the UH-60 loop or any case file's.
 #pragma once
 
 #include <map>
@@ -10,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/state_space.hpp"
 
@@ -40,34 +42,52 @@ struct ImplementationResponseOptions {
   double chirp_duration = 10.0;               ///< s
   long random_samples = 1000;                 ///< uniform random excitation
   unsigned seed = 1;
-  /// Amplitude of the open-loop excitations (controller input, rad of pitch error).
+  /// Amplitude of the open-loop excitations (every controller input; rad of pitch error for the
+  /// UH-60).
   double amplitude = 0.1;
-  double step = 0.1;            ///< rad, closed-loop pitch reference step
+  double step = 0.1;            ///< closed-loop reference step on every plant output (UH-60: rad)
   double step_duration = 20.0;  ///< s (the ideal loop settles to 2% in 9.6 s)
   int substeps = 10;            ///< plant output points per sample period
 };
 
 /// For every realization x implementation (fixed W, float p): the open-loop mean absolute error
-/// of the controller output against the exact double-precision realization for the chirp and the
-/// random input; whether the quantized closed loop is stable (eigenvalues); the closed-loop
-/// pitch-step response (sampled-data loop, plant exact between samples) with its MAE against the
-/// ideal loop, rise time, 2% settling time and overshoot; and saturation events (fixed point)
-/// during the step run.
-/// `plant` is the continuous plant; every realization must be discrete with the same sample
-/// time. JSON: {"sample_time", "options", "rows": [{"form", "implementation", "bits",
-/// "mae_chirp", "mae_random", "stable", "mae_step", "rise_time", "settling_time",
-/// "overshoot_percent", "saturations"}], "ideal": {"rise_time", "settling_time",
-/// "overshoot_percent"}}; non-finite values are null.
+/// of the controller output against the exact double-precision realization for the chirp (the
+/// same on every controller input) and the random input (independent per input); whether the
+/// quantized closed loop is stable (eigenvalues); the closed-loop response to a reference step on
+/// every plant output with its MAE against the ideal loop, and the rise time, 2% settling time and
+/// overshoot of the first output; and saturation events (fixed point) during the step run.
+/// `plant` is continuous (the sampled-data loop is simulated exactly between samples) or discrete
+/// at the realizations' sample time (stepped at the samples), strictly proper; every realization
+/// is discrete with one sample time and the plant's sizes. JSON: {"sample_time", "plant"
+/// ("continuous" | "discrete"), "channels" (plant outputs), "steady_state" (the first output's,
+/// which the step metrics measure against), "options", "rows": [{"form",
+/// "implementation", "bits", "mae_chirp", "mae_random", "stable", "mae_step", "rise_time",
+/// "settling_time", "overshoot_percent", "saturations"}], "ideal": {"rise_time",
+/// "settling_time", "overshoot_percent"}}; non-finite values are null.
 nlohmann::json implementation_responses(const StateSpace& plant,
                                         const std::vector<NamedRealization>& forms,
                                         const ImplementationResponseOptions& options = {});
+
+/// A case file's loop at sample time h seconds: the plant as the case gives it (continuous, or
+/// discrete at h) and the case_controller_forms of the controller at h (case_models_at), each
+/// form named as there; the default options with the chirp's end frequency lowered to 80% of the
+/// Nyquist frequency where 10 Hz is above it, and the step run lengthened (from 20 s, up to
+/// 10^4 s) to ten time constants of the slowest closed-loop pole. InvalidArgument for a case
+/// without a controller or with a plant above the dense limit.
+struct CaseResponsesLoop {
+  StateSpace plant;
+  std::vector<NamedRealization> forms;
+  ImplementationResponseOptions options;
+};
+CaseResponsesLoop case_responses_loop(const CaseFile& c, double h);
 
 /// Markdown tables (open loop, closed loop) of implementation_responses.
 std::string implementation_responses_markdown(const nlohmann::json& report);
 
 /// Report files: responses.md (tables and plots), responses.json, responses.csv, chirp.csv and
 /// step.csv (the responses of every form at the smallest fixed-point word length next to the
-/// exact one), plots.gp, chirp.png, chirp_error.png, step.png (gnuplot).
+/// exact one; first controller input and output, first plant output), plots.gp, chirp.png,
+/// chirp_error.png, step.png (gnuplot).
 std::map<std::string, std::string> implementation_responses_report(
     const StateSpace& plant, const std::vector<NamedRealization>& forms,
     const ImplementationResponseOptions& options = {});

@@ -151,6 +151,18 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/fp.err")" -eq 1 && test ! -e "$tmp/fpbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/fp.err"
+# keel simulate on the same two files: the report and, with --json, responses.json.
+"$keel" simulate "$example" --word-lengths 12 --mantissa-bits 10 --out "$tmp/good" > "$tmp/sim.txt"
+grep -q '^| given | fixed W = 12 | ' "$tmp/sim.txt"
+test -s "$tmp/good/simulate-example-lead-lag/step.png"
+"$keel" simulate "$mimo" --word-lengths 12 --mantissa-bits 10 --json --out "$tmp/good" > "$tmp/sim.json"
+grep -q '"plant": "discrete"' "$tmp/sim.json" && grep -q '"channels": 2' "$tmp/sim.json"
+set +e
+"$keel" simulate "$mimo" --h 0.01 --out "$tmp/sbad" 2> "$tmp/sim.err"
+rc=$?
+set -e
+test "$rc" -eq 2 && test "$(wc -l < "$tmp/sim.err")" -eq 1 && test ! -e "$tmp/sbad"
+grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/sim.err"
 # keel nyquist and keel circle on the same two files: the continuous loop and the sampled one, or
 # the discrete loop alone (another --h refused); --json prints the analysis.
 "$keel" nyquist "$example" --t-end 20 --out "$tmp/good" > "$tmp/nq.txt"

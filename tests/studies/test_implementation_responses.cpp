@@ -1,15 +1,21 @@
 // Implemented-controller responses: the errors vanish as the word length grows (about 2^-W), a
 // full double mantissa reproduces the exact response, the closed-loop figures of a stable
-// implementation approach the ideal loop's, and the stability flag is the eigenvalue test.
+// implementation approach the ideal loop's, and the stability flag is the eigenvalue test; for case
+// files, the steady state against the closed form, the discrete-plant path against the sampled
+// continuous plant, and a discrete MIMO loop.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 
+#include "base/error.hpp"
 #include "models/uh60.hpp"
+#include "problems/case_file.hpp"
 #include "studies/implementation_responses.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/finite_precision.hpp"
+#include "test_paths.hpp"
 
 namespace keel::studies {
 namespace {
@@ -63,6 +69,88 @@ TEST(ImplementationResponses, ErrorsShrinkWithWordLengthAndVanishAtFullPrecision
       EXPECT_NEAR(mae(2, k), r["ideal"][k].get<double>(), 1e-6 * (1.0 + std::abs(mae(2, k)))) << k;
     }
   }
+}
+
+CaseFile case_file(const std::string& name) {
+  return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
+}
+
+// The lead-lag loop of problems/cases/example_lead_lag.json: G(0) = -1, C(0) = 50 (0.5)(0.1) /
+// ((10)(0.01)) = 25, unity negative feedback, so the output settles to L(0) / (1 + L(0)) r =
+// 25/24 r (no integral action); the report's figures are measured against that.
+TEST(ImplementationResponses, CaseFileSteadyStateIsTheClosedForm) {
+  const CaseResponsesLoop loop = case_responses_loop(case_file("example_lead_lag.json"), 0.01);
+  EXPECT_FALSE(loop.plant.is_discrete());
+  ASSERT_EQ(loop.forms.size(), 5u);             // given, modal, normalized modal, Schur, balanced
+  EXPECT_GT(loop.options.step_duration, 20.0);  // the slowest pole, -0.217: ten 4.6 s
+  ImplementationResponseOptions o = loop.options;
+  o.word_lengths = {16};
+  o.mantissa_bits = {20};
+  const nlohmann::json r = implementation_responses(loop.plant, loop.forms, o);
+  EXPECT_NEAR(r["steady_state"].get<double>(), 0.1 * 25.0 / 24.0, 1e-12);
+  EXPECT_TRUE(r["ideal"]["settling_time"].is_number());
+  EXPECT_EQ(r["plant"], "continuous");
+  EXPECT_EQ(r["rows"].size(), 10u);
+}
+
+// A discrete plant is stepped at its samples: with one output point per period the sampled
+// continuous plant (exact between samples) gives the same report as its ZOH discretization.
+TEST(ImplementationResponses, DiscretePlantMatchesTheSampledContinuousOne) {
+  const CaseResponsesLoop loop = case_responses_loop(case_file("example_lead_lag.json"), 0.01);
+  ImplementationResponseOptions o = loop.options;
+  o.substeps = 1;
+  o.word_lengths = {12};
+  o.mantissa_bits = {10};
+  const nlohmann::json c = implementation_responses(loop.plant, loop.forms, o);
+  const nlohmann::json d = implementation_responses(discretize(loop.plant, 0.01), loop.forms, o);
+  EXPECT_EQ(d["plant"], "discrete");
+  ASSERT_EQ(c["rows"].size(), d["rows"].size());
+  auto near = [](const nlohmann::json& a, const nlohmann::json& b, const std::string& what) {
+    if (a.is_number() && b.is_number()) {
+      EXPECT_NEAR(a.get<double>(), b.get<double>(), 1e-9 * (1.0 + std::abs(a.get<double>())))
+          << what;
+    } else {
+      EXPECT_EQ(a, b) << what;
+    }
+  };
+  near(c["steady_state"], d["steady_state"], "steady state");
+  for (const char* k : {"rise_time", "settling_time", "overshoot_percent"}) {
+    near(c["ideal"][k], d["ideal"][k], std::string("ideal ") + k);
+  }
+  for (std::size_t i = 0; i < c["rows"].size(); ++i) {
+    for (const auto& [key, value] : c["rows"][i].items()) {
+      near(value, d["rows"][i][key], "row " + std::to_string(i) + " " + key);
+    }
+  }
+}
+
+// problems/cases/discrete_mimo.json: two channels, the chirp ended below the 5 Hz Nyquist
+// frequency, the steady state (a linear solve) where the simulated ideal response ends (its
+// slowest pole, |z| = 0.91, has decayed 10^-8 in the 20 s run), and the double-precision-like
+// float (p = 40) reproducing the exact responses.
+TEST(ImplementationResponses, DiscreteMimoCaseFile) {
+  const CaseResponsesLoop loop = case_responses_loop(case_file("discrete_mimo.json"), 0.1);
+  EXPECT_TRUE(loop.plant.is_discrete());
+  EXPECT_LT(loop.options.chirp_f1, 5.0);
+  ImplementationResponseOptions o = loop.options;
+  o.word_lengths = {16};
+  o.mantissa_bits = {40};
+  const auto files = implementation_responses_report(loop.plant, loop.forms, o);
+  const nlohmann::json r = nlohmann::json::parse(files.at("responses.json"));
+  EXPECT_EQ(r["channels"], 2);
+  const std::string& step = files.at("step.csv");
+  const std::size_t last = step.rfind('\n', step.size() - 2) + 1;
+  const std::size_t comma = step.find(',', last);
+  const double ideal_end = std::stod(step.substr(comma + 1));
+  EXPECT_NEAR(ideal_end, r["steady_state"].get<double>(), 1e-6);
+  for (const auto& row : r["rows"]) {
+    EXPECT_TRUE(row["stable"].get<bool>()) << row["form"];
+    if (row["implementation"] == "float") {
+      EXPECT_LT(row["mae_chirp"].get<double>(), 1e-9) << row["form"];
+      EXPECT_LT(row["mae_step"].get<double>(), 1e-9) << row["form"];
+    }
+  }
+  EXPECT_THROW(case_responses_loop(case_file("discrete_mimo.json"), 0.2), InvalidArgument);
 }
 
 }  // namespace
