@@ -11,12 +11,15 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "base/error.hpp"
 #include "models/large_plants.hpp"
 #include "problems/case_file.hpp"
 #include "require_solvers.hpp"
 #include "solvers/registry.hpp"
+#include "studies/analyze.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
@@ -109,6 +112,41 @@ TEST(CaseRun, TheSameCaseSampled) {
   }
   const nlohmann::json r = realize_case(c);
   ASSERT_FALSE(r["runs"][0]["best"].is_null());
+}
+
+// problems/cases/uh60.json through the case runner (`keel analyze FILE`) against the built-in
+// table (`keel analyze uh60`, studies/analyze.hpp), continuous loop: the five forms the runner
+// builds are five of the built-in's seven, with the same Psi_total, r_R (and its frequency), r_C
+// and certified gaps. (The built-in table also has the observable companion and unit-output-gain
+// modal forms, mu and bits, and the discrete loop.)
+TEST(CaseRun, Uh60CaseFileAgreesWithTheBuiltInTable) {
+  const CaseFile c = parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/uh60.json");
+  const nlohmann::json from_file = analyze_case(c);
+  const nlohmann::json built_in = uh60_fragility_table(models::Uh60Variant::RadianConsistent, 0.01);
+  const nlohmann::json& continuous = built_in["loops"][0];
+  ASSERT_EQ(continuous["loop"], "continuous");
+  const std::vector<std::pair<std::string, std::string>> same = {
+      {"given", "transfer-function (controllable companion)"},
+      {"modal", "modal (real Jordan, unscaled)"},
+      {"normalized modal", "normalized modal (equal input/output norm)"},
+      {"Schur", "ordered real Schur"},
+      {"balanced", "balanced (stable part) + normalized modal integrator"}};
+  ASSERT_EQ(from_file["forms"].size(), same.size());
+  for (std::size_t i = 0; i < same.size(); ++i) {
+    const nlohmann::json& a = from_file["forms"][i];
+    ASSERT_EQ(a["name"], same[i].first);
+    const nlohmann::json* b = nullptr;
+    for (const nlohmann::json& f : continuous["forms"]) {
+      if (f["name"] == same[i].second) b = &f;
+    }
+    ASSERT_NE(b, nullptr) << same[i].second;
+    for (const char* key : {"psi_total", "real_radius", "real_radius_frequency", "complex_radius",
+                            "psi_certified_gap", "real_radius_certified_ratio"}) {
+      ASSERT_TRUE(a[key].is_number()) << same[i].first << " " << key;
+      const double x = a[key].get<double>(), y = (*b)[key].get<double>();
+      EXPECT_NEAR(x, y, 1e-9 * (std::abs(y) + 1e-12)) << same[i].first << " " << key;
+    }
+  }
 }
 
 TEST(CaseRun, CaseWithoutRealizeTaskIsRefused) {
