@@ -6,10 +6,11 @@
 set -euo pipefail
 keel=$1
 src=$2
-part=${3:-all}  # malformed (the bad files), good (the example and sparse files), limits (costs,
+part=${3:-all}  # malformed (the bad files), good (the example and sparse files), studies
+# (finite-precision, simulate, nyquist and circle on a continuous and a discrete file), limits (costs,
 # concurrent runs, failed writes) or all
-case "$part" in malformed | good | limits | all) ;; *)
-  echo "case_files.sh: PART must be malformed, good, limits or all, got '$part'" >&2
+case "$part" in malformed | good | studies | limits | all) ;; *)
+  echo "case_files.sh: PART must be malformed, good, studies, limits or all, got '$part'" >&2
   exit 2
   ;;
 esac
@@ -135,6 +136,29 @@ test -s "$tmp/good/realize-example-lead-lag-psi-nlopt-slsqp/report.json"
 "$keel" bench "$example" --solvers nlopt:slsqp --quiet --out "$tmp/good" > "$tmp/bench.txt"
 grep -q "^bench example-lead-lag: " "$tmp/bench.txt"
 test -s "$tmp/good/bench-example-lead-lag-nlopt-slsqp/report.md"  # the folder names it
+# A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
+# sparse path; certify refuses a loop of that size in one line, writing nothing.
+sparse="$src/problems/cases/chain-1000.json"
+"$keel" analyze "$sparse" --out "$tmp/sp" > "$tmp/sp-analyze.txt"
+grep -q "Psi_total is a PARTIAL sum over the" "$tmp/sp-analyze.txt"
+grep -q "^| given | " "$tmp/sp-analyze.txt"
+grep -q "^bounds over all realizations: Psi_total >= " "$tmp/sp-analyze.txt"
+test -s "$tmp/sp/analyze-chain-1000/table.json"
+"$keel" realize "$sparse" --out "$tmp/sp" > "$tmp/sp-realize.txt" 2> /dev/null
+grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
+grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
+test -s "$tmp/sp/realize-chain-1000/report.json"
+set +e
+"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr.txt")" -eq 1
+grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
+test ! -e "$tmp/sp-certify"
+fi
+if [ "$part" = studies ] || [ "$part" = all ]; then
+example="$src/problems/cases/example_lead_lag.json"
 # keel finite-precision on a continuous SISO case (discretized at --h) and a discrete MIMO one
 # (its own sample time; another --h is refused): the report and, with --json, its JSON.
 "$keel" finite-precision "$example" --h 0.02 --json --out "$tmp/good" > "$tmp/fp.json"
@@ -177,26 +201,6 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/circle.err")" -eq 1 && test ! -e "$tmp/cbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/circle.err"
-# A sparse_state_space plant (problems/cases/chain-1000.json): analyze and realize run the
-# sparse path; certify refuses a loop of that size in one line, writing nothing.
-sparse="$src/problems/cases/chain-1000.json"
-"$keel" analyze "$sparse" --out "$tmp/sp" > "$tmp/sp-analyze.txt"
-grep -q "Psi_total is a PARTIAL sum over the" "$tmp/sp-analyze.txt"
-grep -q "^| given | " "$tmp/sp-analyze.txt"
-grep -q "^bounds over all realizations: Psi_total >= " "$tmp/sp-analyze.txt"
-test -s "$tmp/sp/analyze-chain-1000/table.json"
-"$keel" realize "$sparse" --out "$tmp/sp" > "$tmp/sp-realize.txt" 2> /dev/null
-grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
-grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
-test -s "$tmp/sp/realize-chain-1000/report.json"
-set +e
-"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
-rc=$?
-set -e
-test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
-test "$(wc -l < "$tmp/stderr.txt")" -eq 1
-grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
-test ! -e "$tmp/sp-certify"
 fi
 if [ "$part" = limits ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"
