@@ -669,18 +669,37 @@ int run_stability(const std::string& command, const std::string& case_name,
 }
 
 // `keel delay`: delay margins, the effect of d samples of delay, predictor compensation.
-int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
-              const std::string& delays, const std::string& compensate,
-              const std::string& out_dir) {
-  if (case_name != "uh60") {
-    std::cerr << "keel: delay: unknown case '" << case_name << "', expected uh60\n";
+int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o, bool h_given,
+              const std::string& delays, const std::string& compensate, const std::string& out_dir,
+              bool json_stdout) {
+  if (case_name != "uh60" && !is_case_file(case_name)) {
+    std::cerr << "keel: delay: unknown case '" << case_name
+              << "', expected uh60 or a case file (FILE.json)\n";
     return 2;
   }
   if (delays != "auto") o.delays = parse_int_list(delays, "--delays", 0, 1000);
   if (compensate != "auto") o.compensate = parse_int_list(compensate, "--compensate", 0, 1000);
-  const std::filesystem::path dir = report_dir(out_dir, "delay-" + case_name);
-  const auto files = keel::studies::delay_report_files(o);
+  std::filesystem::path dir;
+  std::map<std::string, std::string> files;
+  if (is_case_file(case_name)) {
+    const keel::CaseFile c = load_case_file(case_name);
+    o.sample_time = case_sample_time(c, o.sample_time, h_given);
+    dir = report_dir(out_dir, "delay-" + c.name);
+    const keel::studies::DelayLoop loop =
+        keel::studies::case_delay_loop(c, o.sample_time, o.solver);
+    o.step_duration =
+        keel::studies::step_run_length(keel::discretize(loop.plant, o.sample_time),
+                                       loop.forms.front().controller, o.step_duration);
+    files = keel::studies::delay_report_files(loop, o);
+  } else {
+    dir = report_dir(out_dir, "delay-" + case_name);
+    files = keel::studies::delay_report_files(o);
+  }
   keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("report.json");
+    return 0;
+  }
   const std::string& md = files.at("report.md");
   std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
             << "\n";
@@ -1081,12 +1100,16 @@ Command add_delay(CLI::App& app, const Context& ctx) {
   struct Args {
     keel::studies::DelayReportOptions options;
     std::string case_name = "uh60", delays = "auto", compensate = "auto";
+    bool json = false;
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand(
       "delay", "computational delay: margins, effect on poles/Psi/r_R, predictor compensation");
-  sub->add_option("case", a->case_name, "uh60")->capture_default_str();
-  sub->add_option("--h", a->options.sample_time, "sample time, s")->capture_default_str();
+  sub->add_option("case", a->case_name, "uh60 or a case file (FILE.json, continuous models)")
+      ->capture_default_str();
+  CLI::Option* h = sub->add_option("--h", a->options.sample_time,
+                                   "sample time, s (a case file with a sample_time has its own)")
+                       ->capture_default_str();
   sub->add_option("--delays", a->delays,
                   "delays of the effect table, samples (auto: 0 .. integer margin + 1)")
       ->capture_default_str();
@@ -1096,8 +1119,10 @@ Command add_delay(CLI::App& app, const Context& ctx) {
   sub->add_option("--solver", a->options.solver, "solver of the min-Psi searches")
       ->check(kSolverName)
       ->capture_default_str();
-  return {sub, [a, &ctx] {
-            return run_delay(a->case_name, a->options, a->delays, a->compensate, ctx.out_dir);
+  sub->add_flag("--json", a->json, "print the JSON report on stdout");
+  return {sub, [a, h, &ctx] {
+            return run_delay(a->case_name, a->options, h->count() > 0, a->delays, a->compensate,
+                             ctx.out_dir, a->json);
           }};
 }
 

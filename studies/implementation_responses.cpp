@@ -78,33 +78,6 @@ SampledLoopResponse run_loop(const StateSpace& plant, const DiscreteControllerSt
   return r;
 }
 
-// The first output's steady state for the constant reference `step` on every output, of the
-// discrete loop (plant_d, the exact controller k; u = k(y - r)): the value the step metrics
-// measure against (the reference itself with integral action). `step` when the loop has no
-// unique steady state.
-double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step) {
-  const Index n = plant_d.order(), nc = k.order();
-  const MatrixXd& A = plant_d.A();
-  const MatrixXd& B = plant_d.B();
-  const MatrixXd& C = plant_d.C();
-  MatrixXd M(n + nc, n + nc);
-  M.topLeftCorner(n, n) = MatrixXd::Identity(n, n) - A - B * k.D() * C;
-  M.topRightCorner(n, nc) = -B * k.C();
-  M.bottomLeftCorner(nc, n) = -k.B() * C;
-  M.bottomRightCorner(nc, nc) = MatrixXd::Identity(nc, nc) - k.A();
-  const VectorXd r = VectorXd::Constant(C.rows(), step);
-  VectorXd rhs(n + nc);
-  rhs.head(n) = -B * k.D() * r;
-  rhs.tail(nc) = -k.B() * r;
-  const Eigen::FullPivLU<MatrixXd> lu(M);
-  if (!lu.isInvertible()) return step;
-  const VectorXd x = lu.solve(rhs);
-  const double y = (C * x.head(n))(0);
-  if (!std::isfinite(y) || y == 0.0) return step;
-  // A loop that tracks the reference (integral action) has y = step but for rounding.
-  return std::abs(y - step) <= 1e-12 * std::abs(step) ? step : y;
-}
-
 // Every one of `rows` channels gets the same signal.
 MatrixXd on_every_channel(const Eigen::RowVectorXd& signal, Index rows) {
   return signal.replicate(rows, 1);
@@ -143,6 +116,37 @@ std::vector<NamedRealization> uh60_implementation_forms(double h, const std::str
        best_realization(uh60_realization_search(models::Uh60Variant::RadianConsistent, h, {}),
                         solver, "uh60")});
   return out;
+}
+
+double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least) {
+  const Eigen::VectorXcd poles =
+      Eigen::EigenSolver<MatrixXd>(form_closed_loop(plant_d, k).A_cl()).eigenvalues();
+  const double rho = poles.size() ? poles.cwiseAbs().maxCoeff() : 0.0;
+  if (!(rho > 0.0 && rho < 1.0)) return at_least;
+  return std::clamp(-10.0 * plant_d.sample_time() / std::log(rho), at_least, 1e4);
+}
+
+double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step) {
+  const Index n = plant_d.order(), nc = k.order();
+  const MatrixXd& A = plant_d.A();
+  const MatrixXd& B = plant_d.B();
+  const MatrixXd& C = plant_d.C();
+  MatrixXd M(n + nc, n + nc);
+  M.topLeftCorner(n, n) = MatrixXd::Identity(n, n) - A - B * k.D() * C;
+  M.topRightCorner(n, nc) = -B * k.C();
+  M.bottomLeftCorner(nc, n) = -k.B() * C;
+  M.bottomRightCorner(nc, nc) = MatrixXd::Identity(nc, nc) - k.A();
+  const VectorXd r = VectorXd::Constant(C.rows(), step);
+  VectorXd rhs(n + nc);
+  rhs.head(n) = -B * k.D() * r;
+  rhs.tail(nc) = -k.B() * r;
+  const Eigen::FullPivLU<MatrixXd> lu(M);
+  if (!lu.isInvertible()) return step;
+  const VectorXd x = lu.solve(rhs);
+  const double y = (C * x.head(n))(0);
+  if (!std::isfinite(y) || y == 0.0) return step;
+  // A loop that tracks the reference (integral action) has y = step but for rounding.
+  return std::abs(y - step) <= 1e-12 * std::abs(step) ? step : y;
 }
 
 json implementation_responses(const StateSpace& plant, const std::vector<NamedRealization>& forms,
@@ -243,15 +247,7 @@ CaseResponsesLoop case_responses_loop(const CaseFile& c, double h) {
     loop.forms.push_back({f.name, f.system});
   }
   loop.options.chirp_f1 = std::min(loop.options.chirp_f1, 0.8 * 0.5 / h);
-  // Long enough for the slowest closed-loop pole (spectral radius rho, time constant
-  // -h / ln rho) to decay ten time constants: at least the default 20 s, at most 10^4 s.
-  const Eigen::VectorXcd poles =
-      Eigen::EigenSolver<MatrixXd>(form_closed_loop(plant_h, controller_h).A_cl()).eigenvalues();
-  const double rho = poles.size() ? poles.cwiseAbs().maxCoeff() : 0.0;
-  if (rho > 0.0 && rho < 1.0) {
-    loop.options.step_duration =
-        std::clamp(-10.0 * h / std::log(rho), loop.options.step_duration, 1e4);
-  }
+  loop.options.step_duration = step_run_length(plant_h, controller_h, loop.options.step_duration);
   return loop;
 }
 

@@ -71,15 +71,25 @@ nlohmann::json implementation_responses(const StateSpace& plant,
 /// A case file's loop at sample time h seconds: the plant as the case gives it (continuous, or
 /// discrete at h) and the case_controller_forms of the controller at h (case_models_at), each
 /// form named as there; the default options with the chirp's end frequency lowered to 80% of the
-/// Nyquist frequency where 10 Hz is above it, and the step run lengthened (from 20 s, up to
-/// 10^4 s) to ten time constants of the slowest closed-loop pole. InvalidArgument for a case
-/// without a controller or with a plant above the dense limit.
+/// Nyquist frequency where 10 Hz is above it, and the step run step_run_length (from 20 s).
+/// InvalidArgument for a case without a controller or with a plant above the dense limit.
 struct CaseResponsesLoop {
   StateSpace plant;
   std::vector<NamedRealization> forms;
   ImplementationResponseOptions options;
 };
 CaseResponsesLoop case_responses_loop(const CaseFile& c, double h);
+
+/// The first output's steady state for the constant reference `step` on every output of the
+/// discrete loop (plant_d, the controller k; u = k(y - r)), from a linear solve: the value the
+/// step metrics measure against. The reference itself when the loop tracks it (integral action,
+/// to 1e-12), and `step` when the loop has no unique steady state.
+double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step);
+
+/// A step run long enough for the slowest closed-loop pole of the discrete loop (plant_d, k) to
+/// decay ten time constants (spectral radius rho: -10 h / ln rho seconds), at least `at_least`
+/// and at most 10^4 s; `at_least` for a loop that is not stable.
+double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least);
 
 /// Markdown tables (open loop, closed loop) of implementation_responses.
 std::string implementation_responses_markdown(const nlohmann::json& report);

@@ -10,6 +10,7 @@
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
+#include "studies/case_run.hpp"
 #include "studies/gnuplot.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/json_util.hpp"
@@ -47,8 +48,8 @@ StepRun run_step(const StateSpace& plant, const StateSpace& controller, double h
   so.substeps = 1;
   so.input_delay = tau;
   so.reference_input = reference_input;
-  const SampledLoopResponse r =
-      simulate_sampled_loop(plant, exact_step(controller), MatrixXd::Constant(1, N, o.step), so);
+  const SampledLoopResponse r = simulate_sampled_loop(
+      plant, exact_step(controller), MatrixXd::Constant(plant.outputs(), N, o.step), so);
   StepRun s;
   s.t = r.t;
   s.y = r.y_samples.row(0);
@@ -56,7 +57,8 @@ StepRun run_step(const StateSpace& plant, const StateSpace& controller, double h
   return s;
 }
 
-json step_json(const StepRun& run, const StepRun& ideal, const DelayReportOptions& o) {
+// Figures of a step run, measured against the loop's steady state `final_value`.
+json step_json(const StepRun& run, const StepRun& ideal, double final_value) {
   json j = {{"diverged", run.diverged}};
   if (run.diverged) {
     for (const char* k : {"rise_time", "settling_time", "overshoot_percent", "mae_vs_ideal"}) {
@@ -64,7 +66,7 @@ json step_json(const StepRun& run, const StepRun& ideal, const DelayReportOption
     }
     return j;
   }
-  const StepMetrics m = step_metrics(run.t, run.y, o.step);
+  const StepMetrics m = step_metrics(run.t, run.y, final_value);
   j["rise_time"] = number_or_null(m.rise_time);
   j["settling_time"] = number_or_null(m.settling_time);
   j["overshoot_percent"] = number_or_null(m.overshoot_percent);
@@ -119,7 +121,7 @@ std::string num(const json& v, int digits = 4) {
 
 }  // namespace
 
-json delay_report(const DelayReportOptions& o) {
+json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
   const double h = o.sample_time;
   if (!(h > 0.0) || !std::isfinite(h)) {
     throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
@@ -140,30 +142,55 @@ json delay_report(const DelayReportOptions& o) {
   }
   solver_info(o.solver);  // an unknown name fails before any work
 
-  const StateSpace P = models::uh60_plant();
+  const StateSpace& P = loop.plant;
+  if (P.is_discrete() || P.D().norm() != 0.0) {
+    throw InvalidArgument("delay: the plant of " + loop.name +
+                          " must be continuous and strictly proper");
+  }
+  if (loop.forms.size() < 2) {
+    throw InvalidArgument("delay: needs the studied realization and the optimum");
+  }
+  for (const NamedRealization& f : loop.forms) {
+    if (!f.controller.is_discrete() || f.controller.sample_time() != h) {
+      throw InvalidArgument("delay: realization '" + f.name +
+                            "' must be discrete at the sample time " + std::to_string(h) + " s");
+    }
+  }
   const StateSpace Pd = discretize(P, h);
-  std::vector<NamedRealization> forms = uh60_implementation_forms(h, o.solver);
-  forms.back().name = "optimal (d = 0)";
-  const StateSpace K = forms.front().controller;  // TF form, Tustin
+  const std::vector<NamedRealization>& forms = loop.forms;
+  const StateSpace& K = forms.front().controller;
+  const bool siso = P.is_siso();
 
-  json report = {{"case", "uh60"}, {"sample_time", h}};
+  json report = {{"case", loop.name},
+                 {"sample_time", h},
+                 {"controller", forms.front().name},
+                 {"channels", P.outputs()}};
 
-  // Margins: the continuous loop (exact, e^{-s tau}) and the sampled one (eigenvalues).
-  const StateSpace Kc = controllable_companion(models::uh60_pitch_controller());
-  const PhaseDelayMargin pc = phase_delay_margin(P, Kc);
-  report["continuous"] = {{"delay", number_or_null(pc.delay)},
-                          {"frequency", number_or_null(pc.frequency)},
-                          {"phase_deg", number_or_null(pc.phase * 180.0 / kPi)}};
+  // Margins: the continuous loop (exact, e^{-s tau}; SISO loops with the continuous controller)
+  // and the sampled one (eigenvalues).
+  if (siso && loop.continuous_controller) {
+    const PhaseDelayMargin pc = phase_delay_margin(P, *loop.continuous_controller);
+    report["continuous"] = {{"delay", number_or_null(pc.delay)},
+                            {"frequency", number_or_null(pc.frequency)},
+                            {"phase_deg", number_or_null(pc.phase * 180.0 / kPi)}};
+  } else {
+    report["continuous"] = {
+        {"delay", nullptr},
+        {"frequency", nullptr},
+        {"phase_deg", nullptr},
+        {"note", siso ? "no continuous controller given"
+                      : "the phase margin is a SISO measure; the sampled margin below is MIMO"}};
+  }
   const SampledDelayMargin sm = sampled_delay_margin(P, K);
   if (!sm.stable_without_delay) throw NumericalError("delay_report: the sampled loop is unstable");
-  const PhaseDelayMargin pdm = phase_delay_margin(Pd, K);
   report["sampled"] = {
       {"delay", number_or_null(sm.delay)},
       {"delay_samples", number_or_null(sm.delay_samples)},
       {"integer_margin", sm.integer_margin},
       {"critical_eigenvalue", {sm.critical_eigenvalue.real(), sm.critical_eigenvalue.imag()}},
       {"critical_frequency", sm.critical_frequency},
-      {"phase_estimate_samples", number_or_null(pdm.delay / h)}};
+      {"phase_estimate_samples",
+       siso ? number_or_null(phase_delay_margin(Pd, K).delay / h) : json(nullptr)}};
 
   // The spectral radius against the delay, past the margin, for the plot.
   {
@@ -179,6 +206,9 @@ json delay_report(const DelayReportOptions& o) {
   }
 
   const StepRun ideal = run_step(P, K, h, 0.0, false, o);
+  // The first output's steady state (the delay and the predictor leave it unchanged).
+  const double final_value = first_output_steady_state(Pd, K, o.step);
+  report["steady_state"] = final_value;
   std::vector<int> delays = o.delays;
   if (delays.empty()) {
     for (int d = 0; d <= sm.integer_margin + 1; ++d) delays.push_back(d);
@@ -191,14 +221,14 @@ json delay_report(const DelayReportOptions& o) {
                 {"spectral_radius", rho},
                 {"min_damping", min_damping(Pdel, K)},
                 {"stable", rho < 1.0}};
-    row["step"] = step_json(run_step(P, K, h, d * h, false, o), ideal, o);
+    row["step"] = step_json(run_step(P, K, h, d * h, false, o), ideal, final_value);
     json real = json::array();
     if (rho < 1.0) {
       for (const NamedRealization& f : forms) real.push_back(measures(f.name, Pdel, f.controller));
       if (d > 0) {
         real.push_back(measures("optimal (this d)", Pdel,
                                 best_realization(RealizationSearch(Pdel, K, {}), o.solver,
-                                                 "uh60 delay " + std::to_string(d))));
+                                                 loop.name + " delay " + std::to_string(d))));
       } else {
         json again = real.back();
         again["name"] = "optimal (this d)";
@@ -214,7 +244,7 @@ json delay_report(const DelayReportOptions& o) {
   std::vector<int> comp = o.compensate;
   if (comp.empty()) comp = {std::max(1, sm.integer_margin / 2), sm.integer_margin + 1};
   const MatrixXd W = o.process_noise * Pd.B() * Pd.B().transpose();
-  const MatrixXd L = kalman_predictor_gain(Pd, W, MatrixXd::Identity(1, 1));
+  const MatrixXd L = kalman_predictor_gain(Pd, W, MatrixXd::Identity(P.outputs(), P.outputs()));
   json cases = json::array();
   for (int d : comp) {
     const StateSpace Pdel = delay_input(Pd, d);
@@ -224,7 +254,7 @@ json delay_report(const DelayReportOptions& o) {
     const StepRun comped = run_step(P, pr.compensator, h, d * h, true, o);
     json uncomp = {{"spectral_radius", closed_loop_spectral_radius(Pdel, K)},
                    {"min_damping", min_damping(Pdel, K)},
-                   {"step", step_json(plain, ideal, o)}};
+                   {"step", step_json(plain, ideal, final_value)}};
     DelayMarginOptions mo;
     mo.base_delay_samples = d;
     mo.max_delay_samples = 4.0 * (sm.integer_margin + 1);
@@ -242,7 +272,7 @@ json delay_report(const DelayReportOptions& o) {
               {"real_radius", m["real_radius"]},
               {"real_radius_optimal_realization", m_opt["real_radius"]},
               {"psi_total", m["psi_total"]},
-              {"step", step_json(comped, ideal, o)}};
+              {"step", step_json(comped, ideal, final_value)}};
     const Index n = ideal.y.size() - d;
     c["mae_vs_ideal_delayed"] = comped.diverged
                                     ? json(nullptr)
@@ -258,28 +288,38 @@ json delay_report(const DelayReportOptions& o) {
 std::string delay_report_markdown(const json& r) {
   std::ostringstream md;
   const double h = r["sample_time"].get<double>();
-  md << "# Computational delay in the UH-60 pitch-hold loop\n\n"
-     << "Plant by ZOH and the TF-form controller by Tustin at h = " << h
+  const std::string case_name = r["case"].get<std::string>();
+  const std::string controller = r.value("controller", std::string("TF form"));
+  md << "# Computational delay in the " << (case_name == "uh60" ? "UH-60 pitch-hold" : case_name)
+     << " loop\n\n"
+     << "Plant by ZOH and the controller realization `" << controller << "` at h = " << h
      << " s; a delay of d samples between the controller output and the plant input "
         "(keel's convention u_plant[k] = u[k - d], docs/simulation.md).\n\n"
      << "## Delay margins\n\n"
      << "| loop | delay margin | in samples | at | how |\n|---|---|---|---|---|\n";
   const json& c = r["continuous"];
-  md << "| continuous, e^{-s tau} | " << num(c["delay"], 6) << " s | - | " << num(c["frequency"])
-     << " rad/s | phase margin " << num(c["phase_deg"]) << " deg / crossover frequency |\n";
+  if (c.contains("note")) {
+    md << "| continuous, e^{-s tau} | - | - | - | " << c["note"].get<std::string>() << " |\n";
+  } else {
+    md << "| continuous, e^{-s tau} | " << num(c["delay"], 6) << " s | - | " << num(c["frequency"])
+       << " rad/s | phase margin " << num(c["phase_deg"]) << " deg / crossover frequency |\n";
+  }
   const json& s = r["sampled"];
   md << "| sampled, tau >= 0 | " << num(s["delay"], 6) << " s | " << num(s["delay_samples"], 6)
      << " | " << num(s["critical_frequency"])
      << " rad/s | eigenvalues of the delay-augmented loop (split ZOH), bisection |\n"
      << "| sampled, integer d | " << s["integer_margin"].get<int>() << " samples stable | "
      << "phase estimate " << num(s["phase_estimate_samples"], 5) << " | - | "
-     << "every d <= margin stable; phase estimate = discrete phase margin / (w_c h) |\n\n"
-     << "The sampled loop loses about h/2 to the hold: continuous margin - sampled margin = "
-     << num(json(c["delay"].get<double>() - s["delay"].get<double>()), 4)
-     << " s against h/2 = " << h / 2 << " s.\n\n![spectral radius](radius.png)\n\n";
+     << "every d <= margin stable; phase estimate = discrete phase margin / (w_c h) |\n\n";
+  if (c["delay"].is_number() && s["delay"].is_number()) {
+    md << "The sampled loop loses about h/2 to the hold: continuous margin - sampled margin = "
+       << num(json(c["delay"].get<double>() - s["delay"].get<double>()), 4)
+       << " s against h/2 = " << h / 2 << " s.\n\n";
+  }
+  md << "![spectral radius](radius.png)\n\n";
 
   md << "## Effect of d samples of delay\n\nSpectral radius of the closed loop (stable < 1), the "
-        "pitch step ("
+        "reference step of the first output ("
      << "MAE against the undelayed loop), and Psi_total / r_R of each "
         "realization on the delay-augmented loop (the delay line is part of the plant; only the "
         "controller coefficients are perturbed).\n\n";
@@ -317,9 +357,9 @@ std::string delay_report_markdown(const json& r) {
   md << "## Compensation: observer-based predictor\n\n"
         "A steady-state Kalman predictor (W = "
      << num(comp["process_noise"])
-     << " B B^T, V = 1) estimates the plant state, the known "
+     << " B B^T, V = I) estimates the plant state, the known "
         "last d controller outputs predict it d samples ahead, and the unchanged controller acts "
-        "on the predicted pitch (synthesis/time_delay.hpp). With the exact model the loop has the "
+        "on the predicted output (synthesis/time_delay.hpp). With the exact model the loop has the "
         "undelayed loop's poles, the observer's and 2d at 0, and from rest it reproduces the "
         "undelayed response d samples later. Observer poles: ";
   bool first = true;
@@ -331,7 +371,9 @@ std::string delay_report_markdown(const json& r) {
   }
   md << ".\n\n| d | plain: radius | plain: min damping | plain: overshoot % | plain: settling s "
         "| predictor: order | radius | min damping | overshoot % | settling s | MAE vs ideal "
-        "delayed d | extra delay margin (samples) | r_R (TF inside) | r_R (optimal inside) | "
+        "delayed d | extra delay margin (samples) | r_R ("
+     << controller
+     << " inside) | r_R (optimal inside) | "
         "Psi_total | computed zeros up to "
         "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& cs : comp["cases"]) {
@@ -358,8 +400,9 @@ std::string delay_report_markdown(const json& r) {
   return md.str();
 }
 
-std::map<std::string, std::string> delay_report_files(const DelayReportOptions& o) {
-  const json r = delay_report(o);
+std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
+                                                      const DelayReportOptions& o) {
+  const json r = delay_report(loop, o);
   std::map<std::string, std::string> files;
   files["report.json"] = r.dump(2) + "\n";
   files["report.md"] = delay_report_markdown(r);
@@ -395,11 +438,11 @@ std::map<std::string, std::string> delay_report_files(const DelayReportOptions& 
   files["effect.csv"] = eff.str();
 
   // Step responses: recomputed (the JSON keeps only the figures).
-  const StateSpace P = models::uh60_plant();
+  const StateSpace& P = loop.plant;
   const StateSpace Pd = discretize(P, h);
-  const StateSpace K = uh60_discrete_standard_forms(h).front().controller;
+  const StateSpace& K = loop.forms.front().controller;
   const MatrixXd L = kalman_predictor_gain(Pd, o.process_noise * Pd.B() * Pd.B().transpose(),
-                                           MatrixXd::Identity(1, 1));
+                                           MatrixXd::Identity(P.outputs(), P.outputs()));
   std::vector<StepRun> runs{run_step(P, K, h, 0.0, false, o)};
   std::vector<std::string> titles{"no delay"};
   for (const json& cs : r["compensation"]["cases"]) {
@@ -438,9 +481,11 @@ std::map<std::string, std::string> delay_report_files(const DelayReportOptions& 
     gp << (i ? ", " : "") << "'effect.csv' u 1:" << 3 + names.size() + i << " w lp lw 2";
   }
   gp << "\nunset multiplot\nunset logscale y\n"
-        "set output 'step.png'\nset key top right font ',10'\nset title 'pitch step: plain "
+        "set output 'step.png'\nset key top right font ',10'\nset title 'reference step, first "
+        "output: plain "
         "delayed loop against the predictor (predictor = the no-delay curve, d h later)'\n"
-        "set xlabel 't (s)'\nset ylabel 'theta (rad)'\nset xrange [0:5]\nset yrange ["
+        "set xlabel 't (s)'\nset ylabel 'first output (UH-60: theta, rad)'\nset xrange [0:5]\nset "
+        "yrange ["
      << y_lo << ":" << y_hi << "]\nplot ";
   for (std::size_t i = 0; i < runs.size(); ++i) {
     gp << (i ? ", " : "") << "'step.csv' u 1:" << i + 2 << " w l lw 2";
@@ -449,6 +494,53 @@ std::map<std::string, std::string> delay_report_files(const DelayReportOptions& 
   files["plots.gp"] = gp.str();
   render_gnuplot(files, "plots.gp", {"radius.png", "fragility.png", "step.png"});
   return files;
+}
+
+DelayLoop uh60_delay_loop(double h, const std::string& solver) {
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
+  }
+  solver_info(solver);
+  DelayLoop loop{"uh60", models::uh60_plant(),
+                 controllable_companion(models::uh60_pitch_controller()),
+                 uh60_implementation_forms(h, solver)};
+  loop.forms.back().name = "optimal (d = 0)";
+  return loop;
+}
+
+DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver) {
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
+  }
+  solver_info(solver);
+  const StateSpace& plant = dense_case_plant(c, "delay");
+  const bool given_continuous = c.continuous_plant.has_value() || !plant.is_discrete();
+  if (!given_continuous) {
+    throw InvalidArgument(c.source +
+                          ": plant: keel delay needs the continuous plant (fractional delays, the "
+                          "plant exact between samples); this case gives its models discrete");
+  }
+  const auto [plant_h, controller_h] = case_models_at(c, h);
+  DelayLoop loop{c.name,
+                 c.continuous_plant ? *c.continuous_plant : plant,
+                 c.continuous_controller ? c.continuous_controller : c.controller,
+                 {}};
+  for (const ControllerForm& f : case_controller_forms(controller_h)) {
+    loop.forms.push_back({f.name, f.system});
+  }
+  loop.forms.push_back(
+      {"optimal (d = 0)",
+       best_realization(RealizationSearch(plant_h, controller_h, {}), solver, c.name)});
+  return loop;
+}
+
+json delay_report(const DelayReportOptions& o) {
+  return delay_report(uh60_delay_loop(o.sample_time, o.solver), o);
+}
+
+std::map<std::string, std::string> delay_report_files(const DelayReportOptions& o) {
+  return delay_report_files(uh60_delay_loop(o.sample_time, o.solver), o);
 }
 
 }  // namespace keel::studies

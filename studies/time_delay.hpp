@@ -1,27 +1,54 @@
-// `keel delay`: a computational delay of d samples in the UH-60 pitch-hold loop (the
-// seed's "time delay compensation"): delay margins, the effect of d on the closed-loop poles,
-// Psi_total and r_R of every realization, and the observer-based predictor that compensates it,
-// with before/after step responses.
+// `keel delay`: a computational delay of d samples in a sampled-data loop (the seed's "time delay
+// compensation"; the UH-60 pitch-hold loop or a case file's): delay margins, the effect of d on
+// the closed-loop poles, Psi_total and r_R of every realization, and the observer-based
+// predictor that compensates it, with before/after step responses.
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
+#include "studies/implementation_responses.hpp"
+#include "synthesis/state_space.hpp"
 
 namespace keel::studies {
 
+/// A loop for the delay study: the continuous plant (D = 0; sampled by ZOH at h, the delay
+/// between the controller output and the plant input), the continuous controller when there is
+/// one (the exact continuous margin of a SISO loop), and discrete realizations at h of the
+/// controller: forms.front() is the one the study delays and compensates, forms.back() the
+/// min-Psi optimum of the undelayed loop.
+struct DelayLoop {
+  std::string name;
+  StateSpace plant;
+  std::optional<StateSpace> continuous_controller;
+  std::vector<NamedRealization> forms;
+};
+
+/// The UH-60 loop at h seconds: the discrete TF, modal, normalized modal and balanced forms
+/// (Tustin) and the min-Psi optimum (`solver`), TF first.
+DelayLoop uh60_delay_loop(double h, const std::string& solver = default_solver());
+
+/// A case file's loop at h seconds (case_models_at): its continuous plant and controller, the
+/// case_controller_forms of the controller at h ("given" first) and the min-Psi optimum of the
+/// undelayed loop. InvalidArgument for a case without a controller, with discrete models (the
+/// study needs the continuous plant) or a plant above the dense limit.
+DelayLoop case_delay_loop(const CaseFile& c, double h,
+                          const std::string& solver = default_solver());
+
 struct DelayReportOptions {
-  double sample_time = 0.01;  ///< h, s (plant by ZOH, controller by Tustin)
+  double sample_time = 0.01;  ///< h, s (plant by ZOH; the loop's realizations are at h)
   /// Delays (samples) of the effect table; empty = 0, 1, ..., integer margin + 1.
   std::vector<int> delays;
   /// Delays (samples) to compensate; empty = {max(1, margin / 2), margin + 1}: one that the
   /// plain loop survives with degraded damping, and the first that destabilizes it.
   std::vector<int> compensate;
-  double step = 0.1;            ///< rad, pitch reference step
+  double step = 0.1;            ///< reference step on every plant output (UH-60: pitch, rad)
   double step_duration = 20.0;  ///< s
   /// Kalman predictor weights: process noise W = process_noise B B^T at the plant input,
   /// measurement noise V = 1 (rad^2).
@@ -30,8 +57,9 @@ struct DelayReportOptions {
 };
 
 /// The analysis as JSON with stable keys:
-///   {"case": "uh60", "sample_time",
-///    "continuous": {"delay", "frequency", "phase_deg"}   (exact, e^{-s tau}),
+///   {"case", "sample_time", "controller" (the delayed realization's name), "channels",
+///    "continuous": {"delay", "frequency", "phase_deg"}   (exact, e^{-s tau}; null with a
+///                  "note" for a MIMO loop or without a continuous controller),
 ///    "sampled": {"delay", "delay_samples", "integer_margin", "critical_eigenvalue": [re, im],
 ///                "critical_frequency", "phase_estimate_samples"},
 ///    "delays": [{"d", "spectral_radius", "min_damping", "stable",
@@ -48,13 +76,18 @@ struct DelayReportOptions {
 ///                                  "psi_total" (null: defective eigenvalue 0), "step",
 ///                                  "mae_vs_ideal_delayed"}}]},
 ///    "scan": {"delay_samples": [...], "spectral_radius": [...]}}
-/// Realizations: the discrete TF, modal, normalized modal and balanced forms, the min-Psi optimum
-/// of the undelayed loop, and the min-Psi optimum re-searched on each delayed loop (stable d
-/// only). min_damping: smallest -Re(s)/|s|, s = log(z)/h, over the poles with |z| >= 0.5;
+/// Realizations: the loop's forms (for the UH-60 the discrete TF, modal, normalized modal and
+/// balanced forms and the min-Psi optimum of the undelayed loop), and the min-Psi optimum
+/// re-searched on each delayed loop (stable d only). min_damping: smallest -Re(s)/|s|, s = log(z)/h, over the poles with |z| >= 0.5;
 /// zero_cluster_radius: the largest of the 2d smallest |z| (the computed defective zeros).
-/// "compensated" is the predictor around the TF-form controller; real_radius_optimal_realization
-/// the same predictor around the d = 0 optimum. InvalidArgument for h <= 0, negative delays,
-/// step_duration <= 0 or an unknown solver.
+/// "compensated" is the predictor around forms.front(); real_radius_optimal_realization the same
+/// predictor around the d = 0 optimum. Steps: the reference on every output, figures of the first
+/// output; the Kalman measurement noise V = I. phase_estimate_samples is null for MIMO loops.
+/// InvalidArgument for h <= 0 or not the realizations' sample time, negative delays,
+/// step_duration <= 0, an unknown solver or a discrete plant.
+nlohmann::json delay_report(const DelayLoop& loop, const DelayReportOptions& options);
+
+/// delay_report of uh60_delay_loop(options.sample_time, options.solver).
 nlohmann::json delay_report(const DelayReportOptions& options = {});
 
 /// Markdown rendering of delay_report's JSON.
@@ -64,6 +97,10 @@ std::string delay_report_markdown(const nlohmann::json& report);
 /// uncompensated and compensated loops per compensated d), radius.csv (the scan), effect.csv
 /// (d, spectral radius, Psi_total and r_R per realization), plots.gp and step.png, radius.png,
 /// fragility.png (gnuplot).
+std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
+                                                      const DelayReportOptions& options);
+
+/// delay_report_files of uh60_delay_loop(options.sample_time, options.solver).
 std::map<std::string, std::string> delay_report_files(const DelayReportOptions& options = {});
 
 }  // namespace keel::studies

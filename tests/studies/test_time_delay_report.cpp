@@ -1,12 +1,17 @@
 // The `keel delay` report: its files, and the relations its figures must satisfy (the numerics
-// themselves are tested in tests/synthesis/test_time_delay.cpp).
+// themselves are tested in tests/synthesis/test_time_delay.cpp), for the UH-60 loop and for case
+// files (continuous SISO, continuous MIMO; discrete models refused).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
 #include "base/error.hpp"
+#include "problems/case_file.hpp"
 #include "studies/time_delay.hpp"
+#include "synthesis/discretize.hpp"
+#include "test_paths.hpp"
 
 namespace keel::studies {
 namespace {
@@ -78,6 +83,94 @@ TEST(DelayReport, RejectsBadOptions) {
   o = {};
   o.step_duration = -1.0;
   EXPECT_THROW(delay_report(o), InvalidArgument);
+}
+
+// What every delay report must satisfy: the integer margin is the floor of the sampled one, a
+// delay is stable exactly up to it, and the predictor gives back the undelayed loop: its poles
+// are the undelayed loop's, the observer's and zeros (so its spectral radius is the larger of the
+// two), its response the undelayed one d samples later (overshoot the same, settling d h later).
+void expect_delay_relations(const nlohmann::json& r) {
+  const double h = r["sample_time"].get<double>();
+  const nlohmann::json& s = r["sampled"];
+  const int margin = s["integer_margin"].get<int>();
+  EXPECT_EQ(margin, static_cast<int>(std::floor(s["delay_samples"].get<double>())));
+  const nlohmann::json& d0 = r["delays"][0];
+  ASSERT_EQ(d0["d"], 0);
+  EXPECT_EQ(d0["step"]["mae_vs_ideal"].get<double>(), 0.0);
+  for (const auto& row : r["delays"]) {
+    const int d = row["d"].get<int>();
+    EXPECT_EQ(row["stable"].get<bool>(), d <= margin) << d;
+  }
+  for (const auto& cs : r["compensation"]["cases"]) {
+    const int d = cs["d"].get<int>();
+    const auto& k = cs["compensated"];
+    double observer = 0.0;
+    for (const auto& p : r["compensation"]["observer_poles"]) {
+      observer = std::max(observer, std::hypot(p[0].get<double>(), p[1].get<double>()));
+    }
+    EXPECT_NEAR(k["spectral_radius"].get<double>(),
+                std::max(d0["spectral_radius"].get<double>(), observer), 1e-9)
+        << d;
+    EXPECT_LT(k["mae_vs_ideal_delayed"].get<double>(), 1e-12);
+    EXPECT_NEAR(k["step"]["overshoot_percent"].get<double>(),
+                d0["step"]["overshoot_percent"].get<double>(), 1e-9);
+    EXPECT_NEAR(k["step"]["settling_time"].get<double>(),
+                d0["step"]["settling_time"].get<double>() + d * h, 1e-9);
+  }
+}
+
+CaseFile case_file(const std::string& name) {
+  return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
+}
+
+// The lead-lag example (continuous SISO, no integral action): the continuous margin exists and
+// the hold costs about h/2 of it; the step figures are measured against the steady state 25/24 of
+// the step (G(0) = -1, C(0) = 25), so the settling time is finite.
+TEST(DelayReport, ContinuousCaseFile) {
+  DelayReportOptions o;
+  o.delays = {0, 1, 40};
+  o.compensate = {5};
+  const DelayLoop loop = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
+  // Ten time constants of the slowest pole (-0.217: 46 s), as keel delay FILE runs it.
+  o.step_duration = step_run_length(discretize(loop.plant, o.sample_time),
+                                    loop.forms.front().controller, o.step_duration);
+  EXPECT_GT(o.step_duration, 40.0);
+  EXPECT_EQ(loop.forms.front().name, "given");
+  EXPECT_EQ(loop.forms.back().name, "optimal (d = 0)");
+  const nlohmann::json r = delay_report(loop, o);
+  EXPECT_EQ(r["case"], "example-lead-lag");
+  EXPECT_NEAR(r["steady_state"].get<double>(), 0.1 * 25.0 / 24.0, 1e-12);
+  const double lost = r["continuous"]["delay"].get<double>() - r["sampled"]["delay"].get<double>();
+  EXPECT_NEAR(lost, o.sample_time / 2, 0.1 * o.sample_time / 2);
+  EXPECT_TRUE(r["delays"][0]["step"]["settling_time"].is_number());
+  expect_delay_relations(r);
+}
+
+// A continuous 2 x 2 loop: no continuous (phase) margin, which is SISO, and a note saying so; the
+// sampled margin, the effect table and the predictor (Kalman measurement noise I_2) as for SISO.
+TEST(DelayReport, ContinuousMimoCase) {
+  const CaseFile c = parse_case_json(R"({"name": "continuous-mimo",
+    "plant": {"type": "state_space", "A": [[-1, 0.2], [0, -2]], "B": [[1, 0], [0, 1]],
+              "C": [[1, 0], [0, 1]]},
+    "controller": {"type": "state_space", "A": [[-5, 0], [0, -4]], "B": [[1, 0], [0, 1]],
+                   "C": [[200, 0], [0, 100]], "D": [[20, 0], [0, 10]]},
+    "interconnection": {"feedback_sign": -1}})",
+                                     "continuous-mimo.json");
+  DelayReportOptions o;
+  o.delays = {0, 1, 30};
+  o.compensate = {1};
+  const nlohmann::json r = delay_report(case_delay_loop(c, o.sample_time), o);
+  EXPECT_EQ(r["channels"], 2);
+  EXPECT_TRUE(r["continuous"]["delay"].is_null());
+  EXPECT_TRUE(r["continuous"].contains("note"));
+  EXPECT_TRUE(r["sampled"]["phase_estimate_samples"].is_null());
+  EXPECT_GT(r["sampled"]["integer_margin"].get<int>(), 0);
+  expect_delay_relations(r);
+  EXPECT_NE(delay_report_markdown(r).find("the phase margin is a SISO measure"), std::string::npos);
+}
+
+TEST(DelayReport, DiscreteCaseFileIsRefused) {
+  EXPECT_THROW(case_delay_loop(case_file("discrete_mimo.json"), 0.1), InvalidArgument);
 }
 
 }  // namespace
