@@ -687,9 +687,9 @@ int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
     dir = report_dir(out_dir, "delay-" + c.name);
     const keel::studies::DelayLoop loop =
         keel::studies::case_delay_loop(c, o.sample_time, o.solver);
-    o.step_duration =
-        keel::studies::step_run_length(keel::discretize(loop.plant, o.sample_time),
-                                       loop.forms.front().controller, o.step_duration);
+    o.step_duration = keel::studies::step_run_length(
+        loop.plant.is_discrete() ? loop.plant : keel::discretize(loop.plant, o.sample_time),
+        loop.forms.front().controller, o.step_duration);
     files = keel::studies::delay_report_files(loop, o);
   } else {
     dir = report_dir(out_dir, "delay-" + case_name);

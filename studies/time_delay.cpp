@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <iomanip>
+#include <limits>
 #include <memory>
 #include <sstream>
 
@@ -43,6 +45,30 @@ struct StepRun {
 StepRun run_step(const StateSpace& plant, const StateSpace& controller, double h, double tau,
                  bool reference_input, const DelayReportOptions& o) {
   const Index N = static_cast<Index>(std::floor(o.step_duration / h + 1e-9)) + 1;
+  if (plant.is_discrete()) {
+    // A discrete plant with d = tau / h samples of delay, stepped at the samples: the controller
+    // gets y[k] - r (or [y[k]; r] for a two-degree-of-freedom one), as in simulate_sampled_loop.
+    const StateSpace pd = delay_input(plant, static_cast<int>(std::lround(tau / h)));
+    const DiscreteControllerStep step = exact_step(controller);
+    const Eigen::VectorXd r = Eigen::VectorXd::Constant(pd.outputs(), o.step);
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(pd.order());
+    StepRun s;
+    s.y.resize(N);
+    for (Index k = 0; k < N; ++k) {
+      const Eigen::VectorXd y = pd.C() * x;
+      Eigen::VectorXd v(reference_input ? 2 * y.size() : y.size());
+      if (reference_input) {
+        v << y, r;
+      } else {
+        v = y - r;
+      }
+      s.t.push_back(static_cast<double>(k) * h);
+      s.y[k] = y(0);
+      x = pd.A() * x + pd.B() * step(v);
+    }
+    s.diverged = !s.y.allFinite() || s.y.cwiseAbs().maxCoeff() > 1e3 * std::abs(o.step);
+    return s;
+  }
   SampledLoopOptions so;
   so.h = h;
   so.substeps = 1;
@@ -111,6 +137,31 @@ double zero_cluster_radius(const StateSpace& plant, const StateSpace& controller
   return r[count - 1];
 }
 
+// The integer-delay margin of a discrete loop: the largest e such that the plant delayed by
+// base + 0, 1, ..., e samples keeps the loop with `controller` stable (-1 when base itself is
+// unstable; max_extra when all are), and the eigenvalue of largest modulus at the first unstable
+// delay.
+struct IntegerMargin {
+  int margin = -1;
+  std::complex<double> critical{0.0, 0.0};
+};
+IntegerMargin integer_delay_margin(const StateSpace& discrete_plant, const StateSpace& controller,
+                                   int base, int max_extra) {
+  IntegerMargin m;
+  for (int e = 0; e <= max_extra; ++e) {
+    const Eigen::VectorXcd ev =
+        form_closed_loop(delay_input(discrete_plant, base + e), controller).A_cl().eigenvalues();
+    Index i = 0;
+    const double rho = ev.size() ? ev.cwiseAbs().maxCoeff(&i) : 0.0;
+    if (!(rho < 1.0)) {
+      m.critical = ev[i];
+      return m;
+    }
+    m.margin = e;
+  }
+  return m;
+}
+
 std::string num(const json& v, int digits = 4) {
   if (v.is_null()) return "-";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
@@ -143,10 +194,12 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
   solver_info(o.solver);  // an unknown name fails before any work
 
   const StateSpace& P = loop.plant;
-  if (P.is_discrete() || P.D().norm() != 0.0) {
+  if (P.D().norm() != 0.0 || (P.is_discrete() && P.sample_time() != h)) {
     throw InvalidArgument("delay: the plant of " + loop.name +
-                          " must be continuous and strictly proper");
+                          " must be strictly proper, continuous or discrete at " +
+                          std::to_string(h) + " s");
   }
+  const bool discrete = P.is_discrete();
   if (loop.forms.size() < 2) {
     throw InvalidArgument("delay: needs the studied realization and the optimum");
   }
@@ -156,7 +209,7 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
                             "' must be discrete at the sample time " + std::to_string(h) + " s");
     }
   }
-  const StateSpace Pd = discretize(P, h);
+  const StateSpace Pd = discrete ? P : discretize(P, h);
   const std::vector<NamedRealization>& forms = loop.forms;
   const StateSpace& K = forms.front().controller;
   const bool siso = P.is_siso();
@@ -168,7 +221,7 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
 
   // Margins: the continuous loop (exact, e^{-s tau}; SISO loops with the continuous controller)
   // and the sampled one (eigenvalues).
-  if (siso && loop.continuous_controller) {
+  if (siso && loop.continuous_controller && !discrete) {
     const PhaseDelayMargin pc = phase_delay_margin(P, *loop.continuous_controller);
     report["continuous"] = {{"delay", number_or_null(pc.delay)},
                             {"frequency", number_or_null(pc.frequency)},
@@ -178,14 +231,27 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
         {"delay", nullptr},
         {"frequency", nullptr},
         {"phase_deg", nullptr},
-        {"note", siso ? "no continuous controller given"
-                      : "the phase margin is a SISO measure; the sampled margin below is MIMO"}};
+        {"note", discrete ? "the case gives a discrete plant: integer delays only"
+                 : siso   ? "no continuous controller given"
+                        : "the phase margin is a SISO measure; the sampled margin below is MIMO"}};
   }
-  const SampledDelayMargin sm = sampled_delay_margin(P, K);
+  // The sampled loop: fractional delays (split ZOH) for a continuous plant; a discrete plant has
+  // integer delays only (up to kMaxIntegerDelay samples).
+  constexpr int kMaxIntegerDelay = 1000;
+  SampledDelayMargin sm;
+  if (discrete) {
+    const IntegerMargin im = integer_delay_margin(Pd, K, 0, kMaxIntegerDelay);
+    sm.stable_without_delay = im.margin >= 0;
+    sm.integer_margin = im.margin;
+    sm.critical_eigenvalue = im.critical;
+    sm.critical_frequency = std::abs(std::arg(im.critical)) / h;
+  } else {
+    sm = sampled_delay_margin(P, K);
+  }
   if (!sm.stable_without_delay) throw NumericalError("delay_report: the sampled loop is unstable");
   report["sampled"] = {
-      {"delay", number_or_null(sm.delay)},
-      {"delay_samples", number_or_null(sm.delay_samples)},
+      {"delay", discrete ? json(nullptr) : number_or_null(sm.delay)},
+      {"delay_samples", discrete ? json(nullptr) : number_or_null(sm.delay_samples)},
       {"integer_margin", sm.integer_margin},
       {"critical_eigenvalue", {sm.critical_eigenvalue.real(), sm.critical_eigenvalue.imag()}},
       {"critical_frequency", sm.critical_frequency},
@@ -195,12 +261,13 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
   // The spectral radius against the delay, past the margin, for the plot.
   {
     json ds = json::array(), rs = json::array();
-    const int per_sample = 8;
+    const int per_sample = discrete ? 1 : 8;
     const int last = (sm.integer_margin + 3) * per_sample;
     for (int i = 0; i <= last; ++i) {
       const double samples = static_cast<double>(i) / per_sample;
       ds.push_back(samples);
-      rs.push_back(closed_loop_spectral_radius(discretize_with_input_delay(P, h, samples * h), K));
+      rs.push_back(closed_loop_spectral_radius(
+          discrete ? delay_input(Pd, i) : discretize_with_input_delay(P, h, samples * h), K));
     }
     report["scan"] = {{"delay_samples", ds}, {"spectral_radius", rs}};
   }
@@ -258,7 +325,17 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
     DelayMarginOptions mo;
     mo.base_delay_samples = d;
     mo.max_delay_samples = 4.0 * (sm.integer_margin + 1);
-    const SampledDelayMargin extra = sampled_delay_margin(P, Kfb, mo);
+    SampledDelayMargin extra;
+    if (discrete) {
+      // Integer delays on top of d: stable for 0 .. margin extra samples (+inf: all scanned).
+      const int max_extra = static_cast<int>(mo.max_delay_samples);
+      const IntegerMargin im = integer_delay_margin(Pd, Kfb, d, max_extra);
+      extra.delay_samples = im.margin >= max_extra ? std::numeric_limits<double>::infinity()
+                                                   : static_cast<double>(im.margin);
+      extra.delay = extra.delay_samples * h;
+    } else {
+      extra = sampled_delay_margin(P, Kfb, mo);
+    }
     json m = measures("predictor", Pdel, Kfb);
     // The same predictor around the min-Psi realization of the undelayed loop.
     const StateSpace Kopt_fb = delay_predictor(Pd, forms.back().controller, d, L).feedback_part();
@@ -305,10 +382,14 @@ std::string delay_report_markdown(const json& r) {
        << " rad/s | phase margin " << num(c["phase_deg"]) << " deg / crossover frequency |\n";
   }
   const json& s = r["sampled"];
-  md << "| sampled, tau >= 0 | " << num(s["delay"], 6) << " s | " << num(s["delay_samples"], 6)
-     << " | " << num(s["critical_frequency"])
-     << " rad/s | eigenvalues of the delay-augmented loop (split ZOH), bisection |\n"
-     << "| sampled, integer d | " << s["integer_margin"].get<int>() << " samples stable | "
+  if (s["delay"].is_null()) {
+    md << "| sampled, tau >= 0 | - | - | - | a discrete plant: integer delays only |\n";
+  } else {
+    md << "| sampled, tau >= 0 | " << num(s["delay"], 6) << " s | " << num(s["delay_samples"], 6)
+       << " | " << num(s["critical_frequency"])
+       << " rad/s | eigenvalues of the delay-augmented loop (split ZOH), bisection |\n";
+  }
+  md << "| sampled, integer d | " << s["integer_margin"].get<int>() << " samples stable | "
      << "phase estimate " << num(s["phase_estimate_samples"], 5) << " | - | "
      << "every d <= margin stable; phase estimate = discrete phase margin / (w_c h) |\n\n";
   if (c["delay"].is_number() && s["delay"].is_number()) {
@@ -439,7 +520,7 @@ std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
 
   // Step responses: recomputed (the JSON keeps only the figures).
   const StateSpace& P = loop.plant;
-  const StateSpace Pd = discretize(P, h);
+  const StateSpace Pd = P.is_discrete() ? P : discretize(P, h);
   const StateSpace& K = loop.forms.front().controller;
   const MatrixXd L = kalman_predictor_gain(Pd, o.process_noise * Pd.B() * Pd.B().transpose(),
                                            MatrixXd::Identity(P.outputs(), P.outputs()));
@@ -515,16 +596,14 @@ DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver
   }
   solver_info(solver);
   const StateSpace& plant = dense_case_plant(c, "delay");
-  const bool given_continuous = c.continuous_plant.has_value() || !plant.is_discrete();
-  if (!given_continuous) {
-    throw InvalidArgument(c.source +
-                          ": plant: keel delay needs the continuous plant (fractional delays, the "
-                          "plant exact between samples); this case gives its models discrete");
-  }
   const auto [plant_h, controller_h] = case_models_at(c, h);
+  // The plant as the case gives it: continuous (fractional delays, exact between samples), or
+  // discrete at h (integer delays only; no continuous controller then).
+  const bool continuous = c.continuous_plant.has_value() || !plant.is_discrete();
   DelayLoop loop{c.name,
-                 c.continuous_plant ? *c.continuous_plant : plant,
-                 c.continuous_controller ? c.continuous_controller : c.controller,
+                 c.continuous_plant ? *c.continuous_plant : (continuous ? plant : plant_h),
+                 c.continuous_controller ? c.continuous_controller
+                                         : (continuous ? c.controller : std::nullopt),
                  {}};
   for (const ControllerForm& f : case_controller_forms(controller_h)) {
     loop.forms.push_back({f.name, f.system});

@@ -18,11 +18,11 @@
 
 namespace keel::studies {
 
-/// A loop for the delay study: the continuous plant (D = 0; sampled by ZOH at h, the delay
-/// between the controller output and the plant input), the continuous controller when there is
-/// one (the exact continuous margin of a SISO loop), and discrete realizations at h of the
-/// controller: forms.front() is the one the study delays and compensates, forms.back() the
-/// min-Psi optimum of the undelayed loop.
+/// A loop for the delay study: the plant (D = 0), continuous (sampled by ZOH at h; fractional
+/// delays) or discrete at h (integer delays only), the delay sitting between the controller
+/// output and the plant input; the continuous controller when there is one (the exact continuous
+/// margin of a SISO loop); and discrete realizations at h of the controller: forms.front() is the
+/// one the study delays and compensates, forms.back() the min-Psi optimum of the undelayed loop.
 struct DelayLoop {
   std::string name;
   StateSpace plant;
@@ -34,10 +34,11 @@ struct DelayLoop {
 /// (Tustin) and the min-Psi optimum (`solver`), TF first.
 DelayLoop uh60_delay_loop(double h, const std::string& solver = default_solver());
 
-/// A case file's loop at h seconds (case_models_at): its continuous plant and controller, the
-/// case_controller_forms of the controller at h ("given" first) and the min-Psi optimum of the
-/// undelayed loop. InvalidArgument for a case without a controller, with discrete models (the
-/// study needs the continuous plant) or a plant above the dense limit.
+/// A case file's loop at h seconds (case_models_at): its plant as the file gives it (continuous;
+/// or discrete at h, then without a continuous controller), the case_controller_forms of the
+/// controller at h ("given" first) and the min-Psi optimum of the undelayed loop. InvalidArgument
+/// for a case without a controller, a discrete case at another h or a plant above the dense
+/// limit.
 DelayLoop case_delay_loop(const CaseFile& c, double h,
                           const std::string& solver = default_solver());
 
@@ -78,13 +79,16 @@ struct DelayReportOptions {
 ///    "scan": {"delay_samples": [...], "spectral_radius": [...]}}
 /// Realizations: the loop's forms (for the UH-60 the discrete TF, modal, normalized modal and
 /// balanced forms and the min-Psi optimum of the undelayed loop), and the min-Psi optimum
-/// re-searched on each delayed loop (stable d only). min_damping: smallest -Re(s)/|s|, s = log(z)/h, over the poles with |z| >= 0.5;
-/// zero_cluster_radius: the largest of the 2d smallest |z| (the computed defective zeros).
-/// "compensated" is the predictor around forms.front(); real_radius_optimal_realization the same
-/// predictor around the d = 0 optimum. Steps: the reference on every output, figures of the first
-/// output; the Kalman measurement noise V = I. phase_estimate_samples is null for MIMO loops.
-/// InvalidArgument for h <= 0 or not the realizations' sample time, negative delays,
-/// step_duration <= 0, an unknown solver or a discrete plant.
+/// re-searched on each delayed loop (stable d only). min_damping: smallest -Re(s)/|s|, s =
+/// log(z)/h, over the poles with |z| >= 0.5; zero_cluster_radius: the largest of the 2d smallest
+/// |z| (the computed defective zeros). "compensated" is the predictor around forms.front();
+/// real_radius_optimal_realization the same predictor around the d = 0 optimum. Steps: the
+/// reference on every output, figures of the first output; the Kalman measurement noise V = I.
+/// phase_estimate_samples is null for MIMO loops. InvalidArgument for h <= 0 or not the
+/// realizations' sample time, negative delays, step_duration <= 0, an unknown solver or a plant
+/// with D != 0 or discrete at another h. A discrete plant: "continuous" and the fractional
+/// "sampled" fields are null (with a note), the integer margin is scanned up to 1000 samples,
+/// extra_delay_margin_samples is an integer count.
 nlohmann::json delay_report(const DelayLoop& loop, const DelayReportOptions& options);
 
 /// delay_report of uh60_delay_loop(options.sample_time, options.solver).

@@ -187,18 +187,20 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/sim.err")" -eq 1 && test ! -e "$tmp/sbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/sim.err"
-# keel delay on the continuous file (a few delays: the default table re-searches the optimum at
-# every stable d up to the margin, 22 here); a discrete file is refused (it needs the continuous
-# plant).
+# keel delay on both files (a few delays: the default table re-searches the optimum at every
+# stable d up to the margin): the discrete one has integer delays only; its --h
+# must be its sample time.
 "$keel" delay "$example" --delays 0,1,40 --compensate 5 --json --out "$tmp/good" > "$tmp/delay.json"
 grep -q '"case": "example-lead-lag"' "$tmp/delay.json"
 test -s "$tmp/good/delay-example-lead-lag/step.png"
+"$keel" delay "$mimo" --delays 0,2,40 --compensate 3 --out "$tmp/good" > "$tmp/delay.txt"
+grep -qE '^\| sampled, integer d \| [0-9]+ samples stable' "$tmp/delay.txt"
 set +e
-"$keel" delay "$mimo" --out "$tmp/dbad" 2> "$tmp/delay.err"
+"$keel" delay "$mimo" --h 0.05 --out "$tmp/dbad" 2> "$tmp/delay.err"
 rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/delay.err")" -eq 1 && test ! -e "$tmp/dbad"
-grep -q "plant: keel delay needs the continuous plant" "$tmp/delay.err"
+grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/delay.err"
 # keel nyquist and keel circle on the same two files: the continuous loop and the sampled one, or
 # the discrete loop alone (another --h refused); --json prints the analysis.
 "$keel" nyquist "$example" --t-end 20 --out "$tmp/good" > "$tmp/nq.txt"

@@ -93,7 +93,9 @@ void expect_delay_relations(const nlohmann::json& r) {
   const double h = r["sample_time"].get<double>();
   const nlohmann::json& s = r["sampled"];
   const int margin = s["integer_margin"].get<int>();
-  EXPECT_EQ(margin, static_cast<int>(std::floor(s["delay_samples"].get<double>())));
+  if (s["delay_samples"].is_number()) {  // null for a discrete plant (integer delays only)
+    EXPECT_EQ(margin, static_cast<int>(std::floor(s["delay_samples"].get<double>())));
+  }
   const nlohmann::json& d0 = r["delays"][0];
   ASSERT_EQ(d0["d"], 0);
   EXPECT_EQ(d0["step"]["mae_vs_ideal"].get<double>(), 0.0);
@@ -169,8 +171,62 @@ TEST(DelayReport, ContinuousMimoCase) {
   EXPECT_NE(delay_report_markdown(r).find("the phase margin is a SISO measure"), std::string::npos);
 }
 
-TEST(DelayReport, DiscreteCaseFileIsRefused) {
-  EXPECT_THROW(case_delay_loop(case_file("discrete_mimo.json"), 0.1), InvalidArgument);
+// A discrete plant has integer delays only: the ZOH discretization of the lead-lag example's plant
+// gives the continuous report's integer margin, its effect table (spectral radii to 1e-12, step
+// figures to 1e-9: the sampled-data run is exact at the samples) and its predictor, whose extra
+// integer margin is the floor of the continuous one's fractional margin.
+TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
+  DelayReportOptions o;
+  o.delays = {0, 3, 40};
+  o.compensate = {5};
+  const DelayLoop continuous = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
+  o.step_duration = step_run_length(discretize(continuous.plant, o.sample_time),
+                                    continuous.forms.front().controller, o.step_duration);
+  DelayLoop discrete = continuous;
+  discrete.plant = discretize(continuous.plant, o.sample_time);
+  discrete.continuous_controller.reset();
+  const nlohmann::json c = delay_report(continuous, o);
+  const nlohmann::json d = delay_report(discrete, o);
+  EXPECT_TRUE(d["sampled"]["delay"].is_null());
+  EXPECT_TRUE(d["continuous"].contains("note"));
+  EXPECT_EQ(d["sampled"]["integer_margin"], c["sampled"]["integer_margin"]);
+  ASSERT_EQ(c["delays"].size(), d["delays"].size());
+  for (std::size_t i = 0; i < c["delays"].size(); ++i) {
+    const auto &a = c["delays"][i], &b = d["delays"][i];
+    EXPECT_NEAR(a["spectral_radius"].get<double>(), b["spectral_radius"].get<double>(), 1e-12);
+    for (const char* k : {"overshoot_percent", "settling_time", "mae_vs_ideal"}) {
+      if (a["step"][k].is_number()) {
+        EXPECT_NEAR(a["step"][k].get<double>(), b["step"][k].get<double>(), 1e-9) << i << k;
+      } else {
+        EXPECT_EQ(a["step"][k], b["step"][k]) << i << k;
+      }
+    }
+  }
+  const auto &kc = c["compensation"]["cases"][0]["compensated"],
+             &kd = d["compensation"]["cases"][0]["compensated"];
+  EXPECT_EQ(kd["extra_delay_margin_samples"].get<double>(),
+            std::floor(kc["extra_delay_margin_samples"].get<double>()));
+  EXPECT_NEAR(kd["step"]["settling_time"].get<double>(), kc["step"]["settling_time"].get<double>(),
+              1e-9);
+  expect_delay_relations(d);
+}
+
+// problems/cases/discrete_mimo.json (both models discrete, 2 x 2): the integer-delay report and
+// its relations.
+TEST(DelayReport, DiscreteMimoCaseFile) {
+  DelayReportOptions o;
+  o.sample_time = 0.1;
+  o.delays = {0, 2, 40};
+  o.compensate = {3};
+  const DelayLoop loop = case_delay_loop(case_file("discrete_mimo.json"), o.sample_time);
+  o.step_duration = step_run_length(loop.plant, loop.forms.front().controller, o.step_duration);
+  EXPECT_TRUE(loop.plant.is_discrete());
+  EXPECT_FALSE(loop.continuous_controller.has_value());
+  const nlohmann::json r = delay_report(loop, o);
+  EXPECT_EQ(r["channels"], 2);
+  EXPECT_GT(r["sampled"]["integer_margin"].get<int>(), 2);
+  expect_delay_relations(r);
+  EXPECT_THROW(case_delay_loop(case_file("discrete_mimo.json"), 0.2), InvalidArgument);
 }
 
 }  // namespace
