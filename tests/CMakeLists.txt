@@ -69,7 +69,7 @@ foreach(part ${keel_smoke_parts})
            $<TARGET_FILE:keel> ${part})
 endforeach()
 if(KEEL_ALL_BACKENDS)
-  foreach(part malformed good studies limits)
+  foreach(part malformed good studies delay limits)
     add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
              $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
   endforeach()

@@ -7,10 +7,11 @@ set -euo pipefail
 keel=$1
 src=$2
 part=${3:-all}  # malformed (the bad files), good (the example and sparse files), studies
-# (finite-precision, simulate, nyquist and circle on a continuous and a discrete file), limits (costs,
+# (finite-precision, simulate, nyquist and circle on a continuous and a discrete file), delay (the
+# same for keel delay), limits (costs,
 # concurrent runs, failed writes) or all
-case "$part" in malformed | good | studies | limits | all) ;; *)
-  echo "case_files.sh: PART must be malformed, good, studies, limits or all, got '$part'" >&2
+case "$part" in malformed | good | studies | delay | limits | all) ;; *)
+  echo "case_files.sh: PART must be malformed, good, studies, delay, limits or all, got '$part'" >&2
   exit 2
   ;;
 esac
@@ -187,20 +188,6 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/sim.err")" -eq 1 && test ! -e "$tmp/sbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/sim.err"
-# keel delay on both files (a few delays: the default table re-searches the optimum at every
-# stable d up to the margin): the discrete one has integer delays only; its --h
-# must be its sample time.
-"$keel" delay "$example" --delays 0,1,40 --compensate 5 --json --out "$tmp/good" > "$tmp/delay.json"
-grep -q '"case": "example-lead-lag"' "$tmp/delay.json"
-test -s "$tmp/good/delay-example-lead-lag/step.png"
-"$keel" delay "$mimo" --delays 0,2,40 --compensate 3 --out "$tmp/good" > "$tmp/delay.txt"
-grep -qE '^\| sampled, integer d \| [0-9]+ samples stable' "$tmp/delay.txt"
-set +e
-"$keel" delay "$mimo" --h 0.05 --out "$tmp/dbad" 2> "$tmp/delay.err"
-rc=$?
-set -e
-test "$rc" -eq 2 && test "$(wc -l < "$tmp/delay.err")" -eq 1 && test ! -e "$tmp/dbad"
-grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/delay.err"
 # keel nyquist and keel circle on the same two files: the continuous loop and the sampled one, or
 # the discrete loop alone (another --h refused); --json prints the analysis.
 "$keel" nyquist "$example" --t-end 20 --out "$tmp/good" > "$tmp/nq.txt"
@@ -215,6 +202,25 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/circle.err")" -eq 1 && test ! -e "$tmp/cbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/circle.err"
+fi
+if [ "$part" = delay ] || [ "$part" = all ]; then
+example="$src/problems/cases/example_lead_lag.json"
+mimo="$src/problems/cases/discrete_mimo.json"
+# keel delay on both files (h = 0.05 s for the continuous one and a few delays: the default table
+# re-searches the optimum at every stable d up to the margin): the discrete one has integer delays
+# only; its --h must be its sample time.
+"$keel" delay "$example" --h 0.05 --delays 0,1,40 --compensate 5 --json --out "$tmp/good" \
+  > "$tmp/delay.json"
+grep -q '"case": "example-lead-lag"' "$tmp/delay.json"
+test -s "$tmp/good/delay-example-lead-lag/step.png"
+"$keel" delay "$mimo" --delays 0,2,40 --compensate 3 --out "$tmp/good" > "$tmp/delay.txt"
+grep -qE '^\| sampled, integer d \| [0-9]+ samples stable' "$tmp/delay.txt"
+set +e
+"$keel" delay "$mimo" --h 0.05 --out "$tmp/dbad" 2> "$tmp/delay.err"
+rc=$?
+set -e
+test "$rc" -eq 2 && test "$(wc -l < "$tmp/delay.err")" -eq 1 && test ! -e "$tmp/dbad"
+grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/delay.err"
 fi
 if [ "$part" = limits ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"

@@ -12,6 +12,7 @@
 #include "studies/time_delay.hpp"
 #include "synthesis/discretize.hpp"
 #include "test_paths.hpp"
+#include "test_util.hpp"
 
 namespace keel::studies {
 namespace {
@@ -125,11 +126,18 @@ CaseFile case_file(const std::string& name) {
   return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
 }
 
+// The sample time of the continuous case-file tests: 0.01 s; 0.05 s under the sanitizers (the
+// same relations on fewer samples: margins of a few samples instead of 20, shorter scans).
+constexpr double kCaseSampleTime = test::kInstrumented ? 0.05 : 0.01;
+// The 2 x 2 loop below keeps a delay margin of at least a sample at 0.02 s (none at 0.05 s).
+constexpr double kMimoSampleTime = test::kInstrumented ? 0.02 : 0.01;
+
 // The lead-lag example (continuous SISO, no integral action): the continuous margin exists and
 // the hold costs about h/2 of it; the step figures are measured against the steady state 25/24 of
 // the step (G(0) = -1, C(0) = 25), so the settling time is finite.
 TEST(DelayReport, ContinuousCaseFile) {
   DelayReportOptions o;
+  o.sample_time = kCaseSampleTime;
   o.delays = {0, 1, 40};
   o.compensate = {5};
   const DelayLoop loop = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
@@ -159,6 +167,7 @@ TEST(DelayReport, ContinuousMimoCase) {
     "interconnection": {"feedback_sign": -1}})",
                                      "continuous-mimo.json");
   DelayReportOptions o;
+  o.sample_time = kMimoSampleTime;
   o.delays = {0, 1, 30};
   o.compensate = {1};
   const nlohmann::json r = delay_report(case_delay_loop(c, o.sample_time), o);
@@ -177,6 +186,7 @@ TEST(DelayReport, ContinuousMimoCase) {
 // integer margin is the floor of the continuous one's fractional margin.
 TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
   DelayReportOptions o;
+  o.sample_time = kCaseSampleTime;
   o.delays = {0, 3, 40};
   o.compensate = {5};
   const DelayLoop continuous = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
