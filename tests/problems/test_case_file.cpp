@@ -491,8 +491,9 @@ double peak_rss_mb() {
 
 // 1 MB of any shape is refused or parsed without growing: deep nesting (which cost memory
 // quadratic in the depth, 4.6 GB for 100 KB) is refused at 32 levels, naming where; wide arrays,
-// many keys and long strings fail on their first wrong field. The ceiling is the 200 MB
-// over the process's earlier peak (each shape measured at under 34 MB for the whole keel run).
+// many keys and long strings fail on their first wrong field. The ceilings are the 200 MB
+// over the process's earlier peak (each shape measured at under 34 MB for the whole keel run) and
+// 2 s per shape.
 TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
   const std::size_t n = 1000000;
   const std::string deep_arrays = std::string(n / 2, '[') + std::string(n / 2, ']');
@@ -529,6 +530,7 @@ TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
       {"long string", long_name, "name", "expected at most 100"}};
   const double before = peak_rss_mb();
   for (const Shape& shape : shapes) {
+    const auto t0 = std::chrono::steady_clock::now();
     try {
       parse_case_json(shape.text, "big.json", {});
       ADD_FAILURE() << shape.name << ": parsed";
@@ -537,7 +539,11 @@ TEST(CaseFile, MegabyteFilesOfAnyShapeStayCheap) {
       EXPECT_NE(e.message().find(shape.message), std::string::npos)
           << shape.name << ": " << e.what();
     }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     EXPECT_LT(peak_rss_mb() - before, 200.0) << shape.name;
+    // The 2 s (each shape takes under 0.1 s here); the sanitizers run several times slower.
+    if (!test::kInstrumented) EXPECT_LT(seconds, 2.0) << shape.name;
   }
 }
 
