@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "problems/case_file.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/case_run.hpp"

@@ -10,10 +10,13 @@
 #include <nlohmann/json.hpp>
 
 #include "models/uh60.hpp"
-#include "problems/case_file.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
 #include "studies/implementation_responses.hpp"
+
+namespace keel {
+struct CaseFile;  // problems/case_file.hpp
+}  // namespace keel
 
 namespace keel::studies {
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "base/error.hpp"
+#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "studies/case_run.hpp"
 #include "studies/gnuplot.hpp"

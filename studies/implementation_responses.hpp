@@ -11,9 +11,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/state_space.hpp"
+
+namespace keel {
+struct CaseFile;  // problems/case_file.hpp
+}  // namespace keel
 
 namespace keel::studies {
 

@@ -9,9 +9,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "problems/case_file.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/state_space.hpp"
+
+namespace keel {
+struct CaseFile;  // problems/case_file.hpp
+}  // namespace keel
 
 namespace keel::studies {
 

@@ -10,6 +10,7 @@
 
 #include "base/error.hpp"
 #include "models/uh60.hpp"
+#include "problems/case_file.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
 #include "studies/case_run.hpp"

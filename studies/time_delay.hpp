@@ -11,10 +11,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "studies/implementation_responses.hpp"
 #include "synthesis/state_space.hpp"
+
+namespace keel {
+struct CaseFile;  // problems/case_file.hpp
+}  // namespace keel
 
 namespace keel::studies {
 
