@@ -176,6 +176,10 @@ rc=$?
 set -e
 test "$rc" -eq 2 && test "$(wc -l < "$tmp/fp.err")" -eq 1 && test ! -e "$tmp/fpbad"
 grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/fp.err"
+# keel certify on the discrete MIMO file: every form proved stable, the JSON on stdout.
+"$keel" certify "$mimo" --json --out "$tmp/good" > "$tmp/certify-mimo.json"
+grep -q '"verdict": "stable"' "$tmp/certify-mimo.json"
+! grep -q '"verdict": "unstable"' "$tmp/certify-mimo.json"
 # keel simulate on the same two files: the report and, with --json, responses.json.
 "$keel" simulate "$example" --word-lengths 12 --mantissa-bits 10 --out "$tmp/good" > "$tmp/sim.txt"
 grep -q '^| given | fixed W = 12 | ' "$tmp/sim.txt"
