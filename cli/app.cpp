@@ -62,13 +62,15 @@ std::string default_solver_name() {
 // OUT/NAME for a report, checked before any work (studies::check_report_target): keel refuses a
 // target it did not write, with exit 2.
 // The target is locked until keel exits (studies::ReportLock): a second run into the same folder
-// meanwhile is refused. Under mpirun only rank 0 writes, so only it locks (lock = false on the
-// others).
+// meanwhile is refused. Under mpirun only rank 0 writes, so only it locks and checks (writer =
+// false on the others: their check, which creates and removes missing parent folders to test
+// them, raced with rank 0's and could refuse a new --out).
 std::filesystem::path report_dir(const std::string& out_dir, const std::string& name,
-                                 bool lock = true) {
+                                 bool writer = true) {
   static std::vector<std::unique_ptr<keel::studies::ReportLock>> held;
   std::filesystem::path dir = std::filesystem::path(out_dir) / name;
-  if (lock) held.push_back(std::make_unique<keel::studies::ReportLock>(dir));
+  if (!writer) return dir;
+  held.push_back(std::make_unique<keel::studies::ReportLock>(dir));
   keel::studies::check_report_target(dir);
   return dir;
 }
