@@ -55,30 +55,6 @@ json metrics_json(const StepMetrics& m) {
           {"overshoot_percent", number_or_null(m.overshoot_percent)}};
 }
 
-// The closed loop with a reference step: simulate_sampled_loop for a continuous plant (exact
-// between samples), or the discrete plant stepped with the controller at its samples (u[k] =
-// controller(y[k] - r[k]) as simulate_sampled_loop does; the plant must be strictly proper).
-SampledLoopResponse run_loop(const StateSpace& plant, const DiscreteControllerStep& controller,
-                             const MatrixXd& reference, const SampledLoopOptions& lo) {
-  if (!plant.is_discrete()) return simulate_sampled_loop(plant, controller, reference, lo);
-  if (plant.D().norm() != 0.0) {
-    throw InvalidArgument("implementation_responses: the plant must be strictly proper (D = 0)");
-  }
-  SampledLoopResponse r;
-  const Index n = reference.cols();
-  r.y.resize(plant.outputs(), n);
-  r.u.resize(plant.inputs(), n);
-  VectorXd x = VectorXd::Zero(plant.order());
-  for (Index k = 0; k < n; ++k) {
-    r.t.push_back(static_cast<double>(k) * lo.h);
-    r.y.col(k) = plant.C() * x;
-    r.u.col(k) = controller(VectorXd(r.y.col(k) - reference.col(k)));
-    x = plant.A() * x + plant.B() * r.u.col(k);
-  }
-  r.y_samples = r.y;
-  return r;
-}
-
 // Every one of `rows` channels gets the same signal.
 MatrixXd on_every_channel(const Eigen::RowVectorXd& signal, Index rows) {
   return signal.replicate(rows, 1);
@@ -182,12 +158,12 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
   const MatrixXd reference = MatrixXd::Constant(p, n_step, o.step);
   SampledLoopOptions lo;
   lo.h = h;
-  lo.substeps = o.substeps;
+  lo.substeps = plant.is_discrete() ? 1 : o.substeps;  // a discrete plant: its samples
   const double y_max = 2.0 * std::max(o.amplitude, std::abs(o.step));
 
   // The ideal loop (any realization in double precision gives the same response).
   const SampledLoopResponse ideal =
-      run_loop(plant, exact_step(forms.front().controller), reference, lo);
+      simulate_sampled_loop(plant, exact_step(forms.front().controller), reference, lo);
   const double final_value = first_output_steady_state(plant_d, forms.front().controller, o.step);
   json report = {{"sample_time", h},
                  {"plant", plant.is_discrete() ? "discrete" : "continuous"},
@@ -218,7 +194,7 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
       const double mae_noise = mean_absolute_error(simulate_steps(im.step, noise), exact_noise);
       im = make_implementation(f.controller, kind, bits, y_max);
       const bool stable = quantized_loop(plant_d, im.values).stable;
-      const SampledLoopResponse r = run_loop(plant, im.step, reference, lo);
+      const SampledLoopResponse r = simulate_sampled_loop(plant, im.step, reference, lo);
       const double mae_step = mean_absolute_error(r.y, ideal.y);
       json row = {{"form", f.name},
                   {"implementation", kind},
@@ -339,13 +315,13 @@ std::map<std::string, std::string> implementation_responses_report(
   const MatrixXd reference = MatrixXd::Constant(p, n_step, o.step);
   SampledLoopOptions lo;
   lo.h = h;
-  lo.substeps = o.substeps;
+  lo.substeps = plant.is_discrete() ? 1 : o.substeps;  // a discrete plant: its samples
   const SampledLoopResponse ideal =
-      run_loop(plant, exact_step(forms.front().controller), reference, lo);
+      simulate_sampled_loop(plant, exact_step(forms.front().controller), reference, lo);
   std::vector<SampledLoopResponse> steps;
   for (const NamedRealization& f : forms) {
-    steps.push_back(
-        run_loop(plant, make_implementation(f.controller, "fixed", W, y_max).step, reference, lo));
+    steps.push_back(simulate_sampled_loop(
+        plant, make_implementation(f.controller, "fixed", W, y_max).step, reference, lo));
   }
   std::ostringstream sc;
   sc << std::setprecision(10) << "t,ideal";

@@ -50,7 +50,8 @@ struct ImplementationResponseOptions {
   double amplitude = 0.1;
   double step = 0.1;            ///< closed-loop reference step on every plant output (UH-60: rad)
   double step_duration = 20.0;  ///< s (the ideal loop settles to 2% in 9.6 s)
-  int substeps = 10;            ///< plant output points per sample period
+  int substeps = 10;  ///< plant output points per sample period (continuous plants; a discrete one
+                      ///< has its samples)
 };
 
 /// For every realization x implementation (fixed W, float p): the open-loop mean absolute error

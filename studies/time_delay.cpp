@@ -46,30 +46,6 @@ struct StepRun {
 StepRun run_step(const StateSpace& plant, const StateSpace& controller, double h, double tau,
                  bool reference_input, const DelayReportOptions& o) {
   const Index N = static_cast<Index>(std::floor(o.step_duration / h + 1e-9)) + 1;
-  if (plant.is_discrete()) {
-    // A discrete plant with d = tau / h samples of delay, stepped at the samples: the controller
-    // gets y[k] - r (or [y[k]; r] for a two-degree-of-freedom one), as in simulate_sampled_loop.
-    const StateSpace pd = delay_input(plant, static_cast<int>(std::lround(tau / h)));
-    const DiscreteControllerStep step = exact_step(controller);
-    const Eigen::VectorXd r = Eigen::VectorXd::Constant(pd.outputs(), o.step);
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(pd.order());
-    StepRun s;
-    s.y.resize(N);
-    for (Index k = 0; k < N; ++k) {
-      const Eigen::VectorXd y = pd.C() * x;
-      Eigen::VectorXd v(reference_input ? 2 * y.size() : y.size());
-      if (reference_input) {
-        v << y, r;
-      } else {
-        v = y - r;
-      }
-      s.t.push_back(static_cast<double>(k) * h);
-      s.y[k] = y(0);
-      x = pd.A() * x + pd.B() * step(v);
-    }
-    s.diverged = !s.y.allFinite() || s.y.cwiseAbs().maxCoeff() > 1e3 * std::abs(o.step);
-    return s;
-  }
   SampledLoopOptions so;
   so.h = h;
   so.substeps = 1;
@@ -136,31 +112,6 @@ double zero_cluster_radius(const StateSpace& plant, const StateSpace& controller
   Eigen::VectorXd r = form_closed_loop(plant, controller).A_cl().eigenvalues().cwiseAbs();
   std::sort(r.begin(), r.end());
   return r[count - 1];
-}
-
-// The integer-delay margin of a discrete loop: the largest e such that the plant delayed by
-// base + 0, 1, ..., e samples keeps the loop with `controller` stable (-1 when base itself is
-// unstable; max_extra when all are), and the eigenvalue of largest modulus at the first unstable
-// delay.
-struct IntegerMargin {
-  int margin = -1;
-  std::complex<double> critical{0.0, 0.0};
-};
-IntegerMargin integer_delay_margin(const StateSpace& discrete_plant, const StateSpace& controller,
-                                   int base, int max_extra) {
-  IntegerMargin m;
-  for (int e = 0; e <= max_extra; ++e) {
-    const Eigen::VectorXcd ev =
-        form_closed_loop(delay_input(discrete_plant, base + e), controller).A_cl().eigenvalues();
-    Index i = 0;
-    const double rho = ev.size() ? ev.cwiseAbs().maxCoeff(&i) : 0.0;
-    if (!(rho < 1.0)) {
-      m.critical = ev[i];
-      return m;
-    }
-    m.margin = e;
-  }
-  return m;
 }
 
 std::string num(const json& v, int digits = 4) {
@@ -237,18 +188,11 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
                         : "the phase margin is a SISO measure; the sampled margin below is MIMO"}};
   }
   // The sampled loop: fractional delays (split ZOH) for a continuous plant; a discrete plant has
-  // integer delays only (up to kMaxIntegerDelay samples).
-  constexpr int kMaxIntegerDelay = 1000;
-  SampledDelayMargin sm;
-  if (discrete) {
-    const IntegerMargin im = integer_delay_margin(Pd, K, 0, kMaxIntegerDelay);
-    sm.stable_without_delay = im.margin >= 0;
-    sm.integer_margin = im.margin;
-    sm.critical_eigenvalue = im.critical;
-    sm.critical_frequency = std::abs(std::arg(im.critical)) / h;
-  } else {
-    sm = sampled_delay_margin(P, K);
-  }
+  // integer delays only (scanned up to kMaxIntegerDelay samples).
+  constexpr double kMaxIntegerDelay = 1000;
+  DelayMarginOptions margin_options;
+  if (discrete) margin_options.max_delay_samples = kMaxIntegerDelay;
+  const SampledDelayMargin sm = sampled_delay_margin(P, K, margin_options);
   if (!sm.stable_without_delay) throw NumericalError("delay_report: the sampled loop is unstable");
   report["sampled"] = {
       {"delay", discrete ? json(nullptr) : number_or_null(sm.delay)},
@@ -326,25 +270,20 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
     DelayMarginOptions mo;
     mo.base_delay_samples = d;
     mo.max_delay_samples = 4.0 * (sm.integer_margin + 1);
-    SampledDelayMargin extra;
-    if (discrete) {
-      // Integer delays on top of d: stable for 0 .. margin extra samples (+inf: all scanned).
-      const int max_extra = static_cast<int>(mo.max_delay_samples);
-      const IntegerMargin im = integer_delay_margin(Pd, Kfb, d, max_extra);
-      extra.delay_samples = im.margin >= max_extra ? std::numeric_limits<double>::infinity()
-                                                   : static_cast<double>(im.margin);
-      extra.delay = extra.delay_samples * h;
-    } else {
-      extra = sampled_delay_margin(P, Kfb, mo);
-    }
+    const SampledDelayMargin extra = sampled_delay_margin(P, Kfb, mo);
+    // A discrete plant: the largest stable extra integer delay (+inf when all scanned are).
+    const double extra_samples =
+        !discrete ? extra.delay_samples
+                  : (extra.within_scan ? static_cast<double>(extra.integer_margin)
+                                       : std::numeric_limits<double>::infinity());
     json m = measures("predictor", Pdel, Kfb);
     // The same predictor around the min-Psi realization of the undelayed loop.
     const StateSpace Kopt_fb = delay_predictor(Pd, forms.back().controller, d, L).feedback_part();
     const json m_opt = measures("predictor (optimal)", Pdel, Kopt_fb);
     json c = {{"order", Kfb.order()},
               {"spectral_radius", closed_loop_spectral_radius(Pdel, Kfb)},
-              {"extra_delay_margin", number_or_null(extra.delay)},
-              {"extra_delay_margin_samples", number_or_null(extra.delay_samples)},
+              {"extra_delay_margin", number_or_null(discrete ? extra_samples * h : extra.delay)},
+              {"extra_delay_margin_samples", number_or_null(extra_samples)},
               {"min_damping", min_damping(Pdel, Kfb)},
               {"zero_cluster_radius", zero_cluster_radius(Pdel, Kfb, 2 * d)},
               {"real_radius", m["real_radius"]},

@@ -112,7 +112,6 @@ double mean_absolute_error(const MatrixXd& a, const MatrixXd& b) {
 SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
                                           const DiscreteControllerStep& controller,
                                           const MatrixXd& reference, const SampledLoopOptions& o) {
-  if (plant.is_discrete()) throw InvalidArgument("simulate_sampled_loop: plant must be continuous");
   if (plant.D().norm() != 0.0) throw InvalidArgument("simulate_sampled_loop: plant D must be 0");
   if (!(o.h > 0.0) || !std::isfinite(o.h)) {
     throw InvalidArgument("SampledLoopOptions.h must be finite and > 0");
@@ -120,6 +119,21 @@ SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
   if (o.substeps < 1) throw InvalidArgument("SampledLoopOptions.substeps must be >= 1");
   if (!(o.input_delay >= 0.0) || !std::isfinite(o.input_delay)) {
     throw InvalidArgument("SampledLoopOptions.input_delay must be finite and >= 0");
+  }
+  const bool discrete = plant.is_discrete();
+  if (discrete) {
+    // The plant is defined at its samples only: one point per period, whole samples of delay.
+    if (plant.sample_time() != o.h) {
+      throw InvalidArgument("simulate_sampled_loop: the discrete plant's sample time is not h");
+    }
+    if (o.substeps != 1) {
+      throw InvalidArgument("SampledLoopOptions.substeps must be 1 for a discrete plant");
+    }
+    const double d = o.input_delay / o.h;
+    if (std::abs(d - std::round(d)) > 1e-9) {
+      throw InvalidArgument(
+          "SampledLoopOptions.input_delay must be a whole number of samples for a discrete plant");
+    }
   }
   if (reference.rows() != plant.outputs()) {
     throw InvalidArgument("simulate_sampled_loop: reference has " +
@@ -131,7 +145,7 @@ SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
     throw InvalidArgument("SampledLoopOptions.x0 has the wrong size");
   }
   const double hs = o.h / o.substeps;
-  const StateSpace fine = discretize(plant, hs, Discretization::ZeroOrderHold);
+  const StateSpace fine = discrete ? plant : discretize(plant, hs, Discretization::ZeroOrderHold);
   // Controller output j reaches the plant at j h + tau = (j substeps + q) hs + s, 0 <= s < hs.
   const double tau_sub = o.input_delay / hs;
   Index q = static_cast<Index>(std::floor(tau_sub));

@@ -46,7 +46,8 @@ double mean_absolute_error(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b);
 /// Sampled-data loop: continuous plant (x' = A x + B u, y = C x, D = 0), sampler and
 /// zero-order hold with period h, controller input e[k] = y(k h) - r[k] (so a negative-feedback
 /// controller in keel's convention tracks r), u[k] held over [k h + tau, (k + 1) h + tau) where
-/// tau >= 0 is an input delay (u = 0 before the first output arrives).
+/// tau >= 0 is an input delay (u = 0 before the first output arrives). A discrete plant (x[k+1] =
+/// A x[k] + B u[k - d], sample time h) is the same loop at its samples: substeps = 1 and tau = d h.
 struct SampledLoopOptions {
   double h = 0.01;           ///< sample period, s
   int substeps = 10;         ///< output points per period (the plant is exact between samples)
@@ -64,8 +65,9 @@ struct SampledLoopResponse {
 };
 /// Runs the loop for the N samples of `reference` (p x N). Between samples the plant is advanced
 /// with the ZOH discretization at h / substeps (split where a delayed input switches), which is
-/// exact for the held input. InvalidArgument for a discrete plant, plant D != 0, mismatched sizes,
-/// h <= 0, substeps < 1 or a negative / non-finite input delay.
+/// exact for the held input. InvalidArgument for plant D != 0, mismatched sizes, h <= 0,
+/// substeps < 1, a negative / non-finite input delay, or a discrete plant with another sample
+/// time, substeps != 1 or a delay that is not a whole number of samples.
 SampledLoopResponse simulate_sampled_loop(const StateSpace& plant,
                                           const DiscreteControllerStep& controller,
                                           const Eigen::MatrixXd& reference,

@@ -101,6 +101,48 @@ double closed_loop_spectral_radius(const StateSpace& plant, const StateSpace& co
   return A.eigenvalues().cwiseAbs().maxCoeff();
 }
 
+namespace {
+
+// sampled_delay_margin of a discrete plant: integer delays only (the loop is defined at its
+// samples), scanned up to max_delay_samples; `delay` is the first unstable one.
+SampledDelayMargin integer_delay_margin(const StateSpace& plant, const StateSpace& controller,
+                                        const DelayMarginOptions& o) {
+  const double h = controller.sample_time();
+  if (plant.sample_time() != h) {
+    throw InvalidArgument(
+        "sampled_delay_margin: the discrete plant's sample time is not the controller's");
+  }
+  SampledDelayMargin r;
+  const int d_cap = static_cast<int>(std::floor(o.max_delay_samples));
+  for (int d = 0; d <= d_cap; ++d) {
+    const Eigen::VectorXcd ev =
+        form_closed_loop(delay_input(plant, o.base_delay_samples + d), controller)
+            .A_cl()
+            .eigenvalues();
+    const double rad = ev.size() ? ev.cwiseAbs().maxCoeff() : 0.0;
+    r.scan_delay.push_back(d * h);
+    r.scan_radius.push_back(rad);
+    if (stable(rad)) {
+      r.stable_without_delay = true;
+      r.integer_margin = d;
+      continue;
+    }
+    if (d > 0) {
+      r.within_scan = true;
+      r.delay_samples = d;
+      r.delay = d * h;
+      Index k = 0;
+      (ev.array().abs() - 1.0).abs().minCoeff(&k);
+      r.critical_eigenvalue = ev[k];
+      r.critical_frequency = std::abs(std::arg(ev[k])) / h;
+    }
+    return r;
+  }
+  return r;
+}
+
+}  // namespace
+
 SampledDelayMargin sampled_delay_margin(const StateSpace& plant, const StateSpace& controller,
                                         const DelayMarginOptions& o) {
   if (!controller.is_discrete()) {
@@ -116,6 +158,7 @@ SampledDelayMargin sampled_delay_margin(const StateSpace& plant, const StateSpac
   if (o.base_delay_samples < 0) {
     throw InvalidArgument("DelayMarginOptions.base_delay_samples must be >= 0");
   }
+  if (plant.is_discrete()) return integer_delay_margin(plant, controller, o);
   const double base = o.base_delay_samples * h;
   auto radius = [&](double tau) {
     return closed_loop_spectral_radius(discretize_with_input_delay(plant, h, base + tau),

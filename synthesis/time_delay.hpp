@@ -54,7 +54,10 @@ struct DelayMarginOptions {
 };
 
 /// Delay margin of the sampled-data loop of a continuous plant (ZOH at the controller's period h)
-/// and a discrete controller, from the eigenvalues of the delay-augmented closed loop.
+/// and a discrete controller, from the eigenvalues of the delay-augmented closed loop. For a
+/// discrete plant at h the loop exists at whole samples of delay only: the scan visits the
+/// integers, `delay` is the first unstable one (every integer delay below it is stable) and no
+/// bisection is done.
 struct SampledDelayMargin {
   /// Stable with no (extra) delay; everything below is 0 / empty when false.
   bool stable_without_delay = false;
@@ -74,7 +77,7 @@ struct SampledDelayMargin {
   /// The scan: delay (s) and closed-loop spectral radius.
   std::vector<double> scan_delay, scan_radius;
 };
-SampledDelayMargin sampled_delay_margin(const StateSpace& continuous_plant,
+SampledDelayMargin sampled_delay_margin(const StateSpace& plant,
                                         const StateSpace& discrete_controller,
                                         const DelayMarginOptions& options = {});
 

@@ -140,6 +140,47 @@ TEST(Simulation, StepMetricsOfFirstAndSecondOrderResponses) {
   EXPECT_TRUE(std::isnan(step_metrics(t2, osc, 1.0).settling_time));
 }
 
+// A discrete plant is stepped at its samples: the ZOH discretization of the UH-60 plant gives the
+// continuous plant's samples (the ZOH is exact there), with 3 samples of input delay, for the
+// plain controller and for a two-degree-of-freedom one given [y; r].
+TEST(Simulation, DiscretePlantIsTheSampledContinuousOneAtItsSamples) {
+  const StateSpace plant = models::uh60_plant();
+  const double h = 0.01;
+  const StateSpace ctrl = discretize(controllable_companion(models::uh60_pitch_controller()), h,
+                                     Discretization::Tustin);
+  const MatrixXd r = MatrixXd::Constant(1, 400, 0.1);
+  SampledLoopOptions o;
+  o.h = h;
+  o.substeps = 1;
+  o.input_delay = 3 * h;
+  for (const bool reference_input : {false, true}) {
+    o.reference_input = reference_input;
+    // A fresh controller state per run; given [y; r], the controller acts on y - r (the same loop
+    // through the two-degree-of-freedom input path).
+    auto fresh = [&]() -> DiscreteControllerStep {
+      DiscreteControllerStep k = exact_step(ctrl);
+      if (!reference_input) return k;
+      return [k](const VectorXd& v) mutable { return k(VectorXd(v.head(1) - v.tail(1))); };
+    };
+    const SampledLoopResponse c = simulate_sampled_loop(plant, fresh(), r, o);
+    const SampledLoopResponse d = simulate_sampled_loop(discretize(plant, h), fresh(), r, o);
+    ASSERT_EQ(d.y_samples.cols(), c.y_samples.cols());
+    EXPECT_LT((d.y_samples - c.y_samples).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((d.y - d.y_samples).cwiseAbs().maxCoeff(), 1e-15);
+    EXPECT_EQ(d.t.size(), 400u);
+  }
+  SampledLoopOptions bad = o;
+  bad.substeps = 2;
+  EXPECT_THROW(simulate_sampled_loop(discretize(plant, h), exact_step(ctrl), r, bad),
+               InvalidArgument);
+  bad = o;
+  bad.input_delay = 0.5 * h;
+  EXPECT_THROW(simulate_sampled_loop(discretize(plant, h), exact_step(ctrl), r, bad),
+               InvalidArgument);
+  EXPECT_THROW(simulate_sampled_loop(discretize(plant, 2 * h), exact_step(ctrl), r, o),
+               InvalidArgument);
+}
+
 TEST(Simulation, RefusesBadInput) {
   const StateSpace c = models::uh60_plant();
   EXPECT_THROW(simulate_discrete(c, MatrixXd::Zero(1, 3)), InvalidArgument);
