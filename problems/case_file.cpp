@@ -1276,10 +1276,8 @@ std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
   if (same_sample_time(h, c.sample_time)) {
     return {dense_case_plant(c, "case_models_at"), *c.controller};
   }
-  (void)dense_case_plant(c, "case_models_at");
-  auto at = [&](const StateSpace& given, const std::optional<StateSpace>& continuous,
-                Discretization method, const char* what) {
-    const StateSpace& s = continuous ? *continuous : given;
+  const auto [plant, controller] = case_models_as_given(c, "case_models_at");
+  auto at = [&](const StateSpace& s, Discretization method, const char* what) {
     if (s.is_discrete()) {
       throw InvalidArgument(std::string("case_models_at: the ") + what + " of case " + c.name +
                             " is discrete (" + num(s.sample_time()) + " s), cannot use " + num(h) +
@@ -1287,8 +1285,14 @@ std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
     }
     return h > 0.0 ? discretize(s, h, method) : s;
   };
-  return {at(c.plant, c.continuous_plant, c.plant_discretization, "plant"),
-          at(*c.controller, c.continuous_controller, c.controller_discretization, "controller")};
+  return {at(plant, c.plant_discretization, "plant"),
+          at(controller, c.controller_discretization, "controller")};
+}
+
+std::pair<StateSpace, StateSpace> case_models_as_given(const CaseFile& c, const std::string& who) {
+  if (!c.controller) throw InvalidArgument(who + ": case " + c.name + " has no controller");
+  const StateSpace& plant = dense_case_plant(c, who);
+  return {c.continuous_plant.value_or(plant), c.continuous_controller.value_or(*c.controller)};
 }
 
 }  // namespace keel

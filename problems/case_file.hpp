@@ -144,6 +144,13 @@ CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options
 CaseFile parse_case_json(const std::string& text, const std::string& source_name,
                          const CaseFileOptions& options = {});
 
+/// The case's plant and controller as the file gives them (connected and signed): the continuous
+/// models before any discretization (continuous_plant, continuous_controller) when the file
+/// discretizes them at its sample_time, otherwise plant and controller (both continuous, or both
+/// discrete at sample_time). InvalidArgument without a controller; CaseFileError through
+/// dense_case_plant(c, who) for a sparse plant kept without its dense copy.
+std::pair<StateSpace, StateSpace> case_models_as_given(const CaseFile& c, const std::string& who);
+
 /// The case's plant and controller at sample time h seconds: the case's own models when h equals
 /// its sample_time; otherwise the continuous models (the file's, or continuous_plant/controller)
 /// discretized with the case's methods (h > 0) or returned as they are (h = 0). Throws

@@ -11,7 +11,6 @@
 #include "problems/case_file.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
-#include "studies/case_run.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/json_util.hpp"
 #include "studies/realize.hpp"
@@ -192,10 +191,7 @@ json case_finite_precision(const CaseFile& c, double h, const std::string& solve
   }
   make_solver(solver_name);
   const auto [plant, controller] = case_models_at(c, h);
-  std::vector<NamedRealization> forms;
-  for (const ControllerForm& f : case_controller_forms(controller)) {
-    forms.push_back({f.name, f.system});
-  }
+  const std::vector<NamedRealization> forms = case_named_realizations(controller);
   RealizationSearchOptions ro;
   ro.objective = RealizationObjective::Psi;
   ro.fragility = c.fragility;

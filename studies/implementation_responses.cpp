@@ -14,10 +14,10 @@
 #include "studies/json_util.hpp"
 #include "studies/realize.hpp"
 #include "studies/report.hpp"
-#include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/simulation.hpp"
+#include "synthesis/time_delay.hpp"
 
 namespace keel::studies {
 
@@ -96,9 +96,7 @@ std::vector<NamedRealization> uh60_implementation_forms(double h, const std::str
 }
 
 double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least) {
-  const Eigen::VectorXcd poles =
-      Eigen::EigenSolver<MatrixXd>(form_closed_loop(plant_d, k).A_cl()).eigenvalues();
-  const double rho = poles.size() ? poles.cwiseAbs().maxCoeff() : 0.0;
+  const double rho = closed_loop_spectral_radius(plant_d, k);
   if (!(rho > 0.0 && rho < 1.0)) return at_least;
   return std::clamp(-10.0 * plant_d.sample_time() / std::log(rho), at_least, 1e4);
 }
@@ -213,16 +211,21 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
   return report;
 }
 
+std::vector<NamedRealization> case_named_realizations(const StateSpace& controller) {
+  std::vector<NamedRealization> out;
+  for (ControllerForm& f : case_controller_forms(controller)) {
+    out.push_back({std::move(f.name), std::move(f.system)});
+  }
+  return out;
+}
+
 CaseResponsesLoop case_responses_loop(const CaseFile& c, double h) {
   if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
   const auto [plant_h, controller_h] = case_models_at(c, h);
-  // The plant as the case gives it: continuous (simulated exactly between samples) or discrete.
-  const StateSpace& given = dense_case_plant(c, "simulate");
+  // The plant as the case gives it: continuous (simulated exactly between samples) or discrete
+  // (at h: case_models_at checked it).
   CaseResponsesLoop loop{
-      c.continuous_plant ? *c.continuous_plant : (given.is_discrete() ? plant_h : given), {}, {}};
-  for (const ControllerForm& f : case_controller_forms(controller_h)) {
-    loop.forms.push_back({f.name, f.system});
-  }
+      case_models_as_given(c, "simulate").first, case_named_realizations(controller_h), {}};
   loop.options.chirp_f1 = std::min(loop.options.chirp_f1, 0.8 * 0.5 / h);
   loop.options.step_duration = step_run_length(plant_h, controller_h, loop.options.step_duration);
   return loop;

@@ -72,6 +72,10 @@ nlohmann::json implementation_responses(const StateSpace& plant,
                                         const std::vector<NamedRealization>& forms,
                                         const ImplementationResponseOptions& options = {});
 
+/// case_controller_forms (studies/case_run.hpp) of a controller as named realizations: given,
+/// modal, normalized modal, Schur and balanced, those that exist.
+std::vector<NamedRealization> case_named_realizations(const StateSpace& controller);
+
 /// A case file's loop at sample time h seconds: the plant as the case gives it (continuous, or
 /// discrete at h) and the case_controller_forms of the controller at h (case_models_at), each
 /// form named as there; the default options with the chirp's end frequency lowered to 80% of the

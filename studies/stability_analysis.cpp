@@ -176,12 +176,10 @@ StabilityLoop builtin_stability_loop(const std::string& name) {
 
 StabilityLoop case_stability_loop(const CaseFile& c) {
   if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
-  const StateSpace& plant = dense_case_plant(c, "the stability analysis");
   // The case's models as given: continuous ones before any discretization, or discrete ones
   // (whose loop is then the only one analyzed).
-  const bool sampled = c.continuous_plant && c.continuous_controller;
-  StabilityLoop loop{c.name, sampled ? *c.continuous_plant : plant,
-                     sampled ? *c.continuous_controller : *c.controller, Eigen::VectorXd()};
+  auto [plant, controller] = case_models_as_given(c, "the stability analysis");
+  StabilityLoop loop{c.name, std::move(plant), std::move(controller), Eigen::VectorXd()};
   loop.x0 = Eigen::VectorXd::Zero(loop.plant.order() + loop.controller.order());
   loop.x0.head(loop.plant.order()).setConstant(0.1);
   loop.plant_discretization = c.plant_discretization;

@@ -13,7 +13,6 @@
 #include "problems/case_file.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
-#include "studies/case_run.hpp"
 #include "studies/gnuplot.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/json_util.hpp"
@@ -535,19 +534,12 @@ DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver
     throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
   }
   solver_info(solver);
-  const StateSpace& plant = dense_case_plant(c, "delay");
   const auto [plant_h, controller_h] = case_models_at(c, h);
-  // The plant as the case gives it: continuous (fractional delays, exact between samples), or
+  // The models as the case gives them: continuous (fractional delays, exact between samples), or
   // discrete at h (integer delays only; no continuous controller then).
-  const bool continuous = c.continuous_plant.has_value() || !plant.is_discrete();
-  DelayLoop loop{c.name,
-                 c.continuous_plant ? *c.continuous_plant : (continuous ? plant : plant_h),
-                 c.continuous_controller ? c.continuous_controller
-                                         : (continuous ? c.controller : std::nullopt),
-                 {}};
-  for (const ControllerForm& f : case_controller_forms(controller_h)) {
-    loop.forms.push_back({f.name, f.system});
-  }
+  auto [plant, controller] = case_models_as_given(c, "delay");
+  DelayLoop loop{c.name, plant, controller.is_discrete() ? std::nullopt : std::optional(controller),
+                 case_named_realizations(controller_h)};
   loop.forms.push_back(
       {"optimal (d = 0)",
        best_realization(RealizationSearch(plant_h, controller_h, {}), solver, c.name)});
