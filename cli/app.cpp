@@ -59,6 +59,12 @@ std::string default_solver_name() {
   }
 }
 
+// A solver name as part of a folder name: ':' written '-'.
+std::string in_name(std::string solver) {
+  std::replace(solver.begin(), solver.end(), ':', '-');
+  return solver;
+}
+
 // OUT/NAME for a report, checked before any work (studies::check_report_target): keel refuses a
 // target it did not write, with exit 2.
 // The target is locked until keel exits (studies::ReportLock): a second run into the same folder
@@ -107,6 +113,21 @@ void write_report(const std::filesystem::path& dir, const std::string& md, const
   } else {
     std::cout << (text.empty() ? md : text) << "report: " << (dir / "report.md").string() << "\n";
   }
+}
+
+// Writes a study's `files` into dir atomically, then prints files[json_name] (--json) or
+// files[md_name] up to its first plot, followed by the report's path.
+void write_report_files(const std::filesystem::path& dir,
+                        const std::map<std::string, std::string>& files, const std::string& md_name,
+                        const std::string& json_name, bool json_stdout) {
+  keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    const std::string& j = files.at(json_name);
+    std::cout << j << (j.empty() || j.back() != '\n' ? "\n" : "");
+    return;
+  }
+  const std::string& md = files.at(md_name);
+  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / md_name).string() << "\n";
 }
 
 int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
@@ -193,11 +214,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   // (':' as '-') when the command line replaced them, so that runs do not replace each other.
   std::string folder = "realize-" + c.name;
   if (objective) folder += "-" + *objective;
-  if (solver) {
-    std::string s = *solver;
-    std::replace(s.begin(), s.end(), ':', '-');
-    folder += "-" + s;
-  }
+  if (solver) folder += "-" + in_name(*solver);
   const std::filesystem::path dir = report_dir(out_dir, folder);
   announce_sparse_work(c, "realize");
   if (objective || solver) {
@@ -341,7 +358,6 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   std::string variant;
   if (solvers_csv != "all") {
     const std::vector<std::string> keep = parse_solver_list(solvers_csv);
-    std::size_t before = 0, after = 0;
     std::set<std::string> kept_names, all_names;
     for (keel::bench::BenchCase& c : cases) {
       for (keel::bench::BenchProblem& p : c.problems) {
@@ -350,23 +366,18 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
           all_names.insert(s);
           if (std::find(keep.begin(), keep.end(), s) != keep.end()) kept.push_back(s);
         }
-        before += p.solvers.size();
-        after += kept.size();
         kept_names.insert(kept.begin(), kept.end());
         p.solvers = kept;
       }
     }
     if (kept_names != all_names) {
-      for (std::string s : kept_names) {
-        std::replace(s.begin(), s.end(), ':', '-');
-        variant += (variant.empty() ? "-" : "+") + s;
-      }
+      for (const std::string& s : kept_names) variant += (variant.empty() ? "-" : "+") + in_name(s);
     }
-    if (before == 0) {
+    if (all_names.empty()) {
       throw keel::InvalidArgument("--solvers: does not apply to " + target +
                                   ", which runs no solver");
     }
-    if (after == 0) {
+    if (kept_names.empty()) {
       throw keel::InvalidArgument("--solvers: none of " + solvers_csv +
                                   " is among the solvers of " + target);
     }
@@ -572,36 +583,26 @@ int run_simulate(const std::string& case_name, double h, bool h_given,
   keel::studies::ImplementationResponseOptions o;
   o.word_lengths = parse_int_list(word_lengths, "--word-lengths", 2, 32);
   o.mantissa_bits = parse_int_list(mantissas, "--mantissa-bits", 1, 52);
-  std::map<std::string, std::string> files;
-  std::filesystem::path dir;
+  std::optional<keel::CaseFile> c;
   if (is_case_file(case_name)) {
-    const keel::CaseFile c = load_case_file(case_name);
-    h = case_sample_time(c, h, h_given);
-    if (!(h > 0.0) || !std::isfinite(h)) {
-      throw keel::InvalidArgument("--h: " + std::to_string(h) + ", expected a sample time > 0 s");
-    }
-    dir = report_dir(out_dir, "simulate-" + c.name);
-    keel::studies::CaseResponsesLoop loop = keel::studies::case_responses_loop(c, h);
+    c = load_case_file(case_name);
+    h = case_sample_time(*c, h, h_given);
+  }
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw keel::InvalidArgument("--h: " + std::to_string(h) + ", expected a sample time > 0 s");
+  }
+  const std::filesystem::path dir = report_dir(out_dir, "simulate-" + (c ? c->name : case_name));
+  std::map<std::string, std::string> files;
+  if (c) {
+    keel::studies::CaseResponsesLoop loop = keel::studies::case_responses_loop(*c, h);
     loop.options.word_lengths = o.word_lengths;
     loop.options.mantissa_bits = o.mantissa_bits;
     files = keel::studies::implementation_responses_report(loop.plant, loop.forms, loop.options);
   } else {
-    if (!(h > 0.0) || !std::isfinite(h)) {
-      std::cerr << "keel: --h: " << h << ", expected a sample time > 0 s\n";
-      return 2;
-    }
-    dir = report_dir(out_dir, "simulate-" + case_name);
     files = keel::studies::implementation_responses_report(
         keel::models::uh60_plant(), keel::studies::uh60_implementation_forms(h), o);
   }
-  keel::studies::write_files_atomically(dir, files);
-  if (json_stdout) {
-    std::cout << files.at("responses.json");
-    return 0;
-  }
-  const std::string& md = files.at("responses.md");
-  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "responses.md").string()
-            << "\n";
+  write_report_files(dir, files, "responses.md", "responses.json", json_stdout);
   return 0;
 }
 
@@ -644,29 +645,13 @@ int run_stability(const std::string& command, const std::string& case_name,
     if (builtin) return keel::studies::builtin_stability_loop(case_name);
     const keel::CaseFile c = load_case_file(case_name);
     keel::studies::StabilityLoop l = keel::studies::case_stability_loop(c);
-    if (l.plant.is_discrete()) {
-      if (h_given) {
-        throw keel::InvalidArgument(
-            "--h: does not apply to a discrete case file (its loop, at "
-            "its sample_time " +
-            std::to_string(c.sample_time) + " s, is the one analyzed)");
-      }
-      o.sample_time = 0.0;
-    } else {
-      o.sample_time = case_sample_time(c, o.sample_time, h_given);
-    }
+    o.sample_time = case_sample_time(c, o.sample_time, h_given);
+    if (l.plant.is_discrete()) o.sample_time = 0.0;  // its own loop, at that sample time, alone
     return l;
   }();
   const std::filesystem::path dir = report_dir(out_dir, "stability-" + loop.name);
   const auto files = keel::studies::stability_analysis_report(loop, o);
-  keel::studies::write_files_atomically(dir, files);
-  if (json_stdout) {
-    std::cout << files.at("analysis.json") << "\n";
-    return 0;
-  }
-  const std::string& md = files.at("report.md");
-  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
-            << "\n";
+  write_report_files(dir, files, "report.md", "analysis.json", json_stdout);
   return 0;
 }
 
@@ -689,22 +674,12 @@ int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
     dir = report_dir(out_dir, "delay-" + c.name);
     const keel::studies::DelayLoop loop =
         keel::studies::case_delay_loop(c, o.sample_time, o.solver);
-    o.step_duration = keel::studies::step_run_length(
-        loop.plant.is_discrete() ? loop.plant : keel::discretize(loop.plant, o.sample_time),
-        loop.forms.front().controller, o.step_duration);
-    files = keel::studies::delay_report_files(loop, o);
+    files = keel::studies::delay_report_files(loop, keel::studies::with_step_run_for(loop, o));
   } else {
     dir = report_dir(out_dir, "delay-" + case_name);
     files = keel::studies::delay_report_files(o);
   }
-  keel::studies::write_files_atomically(dir, files);
-  if (json_stdout) {
-    std::cout << files.at("report.json");
-    return 0;
-  }
-  const std::string& md = files.at("report.md");
-  std::cout << md.substr(0, md.find("\n![")) << "\nreport: " << (dir / "report.md").string()
-            << "\n";
+  write_report_files(dir, files, "report.md", "report.json", json_stdout);
   return 0;
 }
 

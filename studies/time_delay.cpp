@@ -113,6 +113,11 @@ double zero_cluster_radius(const StateSpace& plant, const StateSpace& controller
   return r[count - 1];
 }
 
+// The loop's plant at the controller's samples: itself when discrete, else its ZOH at h.
+StateSpace sampled_plant(const DelayLoop& loop, double h) {
+  return loop.plant.is_discrete() ? loop.plant : discretize(loop.plant, h);
+}
+
 std::string num(const json& v, int digits = 4) {
   if (v.is_null()) return "-";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
@@ -160,7 +165,7 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
                             "' must be discrete at the sample time " + std::to_string(h) + " s");
     }
   }
-  const StateSpace Pd = discrete ? P : discretize(P, h);
+  const StateSpace Pd = sampled_plant(loop, h);
   const std::vector<NamedRealization>& forms = loop.forms;
   const StateSpace& K = forms.front().controller;
   const bool siso = P.is_siso();
@@ -459,7 +464,7 @@ std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
 
   // Step responses: recomputed (the JSON keeps only the figures).
   const StateSpace& P = loop.plant;
-  const StateSpace Pd = P.is_discrete() ? P : discretize(P, h);
+  const StateSpace Pd = sampled_plant(loop, h);
   const StateSpace& K = loop.forms.front().controller;
   const MatrixXd L = kalman_predictor_gain(Pd, o.process_noise * Pd.B() * Pd.B().transpose(),
                                            MatrixXd::Identity(P.outputs(), P.outputs()));
@@ -544,6 +549,12 @@ DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver
       {"optimal (d = 0)",
        best_realization(RealizationSearch(plant_h, controller_h, {}), solver, c.name)});
   return loop;
+}
+
+DelayReportOptions with_step_run_for(const DelayLoop& loop, DelayReportOptions options) {
+  options.step_duration = step_run_length(sampled_plant(loop, options.sample_time),
+                                          loop.forms.front().controller, options.step_duration);
+  return options;
 }
 
 json delay_report(const DelayReportOptions& o) {

@@ -94,6 +94,10 @@ struct DelayReportOptions {
 /// extra_delay_margin_samples is an integer count.
 nlohmann::json delay_report(const DelayLoop& loop, const DelayReportOptions& options);
 
+/// `options` with step_duration lengthened to step_run_length of the loop (ten time constants of
+/// its slowest closed-loop pole; at least the given duration), as `keel delay FILE` runs a case.
+DelayReportOptions with_step_run_for(const DelayLoop& loop, DelayReportOptions options);
+
 /// delay_report of uh60_delay_loop(options.sample_time, options.solver).
 nlohmann::json delay_report(const DelayReportOptions& options = {});
 

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "base/error.hpp"
 #include "problems/case_file.hpp"
@@ -132,18 +134,24 @@ constexpr double kCaseSampleTime = test::kInstrumented ? 0.05 : 0.01;
 // The 2 x 2 loop below keeps a delay margin of at least a sample at 0.02 s (none at 0.05 s).
 constexpr double kMimoSampleTime = test::kInstrumented ? 0.02 : 0.01;
 
+// Options of the case-file tests: sample time h, the delays of the effect table, one delay to
+// compensate (the defaults re-search the optimum at every stable delay up to the margin).
+DelayReportOptions case_options(double h, std::vector<int> delays, int compensate) {
+  DelayReportOptions o;
+  o.sample_time = h;
+  o.delays = std::move(delays);
+  o.compensate = {compensate};
+  return o;
+}
+
 // The lead-lag example (continuous SISO, no integral action): the continuous margin exists and
 // the hold costs about h/2 of it; the step figures are measured against the steady state 25/24 of
 // the step (G(0) = -1, C(0) = 25), so the settling time is finite.
 TEST(DelayReport, ContinuousCaseFile) {
-  DelayReportOptions o;
-  o.sample_time = kCaseSampleTime;
-  o.delays = {0, 1, 40};
-  o.compensate = {5};
-  const DelayLoop loop = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
+  const DelayLoop loop = case_delay_loop(case_file("example_lead_lag.json"), kCaseSampleTime);
   // Ten time constants of the slowest pole (-0.217: 46 s), as keel delay FILE runs it.
-  o.step_duration = step_run_length(discretize(loop.plant, o.sample_time),
-                                    loop.forms.front().controller, o.step_duration);
+  const DelayReportOptions o =
+      with_step_run_for(loop, case_options(kCaseSampleTime, {0, 1, 40}, 5));
   EXPECT_GT(o.step_duration, 40.0);
   EXPECT_EQ(loop.forms.front().name, "given");
   EXPECT_EQ(loop.forms.back().name, "optimal (d = 0)");
@@ -166,11 +174,8 @@ TEST(DelayReport, ContinuousMimoCase) {
                    "C": [[200, 0], [0, 100]], "D": [[20, 0], [0, 10]]},
     "interconnection": {"feedback_sign": -1}})",
                                      "continuous-mimo.json");
-  DelayReportOptions o;
-  o.sample_time = kMimoSampleTime;
-  o.delays = {0, 1, 30};
-  o.compensate = {1};
-  const nlohmann::json r = delay_report(case_delay_loop(c, o.sample_time), o);
+  const nlohmann::json r = delay_report(case_delay_loop(c, kMimoSampleTime),
+                                        case_options(kMimoSampleTime, {0, 1, 30}, 1));
   EXPECT_EQ(r["channels"], 2);
   EXPECT_TRUE(r["continuous"]["delay"].is_null());
   EXPECT_TRUE(r["continuous"].contains("note"));
@@ -185,13 +190,9 @@ TEST(DelayReport, ContinuousMimoCase) {
 // figures to 1e-9: the sampled-data run is exact at the samples) and its predictor, whose extra
 // integer margin is the floor of the continuous one's fractional margin.
 TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
-  DelayReportOptions o;
-  o.sample_time = kCaseSampleTime;
-  o.delays = {0, 3, 40};
-  o.compensate = {5};
-  const DelayLoop continuous = case_delay_loop(case_file("example_lead_lag.json"), o.sample_time);
-  o.step_duration = step_run_length(discretize(continuous.plant, o.sample_time),
-                                    continuous.forms.front().controller, o.step_duration);
+  const DelayLoop continuous = case_delay_loop(case_file("example_lead_lag.json"), kCaseSampleTime);
+  const DelayReportOptions o =
+      with_step_run_for(continuous, case_options(kCaseSampleTime, {0, 3, 40}, 5));
   DelayLoop discrete = continuous;
   discrete.plant = discretize(continuous.plant, o.sample_time);
   discrete.continuous_controller.reset();
@@ -224,12 +225,8 @@ TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
 // problems/cases/discrete_mimo.json (both models discrete, 2 x 2): the integer-delay report and
 // its relations.
 TEST(DelayReport, DiscreteMimoCaseFile) {
-  DelayReportOptions o;
-  o.sample_time = 0.1;
-  o.delays = {0, 2, 40};
-  o.compensate = {3};
-  const DelayLoop loop = case_delay_loop(case_file("discrete_mimo.json"), o.sample_time);
-  o.step_duration = step_run_length(loop.plant, loop.forms.front().controller, o.step_duration);
+  const DelayLoop loop = case_delay_loop(case_file("discrete_mimo.json"), 0.1);
+  const DelayReportOptions o = with_step_run_for(loop, case_options(0.1, {0, 2, 40}, 3));
   EXPECT_TRUE(loop.plant.is_discrete());
   EXPECT_FALSE(loop.continuous_controller.has_value());
   const nlohmann::json r = delay_report(loop, o);
