@@ -17,6 +17,23 @@ case "$part" in malformed | good | studies | delay | limits | all) ;; *)
 esac
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
+# refused PATTERN OUT ARGS...: `keel ARGS --out OUT` exits 2 with one line on stderr that matches
+# PATTERN (grep -E), prints nothing on stdout and writes nothing at OUT.
+refused() {
+  local pattern=$1 out=$2
+  shift 2
+  set +e
+  "$keel" "$@" --out "$out" > "$tmp/refusal.out" 2> "$tmp/refusal.err"
+  local rc=$?
+  set -e
+  local err
+  err=$(cat "$tmp/refusal.err")
+  test "$rc" -eq 2 || { echo "keel $*: expected exit 2, got $rc: $err"; exit 1; }
+  test "$(wc -l < "$tmp/refusal.err")" -eq 1 || { echo "keel $*: stderr is not one line: $err"; exit 1; }
+  grep -qE -- "$pattern" "$tmp/refusal.err" || { echo "keel $*: no '$pattern' in: $err"; exit 1; }
+  test ! -e "$out" || { echo "keel $*: wrote $out"; exit 1; }
+  test ! -s "$tmp/refusal.out" || { echo "keel $*: printed to stdout"; exit 1; }
+}
 if [ "$part" = malformed ] || [ "$part" = all ]; then
 bad="$src/tests/cases/bad"
 count=0
@@ -54,17 +71,8 @@ cat > "$tmp/discrete.json" << 'EOF_CASE'
 EOF_CASE
 n=0
 while IFS='|' read -r option args; do
-  out="$tmp/option-$n"
-  set +e
   # shellcheck disable=SC2086
-  "$keel" $args --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
-  rc=$?
-  set -e
-  test "$rc" -eq 2 || { echo "$args: expected exit 2, got $rc"; exit 1; }
-  test "$(wc -l < "$tmp/stderr.txt")" -eq 1 || { echo "$args: stderr is not one line"; exit 1; }
-  grep -q -- "^keel: $option: " "$tmp/stderr.txt" ||
-    { echo "$args: no 'keel: $option:' in: $(cat "$tmp/stderr.txt")"; exit 1; }
-  test ! -e "$out" || { echo "$args: wrote $out"; exit 1; }
+  refused "^keel: $option: " "$tmp/option-$n" $args
   n=$((n + 1))
 done << EOF_OPTIONS
 --h|analyze $example --h -1
@@ -86,15 +94,9 @@ test "$n" -eq 11
 # upper-case FILE.JSON is a case file, not a built-in name.
 echo file > "$tmp/plain"
 for args in "analyze uh60" "realize uh60" "bench carex" "certify uh60" "analyze $example"; do
-  set +e
   # shellcheck disable=SC2086
-  "$keel" $args --out "$tmp/plain/out" > /dev/null 2> "$tmp/stderr.txt"
-  rc=$?
-  set -e
-  test "$rc" -eq 2 || { echo "$args --out under a file: expected exit 2, got $rc"; exit 1; }
-  test "$(wc -l < "$tmp/stderr.txt")" -eq 1
-  grep -q "^keel: .*cannot write a report there (Not a directory); choose another --out" \
-    "$tmp/stderr.txt"
+  refused "^keel: .*cannot write a report there \(Not a directory\); choose another --out" \
+    "$tmp/plain/out" $args
 done
 for args in "analyze --bogus" "bench --jobs" "realize uh60 --objective"; do
   set +e
@@ -108,12 +110,7 @@ for args in "analyze --bogus" "bench --jobs" "realize uh60 --objective"; do
 done
 ln -s "$tmp/loop-b.json" "$tmp/loop-a.json"
 ln -s "$tmp/loop-a.json" "$tmp/loop-b.json"
-set +e
-"$keel" analyze "$tmp/loop-a.json" --out "$tmp/loop-out" 2> "$tmp/stderr.txt"
-rc=$?
-set -e
-test "$rc" -eq 2
-grep -q "loop-a.json: Too many levels of symbolic links" "$tmp/stderr.txt"
+refused "loop-a.json: Too many levels of symbolic links" "$tmp/loop-out" analyze "$tmp/loop-a.json"
 cp "$example" "$tmp/UPPER.JSON"
 (cd "$tmp" && "$keel" analyze UPPER.JSON --out "$tmp/upper" > /dev/null)
 test -s "$tmp/upper/analyze-example-lead-lag/table.json"
@@ -149,14 +146,7 @@ test -s "$tmp/sp/analyze-chain-1000/table.json"
 grep -q "psi with nlopt:lbfgs: Psi_total" "$tmp/sp-realize.txt"
 grep -q "rs with nlopt:bobyqa: Psi_total" "$tmp/sp-realize.txt"
 test -s "$tmp/sp/realize-chain-1000/report.json"
-set +e
-"$keel" certify "$sparse" --out "$tmp/sp-certify" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
-rc=$?
-set -e
-test "$rc" -eq 2 || { echo "certify chain-1000: expected exit 2, got $rc"; exit 1; }
-test "$(wc -l < "$tmp/stderr.txt")" -eq 1
-grep -qF "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/stderr.txt"
-test ! -e "$tmp/sp-certify"
+refused "chain-1000.json: plant: the closed loop has 1003 states" "$tmp/sp-certify" certify "$sparse"
 fi
 if [ "$part" = studies ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"
@@ -170,12 +160,7 @@ mimo="$src/problems/cases/discrete_mimo.json"
 "$keel" finite-precision "$mimo" --out "$tmp/good" > "$tmp/fp.txt"
 grep -q '^| given | ' "$tmp/fp.txt"
 grep -q '^| optimal (min Psi' "$tmp/fp.txt"
-set +e
-"$keel" finite-precision "$mimo" --h 0.2 --out "$tmp/fpbad" 2> "$tmp/fp.err"
-rc=$?
-set -e
-test "$rc" -eq 2 && test "$(wc -l < "$tmp/fp.err")" -eq 1 && test ! -e "$tmp/fpbad"
-grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/fp.err"
+refused "^keel: --h: does not apply to a discrete case file" "$tmp/fpbad" finite-precision "$mimo" --h 0.2
 # keel certify on the discrete MIMO file: every form proved stable, the JSON on stdout.
 "$keel" certify "$mimo" --json --out "$tmp/good" > "$tmp/certify-mimo.json"
 grep -q '"verdict": "stable"' "$tmp/certify-mimo.json"
@@ -186,12 +171,7 @@ grep -q '^| given | fixed W = 12 | ' "$tmp/sim.txt"
 test -s "$tmp/good/simulate-example-lead-lag/step.png"
 "$keel" simulate "$mimo" --word-lengths 12 --mantissa-bits 10 --json --out "$tmp/good" > "$tmp/sim.json"
 grep -q '"plant": "discrete"' "$tmp/sim.json" && grep -q '"channels": 2' "$tmp/sim.json"
-set +e
-"$keel" simulate "$mimo" --h 0.01 --out "$tmp/sbad" 2> "$tmp/sim.err"
-rc=$?
-set -e
-test "$rc" -eq 2 && test "$(wc -l < "$tmp/sim.err")" -eq 1 && test ! -e "$tmp/sbad"
-grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/sim.err"
+refused "^keel: --h: does not apply to a discrete case file" "$tmp/sbad" simulate "$mimo" --h 0.01
 # keel nyquist and keel circle on the same two files: the continuous loop and the sampled one, or
 # the discrete loop alone (another --h refused); --json prints the analysis.
 "$keel" nyquist "$example" --t-end 20 --out "$tmp/good" > "$tmp/nq.txt"
@@ -200,12 +180,7 @@ test -s "$tmp/good/stability-example-lead-lag/nyquist.png"
 "$keel" circle "$mimo" --t-end 20 --json --out "$tmp/good" > "$tmp/circle.json"
 grep -q '"case": "discrete-mimo"' "$tmp/circle.json"
 ! grep -q '"loop": "continuous"' "$tmp/circle.json"
-set +e
-"$keel" circle "$mimo" --h 0.05 --out "$tmp/cbad" 2> "$tmp/circle.err"
-rc=$?
-set -e
-test "$rc" -eq 2 && test "$(wc -l < "$tmp/circle.err")" -eq 1 && test ! -e "$tmp/cbad"
-grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/circle.err"
+refused "^keel: --h: does not apply to a discrete case file" "$tmp/cbad" circle "$mimo" --h 0.05
 fi
 if [ "$part" = delay ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"
@@ -219,12 +194,7 @@ grep -q '"case": "example-lead-lag"' "$tmp/delay.json"
 test -s "$tmp/good/delay-example-lead-lag/step.png"
 "$keel" delay "$mimo" --delays 0,2,40 --compensate 3 --out "$tmp/good" > "$tmp/delay.txt"
 grep -qE '^\| sampled, integer d \| [0-9]+ samples stable' "$tmp/delay.txt"
-set +e
-"$keel" delay "$mimo" --h 0.05 --out "$tmp/dbad" 2> "$tmp/delay.err"
-rc=$?
-set -e
-test "$rc" -eq 2 && test "$(wc -l < "$tmp/delay.err")" -eq 1 && test ! -e "$tmp/dbad"
-grep -q "^keel: --h: does not apply to a discrete case file" "$tmp/delay.err"
+refused "^keel: --h: does not apply to a discrete case file" "$tmp/dbad" delay "$mimo" --h 0.05
 fi
 if [ "$part" = limits ] || [ "$part" = all ]; then
 example="$src/problems/cases/example_lead_lag.json"
