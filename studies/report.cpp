@@ -205,23 +205,21 @@ void check_report_target(const std::filesystem::path& dir) {
                           " characters, expected at most 200");
   }
   std::error_code ec;
-  // The folder it goes into must be creatable and writable: created for the test, and what was
-  // created removed again, so that a refused run leaves nothing behind.
+  // The folder it goes into must be creatable and writable: its nearest existing ancestor is a
+  // directory keel may write in. Nothing is created for the test (creating and removing missing
+  // folders raced with a concurrent run's test of the same ones).
   {
-    const fs::path parent = target.parent_path();
-    std::vector<fs::path> created;
-    for (fs::path p = parent; !p.empty() && !fs::exists(fs::symlink_status(p, ec));
-         p = p.parent_path()) {
-      created.push_back(p);
-      if (p == p.parent_path()) break;
+    fs::path p = target.parent_path();
+    while (p != p.parent_path() && !fs::exists(fs::symlink_status(p, ec))) p = p.parent_path();
+    std::string problem;
+    if (!fs::is_directory(p, ec)) {
+      problem = std::strerror(ENOTDIR);
+    } else if (access(p.c_str(), W_OK | X_OK) != 0) {
+      problem = std::strerror(errno);
     }
-    fs::create_directories(parent, ec);
-    std::string problem = ec ? ec.message() : "";
-    if (problem.empty() && access(parent.c_str(), W_OK | X_OK) != 0) problem = std::strerror(errno);
-    for (const fs::path& p : created) fs::remove(p, ec);  // deepest first; empty folders only
     if (!problem.empty()) {
-      throw InvalidArgument(parent.string() + ": cannot write a report there (" + problem +
-                            "); choose another --out");
+      throw InvalidArgument(target.parent_path().string() + ": cannot write a report there (" +
+                            problem + "); choose another --out");
     }
   }
   const fs::file_status st = fs::symlink_status(target, ec);

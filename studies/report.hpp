@@ -42,7 +42,9 @@ std::string uh60_overview_text(const nlohmann::json& overview);
 
 /// Throws InvalidArgument (one line, with the path) unless `dir` is absent, an empty folder, or a
 /// report folder keel wrote (its `.keel-report` file lists every other entry): keel never
-/// replaces a file or a folder it did not write, nor a report folder someone added files to.
+/// replaces a file or a folder it did not write, nor a report folder someone added files to;
+/// also when the folder cannot be created there (its nearest existing ancestor is not a directory
+/// keel may write in). Creates nothing. Folder names have at most 200 characters.
 void check_report_target(const std::filesystem::path& dir);
 
 /// An exclusive lock on a report target for the lifetime of the object, so that two runs on one
