@@ -50,10 +50,7 @@ std::string ratio_cell(const json& v, int width) {
 }  // namespace
 
 json uh60_fragility_table(models::Uh60Variant variant, double h) {
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("--h: sample time " + std::to_string(h) +
-                          " s, expected a positive number of seconds");
-  }
+  require_sample_time(h);
   const StateSpace plant = models::uh60_plant(variant);
   const std::vector<ControllerForm> forms = uh60_controller_forms();
   FragilityOptions defaults, skip;

@@ -170,11 +170,8 @@ json finite_precision_report(const std::string& case_name, const StateSpace& pla
 }
 
 json uh60_finite_precision(models::Uh60Variant variant, double h, const std::string& solver_name) {
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("--h: sample time " + std::to_string(h) +
-                          " s, expected a positive number of seconds");
-  }
-  make_solver(solver_name);  // an unknown name fails before any work
+  require_sample_time(h);
+  solver_info(solver_name);  // an unknown name fails before any work
   RealizationSearchOptions ro;
   ro.objective = RealizationObjective::Psi;
   return finite_precision_report(
@@ -185,11 +182,8 @@ json uh60_finite_precision(models::Uh60Variant variant, double h, const std::str
 
 json case_finite_precision(const CaseFile& c, double h, const std::string& solver_name) {
   if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("--h: sample time " + std::to_string(h) +
-                          " s, expected a positive number of seconds");
-  }
-  make_solver(solver_name);
+  require_sample_time(h);
+  solver_info(solver_name);  // an unknown name fails before any work
   const auto [plant, controller] = case_models_at(c, h);
   const std::vector<NamedRealization> forms = case_named_realizations(controller);
   RealizationSearchOptions ro;

@@ -195,6 +195,13 @@ constexpr const char* kReportMarker = ".keel-report";
 
 }  // namespace
 
+void require_sample_time(double h) {
+  if (!(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("--h: sample time " + std::to_string(h) +
+                          " s, expected a positive number of seconds");
+  }
+}
+
 void check_report_target(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();

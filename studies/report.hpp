@@ -40,6 +40,10 @@ std::string uh60_overview_markdown(const nlohmann::json& overview);
 /// Short plain-text summary for the terminal.
 std::string uh60_overview_text(const nlohmann::json& overview);
 
+/// Throws InvalidArgument ("--h: sample time H s, expected a positive number of seconds") unless
+/// the sample time h of a study's discrete loop is positive and finite.
+void require_sample_time(double h);
+
 /// Throws InvalidArgument (one line, with the path) unless `dir` is absent, an empty folder, or a
 /// report folder keel wrote (its `.keel-report` file lists every other entry): keel never
 /// replaces a file or a folder it did not write, nor a report folder someone added files to;

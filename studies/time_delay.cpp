@@ -130,9 +130,7 @@ std::string num(const json& v, int digits = 4) {
 
 json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
   const double h = o.sample_time;
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
-  }
+  require_sample_time(h);
   for (int d : o.delays) {
     if (d < 0) throw InvalidArgument("delay: --delays: " + std::to_string(d) + ", expected >= 0");
   }
@@ -522,9 +520,7 @@ std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
 }
 
 DelayLoop uh60_delay_loop(double h, const std::string& solver) {
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
-  }
+  require_sample_time(h);
   solver_info(solver);
   DelayLoop loop{"uh60", models::uh60_plant(),
                  controllable_companion(models::uh60_pitch_controller()),
@@ -535,9 +531,7 @@ DelayLoop uh60_delay_loop(double h, const std::string& solver) {
 
 DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver) {
   if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
-  if (!(h > 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("delay: --h " + std::to_string(h) + ", expected a sample time > 0 s");
-  }
+  require_sample_time(h);
   solver_info(solver);
   const auto [plant_h, controller_h] = case_models_at(c, h);
   // The models as the case gives them: continuous (fractional delays, exact between samples), or
