@@ -308,7 +308,7 @@ std::string delay_report_markdown(const json& r) {
   std::ostringstream md;
   const double h = r["sample_time"].get<double>();
   const std::string case_name = r["case"].get<std::string>();
-  const std::string controller = r.value("controller", std::string("TF form"));
+  const std::string controller = r.at("controller").get<std::string>();
   md << "# Computational delay in the " << (case_name == "uh60" ? "UH-60 pitch-hold" : case_name)
      << " loop\n\n"
      << "Plant by ZOH and the controller realization `" << controller << "` at h = " << h
