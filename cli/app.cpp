@@ -31,9 +31,9 @@
 #include "benchmarks/bench_riccati.hpp"
 #include "benchmarks/bench_scaling.hpp"
 #include "benchmarks/bench_suite.hpp"
+#include "benchmarks/embedded_data.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
-#include "studies/analyze.hpp"
 #include "studies/case_run.hpp"
 #include "studies/certify.hpp"
 #include "studies/finite_precision.hpp"
@@ -192,17 +192,6 @@ void announce_sparse_work(const keel::CaseFile& c, const std::string& command) {
   std::cerr << "keel: " << command << ": " << line.str() << "\n";
 }
 
-// `keel analyze FILE`: the fragility table of the loop a case file defines.
-int run_analyze_file(const std::string& path, const std::string& out_dir, bool json_stdout) {
-  const keel::CaseFile c = load_case_file(path);  // CaseFileError: exit 2, nothing written
-  const std::filesystem::path dir = report_dir(out_dir, "analyze-" + c.name);
-  announce_sparse_work(c, "analyze");
-  const nlohmann::json a = keel::studies::analyze_case(c);
-  const std::string md = keel::studies::analyze_case_markdown(a);
-  write_report(dir, md, a, json_stdout, "table.json");
-  return stability_exit_code(a["stability"]);
-}
-
 // `keel realize FILE`: the realize tasks of a case file; --objective / --solver, when given,
 // replace the tasks' lists. With both given every realize task would be the same run, so only the
 // first one (with its other options) is kept.
@@ -245,23 +234,58 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   return stability_exit_code(report["stability"]);
 }
 
-int run_analyze(const std::string& case_name, double h, const std::string& out_dir,
+// The sample time of a study of a discrete loop on a case file: a discrete case's own (--h, when
+// given, must equal it); a continuous case is discretized at --h.
+double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
+  if (c.sample_time > 0.0) {
+    if (h_given && h != c.sample_time) {
+      throw keel::InvalidArgument("--h: does not apply to a discrete case file (its sample_time, " +
+                                  std::to_string(c.sample_time) + " s, is the loop's)");
+    }
+    return c.sample_time;
+  }
+  return h;
+}
+
+// A built-in case (uh60, uh60-deg): its case file problems/cases/NAME.json, compiled in, parsed as
+// `keel analyze problems/cases/NAME.json` parses it but with solver names checked for their form
+// only (so that a build without one of the file's solvers still analyzes it).
+keel::CaseFile load_builtin_case(const std::string& name) {
+  return keel::parse_case_json(std::string(keel::bench::builtin_case_json(name)),
+                               "problems/cases/" + name + ".json", {});
+}
+
+// `keel analyze CASE`: the fragility table of a case file's loop, of its sampled loop at --h (a
+// continuous file without a sample_time), and the file's published figures. A built-in case is its
+// case file. Exit 3 (after the report) when a loop's stability is not established.
+int run_analyze(const std::string& case_name, double h, bool h_given, const std::string& out_dir,
                 bool json_stdout) {
-  if (is_case_file(case_name)) return run_analyze_file(case_name, out_dir, json_stdout);
-  const auto variant = parse_case(case_name);
-  if (!variant) {
-    std::cerr << "keel: analyze: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
+  const bool builtin = case_name == "uh60" || case_name == "uh60-deg";
+  if (!builtin && !is_case_file(case_name)) {
+    std::cerr << "keel: analyze: unknown case '" << case_name
+              << "', expected uh60, uh60-deg or a case file (FILE.json)\n";
     return 2;
   }
-  const std::filesystem::path dir = report_dir(out_dir, "analyze-" + case_name);
-  const nlohmann::json table = keel::studies::uh60_fragility_table(*variant, h);
-  const std::string text = keel::studies::fragility_table_text(table);
-  write_report(dir,
-               "# keel analyze " + case_name +
-                   "\n\nFragility of each controller realization (docs/fragility.md).\n\n```\n" +
-                   text + "```\n",
-               table, json_stdout, "table.json", text);
-  return 0;
+  // CaseFileError: exit 2, nothing written
+  const keel::CaseFile c = builtin ? load_builtin_case(case_name) : load_case_file(case_name);
+  keel::studies::AnalyzeOptions o;
+  if (c.sparse_plant) {
+    if (h_given) {
+      throw keel::InvalidArgument(
+          "--h: does not apply to a sparse_state_space plant (it is analyzed as given)");
+    }
+  } else {
+    o.sample_time = case_sample_time(c, h, h_given);
+    keel::studies::require_sample_time(o.sample_time);
+  }
+  const std::filesystem::path dir = report_dir(out_dir, "analyze-" + c.name);
+  announce_sparse_work(c, "analyze");
+  const nlohmann::json a = keel::studies::analyze_case(c, o);
+  write_report(dir, keel::studies::analyze_case_markdown(a), a, json_stdout, "table.json");
+  int rc = 0;
+  for (const nlohmann::json& loop : a["loops"])
+    rc = std::max(rc, stability_exit_code(loop["stability"]));
+  return rc;
 }
 
 int run_realize(const std::string& case_name, const std::string& objective,
@@ -559,19 +583,6 @@ std::vector<int> parse_int_list(const std::string& csv, const std::string& optio
   return out;
 }
 
-// The sample time of a study of a discrete loop on a case file: a discrete case's own (--h, when
-// given, must equal it); a continuous case is discretized at --h.
-double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
-  if (c.sample_time > 0.0) {
-    if (h_given && h != c.sample_time) {
-      throw keel::InvalidArgument("--h: does not apply to a discrete case file (its sample_time, " +
-                                  std::to_string(c.sample_time) + " s, is the loop's)");
-    }
-    return c.sample_time;
-  }
-  return h;
-}
-
 int run_simulate(const std::string& case_name, double h, bool h_given,
                  const std::string& word_lengths, const std::string& mantissas,
                  const std::string& out_dir, bool json_stdout) {
@@ -829,15 +840,13 @@ Command add_analyze(CLI::App& app, const Context& ctx) {
       "analyze", "fragility table of a built-in case or a case file: Psi_total, r_R, r_C per form");
   sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
       ->capture_default_str();
-  CLI::Option* h =
-      sub->add_option("--h", a->h, "sample time of the discrete loop, s (built-in cases)")
-          ->capture_default_str();
+  CLI::Option* h = sub->add_option("--h", a->h,
+                                   "sample time of the sampled loop beside the continuous one, s "
+                                   "(a discrete case file: must equal its sample_time)")
+                       ->capture_default_str();
   sub->add_flag("--json", a->json, "print the table as JSON on stdout");
   return {sub, [a, h, &ctx] {
-            if (is_case_file(a->case_name)) {
-              refuse_if_given(h, "to a case file (its sample_time is the loop's)");
-            }
-            return run_analyze(a->case_name, a->h, ctx.out_dir, a->json);
+            return run_analyze(a->case_name, a->h, h->count() > 0, ctx.out_dir, a->json);
           }};
 }
 

@@ -474,6 +474,7 @@ class Parser {
   VectorXd weights(const json& j, const std::string& path, Index size,
                    const std::string& what) const;
   FragilityOptions fragility(const json& j) const;
+  PublishedFigures published_figures(const json& j) const;
   StabilityRadiusOptions stability_radius(const json& j) const;
 
   std::string source_;
@@ -709,6 +710,38 @@ FragilityOptions Parser::fragility(const json& j) const {
   return o;
 }
 
+PublishedFigures Parser::published_figures(const json& j) const {
+  require_object(j, "published");
+  check_keys(j, "published", {"source", "figures"});
+  PublishedFigures out;
+  out.source = string(required(j, "published", "source"), "published.source");
+  if (out.source.empty()) fail("published.source", "empty (say who reports the figures)");
+  const json& figures = required(j, "published", "figures");
+  if (!figures.is_array() || figures.empty()) {
+    fail("published.figures", "expected a non-empty array of figures, got " + describe(figures));
+  }
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    const std::string path = index_path("published.figures", static_cast<Index>(i));
+    const json& f = figures[i];
+    require_object(f, path);
+    check_keys(f, path, {"name", "psi_total", "real_radius"});
+    PublishedFigure fig;
+    fig.name = string(required(f, path, "name"), key_path(path, "name"));
+    if (fig.name.empty()) fail(key_path(path, "name"), "empty");
+    if (!f.contains("psi_total") && !f.contains("real_radius")) {
+      fail(path, "no figure (give psi_total, real_radius or both)");
+    }
+    for (const char* key : {"psi_total", "real_radius"}) {
+      if (!f.contains(key)) continue;
+      const double v = number(f.at(key), key_path(path, key));
+      if (!(v > 0.0)) fail(key_path(path, key), num(v) + " is out of range (expected > 0)");
+      (std::string(key) == "psi_total" ? fig.psi_total : fig.real_radius) = v;
+    }
+    out.figures.push_back(std::move(fig));
+  }
+  return out;
+}
+
 StabilityRadiusOptions Parser::stability_radius(const json& j) const {
   const std::string path = "stability_radius";
   StabilityRadiusOptions o;
@@ -795,7 +828,7 @@ CaseFile Parser::parse(const json& root) const {
   if (!root.is_object()) fail("(top level)", "expected a JSON object, got " + describe(root));
   check_keys(root, "",
              {"name", "description", "plant", "controller", "interconnection", "sample_time",
-              "discretization", "fragility", "stability_radius", "lqr", "run"});
+              "discretization", "fragility", "stability_radius", "lqr", "published", "run"});
 
   // name, description
   const std::string name = string(required(root, "", "name"), "name");
@@ -815,6 +848,9 @@ CaseFile Parser::parse(const json& root) const {
   }
   const std::string description =
       root.contains("description") ? string(root.at("description"), "description") : "";
+
+  std::optional<PublishedFigures> published;
+  if (root.contains("published")) published = published_figures(root.at("published"));
 
   // models
   const Model plant = model(required(root, "", "plant"), "plant", false);
@@ -1207,6 +1243,7 @@ CaseFile Parser::parse(const json& root) const {
                   .fragility = frag,
                   .stability_radius = radius,
                   .lqr = lqr,
+                  .published = published,
                   .tasks = std::move(tasks),
                   .dense_plant_limit = options_.dense_plant_limit};
 }

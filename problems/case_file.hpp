@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -87,6 +88,21 @@ struct CaseLqrWeights {
   Eigen::VectorXd x0;  ///< initial state of LqrWeightTuning's cost constraint (nonzero)
 };
 
+/// One published figure of the "published" section: a realization of the case's controller as a
+/// source names it, and the values the source reports for it (NaN where it gives none).
+struct PublishedFigure {
+  std::string name;                                               ///< "name", as the source says
+  double psi_total = std::numeric_limits<double>::quiet_NaN();    ///< "psi_total" (> 0)
+  double real_radius = std::numeric_limits<double>::quiet_NaN();  ///< "real_radius" (> 0)
+};
+
+/// "published": figures a source reports for this loop, printed beside keel's own by
+/// `keel analyze` (they are the source's, computed with its conventions, and not checked).
+struct PublishedFigures {
+  std::string source;                    ///< "source": who reports them, and with what caveats
+  std::vector<PublishedFigure> figures;  ///< "figures", at least one
+};
+
 /// A validated case file, models converted and connected.
 struct CaseFile {
   std::string source;       ///< file path (parse_case_file) or source name (parse_case_json)
@@ -122,9 +138,10 @@ struct CaseFile {
   FragilityOptions fragility;  ///< "fragility" (defaults of FragilityOptions)
   /// "stability_radius" when given (then used by every task); absent = each task's default.
   std::optional<StabilityRadiusOptions> stability_radius;
-  std::optional<CaseLqrWeights> lqr;      ///< "lqr" when given
-  std::vector<CaseTask> tasks;            ///< "run", in file order (empty when absent)
-  Eigen::Index dense_plant_limit = 2000;  ///< CaseFileOptions::dense_plant_limit of the parse
+  std::optional<CaseLqrWeights> lqr;          ///< "lqr" when given
+  std::optional<PublishedFigures> published;  ///< "published" when given
+  std::vector<CaseTask> tasks;                ///< "run", in file order (empty when absent)
+  Eigen::Index dense_plant_limit = 2000;      ///< CaseFileOptions::dense_plant_limit of the parse
 };
 
 /// c.plant, or CaseFileError "<source>: plant: N states in sparse_state_space form; <who> needs

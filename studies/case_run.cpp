@@ -110,16 +110,33 @@ json form_row(const std::string& name, const json& psi, const RealStabilityRadiu
   return row;
 }
 
+// The case's fragility options by their case-file names, and as one line for a report.
+json fragility_options_json(const FragilityOptions& o) {
+  const std::string weights = case_name_of(o.eigenvalue_weighting);
+  const std::string summary =
+      (weights == "stability_margin" ? "stability-margin" : weights) + " eigenvalue weights, " +
+      case_name_of(o.perturbation) + " perturbation, " +
+      (o.sensitivity_of == SensitivityOf::Eigenvalue ? "eigenvalue" : "stability-distance") +
+      " sensitivity, " +
+      (o.parameter_weighting == ParameterWeighting::All ? "all entries of X weighted"
+                                                        : "entries exactly 0 or +-1 weighted 0");
+  return {{"perturbation", case_name_of(o.perturbation)},
+          {"sensitivity_of", case_name_of(o.sensitivity_of)},
+          {"parameter_weighting", case_name_of(o.parameter_weighting)},
+          {"eigenvalue_weighting", weights},
+          {"summary", summary}};
+}
+
 json stability_json(const StabilityAssessment& a) {
   return {{"verdict", to_string(a.verdict)}, {"reason", a.reason}};
 }
 
 // analyze_case for a sparse_state_space plant: the partial spectrum of the given loop once (the
 // closed-loop eigenvalues are the same in every realization), then per form the partial Psi
-// (its own eigenvectors) and the radii from one sampling of its response.
-json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
-                         const std::vector<ControllerForm>& forms,
-                         const std::vector<std::string>& skipped) {
+// (its own eigenvectors) and the radii from one sampling of its response. The word-length
+// columns need every eigenvalue and are left null with the reason.
+json analyze_sparse_loop(const CaseFile& c, const StateSpace& k,
+                         const std::vector<ControllerForm>& forms) {
   const SparseStateSpace& plant = *c.sparse_plant;
   const StabilityRadiusOptions radius = c.stability_radius.value_or(StabilityRadiusOptions{});
   const SparseClosedLoop loop = form_sparse_closed_loop(plant, k);
@@ -134,24 +151,30 @@ json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
         psi_lower_bound(ps.sensitivities, loop.controller_order, loop.sample_time, c.fragility),
         real_radius_upper_bound(loop, sp));
   }
+  FragilityOptions skip = c.fragility;
+  skip.parameter_weighting = ParameterWeighting::SkipTrivial;
   json rows = json::array();
   for (const ControllerForm& f : forms) {
     const SparseClosedLoop cl = form_sparse_closed_loop(plant, f.system);
-    json psi = nullptr;
+    json psi = nullptr, psi_skip = nullptr;
     const PartialEigenSensitivities ps = partial_eigen_sensitivities(cl, sp, c.fragility);
     if (ps.sensitivities.well_defined) {
       psi = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, c.fragility).sum());
+      psi_skip = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, skip).sum());
     }
     const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
     const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
-    rows.push_back(form_row(f.name, psi, radii.real(I), radii.complex(I), bounds, stability));
+    json row = form_row(f.name, psi, radii.real(I), radii.complex(I), bounds, stability);
+    row["psi_total_skip_trivial"] = psi_skip;
+    row["fwl_mu"] = nullptr;
+    row["fwl_bits"] = nullptr;
+    row["fwl_note"] =
+        "not computed for a sparse plant (the margin needs every closed-loop eigenvalue)";
+    rows.push_back(std::move(row));
   }
-  return {{"case", c.name},
-          {"source", c.source},
-          {"description", c.description},
-          {"sample_time", c.sample_time},
-          {"plant_order", plant.order()},
-          {"controller_order", k.order()},
+  return {{"loop", loop.sample_time > 0.0 ? "discrete" : "continuous"},
+          {"sample_time", loop.sample_time},
+          {"discretization", nullptr},
           {"closed_loop_poles", poles_json(sp.eigenvalues)},
           {"closed_loop_stable", sp.verdict == StabilityVerdict::Stable},
           {"stability", stability_json(stability)},
@@ -162,96 +185,232 @@ json analyze_sparse_case(const CaseFile& c, const StateSpace& k,
             {"partial", sp.eigenvalues.size() < loop.A_cl.rows()},
             {"unconverged_shifts", sp.unconverged_shifts}}},
           {"bounds", bounds},
-          {"forms", rows},
-          {"skipped_forms", skipped}};
+          {"forms", rows}};
 }
 
-}  // namespace
-
-json analyze_case(const CaseFile& c) {
-  const StateSpace& k = require_controller(c);
-  std::vector<std::string> skipped;
-  const std::vector<ControllerForm> forms = case_controller_forms(k, &skipped);
-  if (c.sparse_plant) return analyze_sparse_case(c, k, forms, skipped);
-  const ClosedLoop loop = form_closed_loop(c.plant, k);
+// One dense loop of the analyze table: every form of `controller` closed around `plant`.
+// `discretization` is null for the case's models as given, and names the methods for a loop the
+// study sampled itself.
+json analyze_dense_loop(const CaseFile& c, const StateSpace& plant, const StateSpace& controller,
+                        const std::vector<ControllerForm>& forms, json discretization) {
+  const ClosedLoop loop = form_closed_loop(plant, controller);
   const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
-  const StabilityAssessment stability = assess_stability(loop.A_cl(), c.sample_time);
+  const StabilityAssessment stability = assess_stability(loop.A_cl(), loop.sample_time);
   const json bounds = realization_bounds_json(loop, c.fragility);
+  FragilityOptions skip = c.fragility;
+  skip.parameter_weighting = ParameterWeighting::SkipTrivial;
+  auto psi_of = [](const ClosedLoop& cl, const FragilityOptions& o) -> json {
+    try {
+      return number_or_null(psi_total(cl, o));
+    } catch (const NumericalError&) {
+      return nullptr;  // defective or nearly defective closed-loop eigenvalues: undefined
+    }
+  };
   json rows = json::array();
   for (const ControllerForm& f : forms) {
-    const ClosedLoop cl = form_closed_loop(c.plant, f.system);
-    json psi = nullptr;
-    try {
-      psi = number_or_null(psi_total(cl, c.fragility));
-    } catch (const NumericalError&) {
-      // defective or nearly defective closed-loop eigenvalues: Psi_total undefined
-    }
+    const ClosedLoop cl = form_closed_loop(plant, f.system);
     const RealStabilityRadius rr =
         real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
-    rows.push_back(form_row(f.name, psi, rr, complex_stability_radius(cl), bounds, stability));
+    json row = form_row(f.name, psi_of(cl, c.fragility), rr, complex_stability_radius(cl), bounds,
+                        stability);
+    row["psi_total_skip_trivial"] = psi_of(cl, skip);
+    const FwlStability fwl = fwl_stability_measure(cl, c.fragility);
+    const bool margin = fwl.mu > 0.0;
+    row["fwl_mu"] = margin ? number_or_null(fwl.mu) : json(nullptr);
+    row["fwl_bits"] = margin ? json(fwl.bits) : json(nullptr);
+    row["fwl_note"] = margin ? ""
+                      : stability.verdict == StabilityVerdict::Stable
+                          ? "undefined: the closed-loop eigenvalue sensitivities are not defined"
+                          : "no margin: the loop is not proved stable";
+    rows.push_back(std::move(row));
   }
-  return {{"case", c.name},
-          {"source", c.source},
-          {"description", c.description},
-          {"sample_time", c.sample_time},
-          {"plant_order", c.plant.order()},
-          {"controller_order", k.order()},
+  return {{"loop", loop.sample_time > 0.0 ? "discrete" : "continuous"},
+          {"sample_time", loop.sample_time},
+          {"discretization", std::move(discretization)},
           {"closed_loop_poles", poles_json(poles)},
           {"closed_loop_stable", stability.verdict == StabilityVerdict::Stable},
           {"stability", stability_json(stability)},
           {"bounds", bounds},
-          {"forms", rows},
-          {"skipped_forms", skipped}};
+          {"forms", rows}};
+}
+
+}  // namespace
+
+std::vector<ControllerForm> analyze_controller_forms(const StateSpace& k,
+                                                     std::vector<std::string>* skipped) {
+  std::vector<ControllerForm> out = case_controller_forms(k, skipped);
+  if (k.order() == 0) return out;
+  const std::string adjoint = "adjoint (given transposed)";
+  if (k.inputs() == 1 && k.outputs() == 1) {
+    const StateSpace t(k.A().transpose(), k.C().transpose(), k.B().transpose(), k.D(),
+                       k.sample_time());
+    out.insert(out.begin() + 1, ControllerForm{adjoint, t, 0.0});
+  } else if (skipped) {
+    skipped->push_back(adjoint +
+                       ": realizes the transposed transfer matrix, the same one only for a "
+                       "single-input single-output controller");
+  }
+  const std::string unit = "modal, unit output gains";
+  try {
+    ModalOptions o;
+    o.scaling = ModalScaling::UnitOutputGain;
+    const TransformedRealization t = modal_form(k, o);
+    auto at = std::find_if(out.begin(), out.end(),
+                           [](const ControllerForm& f) { return f.name == "normalized modal"; });
+    out.insert(at == out.end() ? out.end() : at + 1,
+               ControllerForm{unit, t.system, t.structure_residual});
+  } catch (const std::exception& e) {
+    if (skipped) skipped->push_back(unit + ": " + e.what());
+  }
+  return out;
+}
+
+json analyze_case(const CaseFile& c, const AnalyzeOptions& options) {
+  const StateSpace& k = require_controller(c);
+  const double h = options.sample_time;
+  if (!(h >= 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument("analyze: sample_time " + std::to_string(h) +
+                          ", expected 0 (the case's loop only) or a sample time > 0 s");
+  }
+  const bool models_discrete = c.sample_time > 0.0 && !c.continuous_controller;
+  if (h > 0.0 && h != c.sample_time && (c.sample_time > 0.0 || c.sparse_plant)) {
+    throw InvalidArgument(
+        c.sparse_plant
+            ? "analyze: sample_time: a sparse_state_space plant is analyzed as given only"
+            : "analyze: sample_time " + std::to_string(h) + " s: the case's loop is discrete at " +
+                  std::to_string(c.sample_time) + " s");
+  }
+  std::vector<std::string> skipped;
+  json loops = json::array();
+  if (c.sparse_plant) {
+    loops.push_back(analyze_sparse_loop(c, k, case_controller_forms(k, &skipped)));
+  } else if (models_discrete) {
+    loops.push_back(
+        analyze_dense_loop(c, c.plant, k, analyze_controller_forms(k, &skipped), nullptr));
+  } else {
+    // The continuous loop as given, and the sampled one: at the file's sample time, or at h.
+    const auto [plant, controller] = case_models_at(c, 0.0);
+    loops.push_back(analyze_dense_loop(c, plant, controller,
+                                       analyze_controller_forms(controller, &skipped), nullptr));
+    const double hs = c.sample_time > 0.0 ? c.sample_time : h;
+    if (hs > 0.0) {
+      const auto [pd, kd] = case_models_at(c, hs);
+      std::vector<std::string> skipped_d;
+      const json methods = {{"plant", case_name_of(c.plant_discretization)},
+                            {"controller", case_name_of(c.controller_discretization)}};
+      loops.push_back(
+          analyze_dense_loop(c, pd, kd, analyze_controller_forms(kd, &skipped_d), methods));
+      for (const std::string& s : skipped_d) {
+        if (std::find(skipped.begin(), skipped.end(), s) == skipped.end()) {
+          skipped.push_back("discrete loop: " + s);
+        }
+      }
+    }
+  }
+  json published = nullptr;
+  if (c.published) {
+    published = {{"source", c.published->source}, {"figures", json::array()}};
+    for (const PublishedFigure& f : c.published->figures) {
+      published["figures"].push_back({{"name", f.name},
+                                      {"psi_total", number_or_null(f.psi_total)},
+                                      {"real_radius", number_or_null(f.real_radius)}});
+    }
+  }
+  return {{"case", c.name},
+          {"source", c.source},
+          {"description", c.description},
+          {"plant_order", c.sparse_plant ? c.sparse_plant->order() : c.plant.order()},
+          {"controller_order", k.order()},
+          {"options", fragility_options_json(c.fragility)},
+          {"loops", loops},
+          {"skipped_forms", skipped},
+          {"published", published}};
 }
 
 std::string analyze_case_markdown(const json& a) {
   std::ostringstream md;
-  md << "# keel analyze " << a["case"].get<std::string>() << "\n\n"
-     << a["description"].get<std::string>() << "\n\nSource: " << a["source"].get<std::string>()
-     << "; " << (a["sample_time"].get<double>() > 0 ? "discrete" : "continuous") << " loop"
-     << (a["sample_time"].get<double>() > 0 ? " (h = " + num(a["sample_time"]) + " s)" : "")
-     << ", plant order " << a["plant_order"].get<int>() << ", controller order "
-     << a["controller_order"].get<int>() << "; closed loop " << stability_text(a["stability"])
-     << ".\n\n";
-  if (a.contains("sparse")) {
-    const json& sp = a["sparse"];
-    md << "Sparse plant (" << sp["plant_nonzeros"].get<long long>() << " stored entries). "
-       << (sp["partial"].get<bool>()
-               ? "Psi_total is a PARTIAL sum over the " +
-                     std::to_string(sp["eigenvalues_found"].get<long long>()) +
-                     " closed-loop eigenvalues found nearest the stability boundary (" +
-                     sp["spectrum_method"].get<std::string>() +
-                     "); the radius grid rests on them too, the stability verdict on the dense "
-                     "eigenvalues up to the certificate limit (docs/large-plants.md)."
-               : "Every closed-loop eigenvalue is included (dense eigensolver).")
-       << "\n\n";
+  md << "# keel analyze " << a["case"].get<std::string>() << "\n\n";
+  if (!a["description"].get<std::string>().empty()) {
+    md << a["description"].get<std::string>() << "\n\n";
   }
-  md << "| realization | Psi_total | r_R | at (rad/s) | r_C | Psi / bound - 1 | r_R / bound "
-        "|\n|---|---|---|---|---|---|---|\n";
+  md << "Source: " << a["source"].get<std::string>() << "; plant order "
+     << a["plant_order"].get<long long>() << ", controller order "
+     << a["controller_order"].get<long long>()
+     << ". Psi_total: " << a["options"]["summary"].get<std::string>()
+     << "; Psi(skip): the same with entries exactly 0 or +-1 weighted 0. Radii: 2-norm of a real "
+        "(r_R) or complex (r_C) perturbation of X = [Dc Cc; Bc Ac]. mu: first-order max-norm FWL "
+        "margin; bits: the word length it implies (docs/fragility.md).\n";
   std::vector<std::string> notes;
-  for (const json& f : a["forms"]) {
-    md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
-       << radius_cell(f, "real_radius", notes) << " | " << num(f["real_radius_frequency"]) << " | "
-       << radius_cell(f, "complex_radius", notes) << " | " << num(f["psi_certified_gap"]) << " | "
-       << num(f["real_radius_certified_ratio"]) << " |\n";
+  for (const json& loop : a["loops"]) {
+    const double h = loop["sample_time"].get<double>();
+    md << "\n## "
+       << (h > 0.0 ? "Discrete loop, h = " + num(loop["sample_time"]) + " s" : "Continuous loop");
+    if (loop["discretization"].is_object()) {
+      md << " (plant " << loop["discretization"]["plant"].get<std::string>() << ", controller "
+         << loop["discretization"]["controller"].get<std::string>() << ")";
+    }
+    md << "\n\nClosed loop " << stability_text(loop["stability"]) << ".\n\n";
+    if (loop.contains("sparse")) {
+      const json& sp = loop["sparse"];
+      md << "Sparse plant (" << sp["plant_nonzeros"].get<long long>() << " stored entries). "
+         << (sp["partial"].get<bool>()
+                 ? "Psi_total is a PARTIAL sum over the " +
+                       std::to_string(sp["eigenvalues_found"].get<long long>()) +
+                       " closed-loop eigenvalues found nearest the stability boundary (" +
+                       sp["spectrum_method"].get<std::string>() +
+                       "); the radius grid rests on them too, the stability verdict on the dense "
+                       "eigenvalues up to the certificate limit (docs/large-plants.md)."
+                 : "Every closed-loop eigenvalue is included (dense eigensolver).")
+         << "\n\n";
+    }
+    md << "| realization | Psi_total | Psi(skip) | r_R | at (rad/s) | r_C | mu | bits | Psi / "
+          "bound - 1 | r_R / bound |\n|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const json& f : loop["forms"]) {
+      md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
+         << num(f["psi_total_skip_trivial"]) << " | " << radius_cell(f, "real_radius", notes)
+         << " | " << num(f["real_radius_frequency"]) << " | "
+         << radius_cell(f, "complex_radius", notes) << " | " << num(f["fwl_mu"]) << " | "
+         << (f["fwl_bits"].is_null() ? "-" : std::to_string(f["fwl_bits"].get<int>())) << " | "
+         << num(f["psi_certified_gap"]) << " | " << num(f["real_radius_certified_ratio"]) << " |\n";
+    }
+    md << "\n" << bounds_text(loop["bounds"]) << " (docs/certificates.md).\n";
+    md << (loop.contains("sparse") && loop["sparse"]["partial"].get<bool>()
+               ? "\nClosed-loop eigenvalues found: "
+               : "\nClosed-loop poles: ");
+    bool first = true;
+    for (const json& p : loop["closed_loop_poles"]) {
+      const double im = p[1].get<double>();
+      if (im < 0.0) continue;
+      md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
+      first = false;
+    }
+    md << ".\n";
   }
-  for (std::size_t i = 0; i < notes.size(); ++i) md << "\n[" << i + 1 << "] " << notes[i] << "\n";
-  md << "\n" << bounds_text(a["bounds"]) << " (docs/certificates.md).\n";
+  if (!notes.empty()) md << "\n";
+  for (std::size_t i = 0; i < notes.size(); ++i) md << "[" << i + 1 << "] " << notes[i] << "\n";
+  std::vector<std::string> fwl_notes;
+  for (const json& loop : a["loops"]) {
+    for (const json& f : loop["forms"]) {
+      const std::string n = f["fwl_note"].get<std::string>();
+      if (!n.empty() && std::find(fwl_notes.begin(), fwl_notes.end(), n) == fwl_notes.end()) {
+        fwl_notes.push_back(n);
+      }
+    }
+  }
+  for (const std::string& n : fwl_notes) md << "\nmu and bits \"-\": " << n << ".\n";
   if (!a["skipped_forms"].empty()) {
     md << "\nNot applicable:\n";
     for (const json& s : a["skipped_forms"]) md << "- " << s.get<std::string>() << "\n";
   }
-  md << (a.contains("sparse") && a["sparse"]["partial"].get<bool>()
-             ? "\nClosed-loop eigenvalues found: "
-             : "\nClosed-loop poles: ");
-  bool first = true;
-  for (const json& p : a["closed_loop_poles"]) {
-    const double im = p[1].get<double>();
-    if (im < 0.0) continue;
-    md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
-    first = false;
+  if (a["published"].is_object()) {
+    md << "\n## Published figures\n\nFrom " << a["published"]["source"].get<std::string>()
+       << ". Reported by the source, not computed by keel.\n\n| realization | Psi_total | r_R "
+          "|\n|---|---|---|\n";
+    for (const json& f : a["published"]["figures"]) {
+      md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
+         << num(f["real_radius"]) << " |\n";
+    }
   }
-  md << ".\n";
   return md.str();
 }
 

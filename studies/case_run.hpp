@@ -21,22 +21,55 @@ namespace keel::studies {
 std::vector<ControllerForm> case_controller_forms(const StateSpace& controller,
                                                   std::vector<std::string>* skipped = nullptr);
 
-/// Fragility table of the case's loop (the "analyze" task). JSON with stable keys:
-///   {"case", "source", "description", "sample_time", "plant_order", "controller_order",
-///    "closed_loop_poles", "closed_loop_stable", "stability": {"verdict", "reason"},
-///    "forms": [{"name", "psi_total", "real_radius", "real_radius_frequency",
-///               "real_radius_certified", "real_radius_note", "complex_radius",
-///               "complex_radius_certified", "complex_radius_note", ...}],
-///    "skipped_forms": [...]}
-/// psi_total with the case's fragility options; radii of the whole X; null where undefined.
-/// "stability" is the proved verdict (assess_stability, or the sparse spectrum's verdict):
-/// "stable", "unstable" or "not established"; closed_loop_stable is true only for "stable".
-/// Where it is "not established" the radii are null and their notes say why; a radius that the
-/// level-set certificate did not cover has certified = false and the reason in its note.
-/// InvalidArgument when the case has no controller.
-nlohmann::json analyze_case(const CaseFile& c);
+/// The forms of the analyze table: case_controller_forms, with "adjoint (given transposed)"
+/// (A^T, C^T, B^T, D: the same transfer function for a single-input single-output controller;
+/// the observable companion form when the given one is the controllable companion of a transfer
+/// function) after "given", and "modal, unit output gains" (each state's column of C_c scaled to
+/// unit 2-norm) after "normalized modal". Forms that do not apply are named in `skipped`.
+std::vector<ControllerForm> analyze_controller_forms(const StateSpace& controller,
+                                                     std::vector<std::string>* skipped = nullptr);
 
-/// Markdown rendering of analyze_case.
+/// Options of analyze_case.
+struct AnalyzeOptions {
+  /// For a case whose models are continuous and that gives no sample_time: also analyze the loop
+  /// sampled at this many seconds (plant and controller discretized with the case's methods,
+  /// case_models_at); 0 = the continuous loop only. A case with a sample_time is analyzed at it
+  /// (the continuous models too when the file gave them continuous) and then this must be 0 or
+  /// equal it; a sparse_state_space plant is analyzed as given only (this must be 0).
+  double sample_time = 0.0;
+};
+
+/// Fragility table of the case (the "analyze" task), per loop and per analyze_controller_forms
+/// realization (case_controller_forms for a sparse plant: each form costs a sampling of the large
+/// loop). Loops: the case's models as given (continuous or discrete), and the sampled
+/// loop of AnalyzeOptions::sample_time or of the file's sample_time when the models are
+/// continuous. JSON with stable keys:
+///   {"case", "source", "description", "plant_order", "controller_order",
+///    "options": {"perturbation", "sensitivity_of", "parameter_weighting",
+///                "eigenvalue_weighting", "summary"},
+///    "loops": [{"loop": "continuous"|"discrete", "sample_time", "discretization" (null for the
+///               models as given, else {"plant", "controller"} methods), "closed_loop_poles",
+///               "closed_loop_stable", "stability": {"verdict", "reason"}, "sparse" (sparse
+///               plants only), "bounds",
+///               "forms": [{"name", "psi_total", "psi_total_skip_trivial", "real_radius",
+///                          "real_radius_frequency", "real_radius_certified", "real_radius_note",
+///                          "complex_radius", "complex_radius_certified", "complex_radius_note",
+///                          "fwl_mu", "fwl_bits", "fwl_note", "psi_certified_gap",
+///                          "real_radius_certified_ratio"}]}],
+///    "skipped_forms": [...], "published": null | {"source", "figures": [{"name", "psi_total",
+///    "real_radius"}]}}
+/// psi_total with the case's fragility options, psi_total_skip_trivial the same with
+/// parameter_weighting skip_trivial; radii of the whole X; fwl_mu / fwl_bits the first-order
+/// max-norm margin and its word length (fwl_stability_measure, case's options; null with
+/// fwl_note saying why when there is none). Null where undefined. "stability" is the proved
+/// verdict (assess_stability, or the sparse spectrum's verdict): "stable", "unstable" or "not
+/// established"; closed_loop_stable is true only for "stable". Where it is "not established"
+/// the radii are null and their notes say why; a radius that the level-set certificate did not
+/// cover has certified = false and the reason in its note. "published" repeats the case file's
+/// figures. InvalidArgument when the case has no controller or the sample time does not apply.
+nlohmann::json analyze_case(const CaseFile& c, const AnalyzeOptions& options = {});
+
+/// Markdown rendering of analyze_case (also what `keel analyze` prints).
 std::string analyze_case_markdown(const nlohmann::json& analysis);
 
 /// Every realize task of the case: for each objective x solver, realize() (studies/realize.hpp)

@@ -59,7 +59,8 @@ done < "$bad/expected.txt"
 test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
 
 # Options that do not apply to the input are errors naming the option (exit 2, one line, nothing
-# written), not ignored: --h and --starts with a case file, --solvers that select no entry or
+# written), not ignored: analyze --h other than a discrete case file's sample time or with a sparse
+# plant, realize --h and --starts with a case file, --solvers that select no entry or
 # name none, --solvers on a suite without solvers, --starts out of range, --seed on an unseeded
 # suite or a case file, certify --h other than a discrete case file's sample time.
 example="$src/problems/cases/example_lead_lag.json"
@@ -76,7 +77,8 @@ while IFS='|' read -r option args; do
   n=$((n + 1))
 done << EOF_OPTIONS
 --h|analyze $example --h -1
---h|analyze $example --h 0.01
+--h|analyze $tmp/discrete.json --h 0.2
+--h|analyze $src/problems/cases/chain-1000.json --h 0.01
 --starts|realize $example --starts 3
 --h|realize $example --h 0.1
 --solvers|bench $example --solvers ipopt
@@ -87,7 +89,7 @@ done << EOF_OPTIONS
 --seed|bench $example --seed 3
 --h|certify $tmp/discrete.json --h 0.2
 EOF_OPTIONS
-test "$n" -eq 11
+test "$n" -eq 12
 
 # The same cause, the same one-line error and exit code in every subcommand: an --out that cannot
 # hold a report (under a regular file), an unknown option; a loop of symbolic links says so; an
@@ -124,6 +126,35 @@ grep -q "^| given | stable (exact) |" "$tmp/certify.txt"
 "$keel" analyze "$example" --out "$tmp/good" > "$tmp/analyze.txt"
 grep -q "^| normalized modal |" "$tmp/analyze.txt"
 test -s "$tmp/good/analyze-example-lead-lag/table.json"
+# The continuous file is analyzed as given and sampled at --h (default 0.01 s).
+grep -q "^## Continuous loop$" "$tmp/analyze.txt"
+grep -q "^## Discrete loop, h = 0.01 s (plant zoh, controller tustin)$" "$tmp/analyze.txt"
+"$keel" analyze "$example" --h 0.05 --json --out "$tmp/h05" > "$tmp/analyze-h05.json"
+grep -q '"sample_time": 0.05' "$tmp/analyze-h05.json"
+# A built-in case is its case file: `keel analyze uh60` (the compiled-in copy) prints and writes
+# exactly what `keel analyze problems/cases/uh60.json` does, as Markdown and as JSON, for both
+# plants and at another --h.
+for args in "uh60|problems/cases/uh60.json" "uh60-deg|problems/cases/uh60-deg.json" \
+            "uh60 --h 0.02|problems/cases/uh60.json --h 0.02"; do
+  builtin=${args%%|*}
+  file=${args#*|}
+  for json in "" --json; do
+    # shellcheck disable=SC2086
+    (cd "$src" && "$keel" analyze $builtin $json --out "$tmp/b1" > "$tmp/b1.txt")
+    # shellcheck disable=SC2086
+    (cd "$src" && "$keel" analyze $file $json --out "$tmp/b2" > "$tmp/b2.txt")
+    sed -i "s|$tmp/b[12]/|OUT/|" "$tmp/b1.txt" "$tmp/b2.txt"
+    cmp "$tmp/b1.txt" "$tmp/b2.txt" || { echo "analyze $builtin $json differs from $file"; exit 1; }
+    name=$(ls "$tmp/b1")
+    for f in report.md table.json; do
+      cmp "$tmp/b1/$name/$f" "$tmp/b2/$name/$f" || { echo "analyze $builtin: $f differs"; exit 1; }
+    done
+  done
+  rm -rf "$tmp/b1" "$tmp/b2"
+done
+# The file's published figures are printed beside keel's.
+"$keel" analyze uh60 --out "$tmp/b3" > "$tmp/b3.txt"
+grep -q "^| transfer-function form | 1.601e+10 | 0.001 |$" "$tmp/b3.txt"
 "$keel" realize "$example" --objective psi --solver nlopt:slsqp --out "$tmp/good" \
   > "$tmp/realize.txt" 2> /dev/null
 # The case asks for objectives psi and rs with solvers nlopt:slsqp and nlopt:bobyqa; with

@@ -56,7 +56,7 @@ expect_rc() {  # expect_rc CODE command...
 for n in "${sizes[@]+"${sizes[@]}"}"; do
   case_file "zero-$n" "$n" 7
   expect_rc 0 "$keel" analyze "$tmp/zero-$n.json" --out "$tmp/out"
-  grep -q "closed loop UNSTABLE (eigenvalue 0" "$tmp/stdout.txt" ||
+  grep -q "Closed loop UNSTABLE (eigenvalue 0" "$tmp/stdout.txt" ||
     { echo "zero-$n: analyze did not report UNSTABLE"; cat "$tmp/stdout.txt"; exit 1; }
   grep -q '"verdict": "unstable"' "$tmp/out/analyze-zero-$n/table.json"
   expect_rc 2 "$keel" realize "$tmp/zero-$n.json" --out "$tmp/out"
@@ -78,7 +78,7 @@ fi
 if [ "$part" = dense ] || [ "$part" = all ]; then
 case_file "stable-400" 400 -1
 expect_rc 0 "$keel" analyze "$tmp/stable-400.json" --out "$tmp/out"
-grep -q "; closed loop stable\." "$tmp/stdout.txt"
+grep -q "^Closed loop stable\.$" "$tmp/stdout.txt"
 fi
 echo "sparse verdict ($part): zero eigenvalue UNSTABLE at ${sizes[*]:-no} (+1) states;" \
   "$([ "$part" = stable ] || [ "$part" = all ] && echo "stable 3001-state loop not established (exit 3);")" \

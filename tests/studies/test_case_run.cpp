@@ -16,12 +16,14 @@
 
 #include "base/error.hpp"
 #include "models/large_plants.hpp"
+#include "models/uh60.hpp"
 #include "problems/case_file.hpp"
 #include "require_solvers.hpp"
 #include "solvers/registry.hpp"
-#include "studies/analyze.hpp"
 #include "studies/json_util.hpp"
+#include "studies/report.hpp"
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/discretize.hpp"
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization_bounds.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -61,9 +63,11 @@ CaseFile write_and_parse(const std::string& text, const std::string& name) {
 TEST(CaseRun, NewProblemFromACaseFileEndToEnd) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = write_and_parse(motor_case(0.0), "keel_test_motor.json");
-  const nlohmann::json a = analyze_case(c);
+  const nlohmann::json analysis = analyze_case(c);
+  EXPECT_EQ(analysis["controller_order"].get<int>(), 1);
+  ASSERT_EQ(analysis["loops"].size(), 1u);  // continuous, no sample time asked for
+  const nlohmann::json& a = analysis["loops"][0];
   EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
-  EXPECT_EQ(a["controller_order"].get<int>(), 1);
   // The closed-loop characteristic polynomial is s (s + 2)(s + 6) + 8 (s + 1) = s^3 + 8 s^2 +
   // 20 s + 8: rebuild it from the reported poles.
   std::vector<cd> poly{1.0};
@@ -105,7 +109,12 @@ TEST(CaseRun, TheSameCaseSampled) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   const CaseFile c = write_and_parse(motor_case(0.05), "keel_test_motor_d.json");
   EXPECT_EQ(c.sample_time, 0.05);
-  const nlohmann::json a = analyze_case(c);
+  const nlohmann::json analysis = analyze_case(c);
+  // The continuous models as given and the loop at the file's sample time.
+  ASSERT_EQ(analysis["loops"].size(), 2u);
+  EXPECT_EQ(analysis["loops"][0]["sample_time"].get<double>(), 0.0);
+  const nlohmann::json& a = analysis["loops"][1];
+  EXPECT_EQ(a["sample_time"].get<double>(), 0.05);
   EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
   for (const auto& p : a["closed_loop_poles"]) {
     EXPECT_LT(std::abs(cd(p[0].get<double>(), p[1].get<double>())), 1.0);
@@ -114,39 +123,80 @@ TEST(CaseRun, TheSameCaseSampled) {
   ASSERT_FALSE(r["runs"][0]["best"].is_null());
 }
 
-// problems/cases/uh60.json through the case runner (`keel analyze FILE`) against the built-in
-// table (`keel analyze uh60`, studies/analyze.hpp), continuous loop: the five forms the runner
-// builds are five of the built-in's seven, with the same Psi_total, r_R (and its frequency), r_C
-// and certified gaps. (The built-in table also has the observable companion and unit-output-gain
-// modal forms, mu and bits, and the discrete loop.)
-TEST(CaseRun, Uh60CaseFileAgreesWithTheBuiltInTable) {
+// problems/cases/uh60.json through the case runner (`keel analyze FILE`, which `keel analyze uh60`
+// runs on the compiled-in copy) against the loop built from models/uh60.hpp: the controller
+// realizations of studies/report.hpp (uh60_controller_forms: controllable companion, observable
+// companion, modal, normalized modal, unit-output modal, Schur, balanced) closed around the
+// model's plant, continuous and sampled at 0.01 s (ZOH plant, Tustin controller). Every column of
+// the continuous loop and the given (transfer-function) form of the discrete loop agree to 1e-9.
+TEST(CaseRun, Uh60CaseFileIsTheModelsLoop) {
   const CaseFile c = parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/uh60.json");
-  const nlohmann::json from_file = analyze_case(c);
-  const nlohmann::json built_in = uh60_fragility_table(models::Uh60Variant::RadianConsistent, 0.01);
-  const nlohmann::json& continuous = built_in["loops"][0];
-  ASSERT_EQ(continuous["loop"], "continuous");
-  const std::vector<std::pair<std::string, std::string>> same = {
-      {"given", "transfer-function (controllable companion)"},
-      {"modal", "modal (real Jordan, unscaled)"},
-      {"normalized modal", "normalized modal (equal input/output norm)"},
-      {"Schur", "ordered real Schur"},
-      {"balanced", "balanced (stable part) + normalized modal integrator"}};
-  ASSERT_EQ(from_file["forms"].size(), same.size());
-  for (std::size_t i = 0; i < same.size(); ++i) {
-    const nlohmann::json& a = from_file["forms"][i];
-    ASSERT_EQ(a["name"], same[i].first);
-    const nlohmann::json* b = nullptr;
-    for (const nlohmann::json& f : continuous["forms"]) {
-      if (f["name"] == same[i].second) b = &f;
+  AnalyzeOptions o;
+  o.sample_time = 0.01;
+  const nlohmann::json a = analyze_case(c, o);
+  ASSERT_EQ(a["loops"].size(), 2u);
+  EXPECT_EQ(a["loops"][0]["loop"], "continuous");
+  EXPECT_EQ(a["loops"][1]["loop"], "discrete");
+  EXPECT_EQ(a["loops"][1]["sample_time"].get<double>(), 0.01);
+  const std::vector<ControllerForm> reference = uh60_controller_forms();
+  const std::vector<std::string> names = {"given",
+                                          "adjoint (given transposed)",
+                                          "modal",
+                                          "normalized modal",
+                                          "modal, unit output gains",
+                                          "Schur",
+                                          "balanced"};
+  // reference[at[i]] is the realization named names[i] (uh60_controller_forms lists balanced
+  // before Schur).
+  const std::vector<std::size_t> at = {0, 1, 2, 3, 4, 6, 5};
+  ASSERT_EQ(reference.size(), names.size());
+  const StateSpace plant = models::uh60_plant();
+  FragilityOptions skip;
+  skip.parameter_weighting = ParameterWeighting::SkipTrivial;
+  for (const bool discrete : {false, true}) {
+    const nlohmann::json& loop = a["loops"][discrete ? 1 : 0];
+    ASSERT_EQ(loop["forms"].size(), names.size());
+    EXPECT_TRUE(loop["closed_loop_stable"].get<bool>());
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      const nlohmann::json& row = loop["forms"][i];
+      ASSERT_EQ(row["name"], names[i]);
+      // The complex radius never exceeds the real one; both positive for a stable loop.
+      EXPECT_GT(row["complex_radius"].get<double>(), 0.0);
+      EXPECT_LE(row["complex_radius"].get<double>(), row["real_radius"].get<double>() * (1 + 1e-9));
+      if (discrete && i > 0) continue;
+      SCOPED_TRACE(names[i] + (discrete ? " (discrete)" : " (continuous)"));
+      const ClosedLoop cl =
+          discrete
+              ? form_closed_loop(discretize(plant, 0.01),
+                                 discretize(reference[at[i]].system, 0.01, Discretization::Tustin))
+              : form_closed_loop(plant, reference[at[i]].system);
+      const RealStabilityRadius rr = real_stability_radius(cl);
+      const FwlStability fwl = fwl_stability_measure(cl);
+      const std::vector<std::pair<const char*, double>> expected = {
+          {"psi_total", psi_total(cl)},
+          {"psi_total_skip_trivial", psi_total(cl, skip)},
+          {"real_radius", rr.radius},
+          {"complex_radius", complex_stability_radius(cl).radius},
+          {"fwl_mu", fwl.mu}};
+      for (const auto& [key, value] : expected) {
+        ASSERT_TRUE(row[key].is_number()) << key;
+        EXPECT_NEAR(row[key].get<double>(), value, 1e-9 * std::abs(value)) << key;
+      }
+      EXPECT_EQ(row["fwl_bits"].get<int>(), fwl.bits);
     }
-    ASSERT_NE(b, nullptr) << same[i].second;
-    for (const char* key : {"psi_total", "real_radius", "real_radius_frequency", "complex_radius",
-                            "psi_certified_gap", "real_radius_certified_ratio"}) {
-      ASSERT_TRUE(a[key].is_number()) << same[i].first << " " << key;
-      const double x = a[key].get<double>(), y = (*b)[key].get<double>();
-      EXPECT_NEAR(x, y, 1e-9 * (std::abs(y) + 1e-12)) << same[i].first << " " << key;
-    }
+    // The transfer-function form is far more fragile than the normalized modal and balanced
+    // ones, in both loops (docs/fragility.md).
+    const double tf = loop["forms"][0]["psi_total"], nm = loop["forms"][3]["psi_total"],
+                 bal = loop["forms"][6]["psi_total"];
+    EXPECT_GT(tf / nm, 100.0);
+    EXPECT_GT(tf / bal, 100.0);
   }
+  ASSERT_TRUE(a["published"].is_object());
+  EXPECT_EQ(a["published"]["figures"].size(), 3u);
+  EXPECT_EQ(a["published"]["figures"][0]["psi_total"].get<double>(), 1.6011e10);
+  // A discrete case is analyzed at its own sample time only.
+  o.sample_time = -1.0;
+  EXPECT_THROW(analyze_case(c, o), InvalidArgument);
 }
 
 TEST(CaseRun, CaseWithoutRealizeTaskIsRefused) {
@@ -212,12 +262,14 @@ TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
       "keel-sparse-case.json");
   ASSERT_TRUE(sparse.sparse_plant.has_value());
   ASSERT_EQ(sparse.plant.order(), n);  // the dense copy
-  const nlohmann::json a = analyze_case(sparse);
+  const nlohmann::json analysis = analyze_case(sparse);
+  ASSERT_EQ(analysis["loops"].size(), 1u);
+  const nlohmann::json& a = analysis["loops"][0];
   ASSERT_TRUE(a.contains("sparse"));
   EXPECT_TRUE(a["sparse"]["partial"].get<bool>());
   EXPECT_EQ(a["sparse"]["spectrum_method"], "shift-invert-arnoldi");
   EXPECT_TRUE(a["closed_loop_stable"].get<bool>());
-  EXPECT_EQ(a["plant_order"], n);
+  EXPECT_EQ(analysis["plant_order"], n);
   const std::vector<ControllerForm> forms = case_controller_forms(*sparse.controller);
   ASSERT_EQ(a["forms"].size(), forms.size());
   int compared = 0;
@@ -246,7 +298,7 @@ TEST(CaseRunSparse, AnalyzeAgreesWithTheDensePlant) {
                          real_radius_upper_bound(form_closed_loop(sparse.plant, K)).value -
                      1.0),
             1e-9);
-  const std::string md = analyze_case_markdown(a);
+  const std::string md = analyze_case_markdown(analysis);
   EXPECT_NE(md.find("Psi_total is a PARTIAL sum over the"), std::string::npos) << md;
   EXPECT_NE(md.find("Closed-loop eigenvalues found: "), std::string::npos);
 }

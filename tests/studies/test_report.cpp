@@ -8,7 +8,6 @@
 #include <sstream>
 
 #include "base/error.hpp"
-#include "studies/analyze.hpp"
 #include "studies/report.hpp"
 
 namespace keel::studies {
@@ -109,27 +108,6 @@ TEST(WriteFilesAtomically, NeverReplacesWhatKeelDidNotWrite) {
   EXPECT_NO_THROW(check_report_target(base / std::string(200, 'n')));
   EXPECT_THROW(check_report_target(base / std::string(201, 'n')), InvalidArgument);
   fs::remove_all(base);
-}
-
-TEST(FragilityTable, TfFormIsFarMoreFragileThanModalAndBalanced) {
-  const nlohmann::json t = uh60_fragility_table(models::Uh60Variant::RadianConsistent, 0.01);
-  ASSERT_EQ(t["loops"].size(), 2u);
-  for (const auto& loop : t["loops"]) {
-    ASSERT_EQ(loop["forms"].size(), 7u);
-    std::map<std::string, nlohmann::json> by_name;
-    for (const auto& r : loop["forms"]) {
-      by_name[r["name"]] = r;
-      // The complex radius never exceeds the real one; both are positive for a stable loop.
-      EXPECT_GT(r["complex_radius"].get<double>(), 0.0);
-      EXPECT_LE(r["complex_radius"].get<double>(), r["real_radius"].get<double>() * (1 + 1e-9));
-    }
-    const double tf = by_name["transfer-function (controllable companion)"]["psi_total"];
-    const double nm = by_name["normalized modal (equal input/output norm)"]["psi_total"];
-    const double bal = by_name["balanced (stable part) + normalized modal integrator"]["psi_total"];
-    EXPECT_GT(tf / nm, 100.0) << loop["loop"];
-    EXPECT_GT(tf / bal, 100.0) << loop["loop"];
-  }
-  EXPECT_THROW(uh60_fragility_table(models::Uh60Variant::RadianConsistent, -1.0), std::exception);
 }
 
 }  // namespace
