@@ -153,6 +153,7 @@ struct Realization {
 struct Case {
   std::string name, suite;
   long long controller_order = 0, plant_order = 0;
+  bool has_controller = true;  ///< false when the case records "controller": "none"
   double sample_time = 0.0;
   std::vector<Realization> realizations;
   bool has_bounds = false;
@@ -167,8 +168,10 @@ double psi_gap_of(const Case* c, double psi) {
 double radius_ratio_of(const Case* c, double r) {
   return c && std::isfinite(c->radius_bound) && c->radius_bound > 0.0 ? r / c->radius_bound : kNaN;
 }
+// The realization searches of a case's controller (the kinds with certified gaps); the LQR
+// kinds change the loop itself, and a registered kind poses a problem of its own.
 bool is_realization_problem(const std::string& kind) {
-  return kind.rfind("lqr", 0) != 0;
+  return kind == "min-psi" || kind == "max-rs" || kind == "mix";
 }
 
 struct Results {
@@ -206,6 +209,11 @@ Results parse_results(const json& j) {
     if (!names.insert(c.name).second) bad(p + ".name", "duplicate case name '" + c.name + "'");
     c.suite = get_string(cases[i], p, "suite");
     c.controller_order = get_count(cases[i], p, "controller_order");
+    if (cases[i].contains("controller")) {
+      if (cases[i]["controller"] != "none")
+        bad(p + ".controller", "expected \"none\" when present");
+      c.has_controller = false;
+    }
     c.plant_order = get_count(cases[i], p, "plant_order");
     c.sample_time = get_number(cases[i], p, "sample_time", false, true);
     const std::string rpath = p + ".realizations";
@@ -692,8 +700,9 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
   if (res.cases.empty()) m << "No cases.\n\n";
   for (const Case& c : res.cases) {
     m << "### " << c.name << "\n\nSuite " << md(c.suite) << "; plant order " << c.plant_order
-      << ", controller order " << c.controller_order << ", "
-      << (c.sample_time > 0.0 ? "discrete, h = " + fmt(c.sample_time) + " s" : "continuous")
+      << (c.has_controller ? ", controller order " + std::to_string(c.controller_order)
+                           : std::string(", no controller"))
+      << ", " << (c.sample_time > 0.0 ? "discrete, h = " + fmt(c.sample_time) + " s" : "continuous")
       << ".\n\n";
     if (c.realizations.empty()) {
       m << "No realization table.\n\n";
@@ -951,12 +960,13 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
 
   // Scaling against the controller order.
   m << "## Scaling with the controller order\n\n";
-  std::map<long long, std::vector<const Record*>> by_order;  // successes only
+  std::map<long long, std::vector<const Record*>> by_order;  // successes with a controller only
   for (const Record& r : recs) {
-    if (r.success()) by_order[case_by_name.at(r.case_name)->controller_order].push_back(&r);
+    const Case* c = case_by_name.at(r.case_name);
+    if (r.success() && c->has_controller) by_order[c->controller_order].push_back(&r);
   }
   if (by_order.empty()) {
-    m << "No successes, no scaling data.\n\n";
+    m << "No successes on a case with a controller, no scaling data.\n\n";
   } else {
     m << "Successes of all solvers by controller order (medians over the runs):\n\n"
          "| controller order | cases | successes | median time per evaluation (s) | median time "

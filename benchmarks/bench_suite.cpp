@@ -157,7 +157,8 @@ struct Entry {
   std::size_t case_index;
   std::string kind, solver, start;
   std::size_t start_index;
-  std::string key;  ///< results-cache key (compact JSON)
+  std::string key;                            ///< results-cache key (compact JSON)
+  std::shared_ptr<const PosedProblem> posed;  ///< a registered kind's problem, else null
 };
 
 // 64-bit FNV-1a over the bytes of the doubles and strings that define an entry.
@@ -285,21 +286,10 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-json lqr_record(const LqrWeightTuning& problem, const Solver& solver, const StartingPoint& start,
-                const SolverOptions& so) {
-  const MultiStartResult ms =
-      multi_start(solver, problem, {start}, so, studies::lqr_tuning_validator(problem));
-  const MultiStartRun& run = ms.runs.front();
+// The record of one solve (the fields bench_report.hpp reads), psi and rr those of the design
+// found (null when there is none).
+json solve_record(const Solver& solver, const MultiStartRun& run, json psi, json rr) {
   const SolverResult& r = run.result;
-  json psi = nullptr, rr = nullptr;
-  if (r.x.size() == problem.dimension() && r.x.allFinite() && r.status != SolverStatus::Refused) {
-    try {
-      const LqrTunedDesign d = problem.design(r.x);
-      psi = studies::number_or_null(d.psi_total);
-      rr = studies::number_or_null(d.real_radius);
-    } catch (const std::exception&) {
-    }
-  }
   json history = json::array();
   for (double v : r.history) history.push_back(studies::number_or_null(v));
   return {{"solver", solver.name()},
@@ -322,6 +312,44 @@ json lqr_record(const LqrWeightTuning& problem, const Solver& solver, const Star
           {"history", history}};
 }
 
+json lqr_record(const LqrWeightTuning& problem, const Solver& solver, const StartingPoint& start,
+                const SolverOptions& so) {
+  const MultiStartResult ms =
+      multi_start(solver, problem, {start}, so, studies::lqr_tuning_validator(problem));
+  const MultiStartRun& run = ms.runs.front();
+  const SolverResult& r = run.result;
+  json psi = nullptr, rr = nullptr;
+  if (r.x.size() == problem.dimension() && r.x.allFinite() && r.status != SolverStatus::Refused) {
+    try {
+      const LqrTunedDesign d = problem.design(r.x);
+      psi = studies::number_or_null(d.psi_total);
+      rr = studies::number_or_null(d.real_radius);
+    } catch (const std::exception&) {
+    }
+  }
+  return solve_record(solver, run, psi, rr);
+}
+
+// A registered kind's solve: validated by the kind, Psi_total and r_R of its design if it has one.
+json posed_record(const PosedProblem& posed, const Problem& problem, const Solver& solver,
+                  const StartingPoint& start, const SolverOptions& so) {
+  const MultiStartResult ms =
+      multi_start(solver, problem, {start}, so,
+                  [&](const Eigen::VectorXd& x) { return posed.validate(problem, x); });
+  const MultiStartRun& run = ms.runs.front();
+  const SolverResult& r = run.result;
+  json psi = nullptr, rr = nullptr;
+  if (r.x.size() == problem.dimension() && r.x.allFinite() && r.status != SolverStatus::Refused) {
+    try {
+      const auto [p, q] = posed.fragility_at(problem, r.x);
+      psi = studies::number_or_null(p);
+      rr = studies::number_or_null(q);
+    } catch (const std::exception&) {
+    }
+  }
+  return solve_record(solver, run, psi, rr);
+}
+
 json run_entry(const BenchCase& c, const Entry& e, int repetitions) {
   const std::unique_ptr<Solver> solver = make_solver(e.solver);
   std::unique_lock<std::mutex> lock(serial_solver_mutex(), std::defer_lock);
@@ -330,7 +358,13 @@ json run_entry(const BenchCase& c, const Entry& e, int repetitions) {
   json rec;
   double spent = 0.0;
   for (int k = 0; k < repetitions; ++k) {
-    if (is_lqr(e.kind)) {
+    if (e.posed) {
+      const std::unique_ptr<Problem> problem = e.posed->make_problem();
+      SolverOptions so = e.posed->solver_options(e.solver, *problem);
+      so.time_limit = std::min(so.time_limit, c.time_limit);
+      rec =
+          posed_record(*e.posed, *problem, *solver, problem->starting_points()[e.start_index], so);
+    } else if (is_lqr(e.kind)) {
       const LqrWeightTuning problem = make_lqr(c, e.kind);
       SolverOptions so = studies::lqr_tuning_solver_options(e.solver, problem);
       so.time_limit = std::min(so.time_limit, c.time_limit);
@@ -374,10 +408,14 @@ json case_json(const BenchCase& c) {
   }
   json out = {{"name", c.name},
               {"suite", c.suite},
-              {"controller_order", c.controller.order()},
+              {"controller_order", c.has_controller ? c.controller.order() : 0},
               {"plant_order", c.plant.order()},
               {"sample_time", h},
               {"realizations", forms}};
+  if (!c.has_controller) {
+    out["controller"] = "none";
+    return out;
+  }
   try {
     out["bounds"] = studies::realization_bounds_json(form_closed_loop(c.plant, c.controller),
                                                      c.search.fragility);
@@ -443,12 +481,17 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
   const CaseFile f = parse_case_file(path, po);
   const StateSpace& plant = dense_case_plant(f, "keel bench");
   BenchCase c(f.name, "file", plant, f.controller.value_or(plant));
+  c.has_controller = f.controller.has_value();
   if (f.controller) c.forms = studies::case_controller_forms(*f.controller);
   for (const CaseTask& t : f.tasks) {
     if (const auto* r = std::get_if<RealizeTask>(&t)) {
       c.search = r->options;
       for (const RealizationObjective o : r->objectives) {
         c.problems.push_back({objective_kind(o), r->solvers});
+      }
+    } else if (const auto* k = std::get_if<PosedTask>(&t)) {
+      for (const std::shared_ptr<const PosedProblem>& p : k->problems) {
+        c.problems.push_back({p->kind(), p->solvers(), p});
       }
     } else if (const auto* q = std::get_if<LqrTuningTask>(&t)) {
       // The parser guarantees the "lqr" section and a continuous plant (the file's own, or its
@@ -462,7 +505,9 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
     }
   }
   if (c.problems.empty()) {
-    throw InvalidArgument(path + ": run: no realize or lqr_tuning task to benchmark");
+    throw InvalidArgument(path + ": run: no task to benchmark (realize, lqr_tuning" +
+                          std::string(problem_kind_names().empty() ? "" : " or a registered kind") +
+                          ")");
   }
   return {c};
 }
@@ -480,7 +525,12 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
       std::vector<StartingPoint> starts;
       std::vector<double> f0;
       Fingerprint base;
-      if (is_lqr(p.kind)) {
+      if (p.posed) {
+        const std::unique_ptr<Problem> problem = p.posed->make_problem();
+        starts = problem->starting_points();
+        for (const StartingPoint& s : starts) f0.push_back(start_objective(*problem, s));
+        add_problem(base, *problem);
+      } else if (is_lqr(p.kind)) {
         if (!c.lqr)
           throw InvalidArgument("bench: case " + c.name + ": " + p.kind + " without LQR data");
         const LqrWeightTuning problem = make_lqr(c, p.kind);
@@ -507,7 +557,7 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
                             {"solver", solver},        {"start", starts[k].name},
                             {"version", KEEL_VERSION}, {"commit", KEEL_GIT_COMMIT},
                             {"fingerprint", fp.hex()}};
-          entries.push_back({i, p.kind, solver, starts[k].name, k, key.dump()});
+          entries.push_back({i, p.kind, solver, starts[k].name, k, key.dump(), p.posed});
         }
       }
     }

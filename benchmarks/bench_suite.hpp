@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -17,16 +18,20 @@
 #include "synthesis/eigen.hpp"
 
 #include "problems/lqr_tuning.hpp"
+#include "problems/problem_kind.hpp"
 #include "problems/realization_search.hpp"
 #include "studies/report.hpp"
 
 namespace keel::bench {
 
 /// One problem kind of a case and the solvers to run on it. Kinds: "min-psi", "max-rs", "mix"
-/// (realization searches) and "lqr-psi", "lqr-rs" (LQR weight tuning).
+/// (realization searches), "lqr-psi", "lqr-rs" (LQR weight tuning), which the runner builds from
+/// the case, and the kinds of registered tasks (problems/problem_kind.hpp), which bring their own.
 struct BenchProblem {
   std::string kind;
   std::vector<std::string> solvers;  ///< registry names
+  /// The problem of a registered kind (kind == posed->kind()); null for the built-in kinds.
+  std::shared_ptr<const PosedProblem> posed = nullptr;
 };
 
 /// The data of an LQR weight-tuning problem (problems/lqr_tuning.hpp).
@@ -50,7 +55,10 @@ struct BenchCase {
   std::vector<studies::ControllerForm> forms;  ///< the realization table of the report
   std::vector<BenchProblem> problems;
   std::optional<BenchLqr> lqr;  ///< required by the lqr-* kinds
-  double time_limit = 5.0;      ///< s per solve
+  /// False for a case file without a controller (only LQR or registered-kind problems): then
+  /// `controller` is a placeholder, the case records "controller": "none" and no bounds.
+  bool has_controller = true;
+  double time_limit = 5.0;  ///< s per solve
 };
 
 /// Suite names (the uh60 and quadrotor cases are the built-in case files problems/cases/uh60.json
@@ -73,9 +81,9 @@ bool suite_has_riccati(const std::string& suite);
 /// "large" (not part of "all": its dense runs at n = 1000 take minutes).
 bool suite_has_scaling(const std::string& suite);
 
-/// The cases of a case file's realize and lqr_tuning tasks (one case; "all" solver lists mean
-/// every registered solver, as for keel realize). Throws CaseFileError for an invalid file,
-/// InvalidArgument when it has neither task.
+/// The cases of a case file's realize, lqr_tuning and registered-kind tasks (one case; "all"
+/// solver lists mean every registered solver, as for keel realize). Throws CaseFileError for an
+/// invalid file, InvalidArgument when it has none of these tasks.
 std::vector<BenchCase> case_file_cases(const std::string& path);
 
 /// A way to share out the entries of run_bench among processes (benchmarks/bench_mpi.hpp spreads

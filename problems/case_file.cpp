@@ -1057,6 +1057,12 @@ CaseFile Parser::parse(const json& root) const {
 
   // run
   std::vector<CaseTask> tasks;
+  struct PendingTask {
+    std::size_t index;  // into tasks
+    std::size_t run;    // into "run"
+    const ProblemKind* kind;
+  };
+  std::vector<PendingTask> posed;
   if (root.contains("run")) {
     const json& run = root.at("run");
     if (!run.is_array()) fail("run", "expected an array of tasks, got " + describe(run));
@@ -1064,7 +1070,8 @@ CaseFile Parser::parse(const json& root) const {
       const std::string path = index_path("run", static_cast<Index>(t));
       const json& task = run[t];
       require_object(task, path);
-      const std::vector<std::string> kinds = {"analyze", "realize", "lqr_tuning"};
+      std::vector<std::string> kinds = {"analyze", "realize", "lqr_tuning"};
+      for (const std::string& k : problem_kind_names()) kinds.push_back(k);
       const std::string task_path = key_path(path, "task");
       if (!task.contains("task")) {
         fail(task_path, "missing required key (one of: " + join(kinds) + ")");
@@ -1098,7 +1105,15 @@ CaseFile Parser::parse(const json& root) const {
       auto need_controller = [&](const std::string& what) {
         if (!eff_controller) fail(task_path, what + " needs a controller (the file has none)");
       };
-      if (kind == 0) {
+      if (kind >= 3) {
+        // A registered kind: its keys now, its problems once the rest of the file is read.
+        const ProblemKind* registered = find_problem_kind(kinds[kind]);
+        std::vector<std::string> allowed{"task"};
+        allowed.insert(allowed.end(), registered->keys.begin(), registered->keys.end());
+        check_keys(task, path, allowed);
+        posed.push_back({tasks.size(), t, registered});
+        tasks.emplace_back(PosedTask{registered->task, {}});
+      } else if (kind == 0) {
         check_keys(task, path, {"task"});
         need_controller("analyze");
         tasks.emplace_back(AnalyzeTask{});
@@ -1224,28 +1239,65 @@ CaseFile Parser::parse(const json& root) const {
     }
   }
 
-  return CaseFile{.source = source_,
-                  .name = name,
-                  .description = description,
-                  .plant = eff_sparse && eff_sparse->order() <= options_.dense_plant_limit
-                               ? eff_sparse->to_dense()
-                               : eff_plant,
-                  .sparse_plant = eff_sparse,
-                  .controller = eff_controller,
-                  .continuous_plant = continuous_plant,
-                  .continuous_controller = continuous_controller,
-                  .sample_time = h,
-                  .plant_discretization = plant_method,
-                  .controller_discretization = controller_method,
-                  .feedback_sign = sign,
-                  .measured_outputs = measured,
-                  .actuated_inputs = actuated,
-                  .fragility = frag,
-                  .stability_radius = radius,
-                  .lqr = lqr,
-                  .published = published,
-                  .tasks = std::move(tasks),
-                  .dense_plant_limit = options_.dense_plant_limit};
+  CaseFile out{.source = source_,
+               .name = name,
+               .description = description,
+               .plant = eff_sparse && eff_sparse->order() <= options_.dense_plant_limit
+                            ? eff_sparse->to_dense()
+                            : eff_plant,
+               .sparse_plant = eff_sparse,
+               .controller = eff_controller,
+               .continuous_plant = continuous_plant,
+               .continuous_controller = continuous_controller,
+               .sample_time = h,
+               .plant_discretization = plant_method,
+               .controller_discretization = controller_method,
+               .feedback_sign = sign,
+               .measured_outputs = measured,
+               .actuated_inputs = actuated,
+               .fragility = frag,
+               .stability_radius = radius,
+               .lqr = lqr,
+               .published = published,
+               .tasks = {},
+               .dense_plant_limit = options_.dense_plant_limit};
+  // The registered kinds' tasks see the whole file but its tasks.
+  for (const PendingTask& p : posed) {
+    const std::string path = index_path("run", static_cast<Index>(p.run));
+    const TaskInput input{
+        .task = root.at("run")[p.run],
+        .path = path,
+        .source = source_,
+        .case_file = out,
+        .solvers = [&](const std::string& key, const std::vector<std::string>& fallback) {
+          const json& task = root.at("run")[p.run];
+          return task.contains(key) ? solvers(task.at(key), key_path(path, key)) : fallback;
+        }};
+    std::vector<std::shared_ptr<const PosedProblem>> problems;
+    try {
+      problems = p.kind->parse(input);
+    } catch (const CaseFileError&) {
+      throw;
+    } catch (const std::exception& e) {
+      fail(path, p.kind->task + ": " + e.what());
+    }
+    if (problems.empty()) fail(path, p.kind->task + ": the task poses no problem");
+    for (const auto& problem : problems) {
+      if (!problem || problem->solvers().empty()) {
+        fail(path, p.kind->task + ": a posed problem without solvers");
+      }
+      for (const std::string& name : problem->solvers()) {
+        const auto& known = options_.known_solvers;
+        if (!known.empty() && std::find(known.begin(), known.end(), name) == known.end()) {
+          fail(path, p.kind->task + ": unknown solver \"" + name + "\" (known: " + join(known) +
+                         ")");
+        }
+      }
+    }
+    std::get<PosedTask>(tasks[p.index]).problems = std::move(problems);
+  }
+  out.tasks = std::move(tasks);
+  return out;
 }
 
 }  // namespace

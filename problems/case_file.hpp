@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -17,6 +18,7 @@
 
 #include "base/error.hpp"
 #include "problems/lqr_tuning.hpp"
+#include "problems/problem_kind.hpp"
 #include "problems/realization_search.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/fragility.hpp"
@@ -78,8 +80,14 @@ struct LqrTuningTask {
   std::vector<std::string> solvers;  ///< "solvers", default "all"
 };
 
+/// A task of a registered kind (problems/problem_kind.hpp): its name and the problems it poses.
+struct PosedTask {
+  std::string task;                                           ///< the "task" value
+  std::vector<std::shared_ptr<const PosedProblem>> problems;  ///< at least one
+};
+
 /// One entry of "run", in file order.
-using CaseTask = std::variant<AnalyzeTask, RealizeTask, LqrTuningTask>;
+using CaseTask = std::variant<AnalyzeTask, RealizeTask, LqrTuningTask, PosedTask>;
 
 /// The "lqr" section: nominal diagonal weights and the initial state of the cost constraint.
 struct CaseLqrWeights {
