@@ -1289,8 +1289,8 @@ CaseFile Parser::parse(const json& root) const {
       for (const std::string& name : problem->solvers()) {
         const auto& known = options_.known_solvers;
         if (!known.empty() && std::find(known.begin(), known.end(), name) == known.end()) {
-          fail(path, p.kind->task + ": unknown solver \"" + name + "\" (known: " + join(known) +
-                         ")");
+          fail(path,
+               p.kind->task + ": unknown solver \"" + name + "\" (known: " + join(known) + ")");
         }
       }
     }
