@@ -19,6 +19,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   gnuplot-nox
+  python3
   libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev
 )

@@ -73,6 +73,10 @@ if(KEEL_ALL_BACKENDS)
     add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
              $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
   endforeach()
+  # The "real output" blocks of README.md and docs/ are what their commands print now
+  # (scripts/doc-outputs.py regenerates them).
+  add_test(NAME docs.outputs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/doc-outputs.py
+           --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}
@@ -83,7 +87,7 @@ endif()
 # keel_toy (tests/toy/, outside the globbed test folders) is the keel command (cli/app.hpp) with
 # "toy:bobyqa" (NLopt's BOBYQA behind another name) registered first.
 if(KEEL_WITH_NLOPT)
-  keel_add_command_executable(keel_toy toy/keel_toy.cpp)
+  keel_add_command_executable(keel_toy toy/keel_toy.cpp toy/toy_kind.cpp)
   add_test(NAME cli.toy_solver COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/toy_solver.sh
            $<TARGET_FILE:keel_toy> $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR})
 endif()
