@@ -479,6 +479,7 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
   CaseFileOptions po;
   po.known_solvers = solver_names();
   const CaseFile f = parse_case_file(path, po);
+  require_runnable_tasks(f);
   const StateSpace& plant = dense_case_plant(f, "keel bench");
   BenchCase c(f.name, "file", plant, f.controller.value_or(plant));
   c.has_controller = f.controller.has_value();

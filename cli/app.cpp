@@ -199,6 +199,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
                      const std::optional<std::string>& solver, const std::string& out_dir,
                      bool json_stdout) {
   keel::CaseFile c = load_case_file(path);
+  keel::require_runnable_tasks(c);  // before the task lists are edited: its run[k] is the file's
   // The folder says what ran: realize-NAME for the file's tasks, with -OBJECTIVE and -SOLVER
   // (':' as '-') when the command line replaced them, so that runs do not replace each other.
   std::string folder = "realize-" + c.name;

@@ -1171,19 +1171,9 @@ CaseFile Parser::parse(const json& root) const {
                "starting realization and does not move with T, so the searched value would not "
                "be Psi_total of the result (use all)");
         }
-        if (eff_controller->order() == 0) {
-          fail(task_path, "realize needs a dynamic controller (this one is a static gain)");
-        }
-        // A sparse loop is checked by the search itself (its spectrum is the expensive part).
-        const Eigen::VectorXcd ev =
-            loop ? Eigen::EigenSolver<MatrixXd>(loop->A_cl(), false).eigenvalues()
-                 : Eigen::VectorXcd();
-        for (Index k = 0; k < ev.size(); ++k) {
-          if (!is_stable_eigenvalue(ev[k], loop->sample_time)) {
-            fail(task_path, "realize needs a stable closed loop, but it has the eigenvalue " +
-                                eigenvalue_text(ev[k]) + " (check interconnection.feedback_sign)");
-          }
-        }
+        // Whether the loop lets the search run (a dynamic controller, a stable loop) is checked by
+        // the commands that run it (require_runnable_tasks), not here: the other commands study
+        // the loop, unstable or not.
         tasks.emplace_back(std::move(r));
       } else {
         check_keys(task, path,
@@ -1344,6 +1334,27 @@ CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options
     throw CaseFileError(path, "", "the file grew while it was read");
   }
   return parse_case_json(text, path, options);
+}
+
+void require_runnable_tasks(const CaseFile& c) {
+  for (std::size_t i = 0; i < c.tasks.size(); ++i) {
+    if (!std::holds_alternative<RealizeTask>(c.tasks[i]) || !c.controller) continue;
+    const std::string path = index_path("run", static_cast<Index>(i)) + ".task";
+    if (c.controller->order() == 0) {
+      throw CaseFileError(c.source, path,
+                          "realize needs a dynamic controller (this one is a static gain)");
+    }
+    if (c.sparse_plant) continue;  // the search checks a sparse loop (its spectrum is the cost)
+    const ClosedLoop loop = form_closed_loop(c.plant, *c.controller);
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(loop.A_cl(), false).eigenvalues();
+    for (Index k = 0; k < ev.size(); ++k) {
+      if (!is_stable_eigenvalue(ev[k], loop.sample_time)) {
+        throw CaseFileError(c.source, path,
+                            "realize needs a stable closed loop, but it has the eigenvalue " +
+                                eigenvalue_text(ev[k]) + " (check interconnection.feedback_sign)");
+      }
+    }
+  }
 }
 
 const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who) {

@@ -157,6 +157,13 @@ struct CaseFile {
 /// than its dense_plant_limit.
 const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who);
 
+/// Throws CaseFileError "<source>: run[k].task: <why>" for the first realize task that cannot run
+/// on the case's loop: a static-gain controller, or a dense loop that is not stable (a sparse
+/// loop is checked by the search itself). The parser accepts such a file, since every other
+/// command studies the loop as it is (analyze and certify report it UNSTABLE); the commands that
+/// run the tasks (realize_case, keel bench) call this first.
+void require_runnable_tasks(const CaseFile& c);
+
 /// The largest case file parse_case_file reads, in bytes (256 MiB: room for 10^7 sparse entries).
 inline constexpr std::uintmax_t kMaxCaseFileBytes = 256u << 20;
 

@@ -416,6 +416,7 @@ std::string analyze_case_markdown(const json& a) {
 
 json realize_case(const CaseFile& c, const std::function<void(const std::string&)>& progress) {
   const StateSpace& k = require_controller(c);
+  require_runnable_tasks(c);
   const std::vector<ControllerForm> forms = case_controller_forms(k);
   json runs = json::array();
   json stability;

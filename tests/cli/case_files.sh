@@ -37,9 +37,24 @@ refused() {
 if [ "$part" = malformed ] || [ "$part" = all ]; then
 bad="$src/tests/cases/bad"
 count=0
-while IFS=$'\t' read -r file field message; do
+while IFS=$'\t' read -r file field message when; do
   case "$file" in '#'* | '') continue ;; esac
-  for cmd in analyze realize bench certify; do
+  commands="analyze realize bench certify"
+  if [ "$when" = run ]; then
+    # The file parses; only the commands that run its tasks refuse it. The others study the loop:
+    # analyze reports it (exit 0), certify says whether it is stable (exit 0, or 1 when not).
+    commands="realize bench"
+    set +e
+    "$keel" analyze "$bad/$file" --out "$tmp/run-$count" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"
+    rc_analyze=$?
+    "$keel" certify "$bad/$file" --out "$tmp/run-$count" > /dev/null 2>> "$tmp/stderr.txt"
+    rc_certify=$?
+    set -e
+    test "$rc_analyze" -eq 0 || { echo "analyze $file: exit $rc_analyze"; cat "$tmp/stderr.txt"; exit 1; }
+    test "$rc_certify" -le 1 || { echo "certify $file: exit $rc_certify"; cat "$tmp/stderr.txt"; exit 1; }
+    grep -q "^# keel analyze bad$" "$tmp/stdout.txt"
+  fi
+  for cmd in $commands; do
     out="$tmp/out-$count-$cmd"
     set +e
     "$keel" "$cmd" "$bad/$file" --out "$out" > "$tmp/stdout.txt" 2> "$tmp/stderr.txt"

@@ -464,6 +464,7 @@ TEST(CaseFile, ErrorsAreInvalidArgumentAndOneLine) {
 
 struct Expectation {
   std::string file, field, message;
+  bool at_run = false;  ///< the fourth column "run": refused by require_runnable_tasks only
 };
 
 std::vector<Expectation> expectations() {
@@ -477,7 +478,12 @@ std::vector<Expectation> expectations() {
       ADD_FAILURE() << "malformed line in expected.txt: " << line;
       continue;
     }
-    out.push_back({line.substr(0, a), line.substr(a + 1, b - a - 1), line.substr(b + 1)});
+    const std::size_t c = line.find('\t', b + 1);
+    const std::string when = c == std::string::npos ? "" : line.substr(c + 1);
+    if (!when.empty() && when != "run") ADD_FAILURE() << "unknown fourth column: " << line;
+    out.push_back({line.substr(0, a), line.substr(a + 1, b - a - 1),
+                   line.substr(b + 1, c == std::string::npos ? std::string::npos : c - b - 1),
+                   when == "run"});
   }
   return out;
 }
@@ -623,8 +629,14 @@ TEST(CaseFile, EveryMalformedFileGivesItsOneLineError) {
     SCOPED_TRACE(e.file);
     const std::string path = kBad + e.file;
     try {
-      parse_case_file(path, registry());
-      ADD_FAILURE() << e.file << " parsed without error";
+      const CaseFile c = parse_case_file(path, registry());
+      if (e.at_run) {
+        // It parses (every study of the loop takes it); running its tasks is refused.
+        require_runnable_tasks(c);
+        ADD_FAILURE() << e.file << ": its tasks were accepted";
+      } else {
+        ADD_FAILURE() << e.file << " parsed without error";
+      }
     } catch (const CaseFileError& error) {
       const std::string what = error.what();
       EXPECT_EQ(what.find('\n'), std::string::npos) << what;
