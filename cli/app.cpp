@@ -133,7 +133,7 @@ void write_report_files(const std::filesystem::path& dir,
 int run_uh60(const std::string& variant_name, const std::string& out_dir, bool json_stdout) {
   const auto variant = parse_case(variant_name);
   if (!variant) {
-    std::cerr << "keel: --variant: unknown case '" << variant_name
+    std::cerr << "keel: overview: unknown case '" << variant_name
               << "', expected uh60 or uh60-deg\n";
     return 2;
   }
@@ -514,10 +514,14 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   return 0;
 }
 
-int run_quadrotor(double t_end, double max_omega, const std::string& out_dir) {
+int run_quadrotor(double t_end, double max_omega, const std::string& out_dir, bool json_stdout) {
   const std::filesystem::path dir = report_dir(out_dir, "quadrotor-simulate");
   const auto files = keel::studies::quadrotor_simulation_report(t_end, max_omega);
   keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("report.json");
+    return 0;
+  }
   std::cout << files.at("report.md").substr(0, files.at("report.md").find("Closed-loop"))
             << "report: " << (dir / "report.md").string() << "\n";
   return 0;
@@ -531,17 +535,22 @@ std::string markdown_section(const std::string& md, const std::string& heading) 
   return md.substr(a + 1, b == std::string::npos ? std::string::npos : b - a);
 }
 
-int run_envelope(const keel::studies::QuadrotorEnvelopeReportOptions& o,
-                 const std::string& out_dir) {
+int run_envelope(const keel::studies::QuadrotorEnvelopeReportOptions& o, const std::string& out_dir,
+                 bool json_stdout) {
   const std::filesystem::path dir = report_dir(out_dir, "quadrotor-envelope");
   const auto files = keel::studies::quadrotor_envelope_report(o);
   keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("envelope.json");
+    return 0;
+  }
   std::cout << markdown_section(files.at("envelope.md"), "## Comparison")
             << "report: " << (dir / "envelope.md").string() << "\n";
   return 0;
 }
 
-int run_quadrotor_realize(double h, int random_starts, const std::string& out_dir) {
+int run_quadrotor_realize(double h, int random_starts, const std::string& out_dir,
+                          bool json_stdout) {
   if (!starts_ok(random_starts)) return 2;
   if (!(h >= 0.0) || !std::isfinite(h)) {
     std::cerr << "keel: --h: " << h << ", expected a sample time >= 0 s\n";
@@ -554,6 +563,10 @@ int run_quadrotor_realize(double h, int random_starts, const std::string& out_di
   const std::filesystem::path dir = report_dir(out_dir, "quadrotor-realize");
   const auto files = keel::studies::quadrotor_realization_report(o);
   keel::studies::write_files_atomically(dir, files);
+  if (json_stdout) {
+    std::cout << files.at("table.json");
+    return 0;
+  }
   std::cout << files.at("report.md") << "report: " << (dir / "report.md").string() << "\n";
   return 0;
 }
@@ -821,10 +834,11 @@ Command add_uh60(CLI::App& app, const Context& ctx) {
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand(
-      "uh60",
+      "overview",
       "UH-60 pitch-hold loop: plant poles, controller realizations, closed-loop poles "
-      "(the default when no subcommand is given)");
-  sub->add_option("--variant", a->variant, "uh60 (radian-consistent, default) or uh60-deg")
+      "(the default when no subcommand is given; also `keel uh60`)");
+  sub->alias("uh60");
+  sub->add_option("case", a->variant, "uh60 (radian-consistent, default) or uh60-deg")
       ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout instead of the summary");
   return {sub, [a, &ctx] { return run_uh60(a->variant, ctx.out_dir, a->json); }};
@@ -1121,12 +1135,18 @@ std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
 
   CLI::App* simulate = quadrotor->add_subcommand(
       "simulate", "hover LQR from the seed's initial condition: CSV, PNG plots, report");
-  auto sim = std::make_shared<std::pair<double, double>>(10.0, 0.0);  // t_end, max_omega
-  simulate->add_option("--t-end", sim->first, "simulated time, s")->capture_default_str();
-  simulate->add_option("--max-omega", sim->second, "rotor speed limit, rad/s (0 = none)")
+  struct SimulateArgs {
+    double t_end = 10.0, max_omega = 0.0;
+    bool json = false;
+  };
+  auto sim = std::make_shared<SimulateArgs>();
+  simulate->add_option("--t-end", sim->t_end, "simulated time, s")->capture_default_str();
+  simulate->add_option("--max-omega", sim->max_omega, "rotor speed limit, rad/s (0 = none)")
       ->capture_default_str();
-  commands.push_back(
-      {simulate, [sim, &ctx] { return run_quadrotor(sim->first, sim->second, ctx.out_dir); }});
+  simulate->add_flag("--json", sim->json, "print report.json on stdout");
+  commands.push_back({simulate, [sim, &ctx] {
+                        return run_quadrotor(sim->t_end, sim->max_omega, ctx.out_dir, sim->json);
+                      }});
 
   CLI::App* envelope = quadrotor->add_subcommand(
       "envelope", "one-state-at-a-time LQR envelope sweep, gain schedule, hover vs scheduled runs");
@@ -1144,17 +1164,27 @@ std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
       ->capture_default_str();
   envelope->add_option("--points", env->points, "grid points per swept state (odd)")
       ->capture_default_str();
-  commands.push_back({envelope, [env, &ctx] { return run_envelope(*env, ctx.out_dir); }});
+  auto env_json = std::make_shared<bool>(false);
+  envelope->add_flag("--json", *env_json, "print envelope.json on stdout");
+  commands.push_back(
+      {envelope, [env, env_json, &ctx] { return run_envelope(*env, ctx.out_dir, *env_json); }});
 
   CLI::App* realize = quadrotor->add_subcommand(
       "realize", "realization table of the hover LQG controller: standard forms and optima");
-  auto real = std::make_shared<std::pair<double, int>>(0.01, 0);  // h, random starts
-  realize->add_option("--h", real->first, "sample time of the discrete columns, s (0 = none)")
+  struct RealizeArgs {
+    double h = 0.01;
+    int starts = 0;
+    bool json = false;
+  };
+  auto real = std::make_shared<RealizeArgs>();
+  realize->add_option("--h", real->h, "sample time of the discrete columns, s (0 = none)")
       ->capture_default_str();
-  realize->add_option("--starts", real->second, "seeded random starts besides the named ones")
+  realize->add_option("--starts", real->starts, "seeded random starts besides the named ones")
       ->capture_default_str();
+  realize->add_flag("--json", real->json, "print table.json on stdout");
   commands.push_back({realize, [real, &ctx] {
-                        return run_quadrotor_realize(real->first, real->second, ctx.out_dir);
+                        return run_quadrotor_realize(real->h, real->starts, ctx.out_dir,
+                                                     real->json);
                       }});
 
   struct TuneArgs {

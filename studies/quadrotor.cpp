@@ -5,8 +5,11 @@
 #include <limits>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "base/error.hpp"
 #include "studies/gnuplot.hpp"
+#include "studies/json_util.hpp"
 
 namespace keel::studies {
 
@@ -78,8 +81,29 @@ std::map<std::string, std::string> quadrotor_simulation_report(double t_end, dou
        << (lqr.closed_loop_eigenvalues[k].imag() < 0 ? "" : "+")
        << lqr.closed_loop_eigenvalues[k].imag() << "j";
   }
+  nlohmann::json eig = nlohmann::json::array();
+  for (Eigen::Index k = 0; k < lqr.closed_loop_eigenvalues.size(); ++k) {
+    eig.push_back({lqr.closed_loop_eigenvalues[k].real(), lqr.closed_loop_eigenvalues[k].imag()});
+  }
+  auto run_json = [](const std::string& model, const models::QuadrotorTrajectory& r) {
+    return nlohmann::json{{"model", model},
+                          {"settling_time_1mrad", number_or_null(r.settling_time_1mrad)},
+                          {"final_time", r.t.back()},
+                          {"final_state", vector_json(r.X.back())}};
+  };
+  nlohmann::json runs = {run_json("nonlinear", nl), run_json("linearized", li)};
+  runs[0]["max_rotor_speed"] = wmax;
+  runs[0]["min_commanded_omega_squared"] = min_omega2;
+  const nlohmann::json report = {{"t_end", t_end},
+                                 {"max_omega", max_omega},
+                                 {"initial_state", vector_json(models::seed_initial_condition())},
+                                 {"lqr_gain", matrix_json(lqr.K)},
+                                 {"closed_loop_eigenvalues", eig},
+                                 {"runs", runs}};
+  files["report.json"] = report.dump(2) + "\n";
   md << "\n\n![attitudes](attitudes.png)\n\n![rates](rates.png)\n\n![rotors](rotors.png)\n\n"
-        "Data: nonlinear.csv, linear.csv (t, states, u, rotor speeds).\n";
+        "Data: nonlinear.csv, linear.csv (t, states, u, rotor speeds); report.json (the "
+        "figures above, the final states, the gain).\n";
   files["report.md"] = md.str();
   return files;
 }

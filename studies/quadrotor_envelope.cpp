@@ -8,9 +8,12 @@
 #include <sstream>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "base/error.hpp"
 #include "models/quadrotor_envelope.hpp"
 #include "studies/gnuplot.hpp"
+#include "studies/json_util.hpp"
 
 namespace keel::studies {
 
@@ -273,6 +276,32 @@ std::map<std::string, std::string> quadrotor_envelope_report(
         << m.min_omega_squared << "\n";
   }
   files["comparison.csv"] = cmp.str();
+  nlohmann::json jruns = nlohmann::json::array();
+  for (const Run& r : runs) {
+    const TrajectoryMetrics& m = r.metrics;
+    jruns.push_back({{"initial_condition", r.initial_condition},
+                     {"attitude", r.attitude},
+                     {"rate", r.rate},
+                     {"controller", r.controller},
+                     {"saturated", r.saturated},
+                     {"max_omega", r.saturated ? o.max_omega : 0.0},
+                     {"settling_time_1mrad", number_or_null(m.settling_time_1mrad)},
+                     {"peak_attitude", number_or_null(m.peak_attitude)},
+                     {"peak_rate", number_or_null(m.peak_rate)},
+                     {"lqr_cost", number_or_null(m.lqr_cost)},
+                     {"control_effort", number_or_null(m.control_effort)},
+                     {"peak_rotor_speed", number_or_null(m.peak_rotor_speed)},
+                     {"min_omega_squared", number_or_null(m.min_omega_squared)}});
+  }
+  files["envelope.json"] = nlohmann::json{{"options",
+                                           {{"t_end", o.t_end},
+                                            {"max_omega", o.max_omega},
+                                            {"attitude", o.attitude},
+                                            {"rate", o.rate},
+                                            {"points", o.points}}},
+                                          {"comparison", jruns}}
+                               .dump(2) +
+                           "\n";
 
   // Plots: the rate axes of the sweep (the angle axes are the hover design throughout) and the
   // main initial condition's trajectories.

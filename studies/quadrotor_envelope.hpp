@@ -20,6 +20,7 @@ struct QuadrotorEnvelopeReportOptions {
 /// Files of the report (name -> contents): envelope.md (grid, per swept state and point the
 /// coupling terms, closed-loop poles, abscissa, damping and margins, the K ranges, and the
 /// comparison table), envelope.csv (one row per grid point), comparison.csv (one row per run),
+/// envelope.json ({"options", "comparison": the rows of comparison.csv, null where undefined}),
 /// hover.csv, scheduled.csv, pointwise.csv (the trajectories from the main initial condition,
 /// unsaturated, columns as keel quadrotor simulate), plots.gp and envelope.png, margins.png,
 /// attitudes.png, rotors.png (gnuplot). The comparison runs from the seed's initial condition

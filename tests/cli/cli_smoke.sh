@@ -24,11 +24,11 @@ test -s "$tmp/good/uh60/report.json"
 grep -q '"closed_loop_poles"' "$tmp/good/uh60/report.json"
 
 set +e
-"$keel" --out "$tmp/bad" uh60 --variant bogus 2> "$tmp/stderr.txt"
+"$keel" --out "$tmp/bad" overview bogus 2> "$tmp/stderr.txt"
 rc=$?
 set -e
 test "$rc" -eq 2 || { echo "expected exit 2, got $rc"; exit 1; }
-grep -q -- "--variant: unknown case 'bogus'" "$tmp/stderr.txt"
+grep -q -- "overview: unknown case 'bogus'" "$tmp/stderr.txt"
 test "$(wc -l < "$tmp/stderr.txt")" -eq 1
 test ! -e "$tmp/bad"
 # --version: version, commit and build type; every subcommand's help names the global options.
@@ -149,10 +149,12 @@ fi
 
 if [ "$part" != core ] && [ "$part" != studies ]; then
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
-"$keel" quadrotor simulate --t-end 4 --out "$tmp/q" > /dev/null
-for f in report.md nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
+"$keel" quadrotor simulate --t-end 4 --json --out "$tmp/q" > "$tmp/q.json"
+for f in report.md report.json nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
   test -s "$tmp/q/quadrotor-simulate/$f"
 done
+cmp "$tmp/q.json" "$tmp/q/quadrotor-simulate/report.json"  # --json prints the report's JSON
+grep -q '"model": "linearized"' "$tmp/q.json"
 head -c 4 "$tmp/q/quadrotor-simulate/attitudes.png" | grep -q PNG
 set +e
 "$keel" quadrotor simulate --t-end -1 --out "$tmp/qbad" 2> "$tmp/stderr4.txt"
