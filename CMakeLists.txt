@@ -27,6 +27,7 @@ option(KEEL_WITH_IPOPT "The Ipopt solver backend (solvers/ipopt_solver.hpp)" ON)
 option(KEEL_WITH_NLOPT "The NLopt solver backends (solvers/nlopt_solver.hpp)" ON)
 option(KEEL_WITH_CERES "The Ceres solver backends (solvers/ceres_solver.hpp)" ON)
 option(KEEL_WITH_MPI "keel bench distributed over MPI ranks (Open MPI; benchmarks/bench_mpi.hpp)" OFF)
+option(KEEL_WITH_PYTHON "The Python module (python/, docs/python.md; needs pybind11-dev)" OFF)
 set(KEEL_SANITIZE "" CACHE STRING
     "Sanitizers for every target, as for -fsanitize= (e.g. address,undefined); empty for none")
 set(KEEL_SANITIZE_PRODUCT "" CACHE STRING
@@ -84,6 +85,11 @@ endif()
 #   cli -> benchmarks -> studies -> {models, problems}; problems -> {synthesis, solvers};
 #   models -> synthesis; everything -> base.
 # solvers/ (the NLP interface and the backends) uses nothing else of keel.
+if(KEEL_WITH_PYTHON)
+  # keel's static libraries are linked into the Python module, a shared object.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
+
 add_subdirectory(base)
 add_subdirectory(synthesis)
 add_subdirectory(models)
@@ -92,6 +98,9 @@ add_subdirectory(problems)
 add_subdirectory(studies)
 add_subdirectory(benchmarks)
 add_subdirectory(cli)
+if(KEEL_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # cmake --install: headers under include/keel/<folder>/, the libraries, the keel command and
 # keelConfig.cmake with keel:: targets (cmake/keelConfig.cmake.in; examples/consumer uses them).

@@ -19,7 +19,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   libbenchmark-dev
   gnuplot-nox
-  python3
+  python3 python3-dev pybind11-dev python3-numpy python3-pytest python3-matplotlib
   libopenmpi-dev openmpi-bin
   clang libclang-rt-14-dev
 )

@@ -1,0 +1,569 @@
+// keel's Python module, part 2: fragility (Psi_total and its gradient in T, eigenvalue
+// sensitivities, the stability radii, the FWL margin, the bounds over all realizations), case
+// files and the studies on them, the realization search, Python-defined problems on the solver
+// backends, and the benchmark runner.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <pybind11/complex.h>
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <nlohmann/json.hpp>
+
+#include "base/error.hpp"
+#include "benchmarks/bench_report.hpp"
+#include "benchmarks/bench_suite.hpp"
+#include "benchmarks/embedded_data.hpp"
+#include "problems/case_file.hpp"
+#include "problems/lqr_tuning.hpp"
+#include "problems/realization_search.hpp"
+#include "python/bindings.hpp"
+#include "solvers/registry.hpp"
+#include "studies/case_run.hpp"
+#include "studies/finite_precision.hpp"
+#include "studies/realize.hpp"
+#include "studies/report.hpp"
+#include "studies/tune.hpp"
+#include "synthesis/closed_loop.hpp"
+#include "synthesis/fragility.hpp"
+#include "synthesis/realization_bounds.hpp"
+#include "synthesis/stability_radius.hpp"
+
+namespace keel::python {
+
+using json = nlohmann::json;
+
+namespace {
+
+// FragilityOptions from keyword arguments spelled as in case files.
+FragilityOptions fragility_options(const std::string& perturbation,
+                                   const std::string& sensitivity_of,
+                                   const std::string& parameter_weighting,
+                                   const std::string& eigenvalue_weighting,
+                                   const py::handle& user_weights) {
+  auto pick = [](const std::string& field, const std::string& v,
+                 const std::vector<std::string>& names) {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == v) return i;
+    }
+    std::string list;
+    for (const std::string& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InvalidArgument(field + ": unknown value \"" + v + "\" (expected one of: " + list + ")");
+  };
+  FragilityOptions o;
+  o.perturbation = pick("perturbation", perturbation, {"additive", "multiplicative"}) == 0
+                       ? Perturbation::Additive
+                       : Perturbation::Multiplicative;
+  o.sensitivity_of =
+      pick("sensitivity_of", sensitivity_of, {"eigenvalue", "stability_distance"}) == 0
+          ? SensitivityOf::Eigenvalue
+          : SensitivityOf::StabilityDistance;
+  o.parameter_weighting =
+      pick("parameter_weighting", parameter_weighting, {"all", "skip_trivial"}) == 0
+          ? ParameterWeighting::All
+          : ParameterWeighting::SkipTrivial;
+  const std::size_t w =
+      pick("eigenvalue_weighting", eigenvalue_weighting, {"unit", "stability_margin", "user"});
+  o.eigenvalue_weighting = w == 0   ? EigenvalueWeighting::Unit
+                           : w == 1 ? EigenvalueWeighting::StabilityMargin
+                                    : EigenvalueWeighting::User;
+  if (o.eigenvalue_weighting == EigenvalueWeighting::User) {
+    if (user_weights.is_none()) {
+      throw InvalidArgument("user_weights: required with eigenvalue_weighting=\"user\"");
+    }
+    o.user_weights = to_vector(user_weights, "user_weights");
+  } else if (!user_weights.is_none()) {
+    throw InvalidArgument("user_weights: only with eigenvalue_weighting=\"user\"");
+  }
+  return o;
+}
+
+// The keyword arguments of fragility_options, appended to a binding.
+#define KEEL_FRAGILITY_ARGS                                                         \
+  py::arg("perturbation") = "additive", py::arg("sensitivity_of") = "eigenvalue",   \
+  py::arg("parameter_weighting") = "all", py::arg("eigenvalue_weighting") = "unit", \
+  py::arg("user_weights") = py::none()
+
+RealizationObjective objective_of(const std::string& name) {
+  return parse_realization_objective(name);
+}
+
+// A Python object with the Problem protocol (python/keel/__init__.py, keel.Problem) as a
+// keel::Problem. Every call takes the GIL (the solve runs without it) and turns a Python
+// exception into a C++ one, so that no Python object leaves the GIL.
+class PythonProblem final : public Problem {
+ public:
+  explicit PythonProblem(py::object obj) : obj_(std::move(obj)) {
+    name_ = py::str(obj_.attr("name")());
+    n_ = obj_.attr("dimension")().cast<Eigen::Index>();
+    if (n_ < 1) throw InvalidArgument("dimension: " + std::to_string(n_) + ", expected >= 1");
+    m_ = obj_.attr("constraint_count")().cast<Eigen::Index>();
+    caps_.gradient = obj_.attr("has_gradient")().cast<bool>();
+    caps_.constraint_jacobian = obj_.attr("has_jacobian")().cast<bool>();
+    lower_ = vector_or(obj_.attr("lower_bounds")(), n_, -INFINITY, "lower_bounds");
+    upper_ = vector_or(obj_.attr("upper_bounds")(), n_, INFINITY, "upper_bounds");
+    if (m_ > 0) {
+      clower_ = vector_or(obj_.attr("constraint_lower_bounds")(), m_, -INFINITY,
+                          "constraint_lower_bounds");
+      cupper_ = vector_or(obj_.attr("constraint_upper_bounds")(), m_, INFINITY,
+                          "constraint_upper_bounds");
+    }
+    for (const py::handle& s : obj_.attr("starting_points")()) {
+      const py::tuple t(py::reinterpret_borrow<py::object>(s));  // (name, x), any sequence
+      if (t.size() != 2) throw InvalidArgument("starting_points: expected (name, x) pairs");
+      starts_.push_back({py::str(t[0]), to_vector(t[1], "starting_points")});
+      if (starts_.back().x.size() != n_) {
+        throw InvalidArgument("starting_points: a start of size " +
+                              std::to_string(starts_.back().x.size()) + ", expected " +
+                              std::to_string(n_));
+      }
+    }
+    if (starts_.empty()) throw InvalidArgument("starting_points: none");
+  }
+  std::string name() const override { return name_; }
+  Eigen::Index dimension() const override { return n_; }
+  Eigen::VectorXd lower_bounds() const override { return lower_; }
+  Eigen::VectorXd upper_bounds() const override { return upper_; }
+  std::vector<StartingPoint> starting_points() const override { return starts_; }
+  double objective(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    return call<double>("objective", x);
+  }
+  Eigen::VectorXd gradient(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    return call<Eigen::VectorXd>("gradient", x);
+  }
+  Eigen::Index constraint_count() const override { return m_; }
+  Eigen::VectorXd constraint_lower_bounds() const override { return clower_; }
+  Eigen::VectorXd constraint_upper_bounds() const override { return cupper_; }
+  Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    return call<Eigen::VectorXd>("constraints", x);
+  }
+  Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
+    return call<Eigen::MatrixXd>("jacobian", x);
+  }
+  ProblemCapabilities capabilities() const override { return caps_; }
+
+ private:
+  template <class T>
+  T call(const char* method, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+    py::gil_scoped_acquire gil;
+    try {
+      const py::object r = obj_.attr(method)(Eigen::VectorXd(x));
+      if constexpr (std::is_same_v<T, double>) {
+        return py::float_(r).cast<double>();
+      } else if constexpr (std::is_same_v<T, Eigen::VectorXd>) {
+        return to_matrix(r, method, true).col(0);
+      } else {
+        return to_matrix(r, method);
+      }
+    } catch (py::error_already_set& e) {
+      const std::string what = e.what();
+      e.restore();
+      PyErr_Clear();
+      throw std::runtime_error(std::string(method) + ": " + what);
+    }
+  }
+  static Eigen::VectorXd vector_or(const py::object& v, Eigen::Index n, double fill,
+                                   const std::string& field) {
+    if (v.is_none()) return Eigen::VectorXd::Constant(n, fill);
+    Eigen::VectorXd out = to_matrix(v, field, true, true).col(0);
+    if (out.size() != n) {
+      throw InvalidArgument(field + ": " + std::to_string(out.size()) + " entries, expected " +
+                            std::to_string(n));
+    }
+    return out;
+  }
+
+  py::object obj_;
+  std::string name_;
+  Eigen::Index n_ = 0, m_ = 0;
+  ProblemCapabilities caps_;
+  Eigen::VectorXd lower_, upper_, clower_, cupper_;
+  std::vector<StartingPoint> starts_;
+};
+
+py::dict result_dict(const SolverResult& r) {
+  py::dict d;
+  d["solver"] = r.solver;
+  d["status"] = to_string(r.status);
+  d["raw_status"] = r.raw_status;
+  d["message"] = r.message;
+  d["x"] = r.x;
+  d["objective"] = r.objective;
+  d["constraint_values"] = r.constraint_values;
+  d["max_constraint_violation"] = r.max_constraint_violation;
+  d["iterations"] = r.iterations;
+  d["objective_evaluations"] = r.objective_evaluations;
+  d["gradient_evaluations"] = r.gradient_evaluations;
+  d["wall_time_s"] = r.wall_time_seconds;
+  d["history"] = r.history;
+  return d;
+}
+
+CaseFile case_from(const py::handle& source) {
+  CaseFileOptions o;
+  o.known_solvers = solver_names();
+  if (py::isinstance<py::dict>(source)) {
+    const std::string text = py::str(py::module_::import("json").attr("dumps")(source));
+    return parse_case_json(text, "(dict)", o);
+  }
+  const std::string path = py::str(py::module_::import("os").attr("fspath")(source));
+  if (path == "uh60" || path == "uh60-deg" || path == "quadrotor") {
+    return parse_case_json(std::string(bench::builtin_case_json(path)),
+                           "problems/cases/" + path + ".json", {});
+  }
+  return parse_case_file(path, o);
+}
+
+}  // namespace
+
+py::object to_python(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null:
+      return py::none();
+    case json::value_t::boolean:
+      return py::bool_(j.get<bool>());
+    case json::value_t::number_integer:
+      return py::int_(j.get<long long>());
+    case json::value_t::number_unsigned:
+      return py::int_(j.get<unsigned long long>());
+    case json::value_t::number_float:
+      return py::float_(j.get<double>());
+    case json::value_t::string:
+      return py::str(j.get<std::string>());
+    case json::value_t::array: {
+      py::list l;
+      for (const json& v : j) l.append(to_python(v));
+      return std::move(l);
+    }
+    case json::value_t::object: {
+      py::dict d;
+      for (const auto& [k, v] : j.items()) d[py::str(k)] = to_python(v);
+      return std::move(d);
+    }
+    default:
+      throw InvalidArgument("to_python: unsupported JSON value");
+  }
+}
+
+void bind_studies(py::module_& m) {
+  // ---- fragility of a loop
+  m.def(
+      "psi_total",
+      [](const ClosedLoop& loop, const std::string& p, const std::string& s, const std::string& w,
+         const std::string& e,
+         const py::handle& uw) { return psi_total(loop, fragility_options(p, s, w, e, uw)); },
+      py::arg("loop"), KEEL_FRAGILITY_ARGS,
+      "Psi_total, the weighted closed-loop eigenvalue sensitivity to the controller parameters X "
+      "(+inf when undefined)");
+  m.def(
+      "eigenvalue_sensitivities",
+      [](const ClosedLoop& loop) {
+        const EigenSensitivities s = closed_loop_eigen_sensitivity(loop);
+        py::dict d;
+        d["eigenvalues"] = s.eigenvalues;
+        d["a"] = s.a;
+        d["b"] = s.b;
+        d["eigenvector_condition"] = s.eigenvector_condition;
+        d["well_defined"] = s.well_defined;
+        return d;
+      },
+      py::arg("loop"),
+      "d lambda_k / d X = a_k b_k^T: {'eigenvalues', 'a', 'b', 'eigenvector_condition', "
+      "'well_defined'}");
+  py::class_<PsiOfTransform>(m, "PsiOfT",
+                             "Psi_total(T) of the loop with the controller in coordinates T")
+      .def(py::init([](const ClosedLoop& loop, const std::string& p, const std::string& s,
+                       const std::string& w, const std::string& e, const py::handle& uw) {
+             return PsiOfTransform(loop, fragility_options(p, s, w, e, uw));
+           }),
+           py::arg("loop"), KEEL_FRAGILITY_ARGS)
+      .def(
+          "value",
+          [](const PsiOfTransform& f, const py::handle& T) { return f.value(to_matrix(T, "T")); },
+          py::arg("T"))
+      .def(
+          "value_and_gradient",
+          [](const PsiOfTransform& f, const py::handle& T) {
+            Eigen::MatrixXd g;
+            const double v = f.value_and_gradient(to_matrix(T, "T"), g);
+            return py::make_tuple(v, g);
+          },
+          py::arg("T"), "(Psi_total(T), d Psi_total / d T)");
+  m.def(
+      "real_stability_radius",
+      [](const ClosedLoop& loop) {
+        RealStabilityRadius r;
+        {
+          py::gil_scoped_release release;
+          r = real_stability_radius(loop);
+        }
+        py::dict d;
+        d["radius"] = r.radius;
+        d["frequency"] = r.frequency;
+        d["certified"] = r.certified;
+        d["note"] = r.not_certified_reason;
+        d["destabilizing_perturbation"] = r.destabilizing_perturbation;
+        return d;
+      },
+      py::arg("loop"),
+      "r_R: {'radius', 'frequency' (rad/s), 'certified', 'note', 'destabilizing_perturbation' "
+      "(a real Delta of X, ||Delta||_2 = r_R)}");
+  m.def(
+      "complex_stability_radius",
+      [](const ClosedLoop& loop) {
+        ComplexStabilityRadius r;
+        {
+          py::gil_scoped_release release;
+          r = complex_stability_radius(loop);
+        }
+        py::dict d;
+        d["radius"] = r.radius;
+        d["frequency"] = r.frequency;
+        d["certified"] = r.certified;
+        d["note"] = r.not_certified_reason;
+        return d;
+      },
+      py::arg("loop"), "r_C: {'radius', 'frequency', 'certified', 'note'}");
+  m.def(
+      "fwl_margin",
+      [](const ClosedLoop& loop, const std::string& p) {
+        FragilityOptions o = fragility_options(p, "eigenvalue", "all", "unit", py::none());
+        const FwlStability f = fwl_stability_measure(loop, o);
+        return py::make_tuple(f.mu, f.bits);
+      },
+      py::arg("loop"), py::arg("perturbation") = "additive",
+      "(mu, bits): the first-order max-norm FWL margin and the word length it implies");
+  m.def(
+      "realization_bounds",
+      [](const ClosedLoop& loop) {
+        const PsiLowerBound p = psi_lower_bound(loop);
+        const RadiusUpperBound r = real_radius_upper_bound(loop);
+        py::dict d;
+        d["psi_lower_bound"] = p.valid ? py::object(py::float_(p.value)) : py::object(py::none());
+        d["psi_note"] = p.reason;
+        d["real_radius_upper_bound"] =
+            r.valid ? py::object(py::float_(r.value)) : py::object(py::none());
+        d["real_radius_note"] = r.reason;
+        return d;
+      },
+      py::arg("loop"), "Psi_total and r_R bounds over every realization of the controller");
+
+  // ---- solvers and Python-defined problems
+  m.def("solver_names", &solver_names, "registered solver names");
+  m.def(
+      "_solve",
+      [](const py::object& problem, const std::string& solver, const py::handle& x0,
+         double tolerance, int max_iterations, double time_limit) {
+        const std::unique_ptr<Solver> s = make_solver(solver);
+        const PythonProblem p(problem);
+        const Eigen::VectorXd start =
+            x0.is_none() ? p.starting_points().front().x : to_vector(x0, "x0");
+        if (start.size() != p.dimension()) {
+          throw InvalidArgument("x0: " + std::to_string(start.size()) + " entries, expected " +
+                                std::to_string(p.dimension()));
+        }
+        SolverOptions o;
+        o.tolerance = tolerance;
+        o.max_iterations = max_iterations;
+        o.time_limit = time_limit;
+        SolverResult r;
+        {
+          py::gil_scoped_release release;
+          r = s->solve(p, start, o);
+        }
+        return result_dict(r);
+      },
+      py::arg("problem"), py::arg("solver"), py::arg("x0") = py::none(),
+      py::arg("tolerance") = 1e-8, py::arg("max_iterations") = 1000, py::arg("time_limit") = 0.0);
+
+  // ---- the realization search
+  py::class_<RealizationSearch>(
+      m, "RealizationSearch", "similarity transforms T of the controller, min Psi_total or max r_R")
+      .def(py::init([](const StateSpace& plant, const StateSpace& controller,
+                       const std::string& objective, int starts, unsigned seed,
+                       const std::string& p, const std::string& s, const std::string& w,
+                       const std::string& e, const py::handle& uw) {
+             RealizationSearchOptions o;
+             o.objective = objective_of(objective);
+             o.random_starts = starts;
+             o.random_seed = seed;
+             o.fragility = fragility_options(p, s, w, e, uw);
+             return RealizationSearch(plant, controller, o);
+           }),
+           py::arg("plant"), py::arg("controller"), py::arg("objective") = "psi",
+           py::arg("starts") = 2, py::arg("seed") = 1u, KEEL_FRAGILITY_ARGS)
+      .def(
+          "solve",
+          [](const RealizationSearch& search, const std::string& solver, double tolerance,
+             const std::string& name, const StateSpace& controller) {
+            const std::unique_ptr<Solver> s = make_solver(solver);
+            json report;
+            {
+              py::gil_scoped_release release;
+              report = studies::realize(
+                  name, search, *s, studies::realization_solver_options(solver, search, tolerance),
+                  studies::case_controller_forms(controller));
+            }
+            return to_python(report);
+          },
+          py::arg("solver"), py::arg("tolerance"), py::arg("name"), py::arg("controller"));
+
+  // ---- case files and the studies on them
+  py::class_<CaseFile>(m, "CaseFile", "a validated case file (docs/case-format.md)")
+      .def_readonly("name", &CaseFile::name)
+      .def_readonly("source", &CaseFile::source)
+      .def_readonly("description", &CaseFile::description)
+      .def_readonly("plant", &CaseFile::plant)
+      .def_readonly("controller", &CaseFile::controller)
+      .def_readonly("dt", &CaseFile::sample_time)
+      .def_property_readonly("sparse",
+                             [](const CaseFile& c) { return c.sparse_plant.has_value(); });
+  m.def("load_case", &case_from, py::arg("source"),
+        "a case file from a path, a dict with the file's keys, or a built-in name (uh60, "
+        "uh60-deg, quadrotor)");
+  m.def(
+      "_analyze",
+      [](const CaseFile& c, double h) {
+        studies::AnalyzeOptions o;
+        o.sample_time = h;
+        json a;
+        {
+          py::gil_scoped_release release;
+          a = studies::analyze_case(c, o);
+        }
+        return py::make_tuple(to_python(a), a.dump(2), studies::analyze_case_markdown(a));
+      },
+      py::arg("case"), py::arg("h"));
+  m.def(
+      "_realize_case",
+      [](const CaseFile& c) {
+        json r;
+        {
+          py::gil_scoped_release release;
+          r = studies::realize_case(c);
+        }
+        return to_python(r);
+      },
+      py::arg("case"));
+  m.def(
+      "_write_report",
+      [](const std::string& dir, const std::map<std::string, std::string>& files) {
+        const studies::ReportLock lock(dir);
+        studies::write_files_atomically(dir, files);
+      },
+      py::arg("dir"), py::arg("files"),
+      "writes a report folder as keel does (refuses one it did not write)");
+
+  m.def(
+      "_finite_precision",
+      [](const CaseFile& c, double h, const std::string& solver) {
+        json r;
+        {
+          py::gil_scoped_release release;
+          r = studies::case_finite_precision(c, h, solver);
+        }
+        return to_python(r);
+      },
+      py::arg("case"), py::arg("h"), py::arg("solver"));
+  m.def(
+      "_tune_lqr",
+      [](const StateSpace& plant, const py::handle& q, const py::handle& r, const py::handle& x0,
+         const std::string& objective, const std::vector<std::string>& solvers, int starts,
+         double cost_margin) {
+        LqrTuningOptions o;
+        o.objective = parse_lqr_tuning_objective(objective);
+        o.random_starts = starts;
+        o.cost_margin = cost_margin;
+        const LqrWeightTuning problem(plant, to_vector(q, "q"), to_vector(r, "r"),
+                                      to_vector(x0, "x0"), o);
+        for (const std::string& name : solvers) solver_info(name);  // unknown names: ValueError
+        json report;
+        {
+          py::gil_scoped_release release;
+          report = studies::lqr_tuning_report("python", problem, solvers, {});
+        }
+        return to_python(report);
+      },
+      py::arg("plant"), py::arg("q"), py::arg("r"), py::arg("x0"), py::arg("objective"),
+      py::arg("solvers"), py::arg("starts"), py::arg("cost_margin"));
+
+  // ---- the same calls timed in C++, for scripts/python-overhead.py (medians of `repeats` batches)
+  m.def(
+      "_time_psi_total",
+      [](const ClosedLoop& loop, int calls, int repeats) {
+        py::gil_scoped_release release;
+        std::vector<double> t;
+        for (int r = 0; r < repeats; ++r) {
+          const auto a = std::chrono::steady_clock::now();
+          double sink = 0.0;
+          for (int i = 0; i < calls; ++i) sink += psi_total(loop);
+          const auto b = std::chrono::steady_clock::now();
+          if (!(sink > 0.0)) throw NumericalError("psi_total: not positive");
+          t.push_back(std::chrono::duration<double>(b - a).count() / calls);
+        }
+        std::sort(t.begin(), t.end());
+        return t[t.size() / 2];
+      },
+      py::arg("loop"), py::arg("calls"), py::arg("repeats"),
+      "median seconds per psi_total call, timed in C++ (scripts/python-overhead.py)");
+  m.def(
+      "_time_realize",
+      [](const StateSpace& plant, const StateSpace& controller, const std::string& solver,
+         int starts, int repeats) {
+        py::gil_scoped_release release;
+        std::vector<double> t;
+        for (int r = 0; r < repeats; ++r) {
+          const auto a = std::chrono::steady_clock::now();
+          RealizationSearchOptions o;
+          o.random_starts = starts;
+          const RealizationSearch search(plant, controller, o);
+          const std::unique_ptr<Solver> s = make_solver(solver);
+          const json report = studies::realize(
+              "python", search, *s, studies::realization_solver_options(solver, search, 1e-10),
+              studies::case_controller_forms(controller));
+          const auto b = std::chrono::steady_clock::now();
+          if (report["best"].is_null()) throw NumericalError("realize: no accepted run");
+          t.push_back(std::chrono::duration<double>(b - a).count());
+        }
+        std::sort(t.begin(), t.end());
+        return t[t.size() / 2];
+      },
+      py::arg("plant"), py::arg("controller"), py::arg("solver"), py::arg("starts"),
+      py::arg("repeats"),
+      "median seconds of the whole realization search, timed in C++ (scripts/python-overhead.py)");
+
+  // ---- benchmarks
+  m.def(
+      "_bench",
+      [](const std::string& suite_or_file, int jobs, const std::string& out_dir) {
+        const bool file =
+            suite_or_file.find('/') != std::string::npos ||
+            (suite_or_file.size() > 5 && suite_or_file.substr(suite_or_file.size() - 5) == ".json");
+        json results;
+        {
+          py::gil_scoped_release release;
+          const std::vector<bench::BenchCase> cases =
+              file ? bench::case_file_cases(suite_or_file) : bench::suite_cases(suite_or_file);
+          bench::BenchRunOptions o;
+          o.jobs = jobs;
+          o.suite = file ? cases.front().name : suite_or_file;
+          results = bench::run_bench(cases, o);
+          if (!out_dir.empty()) {
+            studies::write_files_atomically(out_dir, bench::bench_report_files(results));
+          }
+        }
+        return to_python(results);
+      },
+      py::arg("suite"), py::arg("jobs") = 1, py::arg("out") = "");
+}
+
+}  // namespace keel::python
