@@ -129,3 +129,11 @@ def test_realizations_are_similar_and_keep_the_transfer_function():
         assert np.linalg.norm(t.A - r.system.A) <= 1e-6 * np.linalg.norm(k.A) + r.structure_residual * np.linalg.norm(k.A) * 10
         for s in (0.5j, -3 + 1j):
             assert r.system(s)[0, 0] == pytest.approx(k(s)[0, 0], rel=1e-8)
+
+
+def test_numerical_failures_raise_keel_numerical_error():
+    # x' = x + 0 u cannot be stabilized: the CARE has no stabilizing solution.
+    with pytest.raises(keel.NumericalError):
+        keel.care([[1.0]], [[0.0]], [[1.0]], [[1.0]])
+    assert issubclass(keel.NumericalError, RuntimeError)
+    assert not issubclass(keel.NumericalError, ValueError)
