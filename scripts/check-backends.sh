@@ -14,6 +14,7 @@ JOBS=${KEEL_JOBS:-$(nproc)}
 
 source scripts/build-env.sh "$BUILD_DIR"
 cmake -S . -B "$BUILD_DIR" "${KEEL_CMAKE_ARGS[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DKEEL_WITH_IPOPT=OFF -DKEEL_WITH_NLOPT=OFF -DKEEL_WITH_CERES=OFF -DKEEL_BUILD_BENCHMARKS=OFF
+  -DKEEL_WITH_IPOPT=OFF -DKEEL_WITH_NLOPT=OFF -DKEEL_WITH_CERES=OFF -DKEEL_BUILD_BENCHMARKS=OFF \
+  -DCMAKE_POSITION_INDEPENDENT_CODE=ON  # as scripts/test.sh's build (the Python module needs it)
 cmake --build "$BUILD_DIR" -j "$JOBS" --target keel_solvers_tests
 ctest --test-dir "$BUILD_DIR" --output-on-failure -j "$JOBS" -R '^(solvers|WalkthroughBackend)'
