@@ -6,7 +6,9 @@
 //   --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
+#include <chrono>
 #include <cmath>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -15,6 +17,8 @@
 #include "models/random_loops.hpp"
 #include "models/uh60.hpp"
 #include "problems/lqr_tuning.hpp"
+#include "problems/realization_search.hpp"
+#include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
@@ -294,5 +298,45 @@ static void BM_LqrTuningEvaluation(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_LqrTuningEvaluation)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
+// The whole min-Psi search of the UH-60 loop (TF-form controller) from T = I with nlopt:lbfgs, as
+// `keel realize` runs it per start (tolerance 1e-10, the registry's recommended options), and the
+// objective + gradient evaluations it makes, timed alone: counters "evaluations" (per solve) and
+// "evaluations_s" (their cost, at the time of one Psi + gradient evaluation at T = I measured in
+// the same run), so that solve / evaluations_s is the search's overhead factor; "psi" the
+// optimum. benchmarks/octave/uh60_fminunc.m is the fminunc-style peer of the same search.
+void BM_Uh60SearchFromIdentity(benchmark::State& state) {
+  const keel::RealizationSearch search(
+      keel::models::uh60_plant(),
+      keel::controllable_companion(keel::models::uh60_pitch_controller()));
+  const std::unique_ptr<keel::Solver> solver = keel::make_solver("nlopt:lbfgs");
+  keel::SolverOptions o;
+  o.tolerance = 1e-10;
+  o.backend_options = keel::recommended_options("nlopt:lbfgs", search);
+  const Eigen::VectorXd x0 = keel::vec(MatrixXd::Identity(3, 3));
+  long evaluations = 0;
+  double objective = 0.0;
+  for (auto _ : state) {
+    const keel::SolverResult r = solver->solve(search, x0, o);
+    evaluations = r.objective_evaluations;
+    objective = r.objective;
+    benchmark::DoNotOptimize(r.objective);
+  }
+  // The evaluations alone: as many objective + gradient calls at T = I, timed in this run.
+  const auto a = std::chrono::steady_clock::now();
+  const int reps = 200;
+  for (int k = 0; k < reps; ++k) {
+    for (long e = 0; e < evaluations; ++e) {
+      benchmark::DoNotOptimize(search.objective(x0));
+      benchmark::DoNotOptimize(search.gradient(x0).data());
+    }
+  }
+  const double each = std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count() /
+                      (reps * static_cast<double>(std::max(evaluations, 1L)));
+  state.counters["psi"] = std::exp(objective);  // the objective is log Psi_total
+  state.counters["evaluations"] = static_cast<double>(evaluations);
+  state.counters["evaluations_s"] = each * static_cast<double>(evaluations);
+}
+BENCHMARK(BM_Uh60SearchFromIdentity)->Unit(benchmark::kMicrosecond);
 
 BENCHMARK_MAIN();
