@@ -162,9 +162,17 @@ json analyze_sparse_loop(const CaseFile& c, const StateSpace& k,
       psi = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, c.fragility).sum());
       psi_skip = number_or_null(psi_terms(ps.sensitivities, cl.X, cl.sample_time, skip).sum());
     }
-    const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
-    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
-    json row = form_row(f.name, psi, radii.real(I), radii.complex(I), bounds, stability);
+    // The radii are distances to instability of a loop known to be stable: where stability is
+    // not established form_row reports them null with the reason, so they are not computed.
+    RealStabilityRadius rr;
+    ComplexStabilityRadius rc;
+    if (stability.verdict != StabilityVerdict::NotEstablished) {
+      const StabilityRadiiOfTransform radii = sparse_radii_of_transform(cl, radius, {}, &sp);
+      const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(cl.controller_order, cl.controller_order);
+      rr = radii.real(I);
+      rc = radii.complex(I);
+    }
+    json row = form_row(f.name, psi, rr, rc, bounds, stability);
     row["psi_total_skip_trivial"] = psi_skip;
     row["fwl_mu"] = nullptr;
     row["fwl_bits"] = nullptr;

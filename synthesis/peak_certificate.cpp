@@ -1,4 +1,5 @@
 #include "synthesis/peak_certificate.hpp"
+#include "synthesis/svd.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -132,7 +133,7 @@ struct PointValue {
 
 PointValue peak_function(PeakKind kind, const MatrixXcd& G) {
   if (G.size() == 0) return {};
-  if (kind == PeakKind::SigmaMax) return {Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0), 1.0};
+  if (kind == PeakKind::SigmaMax) return {singular_values(G)(0), 1.0};
   const RealMu rm = real_mu(G);
   return {rm.mu, rm.gamma};
 }

@@ -1,4 +1,5 @@
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/svd.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,7 +42,7 @@ constexpr double kLogGammaMin = -18.420680743952367;  // log(1e-8)
 constexpr double kTieTolerance = 1e-6;
 
 double sigma_max_small(const MatrixXcd& G) {
-  return G.size() ? Eigen::JacobiSVD<MatrixXcd>(G).singularValues()(0) : 0.0;
+  return G.size() ? singular_values(G)(0) : 0.0;
 }
 
 }  // namespace
