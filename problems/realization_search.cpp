@@ -278,10 +278,13 @@ Index RealizationSearch::plant_order() const {
   return sparse_loop_ ? sparse_loop_->plant_order : loop_->plant_order;
 }
 
-RealizationMeasures RealizationSearch::measures(const StateSpace& K) const {
+RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_radius) const {
   auto out = [](double psi, const RealStabilityRadius& r) {
     return RealizationMeasures{psi, r.radius, r.certified, r.not_certified_reason};
   };
+  RealStabilityRadius none;
+  none.radius = std::numeric_limits<double>::quiet_NaN();
+  none.not_certified_reason = "not computed";
   if (sparse_loop_) {
     // The same eigenvalues (they do not depend on the realization; a new Arnoldi run could
     // converge to a slightly different set at a secondary shift, and the partial sum would be
@@ -293,13 +296,15 @@ RealizationMeasures RealizationSearch::measures(const StateSpace& K) const {
         ps.sensitivities.well_defined
             ? psi_terms(ps.sensitivities, cl.X, cl.sample_time, options_.fragility).sum()
             : kInf;
+    if (!with_radius) return out(psi, none);
     const StabilityRadiiOfTransform radii =
         sparse_radii_of_transform(cl, options_.radius, spectrum_options_, spectrum_.get());
     const MatrixXd I = MatrixXd::Identity(cl.controller_order, cl.controller_order);
     return out(psi, radii.real(I));
   }
   const ClosedLoop cl = form_closed_loop(*plant_, K);
-  return out(psi_total(cl, options_.fragility), real_stability_radius(cl, options_.radius));
+  return out(psi_total(cl, options_.fragility),
+             with_radius ? real_stability_radius(cl, options_.radius) : none);
 }
 
 PsiLowerBound RealizationSearch::psi_bound() const {
@@ -649,7 +654,10 @@ RealizationValidation validate_realization(const RealizationSearch& search,
   // objective the search reports at x.
   try {
     const RealizationSearchOptions& o = search.options();
-    const RealizationMeasures m = search.measures(KT);
+    // r_R is needed to check an r_R objective, and is reported only for a loop known to be stable.
+    const RealizationMeasures m =
+        search.measures(KT, o.objective != RealizationObjective::Psi ||
+                                search.stability().verdict != StabilityVerdict::NotEstablished);
     v.psi = m.psi;
     v.real_radius = m.real_radius;
     v.real_radius_certified = m.real_radius_certified;

@@ -161,7 +161,9 @@ class RealizationSearch : public Problem {
   /// (eigenvectors by inverse iteration, a new sampling of its response) at the eigenvalues found
   /// at T = I, which are those of every realization (validate_realization checks that they are
   /// eigenvalues of K's loop), so that the partial sum runs over the same terms.
-  RealizationMeasures measures(const StateSpace& K) const;
+  /// With with_radius false r_R is not computed (NaN, note "not computed"): for callers that do
+  /// not report it (a loop whose stability is not established has no margin to report).
+  RealizationMeasures measures(const StateSpace& K, bool with_radius = true) const;
   /// The bounds over all realizations (synthesis/realization_bounds.hpp); for a sparse search
   /// the Psi bound is that of the partial sum.
   PsiLowerBound psi_bound() const;

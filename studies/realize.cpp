@@ -27,21 +27,32 @@ double get_or_nan(const json& v) {
   return v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
 }
 
+// r_R is a distance to instability only for a loop known to be stable: where the search's
+// stability is not established, every reported r_R is null with this note (and not computed).
+bool reports_radius(const RealizationSearch& search) {
+  return search.stability().verdict != StabilityVerdict::NotEstablished;
+}
+std::string not_established_note(const RealizationSearch& search) {
+  return "stability not established: " + search.stability().reason;
+}
+
 // Psi and r_R of the standard forms (continuous realizations) in the loop of `search`
 // (discretized like it).
 json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
   json out = json::array();
   const double h = search.sample_time();
+  const bool radius = reports_radius(search);
   for (const ControllerForm& f : forms) {
     const StateSpace k = h > 0 && !f.system.is_discrete()
                              ? discretize(f.system, h, Discretization::Tustin)
                              : f.system;
-    const RealizationMeasures m = search.measures(k);
-    out.push_back({{"name", f.name},
-                   {"psi_total", number_or_null(m.psi)},
-                   {"real_radius", number_or_null(m.real_radius)},
-                   {"real_radius_certified", m.real_radius_certified},
-                   {"real_radius_note", m.real_radius_note}});
+    const RealizationMeasures m = search.measures(k, radius);
+    out.push_back(
+        {{"name", f.name},
+         {"psi_total", number_or_null(m.psi)},
+         {"real_radius", radius ? number_or_null(m.real_radius) : json(nullptr)},
+         {"real_radius_certified", radius && m.real_radius_certified},
+         {"real_radius_note", radius ? m.real_radius_note : not_established_note(search)}});
   }
   return out;
 }
@@ -52,7 +63,7 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
     try {
       const Eigen::MatrixXd T = search.transform(r.result.x);
       psi = search.psi(T);
-      rr = search.real_radius(T);
+      if (reports_radius(search)) rr = search.real_radius(T);
     } catch (const std::exception&) {
     }
   }
@@ -283,7 +294,10 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
   out["sample_time"] = search.sample_time();
   const Eigen::MatrixXd I =
       Eigen::MatrixXd::Identity(search.controller_order(), search.controller_order());
-  const RealStabilityRadius given_rr = search.real_radius_detail(I);
+  RealStabilityRadius given_rr;
+  given_rr.radius = std::numeric_limits<double>::quiet_NaN();
+  given_rr.not_certified_reason = not_established_note(search);
+  if (reports_radius(search)) given_rr = search.real_radius_detail(I);
   out["given"] = {{"psi_total", number_or_null(search.psi(I))},
                   {"real_radius", number_or_null(given_rr.radius)},
                   {"real_radius_certified", given_rr.certified},
@@ -306,17 +320,19 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
   result.best_T = T;
   result.best = k;
   result.best_psi = v.psi;
-  result.best_real_radius = v.real_radius;
+  result.best_real_radius =
+      reports_radius(search) ? v.real_radius : std::numeric_limits<double>::quiet_NaN();
   double best_psi = std::numeric_limits<double>::infinity(), best_rr = 0.0;
   for (const json& f : out["standard_forms"]) {
     if (f["psi_total"].is_number()) best_psi = std::min(best_psi, f["psi_total"].get<double>());
     if (f["real_radius"].is_number()) best_rr = std::max(best_rr, f["real_radius"].get<double>());
   }
+  const bool radius = reports_radius(search);
   out["best"] = {{"start", best->start},
                  {"psi_total", number_or_null(v.psi)},
-                 {"real_radius", number_or_null(v.real_radius)},
-                 {"real_radius_certified", v.real_radius_certified},
-                 {"real_radius_note", v.real_radius_note},
+                 {"real_radius", radius ? number_or_null(v.real_radius) : json(nullptr)},
+                 {"real_radius_certified", radius && v.real_radius_certified},
+                 {"real_radius_note", radius ? v.real_radius_note : not_established_note(search)},
                  {"T", matrix_json(T)},
                  {"A", matrix_json(k.A())},
                  {"B", matrix_json(k.B())},
@@ -327,7 +343,8 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
                    {"eigenvalue_error", v.eigenvalue_error},
                    {"frequency_response_error", v.frequency_response_error}}},
                  {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
-                 {"real_radius_gain_over_best_standard", number_or_null(v.real_radius / best_rr)}};
+                 {"real_radius_gain_over_best_standard",
+                  radius ? number_or_null(v.real_radius / best_rr) : json(nullptr)}};
   out["best"].update(
       certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
   return result;

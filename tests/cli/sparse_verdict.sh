@@ -73,6 +73,11 @@ grep -q '"verdict": "not established"' "$tmp/out/analyze-stable-3000/table.json"
 expect_rc 3 "$keel" realize "$tmp/stable-3000.json" --out "$tmp/out"
 grep -q "closed loop stability NOT ESTABLISHED" "$tmp/stdout.txt"
 grep -q '"verdict": "not established"' "$tmp/out/realize-stable-3000/report.json"
+# No r_R of a loop not known to be stable: every one null, with the reason.
+if grep -qE '"real_radius": [0-9]' "$tmp/out/realize-stable-3000/report.json"; then
+  echo "realize reported an r_R of a loop whose stability is not established"; exit 1
+fi
+grep -q '"real_radius_note": "stability not established: ' "$tmp/out/realize-stable-3000/report.json"
 fi
 
 if [ "$part" = dense ] || [ "$part" = all ]; then
