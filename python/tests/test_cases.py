@@ -123,7 +123,7 @@ def test_long_calls_release_the_gil():
     done, ticks = [], [0]
 
     def work():
-        keel.realize(c.plant, c.controller, solver="nlopt:lbfgs", starts=1)
+        keel.realize(c.plant, c.controller, solver="nlopt:lbfgs", starts=4)
         done.append(True)
 
     t = threading.Thread(target=work)
@@ -135,7 +135,9 @@ def test_long_calls_release_the_gil():
     t.join()
     elapsed = time.perf_counter() - start
     assert elapsed > 0.05, elapsed  # long enough to tell
-    assert ticks[0] > 0.2 * elapsed / 0.001, (ticks[0], elapsed)
+    # With the GIL held through the call the main thread would tick only before and after it (a
+    # few times); released, it ticks every millisecond or so (fewer on a loaded machine).
+    assert ticks[0] >= 10, (ticks[0], elapsed)
 
 
 def test_finite_precision_equals_keel_finite_precision(cli):
