@@ -32,6 +32,7 @@
 #include "studies/finite_precision.hpp"
 #include "studies/realize.hpp"
 #include "studies/report.hpp"
+#include "studies/stability_analysis.hpp"
 #include "studies/tune.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
@@ -495,6 +496,21 @@ void bind_studies(py::module_& m) {
       },
       py::arg("plant"), py::arg("q"), py::arg("r"), py::arg("x0"), py::arg("objective"),
       py::arg("solvers"), py::arg("starts"), py::arg("cost_margin"));
+
+  m.def(
+      "_stability_analysis",
+      [](const CaseFile& c, double h) {
+        const studies::StabilityLoop loop = studies::case_stability_loop(c);
+        studies::StabilityAnalysisOptions o;
+        o.sample_time = loop.plant.is_discrete() ? 0.0 : h;
+        json r;
+        {
+          py::gil_scoped_release release;
+          r = studies::stability_analysis(loop, o);
+        }
+        return to_python(r);
+      },
+      py::arg("case"), py::arg("h"));
 
   // ---- the same calls timed in C++, for scripts/python-overhead.py (medians of `repeats` batches)
   m.def(

@@ -52,7 +52,7 @@ __all__ = [
     "lqr", "dlqr", "psi_total", "psi_total_of_T", "eigenvalue_sensitivities",
     "real_stability_radius", "complex_stability_radius", "fwl_margin", "realization_bounds",
     "solver_names", "load_case", "analyze", "realize", "realize_case", "finite_precision",
-    "tune_lqr", "solve", "bench",
+    "stability_analysis", "tune_lqr", "solve", "bench",
 ]
 
 
@@ -179,6 +179,19 @@ def finite_precision(case, h=None, solver="nlopt:lbfgs"):
                              "is the loop's)" % c.dt)
         h = c.dt
     return _report(_keel._finite_precision(c, 0.01 if h is None else h, solver))
+
+
+def stability_analysis(case, h=None):
+    """`keel nyquist` / `keel circle` for a case: the multivariable Nyquist count, gain, phase and
+    disk margins, the circle-criterion sectors and their simulations, for the loop as given and,
+    for continuous models, sampled at h (default 0.01 s; a discrete case at its own)."""
+    c = _case(case)
+    if c.dt > 0:
+        if h is not None and h != c.dt:
+            raise ValueError("h: does not apply to a discrete case file (its sample_time, %g s, "
+                             "is the loop's)" % c.dt)
+        h = c.dt
+    return _report(_keel._stability_analysis(c, 0.01 if h is None else h))
 
 
 def tune_lqr(plant, q, r, x0, objective="psi", solvers=("nlopt:slsqp",), starts=0,

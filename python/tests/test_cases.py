@@ -158,3 +158,8 @@ def test_lqr_tuning_starts_from_the_closed_form_lqr_and_improves_it():
         keel.tune_lqr(plant, [1, 1], [1], [1, 0], solvers=["nlopt:nope"])
     with pytest.raises(ValueError, match="^q: expected a 1-D array"):
         keel.tune_lqr(plant, [[1, 1]], [1], [1, 0])
+
+
+@pytest.mark.parametrize("name", ["example_lead_lag.json", "discrete_mimo.json"])
+def test_stability_analysis_equals_keel_nyquist(cli, name):
+    assert_close(keel.stability_analysis(case(name)), cli("nyquist", case(name)), rel=1e-12)
