@@ -207,22 +207,27 @@ json analyze_dense_loop(const CaseFile& c, const StateSpace& plant, const StateS
   const json bounds = realization_bounds_json(loop, c.fragility);
   FragilityOptions skip = c.fragility;
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;
-  auto psi_of = [](const ClosedLoop& cl, const FragilityOptions& o) -> json {
-    try {
-      return number_or_null(psi_total(cl, o));
-    } catch (const NumericalError&) {
-      return nullptr;  // defective or nearly defective closed-loop eigenvalues: undefined
-    }
-  };
   json rows = json::array();
   for (const ControllerForm& f : forms) {
     const ClosedLoop cl = form_closed_loop(plant, f.system);
+    // One eigendecomposition per form for Psi_total, Psi(skip) and the FWL margin (the
+    // sensitivities do not depend on the parameter weighting).
+    EigenSensitivities sens;
+    try {
+      sens = closed_loop_eigen_sensitivity(cl, c.fragility);
+    } catch (const NumericalError&) {
+      // defective or nearly defective closed-loop eigenvalues: every measure undefined
+    }
+    auto psi_of = [&](const FragilityOptions& o) -> json {
+      return sens.well_defined ? number_or_null(psi_terms(sens, cl.X, cl.sample_time, o).sum())
+                               : json(nullptr);
+    };
     const RealStabilityRadius rr =
         real_stability_radius(cl, c.stability_radius.value_or(StabilityRadiusOptions{}));
-    json row = form_row(f.name, psi_of(cl, c.fragility), rr, complex_stability_radius(cl), bounds,
-                        stability);
-    row["psi_total_skip_trivial"] = psi_of(cl, skip);
-    const FwlStability fwl = fwl_stability_measure(cl, c.fragility);
+    json row =
+        form_row(f.name, psi_of(c.fragility), rr, complex_stability_radius(cl), bounds, stability);
+    row["psi_total_skip_trivial"] = psi_of(skip);
+    const FwlStability fwl = fwl_stability_measure(sens, cl.X, cl.sample_time, c.fragility);
     const bool margin = fwl.mu > 0.0;
     row["fwl_mu"] = margin ? number_or_null(fwl.mu) : json(nullptr);
     row["fwl_bits"] = margin ? json(fwl.bits) : json(nullptr);

@@ -177,16 +177,21 @@ double psi_total(const ClosedLoop& loop, const FragilityOptions& options) {
 }
 
 FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOptions& options) {
+  return fwl_stability_measure(closed_loop_eigen_sensitivity(loop, options), loop.X,
+                               loop.sample_time, options);
+}
+
+FwlStability fwl_stability_measure(const EigenSensitivities& s, const MatrixXd& X,
+                                   double sample_time, const FragilityOptions& options) {
   FwlStability out;
   out.bits = -1;
-  const EigenSensitivities s = closed_loop_eigen_sensitivity(loop, options);
   if (!s.well_defined) return out;
-  MatrixXd G = parameter_weights(loop.X, options.parameter_weighting);
-  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(loop.X.cwiseAbs());
+  MatrixXd G = parameter_weights(X, options.parameter_weighting);
+  if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(X.cwiseAbs());
   double mu = std::numeric_limits<double>::infinity();
   for (Index k = 0; k < s.eigenvalues.size(); ++k) {
     const double dist =
-        loop.sample_time > 0.0 ? 1.0 - std::abs(s.eigenvalues[k]) : -s.eigenvalues[k].real();
+        sample_time > 0.0 ? 1.0 - std::abs(s.eigenvalues[k]) : -s.eigenvalues[k].real();
     if (!(dist > 0.0)) return out;  // unstable or on the boundary: no margin at all
     const double sens = s.derivative(k).cwiseAbs().cwiseProduct(G).sum();
     const double ratio = sens > 0.0 ? dist / sens : std::numeric_limits<double>::infinity();

@@ -126,6 +126,10 @@ struct FwlStability {
   Eigen::Index critical_index = -1;  ///< the eigenvalue attaining the minimum
 };
 FwlStability fwl_stability_measure(const ClosedLoop& loop, const FragilityOptions& options = {});
+/// The same from sensitivities computed elsewhere (every eigenvalue of the loop; X = [D_c C_c;
+/// B_c A_c], h the sample time, 0 = continuous), e.g. the ones psi_terms also uses.
+FwlStability fwl_stability_measure(const EigenSensitivities& s, const Eigen::MatrixXd& X,
+                                   double sample_time, const FragilityOptions& options = {});
 
 /// Psi_total as a function of a similarity T of the controller (A_c -> T^-1 A_c T,
 /// B_c -> T^-1 B_c, C_c -> C_c T), from one eigen-decomposition at T = I: each evaluation costs
