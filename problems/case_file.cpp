@@ -471,6 +471,18 @@ class Parser {
   std::vector<Index> selection(const json& j, const std::string& path, Index n_items,
                                const std::string& what) const;
   std::vector<std::string> solvers(const json& j, const std::string& path) const;
+  // fail(path, prefix + "unknown solver ...") unless `name` is in options_.known_solvers (which
+  // must not be empty), saying so when it is a backend this build leaves out.
+  void require_known_solver(const std::string& name, const std::string& path,
+                            const std::string& prefix) const {
+    const auto& known = options_.known_solvers;
+    if (std::find(known.begin(), known.end(), name) != known.end()) return;
+    const std::string not_built = solver_not_built_reason(name);
+    fail(path, prefix +
+                   (not_built.empty() ? "unknown solver \"" + name + "\""
+                                      : "solver \"" + name + "\": " + not_built) +
+                   " (known: " + join(known) + ")");
+  }
   VectorXd weights(const json& j, const std::string& path, Index size,
                    const std::string& what) const;
   FragilityOptions fragility(const json& j) const;
@@ -597,13 +609,7 @@ std::vector<std::string> Parser::solvers(const json& j, const std::string& path)
     const std::string p = index_path(path, static_cast<Index>(i));
     const std::string name = string(j[i], p);
     if (!options_.known_solvers.empty()) {
-      const auto& known = options_.known_solvers;
-      if (std::find(known.begin(), known.end(), name) == known.end()) {
-        const std::string not_built = solver_not_built_reason(name);
-        fail(p, (not_built.empty() ? "unknown solver \"" + name + "\""
-                                   : "solver \"" + name + "\": " + not_built) +
-                    " (known: " + join(known) + ")");
-      }
+      require_known_solver(name, p, "");
     } else {
       const std::size_t colon = name.find(':');
       if (name.empty() || colon == 0 || (colon != std::string::npos && colon + 1 == name.size())) {
@@ -1276,11 +1282,9 @@ CaseFile Parser::parse(const json& root) const {
       if (!problem || problem->solvers().empty()) {
         fail(path, p.kind->task + ": a posed problem without solvers");
       }
-      for (const std::string& name : problem->solvers()) {
-        const auto& known = options_.known_solvers;
-        if (!known.empty() && std::find(known.begin(), known.end(), name) == known.end()) {
-          fail(path,
-               p.kind->task + ": unknown solver \"" + name + "\" (known: " + join(known) + ")");
+      if (!options_.known_solvers.empty()) {
+        for (const std::string& name : problem->solvers()) {
+          require_known_solver(name, path, p.kind->task + ": ");
         }
       }
     }
