@@ -76,13 +76,6 @@ std::vector<std::string> radius_solvers() {
       {"ipopt", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq", "nlopt:bobyqa", "nlopt:cobyla"});
 }
 
-// A built-in case file (compiled in), parsed as `keel analyze FILE` would.
-CaseFile builtin_case(const std::string& name) {
-  CaseFileOptions po;  // solver names checked for form only: the suites name their own solvers
-  return parse_case_json(std::string(builtin_case_json(name)), "problems/cases/" + name + ".json",
-                         po);
-}
-
 BenchCase uh60_case() {
   const CaseFile f = builtin_case("uh60");
   BenchCase c("uh60", "uh60", f.plant, *f.controller);
@@ -444,6 +437,12 @@ std::string host_name() {
 }
 
 }  // namespace
+
+CaseFile builtin_case(const std::string& name) {
+  CaseFileOptions po;  // solver names checked for form only: the suites name their own solvers
+  return parse_case_json(std::string(builtin_case_json(name)), "problems/cases/" + name + ".json",
+                         po);
+}
 
 std::vector<std::string> suite_names() {
   return {"uh60", "quadrotor", "random", "carex", "large", "default", "all"};

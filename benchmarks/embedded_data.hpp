@@ -5,6 +5,10 @@
 #include <string>
 #include <string_view>
 
+namespace keel {
+struct CaseFile;
+}
+
 namespace keel::bench {
 
 /// tests/fixtures/riccati.json: the CAREX/DAREX equations, Octave's solutions and the refined
@@ -14,5 +18,10 @@ std::string_view riccati_fixture_json();
 /// The built-in case files problems/cases/NAME.json for NAME = "uh60", "uh60-deg", "quadrotor"
 /// (InvalidArgument otherwise).
 std::string_view builtin_case_json(const std::string& name);
+
+/// That case file parsed (source "problems/cases/NAME.json"), its solver names checked for their
+/// form only, so that a build without one of the solvers it names still reads it (defined in
+/// bench_suite.cpp; include problems/case_file.hpp to use the result).
+CaseFile builtin_case(const std::string& name);
 
 }  // namespace keel::bench

@@ -238,22 +238,7 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
 // The sample time of a study of a discrete loop on a case file: a discrete case's own (--h, when
 // given, must equal it); a continuous case is discretized at --h.
 double case_sample_time(const keel::CaseFile& c, double h, bool h_given) {
-  if (c.sample_time > 0.0) {
-    if (h_given && h != c.sample_time) {
-      throw keel::InvalidArgument("--h: does not apply to a discrete case file (its sample_time, " +
-                                  std::to_string(c.sample_time) + " s, is the loop's)");
-    }
-    return c.sample_time;
-  }
-  return h;
-}
-
-// A built-in case (uh60, uh60-deg): its case file problems/cases/NAME.json, compiled in, parsed as
-// `keel analyze problems/cases/NAME.json` parses it but with solver names checked for their form
-// only (so that a build without one of the file's solvers still analyzes it).
-keel::CaseFile load_builtin_case(const std::string& name) {
-  return keel::parse_case_json(std::string(keel::bench::builtin_case_json(name)),
-                               "problems/cases/" + name + ".json", {});
+  return keel::study_sample_time(c, h_given ? std::optional<double>(h) : std::nullopt, h, "--h");
 }
 
 // `keel analyze CASE`: the fragility table of a case file's loop, of its sampled loop at --h (a
@@ -268,17 +253,10 @@ int run_analyze(const std::string& case_name, double h, bool h_given, const std:
     return 2;
   }
   // CaseFileError: exit 2, nothing written
-  const keel::CaseFile c = builtin ? load_builtin_case(case_name) : load_case_file(case_name);
-  keel::studies::AnalyzeOptions o;
-  if (c.sparse_plant) {
-    if (h_given) {
-      throw keel::InvalidArgument(
-          "--h: does not apply to a sparse_state_space plant (it is analyzed as given)");
-    }
-  } else {
-    o.sample_time = case_sample_time(c, h, h_given);
-    keel::studies::require_sample_time(o.sample_time);
-  }
+  const keel::CaseFile c =
+      builtin ? keel::bench::builtin_case(case_name) : load_case_file(case_name);
+  const keel::studies::AnalyzeOptions o =
+      keel::studies::analyze_options(c, h_given ? std::optional<double>(h) : std::nullopt, "--h");
   const std::filesystem::path dir = report_dir(out_dir, "analyze-" + c.name);
   announce_sparse_work(c, "analyze");
   const nlohmann::json a = keel::studies::analyze_case(c, o);

@@ -1372,6 +1372,18 @@ const StateSpace& dense_case_plant(const CaseFile& c, const std::string& who) {
   return c.plant;
 }
 
+double study_sample_time(const CaseFile& c, std::optional<double> h, double fallback,
+                         const std::string& option) {
+  if (c.sample_time > 0.0) {
+    if (h && *h != c.sample_time) {
+      throw InvalidArgument(option + ": does not apply to a discrete case file (its sample_time, " +
+                            std::to_string(c.sample_time) + " s, is the loop's)");
+    }
+    return c.sample_time;
+  }
+  return h.value_or(fallback);
+}
+
 std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
   if (!c.controller) throw InvalidArgument("case_models_at: case " + c.name + " has no controller");
   if (!(h >= 0.0) || !std::isfinite(h)) {

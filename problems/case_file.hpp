@@ -190,6 +190,14 @@ std::pair<StateSpace, StateSpace> case_models_as_given(const CaseFile& c, const 
 /// from their sample time.
 std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h);
 
+/// The sample time of a study of the case's discrete loop (certify, finite precision, simulate,
+/// Nyquist, delay, the sampled loop of analyze): the case's own sample_time when it has one (then
+/// `h`, when given, must equal it), otherwise `h` when given, else `fallback`. InvalidArgument
+/// "<option>: does not apply to a discrete case file (its sample_time, ... s, is the loop's)" for
+/// a given h that differs; `option` is the caller's name for h ("--h" on the command line).
+double study_sample_time(const CaseFile& c, std::optional<double> h, double fallback,
+                         const std::string& option);
+
 /// Names used in case files: "zoh"/"tustin", "additive"/"multiplicative", "eigenvalue"/
 /// "stability_distance", "all"/"skip_trivial", "unit"/"stability_margin"/"user".
 std::string case_name_of(Discretization method);

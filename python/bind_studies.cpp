@@ -217,10 +217,7 @@ CaseFile case_from(const py::handle& source) {
     return parse_case_json(text, "(dict)", o);
   }
   const std::string path = py::str(py::module_::import("os").attr("fspath")(source));
-  if (path == "uh60" || path == "uh60-deg" || path == "quadrotor") {
-    return parse_case_json(std::string(bench::builtin_case_json(path)),
-                           "problems/cases/" + path + ".json", {});
-  }
+  if (path == "uh60" || path == "uh60-deg" || path == "quadrotor") return bench::builtin_case(path);
   return parse_case_file(path, o);
 }
 

@@ -278,6 +278,25 @@ std::vector<ControllerForm> analyze_controller_forms(const StateSpace& k,
   return out;
 }
 
+AnalyzeOptions analyze_options(const CaseFile& c, std::optional<double> h,
+                               const std::string& option) {
+  AnalyzeOptions o;
+  if (c.sparse_plant) {
+    if (h) {
+      throw InvalidArgument(option +
+                            ": does not apply to a sparse_state_space plant (it is analyzed as "
+                            "given)");
+    }
+    return o;
+  }
+  o.sample_time = study_sample_time(c, h, 0.01, option);
+  if (!(o.sample_time > 0.0) || !std::isfinite(o.sample_time)) {
+    throw InvalidArgument(option + ": sample time " + std::to_string(o.sample_time) +
+                          " s, expected a positive number of seconds");
+  }
+  return o;
+}
+
 json analyze_case(const CaseFile& c, const AnalyzeOptions& options) {
   const StateSpace& k = require_controller(c);
   const double h = options.sample_time;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,12 @@ struct AnalyzeOptions {
   /// equal it; a sparse_state_space plant is analyzed as given only (this must be 0).
   double sample_time = 0.0;
 };
+
+/// The options of `keel analyze` for a case and the user's sample time `h` (absent: not given;
+/// `option` is the caller's name for it): a sparse plant as given (a given h is refused), else
+/// study_sample_time with the default 0.01 s, which must be > 0. InvalidArgument naming `option`.
+AnalyzeOptions analyze_options(const CaseFile& c, std::optional<double> h,
+                               const std::string& option);
 
 /// Fragility table of the case (the "analyze" task), per loop and per analyze_controller_forms
 /// realization (case_controller_forms for a sparse plant: each form costs a sampling of the large
