@@ -218,40 +218,41 @@ void bind_lti(py::module_& m) {
       "schur_form", [](const StateSpace& s) { return schur_form(s); }, py::arg("sys"),
       "ordered real Schur form");
 
-  m.def(
-      "care",
-      [](const py::handle& A, const py::handle& B, const py::handle& Q, const py::handle& R,
-         const py::handle& S) {
-        return riccati_dict(solve_care(to_matrix(A, "A"), to_matrix(B, "B"), to_matrix(Q, "Q"),
-                                       to_matrix(R, "R"), optional_matrix(S, "S")));
-      },
-      py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"), py::arg("S") = py::none(),
-      "stabilizing CARE solution: {'P', 'K', 'closed_loop_eigenvalues', 'relative_residual', "
-      "'condition_u11'}");
-  m.def(
-      "dare",
-      [](const py::handle& A, const py::handle& B, const py::handle& Q, const py::handle& R,
-         const py::handle& S) {
-        return riccati_dict(solve_dare(to_matrix(A, "A"), to_matrix(B, "B"), to_matrix(Q, "Q"),
-                                       to_matrix(R, "R"), optional_matrix(S, "S")));
-      },
-      py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"), py::arg("S") = py::none(),
-      "stabilizing DARE solution, the same keys as care");
-  m.def(
-      "lqr",
-      [](const StateSpace& sys, const py::handle& Q, const py::handle& R) {
-        const RiccatiSolution s = lqr(sys, to_matrix(Q, "Q"), to_matrix(R, "R"));
-        return py::make_tuple(s.K, s.P, s.closed_loop_eigenvalues);
-      },
-      py::arg("sys"), py::arg("Q"), py::arg("R"),
-      "continuous LQR: (K, P, eigenvalues of A - B K), as python-control's lqr");
-  m.def(
-      "dlqr",
-      [](const StateSpace& sys, const py::handle& Q, const py::handle& R) {
-        const RiccatiSolution s = dlqr(sys, to_matrix(Q, "Q"), to_matrix(R, "R"));
-        return py::make_tuple(s.K, s.P, s.closed_loop_eigenvalues);
-      },
-      py::arg("sys"), py::arg("Q"), py::arg("R"), "discrete LQR: (K, P, eigenvalues)");
+  // care and dare, lqr and dlqr: one binding each way, the solver passed in.
+  using Riccati = RiccatiSolution (*)(
+      const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+      const Eigen::Ref<const Eigen::MatrixXd>&, const Eigen::Ref<const Eigen::MatrixXd>&,
+      const Eigen::Ref<const Eigen::MatrixXd>&, const RiccatiOptions&);
+  auto riccati = [&m](const char* name, Riccati solve, const char* doc) {
+    m.def(
+        name,
+        [solve](const py::handle& A, const py::handle& B, const py::handle& Q, const py::handle& R,
+                const py::handle& S) {
+          return riccati_dict(solve(to_matrix(A, "A"), to_matrix(B, "B"), to_matrix(Q, "Q"),
+                                    to_matrix(R, "R"), optional_matrix(S, "S"), {}));
+        },
+        py::arg("A"), py::arg("B"), py::arg("Q"), py::arg("R"), py::arg("S") = py::none(), doc);
+  };
+  riccati("care", &solve_care,
+          "stabilizing CARE solution: {'P', 'K', 'closed_loop_eigenvalues', 'relative_residual', "
+          "'condition_u11'}");
+  riccati("dare", &solve_dare, "stabilizing DARE solution, the same keys as care");
+  using Lqr = RiccatiSolution (*)(const StateSpace&, const Eigen::Ref<const Eigen::MatrixXd>&,
+                                  const Eigen::Ref<const Eigen::MatrixXd>&,
+                                  const Eigen::Ref<const Eigen::MatrixXd>&, const RiccatiOptions&);
+  auto lqr_binding = [&m](const char* name, Lqr design, const char* doc) {
+    m.def(
+        name,
+        [design](const StateSpace& sys, const py::handle& Q, const py::handle& R) {
+          const RiccatiSolution s =
+              design(sys, to_matrix(Q, "Q"), to_matrix(R, "R"), Eigen::MatrixXd(), {});
+          return py::make_tuple(s.K, s.P, s.closed_loop_eigenvalues);
+        },
+        py::arg("sys"), py::arg("Q"), py::arg("R"), doc);
+  };
+  lqr_binding("lqr", &lqr,
+              "continuous LQR: (K, P, eigenvalues of A - B K), as python-control's lqr");
+  lqr_binding("dlqr", &dlqr, "discrete LQR: (K, P, eigenvalues)");
 }
 
 }  // namespace keel::python

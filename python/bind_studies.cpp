@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -191,6 +192,39 @@ class PythonProblem final : public Problem {
   std::vector<StartingPoint> starts_;
 };
 
+// f() with the GIL released (it must not touch Python objects): the long computations.
+template <class F>
+auto without_gil(F&& f) {
+  py::gil_scoped_release release;
+  return f();
+}
+
+// The fields RealStabilityRadius and ComplexStabilityRadius share.
+template <class Radius>
+py::dict radius_dict(const Radius& r) {
+  py::dict d;
+  d["radius"] = r.radius;
+  d["frequency"] = r.frequency;
+  d["certified"] = r.certified;
+  d["note"] = r.not_certified_reason;
+  return d;
+}
+
+// Median seconds of `repeats` runs of f (for scripts/python-overhead.py), without the GIL.
+template <class F>
+double median_seconds(int repeats, F&& f) {
+  return without_gil([&] {
+    std::vector<double> t;
+    for (int r = 0; r < std::max(repeats, 1); ++r) {
+      const auto a = std::chrono::steady_clock::now();
+      f();
+      t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+    }
+    std::sort(t.begin(), t.end());
+    return t[t.size() / 2];
+  });
+}
+
 py::dict result_dict(const SolverResult& r) {
   py::dict d;
   d["solver"] = r.solver;
@@ -299,16 +333,8 @@ void bind_studies(py::module_& m) {
   m.def(
       "real_stability_radius",
       [](const ClosedLoop& loop) {
-        RealStabilityRadius r;
-        {
-          py::gil_scoped_release release;
-          r = real_stability_radius(loop);
-        }
-        py::dict d;
-        d["radius"] = r.radius;
-        d["frequency"] = r.frequency;
-        d["certified"] = r.certified;
-        d["note"] = r.not_certified_reason;
+        const RealStabilityRadius r = without_gil([&] { return real_stability_radius(loop); });
+        py::dict d = radius_dict(r);
         d["destabilizing_perturbation"] = r.destabilizing_perturbation;
         return d;
       },
@@ -318,17 +344,7 @@ void bind_studies(py::module_& m) {
   m.def(
       "complex_stability_radius",
       [](const ClosedLoop& loop) {
-        ComplexStabilityRadius r;
-        {
-          py::gil_scoped_release release;
-          r = complex_stability_radius(loop);
-        }
-        py::dict d;
-        d["radius"] = r.radius;
-        d["frequency"] = r.frequency;
-        d["certified"] = r.certified;
-        d["note"] = r.not_certified_reason;
-        return d;
+        return radius_dict(without_gil([&] { return complex_stability_radius(loop); }));
       },
       py::arg("loop"), "r_C: {'radius', 'frequency', 'certified', 'note'}");
   m.def(
@@ -373,12 +389,7 @@ void bind_studies(py::module_& m) {
         o.tolerance = tolerance;
         o.max_iterations = max_iterations;
         o.time_limit = time_limit;
-        SolverResult r;
-        {
-          py::gil_scoped_release release;
-          r = s->solve(p, start, o);
-        }
-        return result_dict(r);
+        return result_dict(without_gil([&] { return s->solve(p, start, o); }));
       },
       py::arg("problem"), py::arg("solver"), py::arg("x0") = py::none(),
       py::arg("tolerance") = 1e-8, py::arg("max_iterations") = 1000, py::arg("time_limit") = 0.0);
@@ -404,14 +415,11 @@ void bind_studies(py::module_& m) {
           [](const RealizationSearch& search, const std::string& solver, double tolerance,
              const std::string& name, const StateSpace& controller) {
             const std::unique_ptr<Solver> s = make_solver(solver);
-            json report;
-            {
-              py::gil_scoped_release release;
-              report = studies::realize(
+            return to_python(without_gil([&] {
+              return studies::realize(
                   name, search, *s, studies::realization_solver_options(solver, search, tolerance),
                   studies::case_controller_forms(controller));
-            }
-            return to_python(report);
+            }));
           },
           py::arg("solver"), py::arg("tolerance"), py::arg("name"), py::arg("controller"));
 
@@ -430,26 +438,16 @@ void bind_studies(py::module_& m) {
         "uh60-deg, quadrotor)");
   m.def(
       "_analyze",
-      [](const CaseFile& c, double h) {
-        studies::AnalyzeOptions o;
-        o.sample_time = h;
-        json a;
-        {
-          py::gil_scoped_release release;
-          a = studies::analyze_case(c, o);
-        }
+      [](const CaseFile& c, std::optional<double> h) {
+        const studies::AnalyzeOptions o = studies::analyze_options(c, h, "h");
+        const json a = without_gil([&] { return studies::analyze_case(c, o); });
         return py::make_tuple(to_python(a), a.dump(2), studies::analyze_case_markdown(a));
       },
       py::arg("case"), py::arg("h"));
   m.def(
       "_realize_case",
       [](const CaseFile& c) {
-        json r;
-        {
-          py::gil_scoped_release release;
-          r = studies::realize_case(c);
-        }
-        return to_python(r);
+        return to_python(without_gil([&] { return studies::realize_case(c); }));
       },
       py::arg("case"));
   m.def(
@@ -463,13 +461,10 @@ void bind_studies(py::module_& m) {
 
   m.def(
       "_finite_precision",
-      [](const CaseFile& c, double h, const std::string& solver) {
-        json r;
-        {
-          py::gil_scoped_release release;
-          r = studies::case_finite_precision(c, h, solver);
-        }
-        return to_python(r);
+      [](const CaseFile& c, std::optional<double> h, const std::string& solver) {
+        const double hs = study_sample_time(c, h, 0.01, "h");
+        return to_python(
+            without_gil([&] { return studies::case_finite_precision(c, hs, solver); }));
       },
       py::arg("case"), py::arg("h"), py::arg("solver"));
   m.def(
@@ -484,28 +479,20 @@ void bind_studies(py::module_& m) {
         const LqrWeightTuning problem(plant, to_vector(q, "q"), to_vector(r, "r"),
                                       to_vector(x0, "x0"), o);
         for (const std::string& name : solvers) solver_info(name);  // unknown names: ValueError
-        json report;
-        {
-          py::gil_scoped_release release;
-          report = studies::lqr_tuning_report("python", problem, solvers, {});
-        }
-        return to_python(report);
+        return to_python(without_gil(
+            [&] { return studies::lqr_tuning_report("python", problem, solvers, {}); }));
       },
       py::arg("plant"), py::arg("q"), py::arg("r"), py::arg("x0"), py::arg("objective"),
       py::arg("solvers"), py::arg("starts"), py::arg("cost_margin"));
 
   m.def(
       "_stability_analysis",
-      [](const CaseFile& c, double h) {
+      [](const CaseFile& c, std::optional<double> h) {
         const studies::StabilityLoop loop = studies::case_stability_loop(c);
         studies::StabilityAnalysisOptions o;
-        o.sample_time = loop.plant.is_discrete() ? 0.0 : h;
-        json r;
-        {
-          py::gil_scoped_release release;
-          r = studies::stability_analysis(loop, o);
-        }
-        return to_python(r);
+        o.sample_time = study_sample_time(c, h, 0.01, "h");
+        if (loop.plant.is_discrete()) o.sample_time = 0.0;  // its own loop, alone
+        return to_python(without_gil([&] { return studies::stability_analysis(loop, o); }));
       },
       py::arg("case"), py::arg("h"));
 
@@ -513,18 +500,12 @@ void bind_studies(py::module_& m) {
   m.def(
       "_time_psi_total",
       [](const ClosedLoop& loop, int calls, int repeats) {
-        py::gil_scoped_release release;
-        std::vector<double> t;
-        for (int r = 0; r < repeats; ++r) {
-          const auto a = std::chrono::steady_clock::now();
-          double sink = 0.0;
+        double sink = 0.0;
+        const double t = median_seconds(repeats, [&] {
           for (int i = 0; i < calls; ++i) sink += psi_total(loop);
-          const auto b = std::chrono::steady_clock::now();
-          if (!(sink > 0.0)) throw NumericalError("psi_total: not positive");
-          t.push_back(std::chrono::duration<double>(b - a).count() / calls);
-        }
-        std::sort(t.begin(), t.end());
-        return t[t.size() / 2];
+        });
+        if (!(sink > 0.0)) throw NumericalError("psi_total: not positive");
+        return t / calls;
       },
       py::arg("loop"), py::arg("calls"), py::arg("repeats"),
       "median seconds per psi_total call, timed in C++ (scripts/python-overhead.py)");
@@ -532,10 +513,8 @@ void bind_studies(py::module_& m) {
       "_time_realize",
       [](const StateSpace& plant, const StateSpace& controller, const std::string& solver,
          int starts, int repeats) {
-        py::gil_scoped_release release;
-        std::vector<double> t;
-        for (int r = 0; r < repeats; ++r) {
-          const auto a = std::chrono::steady_clock::now();
+        bool accepted = true;
+        const double t = median_seconds(repeats, [&] {
           RealizationSearchOptions o;
           o.random_starts = starts;
           const RealizationSearch search(plant, controller, o);
@@ -543,12 +522,10 @@ void bind_studies(py::module_& m) {
           const json report = studies::realize(
               "python", search, *s, studies::realization_solver_options(solver, search, 1e-10),
               studies::case_controller_forms(controller));
-          const auto b = std::chrono::steady_clock::now();
-          if (report["best"].is_null()) throw NumericalError("realize: no accepted run");
-          t.push_back(std::chrono::duration<double>(b - a).count());
-        }
-        std::sort(t.begin(), t.end());
-        return t[t.size() / 2];
+          accepted = accepted && !report["best"].is_null();
+        });
+        if (!accepted) throw NumericalError("realize: no accepted run");
+        return t;
       },
       py::arg("plant"), py::arg("controller"), py::arg("solver"), py::arg("starts"),
       py::arg("repeats"),
@@ -561,19 +538,18 @@ void bind_studies(py::module_& m) {
         const bool file =
             suite_or_file.find('/') != std::string::npos ||
             (suite_or_file.size() > 5 && suite_or_file.substr(suite_or_file.size() - 5) == ".json");
-        json results;
-        {
-          py::gil_scoped_release release;
+        const json results = without_gil([&] {
           const std::vector<bench::BenchCase> cases =
               file ? bench::case_file_cases(suite_or_file) : bench::suite_cases(suite_or_file);
           bench::BenchRunOptions o;
           o.jobs = jobs;
           o.suite = file ? cases.front().name : suite_or_file;
-          results = bench::run_bench(cases, o);
+          json r = bench::run_bench(cases, o);
           if (!out_dir.empty()) {
-            studies::write_files_atomically(out_dir, bench::bench_report_files(results));
+            studies::write_files_atomically(out_dir, bench::bench_report_files(r));
           }
-        }
+          return r;
+        });
         return to_python(results);
       },
       py::arg("suite"), py::arg("jobs") = 1, py::arg("out") = "");

@@ -135,25 +135,9 @@ def _case(case):
     return case if isinstance(case, CaseFile) else load_case(case)
 
 
-def _analyze_sample_time(c, h):
-    # The rule of `keel analyze`: a discrete case at its own h; a sparse plant as given; a
-    # continuous case also sampled at h (default 0.01 s).
-    if c.dt > 0:
-        if h is not None and h != c.dt:
-            raise ValueError("h: does not apply to a discrete case file (its sample_time, %g s, "
-                             "is the loop's)" % c.dt)
-        return c.dt
-    if c.sparse:
-        if h is not None:
-            raise ValueError("h: does not apply to a sparse_state_space plant (it is analyzed "
-                             "as given)")
-        return 0.0
-    return 0.01 if h is None else h
-
-
 def _analysis(case, h=None):
     c = _case(case)
-    report, text, markdown = _keel._analyze(c, _analyze_sample_time(c, h))
+    report, text, markdown = _keel._analyze(c, h)
     return c, _report(report), text, markdown
 
 
@@ -172,26 +156,14 @@ def finite_precision(case, h=None, solver="nlopt:lbfgs"):
     """`keel finite-precision` for a case: per discrete realization the shortest stable word
     lengths (fixed point, floating point) and the poles with quantized coefficients, and the
     min-Psi optimum. A continuous case is sampled at h (default 0.01 s), a discrete one at its own."""
-    c = _case(case)
-    if c.dt > 0:
-        if h is not None and h != c.dt:
-            raise ValueError("h: does not apply to a discrete case file (its sample_time, %g s, "
-                             "is the loop's)" % c.dt)
-        h = c.dt
-    return _report(_keel._finite_precision(c, 0.01 if h is None else h, solver))
+    return _report(_keel._finite_precision(_case(case), h, solver))
 
 
 def stability_analysis(case, h=None):
     """`keel nyquist` / `keel circle` for a case: the multivariable Nyquist count, gain, phase and
     disk margins, the circle-criterion sectors and their simulations, for the loop as given and,
     for continuous models, sampled at h (default 0.01 s; a discrete case at its own)."""
-    c = _case(case)
-    if c.dt > 0:
-        if h is not None and h != c.dt:
-            raise ValueError("h: does not apply to a discrete case file (its sample_time, %g s, "
-                             "is the loop's)" % c.dt)
-        h = c.dt
-    return _report(_keel._stability_analysis(c, 0.01 if h is None else h))
+    return _report(_keel._stability_analysis(_case(case), h))
 
 
 def tune_lqr(plant, q, r, x0, objective="psi", solvers=("nlopt:slsqp",), starts=0,
