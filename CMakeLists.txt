@@ -90,6 +90,7 @@ if(KEEL_WITH_PYTHON)
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 endif()
 
+include(cmake/unity.cmake)
 add_subdirectory(base)
 add_subdirectory(synthesis)
 add_subdirectory(models)

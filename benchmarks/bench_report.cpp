@@ -1,4 +1,5 @@
 #include "benchmarks/bench_report.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,7 +20,6 @@ using json = nlohmann::json;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr std::size_t kMaxHistoryPoints = 400;
 constexpr std::size_t kMaxConvergencePanels = 4;

@@ -273,7 +273,7 @@ std::mutex& serial_solver_mutex() {
   return m;
 }
 
-double median(std::vector<double> v) {
+double median_of(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
@@ -374,7 +374,7 @@ json run_entry(const BenchCase& c, const Entry& e, int repetitions) {
     spent += times.back();
     if (rec["status"] == "refused" || spent > 1.0) break;
   }
-  rec["wall_time_s"] = median(times);
+  rec["wall_time_s"] = median_of(times);
   rec["median_of"] = static_cast<int>(times.size());
   const long evals = rec["objective_evaluations"].get<long>();
   rec["evaluation_time_s"] =

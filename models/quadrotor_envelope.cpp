@@ -1,4 +1,5 @@
 #include "models/quadrotor_envelope.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,8 +12,6 @@
 namespace keel::models {
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::string axis_message(const char* what, int axis) {
   std::string msg("GainSchedule: axis ");

@@ -1,4 +1,5 @@
 #include "problems/realization_search.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,8 +20,6 @@ using Eigen::Index;
 using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 MatrixXd random_normal(std::mt19937& rng, Index r, Index c) {
   std::normal_distribution<double> nd(0.0, 1.0);

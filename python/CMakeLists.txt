@@ -14,3 +14,4 @@ target_link_libraries(keel_python PRIVATE keel_benchmarks keel_studies keel_warn
 foreach(f __init__.py __main__.py)
   configure_file(keel/${f} ${CMAKE_BINARY_DIR}/python/keel/${f} COPYONLY)
 endforeach()
+keel_unity_build(keel_python 3)

@@ -1,4 +1,5 @@
 #include "solvers/nlopt_solver.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -18,8 +19,6 @@
 namespace keel {
 
 namespace {
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 const char* result_name(nlopt_result r) {
   switch (r) {
@@ -172,7 +171,7 @@ std::string key_list() {
   return s;
 }
 
-bool parse_double(const std::string& text, double& out) {
+bool parse_double_or_inf(const std::string& text, double& out) {
   errno = 0;
   char* end = nullptr;
   out = std::strtod(text.c_str(), &end);
@@ -196,7 +195,7 @@ std::string parse_settings(NloptAlgorithm algorithm, const SolverOptions& o, Set
     long c = 0;
     if (key == "xtol_rel" || key == "xtol_abs" || key == "ftol_abs" ||
         key == "constraint_tolerance" || key == "initial_step") {
-      if (!parse_double(value, d) || d < 0.0 || !std::isfinite(d)) {
+      if (!parse_double_or_inf(value, d) || d < 0.0 || !std::isfinite(d)) {
         return bad + " (expected a finite number >= 0)";
       }
       if (key == "xtol_rel") s.xtol_rel = d;
@@ -205,7 +204,7 @@ std::string parse_settings(NloptAlgorithm algorithm, const SolverOptions& o, Set
       if (key == "constraint_tolerance") s.constraint_tolerance = d;
       if (key == "initial_step") s.initial_step = d;
     } else if (key == "stopval") {
-      if (!parse_double(value, d)) return bad + " (expected a number)";
+      if (!parse_double_or_inf(value, d)) return bad + " (expected a number)";
       s.stopval = d;
     } else if (key == "population" || key == "vector_storage" || key == "seed" ||
                key == "global_evaluations") {

@@ -1,4 +1,5 @@
 #include "solvers/problem.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -9,9 +10,7 @@
 
 namespace keel {
 
-namespace {
-constexpr double kInf = std::numeric_limits<double>::infinity();
-}
+namespace {}
 
 Eigen::VectorXd Problem::lower_bounds() const {
   return Eigen::VectorXd::Constant(dimension(), -kInf);

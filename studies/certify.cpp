@@ -45,7 +45,7 @@ Eigen::MatrixXd matrix_field(const json& j, const std::string& where, const char
   return M;
 }
 
-std::string sci(const json& v, int prec = 3) {
+std::string sci_or_dash(const json& v, int prec = 3) {
   if (!v.is_number()) return "-";
   std::ostringstream os;
   os << std::scientific << std::setprecision(prec) << v.get<double>();
@@ -191,9 +191,9 @@ std::string certify_markdown(const json& r) {
         "decides | coefficient bits | time (ms) |\n|---|---|---|---|---|---|---|---|\n";
   for (const json& row : r["rows"]) {
     md << "| " << row["name"].get<std::string>() << " | " << row["verdict"].get<std::string>()
-       << " (exact) | " << sci(row["margin_lower_bound"]) << " | " << sci(row["fp_distance"])
-       << " | " << sci(row["eigenvalue_error_bound"]) << " | "
-       << (row["floating_point_decides"].get<bool>() ? "yes" : "no") << " | "
+       << " (exact) | " << sci_or_dash(row["margin_lower_bound"]) << " | "
+       << sci_or_dash(row["fp_distance"]) << " | " << sci_or_dash(row["eigenvalue_error_bound"])
+       << " | " << (row["floating_point_decides"].get<bool>() ? "yes" : "no") << " | "
        << row["max_coefficient_bits"].get<int>() << " | " << std::fixed << std::setprecision(2)
        << 1e3 * row["seconds"].get<double>() << std::defaultfloat << " |\n";
   }

@@ -76,7 +76,7 @@ json form_row(const std::string& name, const StateSpace& plant, const StateSpace
             {"mantissa_bits", fm.bits}}}};
 }
 
-std::string num(const json& v) {
+std::string fp_num(const json& v) {
   if (v.is_null()) return "-";
   if (v.is_number_integer()) {
     const long n = v.get<long>();
@@ -101,7 +101,7 @@ json finite_precision_report(const std::string& case_name, const StateSpace& pla
   for (const NamedRealization& f : forms) {
     if (!f.controller.is_discrete() || f.controller.sample_time() != h) {
       throw InvalidArgument("finite_precision_report: realization '" + f.name +
-                            "' must be discrete with the plant's sample time " + num(h) + " s");
+                            "' must be discrete with the plant's sample time " + fp_num(h) + " s");
     }
   }
   const std::unique_ptr<Solver> solver = make_solver(solver_name);
@@ -213,15 +213,16 @@ std::string finite_precision_markdown(const json& r) {
         "W=24 |\n";
   md << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const json& f : r["forms"]) {
-    md << "| " << f["name"].get<std::string>() << " | " << num(f["psi_total"]) << " | "
-       << num(f["fixed_point"]["min_stable_word_length"]) << " | "
-       << num(f["fixed_point_truncation"]["min_stable_word_length"]) << " | "
-       << num(f["fixed_point_linf_scaled"]["min_stable_word_length"]) << " | "
-       << num(f["common_fractional_bits"]["min_stable"]) << " | "
-       << num(f["fwl_estimate"]["fractional_bits"]) << " | "
-       << num(f["float"]["min_stable_mantissa_bits"]) << " | "
-       << num(f["fwl_estimate"]["mantissa_bits"]);
-    for (const char* W : {"8", "12", "16", "24"}) md << " | " << num(f["fixed_point"]["stable"][W]);
+    md << "| " << f["name"].get<std::string>() << " | " << fp_num(f["psi_total"]) << " | "
+       << fp_num(f["fixed_point"]["min_stable_word_length"]) << " | "
+       << fp_num(f["fixed_point_truncation"]["min_stable_word_length"]) << " | "
+       << fp_num(f["fixed_point_linf_scaled"]["min_stable_word_length"]) << " | "
+       << fp_num(f["common_fractional_bits"]["min_stable"]) << " | "
+       << fp_num(f["fwl_estimate"]["fractional_bits"]) << " | "
+       << fp_num(f["float"]["min_stable_mantissa_bits"]) << " | "
+       << fp_num(f["fwl_estimate"]["mantissa_bits"]);
+    for (const char* W : {"8", "12", "16", "24"})
+      md << " | " << fp_num(f["fixed_point"]["stable"][W]);
     md << " |\n";
   }
   md << "\nColumns: fixed point with W bits per coefficient group and the fractional bits of "
@@ -232,8 +233,9 @@ std::string finite_precision_markdown(const json& r) {
   const json& o = r["optimum"];
   md << "\nOptimum: status " << o.value("status", std::string("-"));
   if (o.contains("psi_total")) {
-    md << ", Psi_total " << num(o["psi_total"]) << ", cond(T) " << num(o["validation"]["condition"])
-       << ", frequency-response change " << num(o["validation"]["frequency_response_error"]);
+    md << ", Psi_total " << fp_num(o["psi_total"]) << ", cond(T) "
+       << fp_num(o["validation"]["condition"]) << ", frequency-response change "
+       << fp_num(o["validation"]["frequency_response_error"]);
   }
   if (o.contains("message")) md << " (" << o["message"].get<std::string>() << ")";
   md << ".\n";

@@ -25,7 +25,7 @@ using models::QuadrotorState;
 using models::TrajectoryMetrics;
 
 // A number for the Markdown tables: "inf"/"never" spelled out, otherwise 4 significant digits.
-std::string num(double x, int digits = 4) {
+std::string envelope_num(double x, int digits = 4) {
   if (std::isnan(x)) return "never";
   if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
   std::ostringstream os;
@@ -108,7 +108,7 @@ std::string envelope_csv(const EnvelopeSweep& s) {
   return os.str();
 }
 
-struct Run {
+struct EnvelopeRun {
   std::string initial_condition;
   double attitude = 0.0, rate = 0.0;
   std::string controller;
@@ -145,18 +145,20 @@ void axis_table(std::ostringstream& md, const EnvelopeSweep& s, int axis) {
   md << "---|---|---|---|---|---|---|---|---|---|\n";
   for (const EnvelopePoint& pt : pts) {
     const models::LoopMargins& m = pt.margins;
-    md << "| " << num(pt.value) << " |";
-    for (std::size_t c : active) md << " " << num(pt.coupling[c]) << " |";
-    md << " " << num(pt.open_loop_abscissa) << " | " << poles_text(pt.lqr.closed_loop_eigenvalues)
-       << " | " << num(pt.spectral_abscissa) << " | " << num(pt.min_damping, 3) << " | "
-       << num(m.alpha) << " (" << num(m.alpha_frequency, 3) << ") | [" << num(m.gain_margin_low, 3)
-       << ", " << num(m.gain_margin_high, 3) << "] | " << num(m.phase_margin_deg, 3) << " | ";
+    md << "| " << envelope_num(pt.value) << " |";
+    for (std::size_t c : active) md << " " << envelope_num(pt.coupling[c]) << " |";
+    md << " " << envelope_num(pt.open_loop_abscissa) << " | "
+       << poles_text(pt.lqr.closed_loop_eigenvalues) << " | " << envelope_num(pt.spectral_abscissa)
+       << " | " << envelope_num(pt.min_damping, 3) << " | " << envelope_num(m.alpha) << " ("
+       << envelope_num(m.alpha_frequency, 3) << ") | [" << envelope_num(m.gain_margin_low, 3)
+       << ", " << envelope_num(m.gain_margin_high, 3) << "] | "
+       << envelope_num(m.phase_margin_deg, 3) << " | ";
     for (std::size_t c = 0; c < m.channels.size(); ++c) {
-      md << (c ? "/" : "") << num(m.channels[c].phase_margin_deg, 3);
+      md << (c ? "/" : "") << envelope_num(m.channels[c].phase_margin_deg, 3);
     }
-    md << " | " << num(relative_gain_change(pt.lqr.K, s.hover.K), 3) << " | "
-       << num(pt.hover_gain_abscissa) << " / " << num(pt.hover_gain_margins.alpha) << " / "
-       << num(min_channel_pm(pt.hover_gain_margins), 3) << " |\n";
+    md << " | " << envelope_num(relative_gain_change(pt.lqr.K, s.hover.K), 3) << " | "
+       << envelope_num(pt.hover_gain_abscissa) << " / " << envelope_num(pt.hover_gain_margins.alpha)
+       << " / " << envelope_num(min_channel_pm(pt.hover_gain_margins), 3) << " |\n";
   }
   md << "\n";
 }
@@ -227,7 +229,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
   if (o.max_omega > 0.0) saturations.push_back(o.max_omega);
 
   std::map<std::string, std::string> files;
-  std::vector<Run> runs;
+  std::vector<EnvelopeRun> runs;
   std::ostringstream schedule_error;
   schedule_error << std::setprecision(3);
   for (const Ic& ic : ics) {
@@ -244,7 +246,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
         const models::QuadrotorTrajectory tr =
             c.gain == &hover_gain ? models::simulate_quadrotor(X0, sweep.hover.K, p, so)
                                   : models::simulate_quadrotor_scheduled(X0, *c.gain, p, so);
-        Run r;
+        EnvelopeRun r;
         r.initial_condition = ic.name;
         r.attitude = ic.attitude;
         r.rate = ic.rate;
@@ -267,7 +269,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
   cmp << "initial_condition,attitude,rate,controller,saturated,max_omega,settling_time_1mrad,"
          "peak_attitude,peak_rate,lqr_cost,control_effort,peak_rotor_speed,min_omega_squared\n"
       << std::setprecision(10);
-  for (const Run& r : runs) {
+  for (const EnvelopeRun& r : runs) {
     const TrajectoryMetrics& m = r.metrics;
     cmp << r.initial_condition << "," << r.attitude << "," << r.rate << "," << r.controller << ","
         << (r.saturated ? 1 : 0) << "," << (r.saturated ? o.max_omega : 0.0) << ","
@@ -277,7 +279,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
   }
   files["comparison.csv"] = cmp.str();
   nlohmann::json jruns = nlohmann::json::array();
-  for (const Run& r : runs) {
+  for (const EnvelopeRun& r : runs) {
     const TrajectoryMetrics& m = r.metrics;
     jruns.push_back({{"initial_condition", r.initial_condition},
                      {"attitude", r.attitude},
@@ -380,17 +382,17 @@ std::map<std::string, std::string> quadrotor_envelope_report(
       hover_pm_min = std::min(hover_pm_min, min_channel_pm(pt.hover_gain_margins));
     }
   }
-  md << num(alpha_w_min, 10)
+  md << envelope_num(alpha_w_min, 10)
      << "). Single-loop phase margin: channel i broken, the other two closed "
         "(180 deg - |arg l_i| at |l_i| = 1).\n\n"
         "Over the whole sweep: closed-loop spectral abscissa in ["
-     << num(abscissa_min) << ", " << num(abscissa_max) << "] 1/s, min damping "
-     << num(damping_min, 3) << ", alpha >= " << num(alpha_min)
-     << ", single-loop PM >= " << num(pm_min, 3)
-     << " deg, \\|K - K_hover\\|/\\|K_hover\\| <= " << num(dk_max, 3)
-     << ". The fixed hover gain on the same linearizations: abscissa <= " << num(hover_abscissa_max)
-     << " 1/s, alpha >= " << num(hover_alpha_min) << ", single-loop PM >= " << num(hover_pm_min, 3)
-     << " deg.\n\n## Sweep\n\n";
+     << envelope_num(abscissa_min) << ", " << envelope_num(abscissa_max) << "] 1/s, min damping "
+     << envelope_num(damping_min, 3) << ", alpha >= " << envelope_num(alpha_min)
+     << ", single-loop PM >= " << envelope_num(pm_min, 3)
+     << " deg, \\|K - K_hover\\|/\\|K_hover\\| <= " << envelope_num(dk_max, 3)
+     << ". The fixed hover gain on the same linearizations: abscissa <= "
+     << envelope_num(hover_abscissa_max) << " 1/s, alpha >= " << envelope_num(hover_alpha_min)
+     << ", single-loop PM >= " << envelope_num(hover_pm_min, 3) << " deg.\n\n## Sweep\n\n";
   for (int axis = 0; axis < 6; ++axis) axis_table(md, sweep, axis);
 
   md << "## K range over the sweep (min .. max; hover value in brackets)\n\n| | ";
@@ -407,8 +409,8 @@ std::map<std::string, std::string> quadrotor_envelope_report(
         }
       }
       const double tiny = 1e-12 * sweep.hover.K.norm();
-      md << " " << num(snap(lo, tiny)) << " .. " << num(snap(hi, tiny)) << " ["
-         << num(snap(sweep.hover.K(i, j), tiny)) << "] |";
+      md << " " << envelope_num(snap(lo, tiny)) << " .. " << envelope_num(snap(hi, tiny)) << " ["
+         << envelope_num(snap(sweep.hover.K(i, j), tiny)) << "] |";
     }
     md << "\n";
   }
@@ -436,7 +438,7 @@ std::map<std::string, std::string> quadrotor_envelope_report(
         "\\|attitude\\| "
         "(rad) | peak \\|rate\\| (rad/s) | cost | effort (N^2 s) | peak Omega (rad/s) | min "
         "Omega^2 (rad^2/s^2) |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  for (const Run& r : runs) {
+  for (const EnvelopeRun& r : runs) {
     const TrajectoryMetrics& m = r.metrics;
     std::ostringstream rotors;
     if (r.saturated) {
@@ -445,10 +447,11 @@ std::map<std::string, std::string> quadrotor_envelope_report(
       rotors << "free";
     }
     md << "| " << r.initial_condition << " (" << r.attitude << ", " << r.rate << ") | "
-       << r.controller << " | " << rotors.str() << " | " << num(m.settling_time_1mrad) << " | "
-       << num(m.peak_attitude) << " | " << num(m.peak_rate) << " | " << num(m.lqr_cost) << " | "
-       << num(m.control_effort) << " | " << num(m.peak_rotor_speed) << " | "
-       << num(snap(m.min_omega_squared, 1e-6)) << " |\n";
+       << r.controller << " | " << rotors.str() << " | " << envelope_num(m.settling_time_1mrad)
+       << " | " << envelope_num(m.peak_attitude) << " | " << envelope_num(m.peak_rate) << " | "
+       << envelope_num(m.lqr_cost) << " | " << envelope_num(m.control_effort) << " | "
+       << envelope_num(m.peak_rotor_speed) << " | " << envelope_num(snap(m.min_omega_squared, 1e-6))
+       << " |\n";
   }
   md << "\n![envelope](envelope.png)\n\n![margins](margins.png)\n\n![attitudes](attitudes.png)"
         "\n\n![rotors](rotors.png)\n\nData: envelope.csv (one row per grid point), "

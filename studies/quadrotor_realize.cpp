@@ -94,7 +94,7 @@ std::vector<Form> forms_with_transforms(std::vector<std::string>* skipped) {
   return out;
 }
 
-double max_tf_error(const StateSpace& a, const StateSpace& ref) {
+double tf_error(const StateSpace& a, const StateSpace& ref) {
   double worst = 0.0;
   for (int i = 0; i <= 40; ++i) {
     const double w = std::pow(10.0, -2.0 + 5.0 * i / 40.0);
@@ -140,11 +140,11 @@ json row(const std::string& name, const std::string& kind, const std::string& so
           {"real_radius", number_or_null(c.rr)},
           {"psi_total_discrete", number_or_null(d.psi)},
           {"real_radius_discrete", number_or_null(d.rr)},
-          {"tf_max_rel_error", max_tf_error(realization, given)},
+          {"tf_max_rel_error", tf_error(realization, given)},
           {"condition", condition(T)}};
 }
 
-std::string sci(const json& v, int prec = 4) {
+std::string sci_or_blank(const json& v, int prec = 4) {
   if (!v.is_number()) return "";
   std::ostringstream os;
   os << std::setprecision(prec) << std::scientific << v.get<double>();
@@ -329,9 +329,10 @@ std::string quadrotor_realization_markdown(const json& t) {
   for (const json& r : t["rows"]) {
     std::string name = r["name"].get<std::string>();
     if (r["kind"] == "optimum") name = std::string("**").append(name).append("**");
-    md << "| " << name << " | " << sci(r["psi_total"]) << " | " << sci(r["real_radius"]) << " | "
-       << sci(r["psi_total_discrete"]) << " | " << sci(r["real_radius_discrete"]) << " | "
-       << sci(r["condition"], 2) << " | " << sci(r["tf_max_rel_error"], 1) << " |\n";
+    md << "| " << name << " | " << sci_or_blank(r["psi_total"]) << " | "
+       << sci_or_blank(r["real_radius"]) << " | " << sci_or_blank(r["psi_total_discrete"]) << " | "
+       << sci_or_blank(r["real_radius_discrete"]) << " | " << sci_or_blank(r["condition"], 2)
+       << " | " << sci_or_blank(r["tf_max_rel_error"], 1) << " |\n";
   }
   for (const json& r : t["rows"]) {
     if (r["kind"] == "optimum") {
@@ -353,8 +354,8 @@ std::string quadrotor_realization_markdown(const json& t) {
     for (const json& run : s["runs"]) {
       md << "| " << s["loop"].get<std::string>() << " | " << s["objective"].get<std::string>()
          << " | " << s["solver"].get<std::string>() << " | " << run["start"].get<std::string>()
-         << " | " << run["status"].get<std::string>() << " | " << sci(run["psi_total"]) << " | "
-         << sci(run["real_radius"]) << " | " << run["iterations"] << " | "
+         << " | " << run["status"].get<std::string>() << " | " << sci_or_blank(run["psi_total"])
+         << " | " << sci_or_blank(run["real_radius"]) << " | " << run["iterations"] << " | "
          << run["objective_evaluations"] << " | " << run["gradient_evaluations"] << " | "
          << fixed(1e3 * run["wall_time_s"].get<double>(), 2) << " |\n";
     }

@@ -1,4 +1,5 @@
 #include "studies/stability_analysis.hpp"
+#include "base/numbers.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -23,7 +24,6 @@ using nlohmann::json;
 
 namespace {
 
-const double kPi = std::acos(-1.0);
 using cd_t = std::complex<double>;
 
 struct Run {

@@ -1,4 +1,5 @@
 #include "studies/time_delay.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -33,8 +34,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 
 namespace {
-
-const double kPi = std::acos(-1.0);
 
 struct StepRun {
   std::vector<double> t;
@@ -118,7 +117,7 @@ StateSpace sampled_plant(const DelayLoop& loop, double h) {
   return loop.plant.is_discrete() ? loop.plant : discretize(loop.plant, h);
 }
 
-std::string num(const json& v, int digits = 4) {
+std::string delay_num(const json& v, int digits = 4) {
   if (v.is_null()) return "-";
   if (v.is_boolean()) return v.get<bool>() ? "yes" : "no";
   std::ostringstream os;
@@ -320,23 +319,24 @@ std::string delay_report_markdown(const json& r) {
   if (c.contains("note")) {
     md << "| continuous, e^{-s tau} | - | - | - | " << c["note"].get<std::string>() << " |\n";
   } else {
-    md << "| continuous, e^{-s tau} | " << num(c["delay"], 6) << " s | - | " << num(c["frequency"])
-       << " rad/s | phase margin " << num(c["phase_deg"]) << " deg / crossover frequency |\n";
+    md << "| continuous, e^{-s tau} | " << delay_num(c["delay"], 6) << " s | - | "
+       << delay_num(c["frequency"]) << " rad/s | phase margin " << delay_num(c["phase_deg"])
+       << " deg / crossover frequency |\n";
   }
   const json& s = r["sampled"];
   if (s["delay"].is_null()) {
     md << "| sampled, tau >= 0 | - | - | - | a discrete plant: integer delays only |\n";
   } else {
-    md << "| sampled, tau >= 0 | " << num(s["delay"], 6) << " s | " << num(s["delay_samples"], 6)
-       << " | " << num(s["critical_frequency"])
+    md << "| sampled, tau >= 0 | " << delay_num(s["delay"], 6) << " s | "
+       << delay_num(s["delay_samples"], 6) << " | " << delay_num(s["critical_frequency"])
        << " rad/s | eigenvalues of the delay-augmented loop (split ZOH), bisection |\n";
   }
   md << "| sampled, integer d | " << s["integer_margin"].get<int>() << " samples stable | "
-     << "phase estimate " << num(s["phase_estimate_samples"], 5) << " | - | "
+     << "phase estimate " << delay_num(s["phase_estimate_samples"], 5) << " | - | "
      << "every d <= margin stable; phase estimate = discrete phase margin / (w_c h) |\n\n";
   if (c["delay"].is_number() && s["delay"].is_number()) {
     md << "The sampled loop loses about h/2 to the hold: continuous margin - sampled margin = "
-       << num(json(c["delay"].get<double>() - s["delay"].get<double>()), 4)
+       << delay_num(json(c["delay"].get<double>() - s["delay"].get<double>()), 4)
        << " s against h/2 = " << h / 2 << " s.\n\n";
   }
   md << "![spectral radius](radius.png)\n\n";
@@ -361,16 +361,16 @@ std::string delay_report_markdown(const json& r) {
   md << "\n";
   for (const json& row : r["delays"]) {
     const json& st = row["step"];
-    md << "| " << row["d"].get<int>() << " | " << num(row["spectral_radius"], 6) << " | "
-       << num(row["min_damping"], 3) << " | "
-       << (row["stable"].get<bool>() ? num(st["overshoot_percent"])
-                                     : "unstable (" + num(st["overshoot_percent"]) + ")")
-       << " | " << num(st["settling_time"]) << " | " << num(st["mae_vs_ideal"]) << " |";
+    md << "| " << row["d"].get<int>() << " | " << delay_num(row["spectral_radius"], 6) << " | "
+       << delay_num(row["min_damping"], 3) << " | "
+       << (row["stable"].get<bool>() ? delay_num(st["overshoot_percent"])
+                                     : "unstable (" + delay_num(st["overshoot_percent"]) + ")")
+       << " | " << delay_num(st["settling_time"]) << " | " << delay_num(st["mae_vs_ideal"]) << " |";
     if (row["realizations"].empty()) {
       for (std::size_t i = 0; i < 2 * names.size(); ++i) md << " unstable |";
     } else {
-      for (const json& f : row["realizations"]) md << " " << num(f["psi_total"]) << " |";
-      for (const json& f : row["realizations"]) md << " " << num(f["real_radius"]) << " |";
+      for (const json& f : row["realizations"]) md << " " << delay_num(f["psi_total"]) << " |";
+      for (const json& f : row["realizations"]) md << " " << delay_num(f["real_radius"]) << " |";
     }
     md << "\n";
   }
@@ -379,7 +379,7 @@ std::string delay_report_markdown(const json& r) {
   const json& comp = r["compensation"];
   md << "## Compensation: observer-based predictor\n\n"
         "A steady-state Kalman predictor (W = "
-     << num(comp["process_noise"])
+     << delay_num(comp["process_noise"])
      << " B B^T, V = I) estimates the plant state, the known "
         "last d controller outputs predict it d samples ahead, and the unchanged controller acts "
         "on the predicted output (synthesis/time_delay.hpp). With the exact model the loop has the "
@@ -389,7 +389,7 @@ std::string delay_report_markdown(const json& r) {
   for (const json& p : comp["observer_poles"]) {
     const double im = p[1].get<double>();
     if (im < 0.0) continue;  // listed once per conjugate pair
-    md << (first ? "" : ", ") << num(p[0]) << (im > 0.0 ? " +- j" + num(json(im)) : "");
+    md << (first ? "" : ", ") << delay_num(p[0]) << (im > 0.0 ? " +- j" + delay_num(json(im)) : "");
     first = false;
   }
   md << ".\n\n| d | plain: radius | plain: min damping | plain: overshoot % | plain: settling s "
@@ -402,17 +402,19 @@ std::string delay_report_markdown(const json& r) {
   for (const json& cs : comp["cases"]) {
     const json &u = cs["uncompensated"], &k = cs["compensated"];
     const bool plain_stable = u["spectral_radius"].get<double>() < 1.0;
-    md << "| " << cs["d"].get<int>() << " | " << num(u["spectral_radius"], 6) << " | "
-       << num(u["min_damping"], 3) << " | "
-       << (plain_stable ? num(u["step"]["overshoot_percent"])
-                        : "unstable (" + num(u["step"]["overshoot_percent"]) + ")")
-       << " | " << num(u["step"]["settling_time"]) << " | " << k["order"].get<int>() << " | "
-       << num(k["spectral_radius"], 6) << " | " << num(k["min_damping"], 3) << " | "
-       << num(k["step"]["overshoot_percent"]) << " | " << num(k["step"]["settling_time"]) << " | "
-       << num(k["mae_vs_ideal_delayed"], 3) << " | " << num(k["extra_delay_margin_samples"])
-       << " | " << num(k["real_radius"]) << " | " << num(k["real_radius_optimal_realization"])
-       << " | " << (k["psi_total"].is_null() ? "undefined (defective 0)" : num(k["psi_total"]))
-       << " | " << num(k["zero_cluster_radius"], 3) << " |\n";
+    md << "| " << cs["d"].get<int>() << " | " << delay_num(u["spectral_radius"], 6) << " | "
+       << delay_num(u["min_damping"], 3) << " | "
+       << (plain_stable ? delay_num(u["step"]["overshoot_percent"])
+                        : "unstable (" + delay_num(u["step"]["overshoot_percent"]) + ")")
+       << " | " << delay_num(u["step"]["settling_time"]) << " | " << k["order"].get<int>() << " | "
+       << delay_num(k["spectral_radius"], 6) << " | " << delay_num(k["min_damping"], 3) << " | "
+       << delay_num(k["step"]["overshoot_percent"]) << " | "
+       << delay_num(k["step"]["settling_time"]) << " | " << delay_num(k["mae_vs_ideal_delayed"], 3)
+       << " | " << delay_num(k["extra_delay_margin_samples"]) << " | "
+       << delay_num(k["real_radius"]) << " | " << delay_num(k["real_radius_optimal_realization"])
+       << " | "
+       << (k["psi_total"].is_null() ? "undefined (defective 0)" : delay_num(k["psi_total"]))
+       << " | " << delay_num(k["zero_cluster_radius"], 3) << " |\n";
   }
   md << "\nPsi_total of the predictor loop is not defined: the two delay lines (the plant's and "
         "the predictor's copy of the last d outputs) give a defective eigenvalue 0, whose "
@@ -454,8 +456,8 @@ std::map<std::string, std::string> delay_report_files(const DelayLoop& loop,
   for (const json& row : r["delays"]) {
     if (row["realizations"].empty()) continue;
     eff << row["d"].get<int>() << "," << row["spectral_radius"].get<double>();
-    for (const json& f : row["realizations"]) eff << "," << num(f["psi_total"], 10);
-    for (const json& f : row["realizations"]) eff << "," << num(f["real_radius"], 10);
+    for (const json& f : row["realizations"]) eff << "," << delay_num(f["psi_total"], 10);
+    for (const json& f : row["realizations"]) eff << "," << delay_num(f["real_radius"], 10);
     eff << "\n";
   }
   files["effect.csv"] = eff.str();

@@ -17,7 +17,7 @@ namespace {
 
 using nlohmann::json;
 
-std::string fmt(double v, const char* f = "%.4g") {
+std::string tune_fmt(double v, const char* f = "%.4g") {
   char buf[48];
   std::snprintf(buf, sizeof buf, f, v);
   return buf;
@@ -42,7 +42,7 @@ double improvement(const LqrWeightTuning& problem, const LqrTunedDesign& d) {
 }
 
 std::string json_number(const json& v, const char* f = "%.4g") {
-  return v.is_number() ? fmt(v.get<double>(), f) : std::string("-");
+  return v.is_number() ? tune_fmt(v.get<double>(), f) : std::string("-");
 }
 
 }  // namespace
@@ -64,14 +64,15 @@ ResultValidator lqr_tuning_validator(const LqrWeightTuning& problem) {
     const double cost_limit = 1.0 + o.cost_margin + 1e-6;
     const LqrTunedDesign d = problem.design(x);
     if (d.spectral_abscissa > abscissa_limit) {
-      return "recomputed spectral abscissa " + fmt(d.spectral_abscissa) + " > " +
-             fmt(-problem.sigma_min());
+      return "recomputed spectral abscissa " + tune_fmt(d.spectral_abscissa) + " > " +
+             tune_fmt(-problem.sigma_min());
     }
-    if (d.cost_ratio > cost_limit) return "recomputed cost ratio " + fmt(d.cost_ratio) + " > limit";
+    if (d.cost_ratio > cost_limit)
+      return "recomputed cost ratio " + tune_fmt(d.cost_ratio) + " > limit";
     const double f =
         o.objective == LqrTuningObjective::Psi ? std::log(d.psi_total) : -std::log(d.real_radius);
     if (std::abs(f - problem.objective(x)) > 1e-6 * std::max(1.0, std::abs(f))) {
-      return "recomputed objective " + fmt(f, "%.10g") + " differs";
+      return "recomputed objective " + tune_fmt(f, "%.10g") + " differs";
     }
     return "";
   };
@@ -147,9 +148,10 @@ json lqr_tuning_report(const std::string& case_name, const LqrWeightTuning& prob
         }
       }
       if (progress) {
-        progress(name + " from " + run.start + ": " + to_string(r.status) +
-                 (run.accepted ? ", improvement x" + fmt(j["improvement"].get<double>()) : "") +
-                 " (" + fmt(r.wall_time_seconds, "%.3f") + " s)");
+        progress(
+            name + " from " + run.start + ": " + to_string(r.status) +
+            (run.accepted ? ", improvement x" + tune_fmt(j["improvement"].get<double>()) : "") +
+            " (" + tune_fmt(r.wall_time_seconds, "%.3f") + " s)");
       }
       report["runs"].push_back(j);
     }
@@ -163,10 +165,10 @@ std::string lqr_tuning_markdown(const json& report) {
   os << "# LQR weight tuning: " << report["case"].get<std::string>() << ", objective "
      << (psi ? "min Psi_total" : "max r_R") << " with respect to K\n\n";
   os << "Variables: log of the diagonal entries of Q (6) and R (3), each within "
-     << fmt(std::exp(report["log_range"].get<double>())) << "x of the nominal value. "
-     << "Constraints: spectral abscissa <= " << fmt(-report["sigma_min"].get<double>())
+     << tune_fmt(std::exp(report["log_range"].get<double>())) << "x of the nominal value. "
+     << "Constraints: spectral abscissa <= " << tune_fmt(-report["sigma_min"].get<double>())
      << " 1/s, cost from the seed initial condition under the nominal weights <= "
-     << fmt(1.0 + report["cost_margin"].get<double>()) << " x the optimal cost "
+     << tune_fmt(1.0 + report["cost_margin"].get<double>()) << " x the optimal cost "
      << "(docs/lqr-tuning.md).\n\n";
   os << "| solver | start | status | f start | f | abscissa | cost ratio | improvement | "
         "iterations | f evals | grad evals | time (s) |\n";
@@ -191,19 +193,19 @@ std::string lqr_tuning_markdown(const json& report) {
   auto design_table = [&](const json& d, const std::string& title) {
     os << "\n## " << title << "\n\n";
     os << "q = diag(Q) = [";
-    for (std::size_t i = 0; i < d["q"].size(); ++i) os << (i ? ", " : "") << fmt(d["q"][i]);
+    for (std::size_t i = 0; i < d["q"].size(); ++i) os << (i ? ", " : "") << tune_fmt(d["q"][i]);
     os << "], r = diag(R) = [";
-    for (std::size_t i = 0; i < d["r"].size(); ++i) os << (i ? ", " : "") << fmt(d["r"][i]);
+    for (std::size_t i = 0; i < d["r"].size(); ++i) os << (i ? ", " : "") << tune_fmt(d["r"][i]);
     os << "]\n\nK (u2..u4 = -K [phi phid theta thetad psi psid]):\n\n```\n";
     for (const json& row : d["K"]) {
-      for (const json& v : row) os << fmt(v.get<double>(), "%11.4g");
+      for (const json& v : row) os << tune_fmt(v.get<double>(), "%11.4g");
       os << "\n";
     }
-    os << "```\n\nPsi_total " << fmt(d["psi_total"]) << ", r_R " << fmt(d["real_radius"])
-       << ", spectral abscissa " << fmt(d["spectral_abscissa"]) << " 1/s, cost ratio "
-       << fmt(d["cost_ratio"], "%.5g") << "; eigenvalues:";
+    os << "```\n\nPsi_total " << tune_fmt(d["psi_total"]) << ", r_R " << tune_fmt(d["real_radius"])
+       << ", spectral abscissa " << tune_fmt(d["spectral_abscissa"]) << " 1/s, cost ratio "
+       << tune_fmt(d["cost_ratio"], "%.5g") << "; eigenvalues:";
     for (const json& e : d["eigenvalues"]) {
-      os << " " << fmt(e[0]) << (e[1].get<double>() < 0 ? "" : "+") << fmt(e[1]) << "j";
+      os << " " << tune_fmt(e[0]) << (e[1].get<double>() < 0 ? "" : "+") << tune_fmt(e[1]) << "j";
     }
     os << "\n";
   };
@@ -215,7 +217,7 @@ std::string lqr_tuning_markdown(const json& report) {
     design_table(b["design"], "Tuned design (best accepted run: " + b["solver"].get<std::string>() +
                                   " from " + b["start"].get<std::string>() + ")");
     os << "\nImprovement: " << (psi ? "Psi_0 / Psi = " : "r_R / r_R0 = ")
-       << fmt(b["improvement"].get<double>()) << ".\n";
+       << tune_fmt(b["improvement"].get<double>()) << ".\n";
   }
   return os.str();
 }
@@ -226,7 +228,7 @@ std::string lqr_tuning_csv(const json& report) {
         "iterations,objective_evaluations,gradient_evaluations,wall_time_s,accepted\n";
   for (const json& r : report["runs"]) {
     auto num = [&](const char* key) {
-      return r.contains(key) && r[key].is_number() ? fmt(r[key].get<double>(), "%.10g")
+      return r.contains(key) && r[key].is_number() ? tune_fmt(r[key].get<double>(), "%.10g")
                                                    : std::string();
     };
     os << r["solver"].get<std::string>() << "," << r["start"].get<std::string>() << ","

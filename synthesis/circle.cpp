@@ -27,7 +27,7 @@ StateSpace scaled_controller(const StateSpace& K, double k) {
   return StateSpace(K.A(), K.B(), k * K.C(), k * K.D(), K.sample_time());
 }
 
-bool all_stable(const Eigen::VectorXcd& ev, double h) {
+bool spectrum_stable(const Eigen::VectorXcd& ev, double h) {
   for (Index k = 0; k < ev.size(); ++k) {
     if (!is_stable_eigenvalue(ev[k], h)) return false;
   }
@@ -35,7 +35,7 @@ bool all_stable(const Eigen::VectorXcd& ev, double h) {
 }
 
 bool strictly_stable(const StateSpace& s) {
-  return s.order() == 0 || all_stable(s.poles(), s.sample_time());
+  return s.order() == 0 || spectrum_stable(s.poles(), s.sample_time());
 }
 
 void check_sector(const Sector& s, const char* who) {
@@ -76,7 +76,7 @@ CircleTestResult circle_test(const StateSpace& plant, const StateSpace& controll
   const ClosedLoop cl = form_closed_loop(plant, scaled_controller(controller, k1));
   const MatrixXd A = cl.A_cl();
   const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A).eigenvalues();
-  out.lower_gain_stable = all_stable(ev, h);
+  out.lower_gain_stable = spectrum_stable(ev, h);
   if (!out.lower_gain_stable) return out;
   // Z = I + delta G_T, G_T: e -> -v with u = e + k1 v (see the header).
   const Index np = plant.order(), nc = controller.order(), m = plant.inputs();
@@ -141,7 +141,7 @@ CircleTestResult circle_test_siso(const StateSpace& plant, const StateSpace& con
   const double k1 = sector.lower, k2 = sector.upper;
   const ClosedLoop cl1 = form_closed_loop(plant, scaled_controller(controller, k1));
   out.lower_gain_stable =
-      all_stable(Eigen::EigenSolver<MatrixXd>(cl1.A_cl()).eigenvalues(), cl1.sample_time);
+      spectrum_stable(Eigen::EigenSolver<MatrixXd>(cl1.A_cl()).eigenvalues(), cl1.sample_time);
   const double h = plant.sample_time();
   auto L_at = [&](double w) {
     const cd x = h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w);

@@ -59,7 +59,7 @@ PairStaircase staircase_pair(const MatrixXd& A0, const MatrixXd& B0, double tol)
   return s;
 }
 
-void require_stable(const StateSpace& sys, const char* who) {
+void require_asymptotically_stable(const StateSpace& sys, const char* who) {
   if (!sys.is_stable()) {
     throw InvalidArgument(std::string(who) + ": system is not asymptotically stable");
   }
@@ -91,13 +91,13 @@ StateSpace minimal_realization(const StateSpace& sys, double tol) {
 }
 
 MatrixXd controllability_gramian(const StateSpace& sys) {
-  require_stable(sys, "controllability_gramian");
+  require_asymptotically_stable(sys, "controllability_gramian");
   const MatrixXd Q = sys.B() * sys.B().transpose();
   return sys.is_discrete() ? solve_discrete_lyapunov(sys.A(), Q) : solve_lyapunov(sys.A(), Q);
 }
 
 MatrixXd observability_gramian(const StateSpace& sys) {
-  require_stable(sys, "observability_gramian");
+  require_asymptotically_stable(sys, "observability_gramian");
   const MatrixXd Q = sys.C().transpose() * sys.C();
   const MatrixXd At = sys.A().transpose();
   return sys.is_discrete() ? solve_discrete_lyapunov(At, Q) : solve_lyapunov(At, Q);

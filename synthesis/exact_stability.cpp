@@ -2,6 +2,7 @@
 // Hessenberg reduction and characteristic polynomial, Schur-Cohn/Jury and Routh tests, and the
 // rigorous Bauer-Fike enclosure with exactly computed residuals and directed rounding.
 #include "synthesis/exact_stability.hpp"
+#include "base/numbers.hpp"
 
 #include <gmpxx.h>
 
@@ -27,7 +28,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Q = mpq_class;
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMax = std::numeric_limits<double>::max();
 
 /// Dense row-major matrix of rationals.

@@ -1,4 +1,5 @@
 #include "synthesis/nyquist.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -19,8 +20,6 @@ using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 
 namespace {
-
-const double kPi = std::acos(-1.0);
 
 // The Nyquist contour in the variable s of the continuous-time picture: the imaginary axis
 // (discrete loops: the image of the unit circle under s = (z - 1)/(z + 1)), with the open-loop

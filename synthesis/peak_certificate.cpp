@@ -1,4 +1,5 @@
 #include "synthesis/peak_certificate.hpp"
+#include "base/numbers.hpp"
 #include "synthesis/svd.hpp"
 
 #include <algorithm>
@@ -23,8 +24,6 @@ using cd = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
-
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // The pencil (M, E) whose finite real eigenvalues are the values of the boundary variable at
 // which `level` is a singular value of P(gamma, .) (docs/fragility.md, "The certificate").

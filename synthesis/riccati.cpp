@@ -20,7 +20,7 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using MatrixXl = Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic>;
 
-std::string dims(const Eigen::Ref<const MatrixXd>& M) {
+std::string shape_text(const Eigen::Ref<const MatrixXd>& M) {
   return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
 }
 
@@ -43,7 +43,7 @@ RiccatiData validate(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const
                      const Eigen::Ref<const MatrixXd>& S, const std::string& who) {
   RiccatiData d;
   if (A.rows() != A.cols()) {
-    throw InvalidArgument(who + ": A is " + dims(A) + ", expected a square matrix");
+    throw InvalidArgument(who + ": A is " + shape_text(A) + ", expected a square matrix");
   }
   d.n = A.rows();
   if (B.rows() != d.n) {
@@ -55,14 +55,14 @@ RiccatiData validate(const Eigen::Ref<const MatrixXd>& A, const Eigen::Ref<const
   const std::string mm = std::to_string(d.m) + "x" + std::to_string(d.m);
   const std::string nm = std::to_string(d.n) + "x" + std::to_string(d.m);
   if (Q.rows() != d.n || Q.cols() != d.n) {
-    throw InvalidArgument(who + ": Q is " + dims(Q) + ", expected " + nn);
+    throw InvalidArgument(who + ": Q is " + shape_text(Q) + ", expected " + nn);
   }
   if (R.rows() != d.m || R.cols() != d.m) {
-    throw InvalidArgument(who + ": R is " + dims(R) + ", expected " + mm + " (columns of B)");
+    throw InvalidArgument(who + ": R is " + shape_text(R) + ", expected " + mm + " (columns of B)");
   }
   const bool has_s = S.size() != 0;
   if (has_s && (S.rows() != d.n || S.cols() != d.m)) {
-    throw InvalidArgument(who + ": S is " + dims(S) + ", expected " + nm + " or empty");
+    throw InvalidArgument(who + ": S is " + shape_text(S) + ", expected " + nm + " or empty");
   }
   const std::pair<const char*, const Eigen::Ref<const MatrixXd>*> all[] = {
       {"A", &A}, {"B", &B}, {"Q", &Q}, {"R", &R}, {"S", &S}};

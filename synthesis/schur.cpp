@@ -11,7 +11,8 @@ namespace keel {
 
 namespace {
 
-void require_square(const Eigen::Ref<const Eigen::MatrixXd>& A, const char* who, const char* name) {
+void require_square_finite(const Eigen::Ref<const Eigen::MatrixXd>& A, const char* who,
+                           const char* name) {
   if (A.rows() != A.cols()) {
     throw InvalidArgument(std::string(who) + ": " + name + " is " + std::to_string(A.rows()) + "x" +
                           std::to_string(A.cols()) + ", expected a square matrix");
@@ -41,7 +42,7 @@ Eigen::VectorXcd lapack_eigenvalues(Eigen::MatrixXd A, const char* what) {
 }
 
 RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A, const EigenvalueSelector& select) {
-  require_square(A, "real_schur", "A");
+  require_square_finite(A, "real_schur", "A");
   const lapack_int n = static_cast<lapack_int>(A.rows());
   RealSchur out;
   out.T = A;
@@ -82,8 +83,8 @@ RealSchur real_schur(const Eigen::Ref<const Eigen::MatrixXd>& A, const Eigenvalu
 GeneralizedSchur generalized_schur(const Eigen::Ref<const Eigen::MatrixXd>& A,
                                    const Eigen::Ref<const Eigen::MatrixXd>& B,
                                    const GeneralizedEigenvalueSelector& select) {
-  require_square(A, "generalized_schur", "A");
-  require_square(B, "generalized_schur", "B");
+  require_square_finite(A, "generalized_schur", "A");
+  require_square_finite(B, "generalized_schur", "B");
   if (A.rows() != B.rows()) {
     throw InvalidArgument("generalized_schur: B is " + std::to_string(B.rows()) + "x" +
                           std::to_string(B.cols()) + ", expected the size of A (" +

@@ -90,7 +90,7 @@ void merge(std::vector<cd>& all, const Eigen::VectorXcd& v) {
   }
 }
 
-std::string eigenvalue_text(cd l) {
+std::string pole_text(cd l) {
   char buf[80];
   std::snprintf(buf, sizeof buf, "%.6g%+.6gj", l.real(), l.imag());
   return buf;
@@ -121,7 +121,7 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
       out.verdict = StabilityVerdict::Unstable;
       out.critical_eigenvalue = l;
       out.reason =
-          "eigenvalue " + eigenvalue_text(l) +
+          "eigenvalue " + pole_text(l) +
           (h > 0.0 ? " is not inside the unit circle" : " is not in the open left half-plane") +
           " (dense eigenvalues of all " + std::to_string(n) + " states)";
       return out;
@@ -155,7 +155,7 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
       std::snprintf(buf, sizeof buf,
                     " is %.3g from the stability boundary, within its rounding bound %.3g", d,
                     bound);
-      out.reason = "eigenvalue " + eigenvalue_text(l) + buf + " (dense eigenvalues of all " +
+      out.reason = "eigenvalue " + pole_text(l) + buf + " (dense eigenvalues of all " +
                    std::to_string(n) + " states)";
       return out;
     }
@@ -165,7 +165,7 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
   out.reason =
       "every eigenvalue is farther from the stability boundary than its rounding bound "
       "(dense eigenvalues of all " +
-      std::to_string(n) + " states; nearest " + eigenvalue_text(out.critical_eigenvalue) + ")";
+      std::to_string(n) + " states; nearest " + pole_text(out.critical_eigenvalue) + ")";
   return out;
 }
 
@@ -312,7 +312,7 @@ SparseSpectrum sparse_boundary_spectrum(const SparseMatrixD& A, double h,
         char buf[64];
         std::snprintf(buf, sizeof buf, "%.2g", r);
         a.reason =
-            "eigenvalue " + eigenvalue_text(out.eigenvalues[k]) +
+            "eigenvalue " + pole_text(out.eigenvalues[k]) +
             (h > 0.0 ? " is not inside the unit circle" : " is not in the open left half-plane") +
             " (shift-invert Arnoldi, relative eigenpair residual " + buf + ")";
         break;

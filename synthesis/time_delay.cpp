@@ -1,4 +1,5 @@
 #include "synthesis/time_delay.hpp"
+#include "base/numbers.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -17,8 +18,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 
 namespace {
-
-const double kPi = std::acos(-1.0);
 
 void require_strictly_proper(const StateSpace& plant, const char* who) {
   if (plant.D().size() != 0 && plant.D().cwiseAbs().maxCoeff() != 0.0) {

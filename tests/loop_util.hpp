@@ -1,14 +1,23 @@
-// Random plant/controller pairs with stable closed loops, shared by the fragility tests.
+// Loops shared by the tests: random plant/controller pairs with stable closed loops (the
+// fragility tests) and the UH-60 controller in companion form.
 #pragma once
 
 #include <random>
 #include <stdexcept>
 
+#include "models/uh60.hpp"
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "test_util.hpp"
 
 namespace keel::test {
+
+/// The UH-60 pitch-hold controller (models::uh60_pitch_controller) as its controllable companion
+/// realization: the transfer-function form the seed starts from.
+inline StateSpace uh60_companion_controller() {
+  return controllable_companion(models::uh60_pitch_controller());
+}
 
 /// Every closed-loop eigenvalue at least `margin` inside the stability region.
 inline bool stable_with_margin(const ClosedLoop& cl, double margin = 1e-3) {

@@ -9,6 +9,7 @@
 #include <limits>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,20 @@
 #include "test_paths.hpp"
 
 namespace keel::test {
+
+/// The element of `items` whose `name` member is `name`; std::out_of_range if there is none.
+template <class T>
+const T& named(const std::vector<T>& items, const std::string& name) {
+  const auto it =
+      std::find_if(items.begin(), items.end(), [&](const T& item) { return item.name == name; });
+  if (it == items.end()) throw std::out_of_range("no element named '" + name + "'");
+  return *it;
+}
+
+/// Whether `part` occurs in `text` (error-message checks).
+inline bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 /// True in the sanitizer and fuzzer builds (KEEL_TEST_INSTRUMENTED, tests/CMakeLists.txt), where
 /// Eigen-heavy code runs 10 to 40 times slower: the largest tests then take smaller sizes or fewer

@@ -21,7 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<BenchCase> small_cases() {
+std::vector<BenchCase> cache_cases() {
   std::vector<BenchCase> cases = suite_cases("uh60");
   cases[0].problems = {{"min-psi", {"nlopt:lbfgs", "nlopt:slsqp"}}};
   return cases;
@@ -49,7 +49,7 @@ struct TempDir {
 
 TEST(BenchCache, InterruptedRunResumesToTheUninterruptedResults) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
-  const std::vector<BenchCase> cases = small_cases();
+  const std::vector<BenchCase> cases = cache_cases();
   const TempDir dir;
   BenchRunOptions o;
   o.suite = "small";
@@ -105,7 +105,7 @@ TEST(BenchCache, StopBeforeTheFirstEntrySolvesNothing) {
   o.cache_path = (dir.path / "cache.jsonl").string();
   std::atomic<bool> stop{true};
   o.stop = &stop;
-  EXPECT_THROW(run_bench(small_cases(), o), BenchInterrupted);
+  EXPECT_THROW(run_bench(cache_cases(), o), BenchInterrupted);
   EXPECT_EQ(line_count(o.cache_path), 0u);
 }
 
@@ -114,7 +114,7 @@ TEST(BenchCache, ChangedCaseOrOptionDoesNotReuseRecords) {
   const TempDir dir;
   BenchRunOptions o;
   o.cache_path = (dir.path / "cache.jsonl").string();
-  std::vector<BenchCase> cases = small_cases();
+  std::vector<BenchCase> cases = cache_cases();
   run_bench(cases, o);
   // Same name, same problem list, another realization of the same controller: the transfer
   // function and the UH-60 name are unchanged, but the records are not valid for it.
@@ -123,12 +123,12 @@ TEST(BenchCache, ChangedCaseOrOptionDoesNotReuseRecords) {
   cases[0].controller = similarity_transform(cases[0].controller, T);
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 0);
   // Another time limit changes the key as well.
-  cases = small_cases();
+  cases = cache_cases();
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 12);
   cases[0].time_limit = 7.0;
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 0);
   // So does an option that only moves a constraint bound (same starts, same objective values).
-  cases = small_cases();
+  cases = cache_cases();
   cases[0].search.max_condition = 1e6;
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 0);
   EXPECT_EQ(run_bench(cases, o)["resumed_entries"], 12);
@@ -138,7 +138,7 @@ TEST(BenchCache, TimingsAndResultsSplitExactly) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
   BenchRunOptions o;
   o.suite = "small";
-  const nlohmann::json r = run_bench(small_cases(), o);
+  const nlohmann::json r = run_bench(cache_cases(), o);
   const nlohmann::json det = bench_results_without_timings(r), t = bench_timings(r);
   // Putting the timing fields back gives the full results.
   nlohmann::json merged = det;
@@ -163,7 +163,7 @@ TEST(BenchCache, TimingsAndResultsSplitExactly) {
 // those of every entry; a helper process (false) gets null; a missing record is an interrupt.
 TEST(BenchCache, DistributorGetsTheSameResultsAsThePool) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
-  const std::vector<BenchCase> cases = small_cases();
+  const std::vector<BenchCase> cases = cache_cases();
   BenchRunOptions o;
   const nlohmann::json reference = run_bench(cases, o);
   std::size_t seen_keys = 0, seen_todo = 0;

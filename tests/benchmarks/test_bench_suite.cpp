@@ -24,7 +24,7 @@ namespace keel::bench {
 namespace {
 
 // A small, fast selection: the UH-60 case with two solvers on each problem.
-std::vector<BenchCase> small_cases() {
+std::vector<BenchCase> suite_small_cases() {
   std::vector<BenchCase> cases = suite_cases("uh60");
   cases[0].problems = {{"min-psi", {"nlopt:lbfgs", "nlopt:bobyqa"}},
                        {"max-rs", {"nlopt:slsqp", "nlopt:lbfgs"}}};
@@ -41,7 +41,7 @@ nlohmann::json without_timings(const nlohmann::json& results) {
 
 TEST(BenchSuite, RecordsAreCompleteOrderedValidAndDeterministic) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:slsqp");
-  const std::vector<BenchCase> cases = small_cases();
+  const std::vector<BenchCase> cases = suite_small_cases();
   BenchRunOptions o;
   o.suite = "small";
   o.jobs = 1;

@@ -32,6 +32,8 @@
 namespace keel {
 namespace {
 
+using test::contains;
+
 using cd = std::complex<double>;
 using Eigen::Index;
 using Eigen::MatrixXd;
@@ -39,10 +41,6 @@ using Eigen::VectorXcd;
 using Eigen::VectorXd;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
-}
 
 // Scalar-entry state-space model from row-major lists.
 StateSpace ss(Index n, Index m, Index p, std::initializer_list<double> a,
@@ -91,10 +89,6 @@ double tf_difference(const StateSpace& a, const StateSpace& b) {
     worst = std::max(worst, (ka - kb).norm() / std::max(kb.norm(), 1e-300));
   }
   return worst;
-}
-
-StateSpace uh60_tf_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -470,7 +464,7 @@ TEST(EdgeCases, NonMinimalControllerSearchKeepsTheTransferFunction) {
 // below: Psi(diag(1, 1, t)) is decreasing in t).
 TEST(EdgeCases, SingularTransformsAreGuardedAndReported) {
   KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:lbfgs", "nlopt:neldermead");
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller());
   const Index n = search.controller_order();
   // Exactly singular T: the objective throws NumericalError with the reason.
   MatrixXd T0 = MatrixXd::Identity(n, n);
@@ -511,7 +505,7 @@ TEST(EdgeCases, SingularTransformsAreGuardedAndReported) {
 // A converged run at an ill-conditioned T is turned into a failure by the validator: Nelder-Mead
 // with a zero tolerance budget... (the accept path itself is what matters: accept_if_valid).
 TEST(EdgeCases, ConvergedRunAtIllConditionedTIsRejected) {
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller());
   const Index n = search.controller_order();
   MatrixXd T = MatrixXd::Identity(n, n);
   T(0, 0) = 1e10;
@@ -577,7 +571,7 @@ class FaultySearch : public Problem {
 TEST(EdgeCases, NanInfAndExceptionsInARealSearchAreFailed) {
   KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:lbfgs", "nlopt:neldermead",
                        "nlopt:slsqp");
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller());
   const std::vector<StartingPoint> starts{search.starting_points()[0]};  // identity: far away
   struct Expect {
     FaultySearch::Fault fault;
@@ -614,7 +608,7 @@ TEST(EdgeCases, NanInfAndExceptionsInARealSearchAreFailed) {
 
 TEST(EdgeCases, TimeLimitOnARealSearchIsMaxTime) {
   KEEL_REQUIRE_SOLVERS("ceres:lbfgs", "ipopt", "nlopt:bobyqa", "nlopt:lbfgs");
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller());
   const FaultySearch slow(search, FaultySearch::Fault::Slow, 0);  // 2 ms per evaluation
   for (const std::string name : {"nlopt:lbfgs", "ceres:lbfgs", "ipopt", "nlopt:bobyqa"}) {
     SCOPED_TRACE(name);
@@ -633,7 +627,7 @@ TEST(EdgeCases, TimeLimitOnARealSearchIsMaxTime) {
   // 1 ms limit with BOBYQA, which needs ~100 evaluations.
   RealizationSearchOptions ro;
   ro.objective = RealizationObjective::RealRadius;
-  const RealizationSearch rs(models::uh60_plant(), uh60_tf_controller(), ro);
+  const RealizationSearch rs(models::uh60_plant(), test::uh60_companion_controller(), ro);
   SolverOptions o;
   o.time_limit = 1e-3;
   const SolverResult r = make_solver("nlopt:bobyqa")->solve(rs, rs.starting_points()[0].x, o);

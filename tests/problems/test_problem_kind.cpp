@@ -71,7 +71,7 @@ std::string case_text(const std::string& task) {
          task + "]}";
 }
 
-std::string error_of(const std::string& text) {
+std::string kind_error_of(const std::string& text) {
   try {
     parse_case_json(text, "k.json");
   } catch (const CaseFileError& e) {
@@ -111,17 +111,17 @@ TEST(ProblemKind, CaseFileHandsTheTaskToItsKind) {
 
   // The unknown-task message lists the registered kind; keys are checked before its parser runs.
   EXPECT_NE(
-      error_of(case_text(R"({"task": "unit_shift"})"))
+      kind_error_of(case_text(R"({"task": "unit_shift"})"))
           .find("run[0].task: unknown task \"analyze_not\" (expected one of: analyze, realize, "
                 "lqr_tuning, unit_shift"),
       std::string::npos);
-  EXPECT_EQ(error_of(plant + R"({"task": "unit_shift", "speed": 1}]})"),
+  EXPECT_EQ(kind_error_of(plant + R"({"task": "unit_shift", "speed": 1}]})"),
             "k.json: run[0].speed: unknown key (expected one of: task, mode)");
-  EXPECT_EQ(error_of(plant + R"({"task": "unit_shift", "mode": "fail"}]})"),
+  EXPECT_EQ(kind_error_of(plant + R"({"task": "unit_shift", "mode": "fail"}]})"),
             "k.json: run[0].mode: the kind refuses \"fail\"");
-  EXPECT_EQ(error_of(plant + R"({"task": "unit_shift", "mode": "throw"}]})"),
+  EXPECT_EQ(kind_error_of(plant + R"({"task": "unit_shift", "mode": "throw"}]})"),
             "k.json: run[0]: unit_shift: boom");
-  EXPECT_EQ(error_of(plant + R"({"task": "unit_shift", "mode": "none"}]})"),
+  EXPECT_EQ(kind_error_of(plant + R"({"task": "unit_shift", "mode": "none"}]})"),
             "k.json: run[0]: unit_shift: the task poses no problem");
 }
 

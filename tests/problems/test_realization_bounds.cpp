@@ -30,10 +30,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-StateSpace uh60_tf_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
-}
-
 struct Case {
   std::string name;
   StateSpace plant, controller;
@@ -44,10 +40,12 @@ std::vector<Case> bound_cases() {
   std::vector<Case> cases;
   cases.push_back({"uh60",
                    models::uh60_plant(models::Uh60Variant::RadianConsistent),
-                   uh60_tf_controller(),
+                   test::uh60_companion_controller(),
                    {}});
-  cases.push_back(
-      {"uh60-deg", models::uh60_plant(models::Uh60Variant::Tabulated), uh60_tf_controller(), {}});
+  cases.push_back({"uh60-deg",
+                   models::uh60_plant(models::Uh60Variant::Tabulated),
+                   test::uh60_companion_controller(),
+                   {}});
   std::mt19937 rng(9001);
   for (int i = 0; i < 12; ++i) {
     const double h = i % 2 ? 0.1 : 0.0;
@@ -72,7 +70,7 @@ std::vector<Case> uh60_discrete_cases() {
   for (const auto v : {models::Uh60Variant::RadianConsistent, models::Uh60Variant::Tabulated}) {
     cases.push_back({models::uh60_variant_name(v) + " discrete h = 0.01",
                      discretize(models::uh60_plant(v), 0.01),
-                     discretize(uh60_tf_controller(), 0.01, Discretization::Tustin),
+                     discretize(test::uh60_companion_controller(), 0.01, Discretization::Tustin),
                      {}});
   }
   return cases;
@@ -260,8 +258,8 @@ TEST(RealizationBounds, BoundsAreInvariantAndTheDestabilizerIsExact) {
 // docs/references.md section 3b: tabulated UH-60 plant, unit weights: Psi bound about 63.8 (best
 // realization found about 67.4), r_R bound 0.0221; radian-consistent plant: r_R bound about 0.63.
 TEST(RealizationBounds, Uh60FiguresOfReferences) {
-  const ClosedLoop deg =
-      form_closed_loop(models::uh60_plant(models::Uh60Variant::Tabulated), uh60_tf_controller());
+  const ClosedLoop deg = form_closed_loop(models::uh60_plant(models::Uh60Variant::Tabulated),
+                                          test::uh60_companion_controller());
   const PsiLowerBound pb = psi_lower_bound(deg);
   ASSERT_TRUE(pb.valid);
   EXPECT_NEAR(pb.value, 63.8, 0.05);
@@ -270,7 +268,7 @@ TEST(RealizationBounds, Uh60FiguresOfReferences) {
   EXPECT_NEAR(rb.value, 0.0221, 0.00005);
   EXPECT_EQ(rb.boundary_point, 0.0);
   const ClosedLoop rad = form_closed_loop(models::uh60_plant(models::Uh60Variant::RadianConsistent),
-                                          uh60_tf_controller());
+                                          test::uh60_companion_controller());
   const RadiusUpperBound rr = real_radius_upper_bound(rad);
   ASSERT_TRUE(rr.valid);
   EXPECT_NEAR(rr.value, 0.63, 0.005);
@@ -281,7 +279,7 @@ TEST(RealizationBounds, Uh60FiguresOfReferences) {
 
 // Option sets without a realization-independent bound say so instead of giving a number.
 TEST(RealizationBounds, OptionsWithoutABoundAreRefusedWithAReason) {
-  const ClosedLoop cl = form_closed_loop(models::uh60_plant(), uh60_tf_controller());
+  const ClosedLoop cl = form_closed_loop(models::uh60_plant(), test::uh60_companion_controller());
   FragilityOptions mult, skip, dist;
   mult.perturbation = Perturbation::Multiplicative;
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;

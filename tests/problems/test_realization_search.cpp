@@ -19,10 +19,6 @@ using Eigen::Index;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
 
-StateSpace uh60_tf_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
-}
-
 TEST(RealizationSearch, GradientAndConstraintJacobianMatchFiniteDifferences) {
   std::mt19937 rng(80);
   RealizationSearchOptions o;
@@ -46,7 +42,7 @@ TEST(RealizationSearch, GradientAndConstraintJacobianMatchFiniteDifferences) {
   }
   EXPECT_GE(checked, 24);
   // The UH-60 loop (integrator in the controller: the l2 Gramian is the closed-loop one).
-  const RealizationSearch uh60(models::uh60_plant(), uh60_tf_controller(), o);
+  const RealizationSearch uh60(models::uh60_plant(), test::uh60_companion_controller(), o);
   for (const StartingPoint& s : uh60.starting_points()) {
     const DerivativeCheck c = check_derivatives(uh60, s.x, 1e-5, 1e-6);
     EXPECT_TRUE(c.passed) << s.name << ": " << c.max_rel_error << " at row " << c.worst_row
@@ -57,7 +53,7 @@ TEST(RealizationSearch, GradientAndConstraintJacobianMatchFiniteDifferences) {
 TEST(RealizationSearch, StartsAreValidRealizationsOfTheSameController) {
   RealizationSearchOptions o;
   o.random_starts = 3;
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller(), o);
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller(), o);
   std::vector<std::string> names;
   for (const StartingPoint& s : search.starting_points()) {
     names.push_back(s.name);
@@ -75,7 +71,7 @@ TEST(RealizationSearch, StartsAreValidRealizationsOfTheSameController) {
 // the coordinates the controller is given in, and a fixed point is a stationary point of Psi
 // (the linearized model and Psi have the same gradient there, and the model is minimized).
 TEST(SensitivityBalancing, FixedPointIsCoordinateFreeAndStationary) {
-  const StateSpace tf = uh60_tf_controller();
+  const StateSpace tf = test::uh60_companion_controller();
   SensitivityBalancingOptions sb;
   sb.passes = 60;
   std::vector<double> psi;
@@ -109,7 +105,7 @@ TEST(SensitivityBalancing, FixedPointIsCoordinateFreeAndStationary) {
 TEST(RealizationSearch, L2ScalingConstraintHoldsForTheDiagonalScaling) {
   RealizationSearchOptions o;
   o.l2_scaling = true;
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller(), o);
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller(), o);
   // With W the controller-state Gramian, T = diag(sqrt(W_ii)) gives diag(T^-1 W T^-T) = 1.
   const VectorXd c0 = search.constraints(search.variables(MatrixXd::Identity(3, 3)));
   const MatrixXd T = c0.cwiseSqrt().asDiagonal();
@@ -121,7 +117,7 @@ TEST(RealizationSearch, L2ScalingConstraintHoldsForTheDiagonalScaling) {
 TEST(RealizationSearch, ConditionConstraintIsTheLogFrobeniusConditionNumber) {
   RealizationSearchOptions o;
   o.max_condition = 100.0;
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller(), o);
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller(), o);
   const MatrixXd T = (Eigen::Vector3d() << 1.0, 2.0, 4.0).finished().asDiagonal();
   // ||T||_F ||T^-1||_F = sqrt(21) sqrt(1 + 1/4 + 1/16).
   EXPECT_NEAR(search.constraints(search.variables(T))(0),
@@ -130,7 +126,7 @@ TEST(RealizationSearch, ConditionConstraintIsTheLogFrobeniusConditionNumber) {
 }
 
 TEST(RealizationValidation, RejectsCorruptedRealizationsAndTransforms) {
-  const RealizationSearch search(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch search(models::uh60_plant(), test::uh60_companion_controller());
   const VectorXd x = search.starting_points()[3].x;  // schur-qr
   const StateSpace good = search.realization(search.transform(x));
   EXPECT_TRUE(validate_realization(search, x, good).passed);
@@ -159,7 +155,7 @@ TEST(RealizationSearch, RejectsStaticControllersUnstableLoopsAndBadSizes) {
   const StateSpace integrator(MatrixXd::Zero(1, 1), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
                               MatrixXd::Zero(1, 1));
   EXPECT_THROW(RealizationSearch(unstable, integrator), InvalidArgument);
-  const RealizationSearch search(plant, uh60_tf_controller());
+  const RealizationSearch search(plant, test::uh60_companion_controller());
   EXPECT_THROW(search.objective(VectorXd::Ones(4)), InvalidArgument);
   EXPECT_EQ(parse_realization_objective("rs"), RealizationObjective::RealRadius);
   EXPECT_THROW(parse_realization_objective("psy"), InvalidArgument);
@@ -171,14 +167,14 @@ TEST(RealizationSearch, RefusesTheSkipTrivialMask) {
   const StateSpace plant = models::uh60_plant();
   RealizationSearchOptions o;
   o.fragility.parameter_weighting = ParameterWeighting::SkipTrivial;
-  EXPECT_THROW(RealizationSearch(plant, uh60_tf_controller(), o), InvalidArgument);
+  EXPECT_THROW(RealizationSearch(plant, test::uh60_companion_controller(), o), InvalidArgument);
   // Why: at a T that fills the zero entries, the fixed-mask value differs from Psi_total of the
   // realization (which weights the new nonzeros).
-  const ClosedLoop loop = form_closed_loop(plant, uh60_tf_controller());
+  const ClosedLoop loop = form_closed_loop(plant, test::uh60_companion_controller());
   const PsiOfTransform fixed_mask(loop, o.fragility);
   std::mt19937 rng(3);
-  const Eigen::MatrixXd T = test::random_transform(rng, uh60_tf_controller().order());
-  const StateSpace k = similarity_transform(uh60_tf_controller(), T);
+  const Eigen::MatrixXd T = test::random_transform(rng, test::uh60_companion_controller().order());
+  const StateSpace k = similarity_transform(test::uh60_companion_controller(), T);
   const double realized = psi_total(form_closed_loop(plant, k), o.fragility);
   EXPECT_GT(std::abs(fixed_mask.value(T) - realized), 1e-3 * realized);
 }
@@ -231,7 +227,7 @@ TEST(RealRadiusEpigraph, ConstraintJacobianMatchesFiniteDifferences) {
     }
   }
   EXPECT_GE(checked, 20) << nonsmooth << " nonsmooth starts skipped";
-  const RealizationSearch uh60(models::uh60_plant(), uh60_tf_controller());
+  const RealizationSearch uh60(models::uh60_plant(), test::uh60_companion_controller());
   const std::vector<double> wu{0.0, 1.0, 13.5};
   const RealRadiusEpigraph epi(uh60, wu);
   for (const StartingPoint& s : epi.starting_points()) {

@@ -10,9 +10,12 @@
 #include <thread>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "synthesis/eigen.hpp"
 
 #include "solvers/problem.hpp"
+#include "solvers/solver.hpp"
 
 namespace keel::testing {
 
@@ -166,5 +169,14 @@ class InfeasibleLinear : public Problem {
   }
   ProblemCapabilities capabilities() const override { return {true, true, true}; }
 };
+
+/// Checks that a solver refused the problem without evaluating it: status Refused, a message
+/// containing `part`, no objective evaluation and a NaN objective.
+inline void expect_refused(const SolverResult& r, const std::string& part) {
+  EXPECT_EQ(r.status, SolverStatus::Refused) << r.message;
+  EXPECT_NE(r.message.find(part), std::string::npos) << r.message;
+  EXPECT_EQ(r.objective_evaluations, 0);
+  EXPECT_TRUE(std::isnan(r.objective));
+}
 
 }  // namespace keel::testing

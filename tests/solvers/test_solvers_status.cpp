@@ -15,9 +15,13 @@
 #include "solvers/problem.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
+
+using test::contains;
+using testing::expect_refused;
 
 using testing::Hs71;
 using testing::InfeasibleLinear;
@@ -25,10 +29,6 @@ using testing::ProductConstrained;
 using testing::Rosenbrock;
 
 const Eigen::Vector2d kRosenbrockStart(-1.2, 1.0);
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 bool is_ceres(const std::string& name) {
   return name.rfind("ceres:", 0) == 0;
@@ -228,13 +228,6 @@ TEST(solvers, NoSolverCallsAnInfeasibleProblemConverged) {
 }
 
 // ---------------------------------------------------------------------------------------------
-void expect_refused(const SolverResult& r, const std::string& part) {
-  EXPECT_EQ(r.status, SolverStatus::Refused) << r.message;
-  EXPECT_TRUE(contains(r.message, part)) << r.message;
-  EXPECT_EQ(r.objective_evaluations, 0);
-  EXPECT_TRUE(std::isnan(r.objective));
-}
-
 TEST(solvers, CeresRefusesBoundsAndConstraints) {
   KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ceres:lbfgs", "ceres:ncg");
   for (const std::string name : {"ceres:lbfgs", "ceres:bfgs", "ceres:ncg"}) {

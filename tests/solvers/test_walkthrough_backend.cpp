@@ -32,6 +32,9 @@
 namespace keel {
 namespace {
 
+using test::contains;
+using testing::expect_refused;
+
 // walkthrough:begin backend
 /// NLopt's LD_TNEWTON_PRECOND_RESTART (Dembo-Steihaug truncated Newton, L-BFGS preconditioner,
 /// steepest-descent restarts; Luksan's code) behind keel::Solver: gradient needed, bounds
@@ -161,17 +164,6 @@ using testing::ProductConstrained;
 using testing::Rosenbrock;
 
 const Eigen::Vector2d kStart(-1.2, 1.0);
-
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
-
-void expect_refused(const SolverResult& r, const std::string& part) {
-  EXPECT_EQ(r.status, SolverStatus::Refused) << r.message;
-  EXPECT_TRUE(contains(r.message, part)) << r.message;
-  EXPECT_EQ(r.objective_evaluations, 0);
-  EXPECT_TRUE(std::isnan(r.objective));
-}
 
 // Before the one registration line the name is unknown; after it, the registry knows the solver
 // without constructing one (requirements, backend, thread safety, no recommended options) and

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "base/error.hpp"
+#include "case_util.hpp"
 #include "models/uh60.hpp"
 #include "problems/case_file.hpp"
 #include "studies/implementation_responses.hpp"
@@ -71,15 +72,12 @@ TEST(ImplementationResponses, ErrorsShrinkWithWordLengthAndVanishAtFullPrecision
   }
 }
 
-CaseFile case_file(const std::string& name) {
-  return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
-}
-
 // The lead-lag loop of problems/cases/example_lead_lag.json: G(0) = -1, C(0) = 50 (0.5)(0.1) /
 // ((10)(0.01)) = 25, unity negative feedback, so the output settles to L(0) / (1 + L(0)) r =
 // 25/24 r (no integral action); the report's figures are measured against that.
 TEST(ImplementationResponses, CaseFileSteadyStateIsTheClosedForm) {
-  const CaseResponsesLoop loop = case_responses_loop(case_file("example_lead_lag.json"), 0.01);
+  const CaseResponsesLoop loop =
+      case_responses_loop(test::example_case("example_lead_lag.json"), 0.01);
   EXPECT_FALSE(loop.plant.is_discrete());
   ASSERT_EQ(loop.forms.size(), 5u);             // given, modal, normalized modal, Schur, balanced
   EXPECT_GT(loop.options.step_duration, 20.0);  // the slowest pole, -0.217: ten 4.6 s
@@ -96,7 +94,8 @@ TEST(ImplementationResponses, CaseFileSteadyStateIsTheClosedForm) {
 // A discrete plant is stepped at its samples: with one output point per period the sampled
 // continuous plant (exact between samples) gives the same report as its ZOH discretization.
 TEST(ImplementationResponses, DiscretePlantMatchesTheSampledContinuousOne) {
-  const CaseResponsesLoop loop = case_responses_loop(case_file("example_lead_lag.json"), 0.01);
+  const CaseResponsesLoop loop =
+      case_responses_loop(test::example_case("example_lead_lag.json"), 0.01);
   ImplementationResponseOptions o = loop.options;
   o.substeps = 1;
   o.word_lengths = {12};
@@ -129,7 +128,7 @@ TEST(ImplementationResponses, DiscretePlantMatchesTheSampledContinuousOne) {
 // slowest pole, |z| = 0.91, has decayed 10^-8 in the 20 s run), and the double-precision-like
 // float (p = 40) reproducing the exact responses.
 TEST(ImplementationResponses, DiscreteMimoCaseFile) {
-  const CaseResponsesLoop loop = case_responses_loop(case_file("discrete_mimo.json"), 0.1);
+  const CaseResponsesLoop loop = case_responses_loop(test::example_case("discrete_mimo.json"), 0.1);
   EXPECT_TRUE(loop.plant.is_discrete());
   EXPECT_LT(loop.options.chirp_f1, 5.0);
   ImplementationResponseOptions o = loop.options;
@@ -150,7 +149,7 @@ TEST(ImplementationResponses, DiscreteMimoCaseFile) {
       EXPECT_LT(row["mae_step"].get<double>(), 1e-9) << row["form"];
     }
   }
-  EXPECT_THROW(case_responses_loop(case_file("discrete_mimo.json"), 0.2), InvalidArgument);
+  EXPECT_THROW(case_responses_loop(test::example_case("discrete_mimo.json"), 0.2), InvalidArgument);
 }
 
 }  // namespace

@@ -19,16 +19,10 @@
 #include "synthesis/fragility.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "test_util.hpp"
 
 namespace keel::studies {
 namespace {
-
-const StartingPoint& start_named(const std::vector<StartingPoint>& starts, const std::string& n) {
-  const auto it = std::find_if(starts.begin(), starts.end(),
-                               [&](const StartingPoint& s) { return s.name == n; });
-  EXPECT_NE(it, starts.end()) << n;
-  return *it;
-}
 
 double sigma_max(const Eigen::MatrixXcd& M) {
   return Eigen::JacobiSVD<Eigen::MatrixXcd>(M).singularValues()(0);
@@ -69,7 +63,7 @@ TEST(QuadrotorRealization, BlockCompanionFormsHaveCompanionStructure) {
 TEST(QuadrotorRealization, MinPsiOptimumIsALocalMinimumBelowEveryForm) {
   KEEL_REQUIRE_SOLVERS("nlopt:lbfgs");
   const RealizationSearch search = quadrotor_realization_search(0.0);
-  const Eigen::VectorXd x0 = start_named(search.starting_points(), "schur-qr").x;
+  const Eigen::VectorXd x0 = test::named(search.starting_points(), "schur-qr").x;
   const std::unique_ptr<Solver> solver = make_solver("nlopt:lbfgs");
   const SolverResult r =
       solver->solve(search, x0, realization_solver_options("nlopt:lbfgs", search, 1e-12));

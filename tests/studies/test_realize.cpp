@@ -13,21 +13,17 @@
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/realize.hpp"
+#include "test_util.hpp"
 
 namespace keel::studies {
 namespace {
-
-const StartingPoint& start_named(const std::vector<StartingPoint>& starts, const std::string& n) {
-  return *std::find_if(starts.begin(), starts.end(),
-                       [&](const StartingPoint& s) { return s.name == n; });
-}
 
 TEST(RealizeUh60, GradientBackendsAgreeOnTheMinPsiOptimum) {
   KEEL_REQUIRE_SOLVERS("ceres:bfgs", "ceres:lbfgs", "ceres:ncg", "ipopt", "nlopt:ccsaq",
                        "nlopt:lbfgs", "nlopt:mma", "nlopt:slsqp");
   const RealizationSearch search =
       uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.0, {});
-  const Eigen::VectorXd x0 = start_named(search.starting_points(), "schur-qr").x;
+  const Eigen::VectorXd x0 = test::named(search.starting_points(), "schur-qr").x;
   std::vector<double> psi;
   for (const std::string name : {"ipopt", "nlopt:lbfgs", "nlopt:slsqp", "nlopt:mma", "nlopt:ccsaq",
                                  "ceres:lbfgs", "ceres:bfgs", "ceres:ncg"}) {

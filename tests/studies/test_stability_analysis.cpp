@@ -8,6 +8,7 @@
 #include <string>
 
 #include "base/error.hpp"
+#include "case_util.hpp"
 #include "problems/case_file.hpp"
 #include "test_paths.hpp"
 
@@ -65,10 +66,6 @@ TEST(StabilityAnalysis, RejectsBadOptions) {
   EXPECT_THROW(stability_analysis(short_x0, {}), InvalidArgument);
 }
 
-CaseFile case_file(const std::string& name) {
-  return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
-}
-
 // The unstable plant 1/(s^2 - 1) under the lead-lag: one unstable open-loop pole, a stable
 // closed loop (the file states its poles), continuous and sampled; Nyquist agrees with the
 // eigenvalues in both.
@@ -77,7 +74,7 @@ TEST(StabilityAnalysis, ContinuousCaseFileAndItsSampledLoop) {
   o.sample_time = 0.02;
   o.t_end = 20.0;
   const nlohmann::json a =
-      stability_analysis(case_stability_loop(case_file("example_lead_lag.json")), o);
+      stability_analysis(case_stability_loop(test::example_case("example_lead_lag.json")), o);
   EXPECT_EQ(a["case"], "example-lead-lag");
   ASSERT_EQ(a["loops"].size(), 2u);
   EXPECT_EQ(a["loops"][0]["loop"], "continuous");
@@ -95,7 +92,7 @@ TEST(StabilityAnalysis, ContinuousCaseFileAndItsSampledLoop) {
 // A discrete 2x2 case: its own loop only (an --h is refused), the plant's integrator on the
 // unit circle indented, a stable closed loop counted the same both ways, one margin per input.
 TEST(StabilityAnalysis, DiscreteMimoCaseFile) {
-  const StabilityLoop loop = case_stability_loop(case_file("discrete_mimo.json"));
+  const StabilityLoop loop = case_stability_loop(test::example_case("discrete_mimo.json"));
   EXPECT_TRUE(loop.plant.is_discrete());
   EXPECT_EQ(loop.x0.size(), 5);
   StabilityAnalysisOptions o;
@@ -118,7 +115,8 @@ TEST(StabilityAnalysis, DiscreteMimoCaseFile) {
 TEST(StabilityAnalysis, Uh60CaseFileIsTheBuiltInLoop) {
   StabilityAnalysisOptions o;
   o.t_end = 20.0;
-  nlohmann::json from_file = stability_analysis(case_stability_loop(case_file("uh60.json")), o);
+  nlohmann::json from_file =
+      stability_analysis(case_stability_loop(test::example_case("uh60.json")), o);
   nlohmann::json built_in = stability_analysis(builtin_stability_loop("uh60"), o);
   for (nlohmann::json* a : {&from_file, &built_in}) {
     a->erase("case");

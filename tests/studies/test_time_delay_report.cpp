@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "case_util.hpp"
 #include "problems/case_file.hpp"
 #include "studies/time_delay.hpp"
 #include "synthesis/discretize.hpp"
@@ -124,10 +125,6 @@ void expect_delay_relations(const nlohmann::json& r) {
   }
 }
 
-CaseFile case_file(const std::string& name) {
-  return parse_case_file(std::string(KEEL_SOURCE_DIR) + "/problems/cases/" + name);
-}
-
 // The sample time of the continuous case-file tests: 0.01 s; 0.05 s under the sanitizers (the
 // same relations on fewer samples: margins of a few samples instead of 20, shorter scans).
 constexpr double kCaseSampleTime = test::kInstrumented ? 0.05 : 0.01;
@@ -148,7 +145,8 @@ DelayReportOptions case_options(double h, std::vector<int> delays, int compensat
 // the hold costs about h/2 of it; the step figures are measured against the steady state 25/24 of
 // the step (G(0) = -1, C(0) = 25), so the settling time is finite.
 TEST(DelayReport, ContinuousCaseFile) {
-  const DelayLoop loop = case_delay_loop(case_file("example_lead_lag.json"), kCaseSampleTime);
+  const DelayLoop loop =
+      case_delay_loop(test::example_case("example_lead_lag.json"), kCaseSampleTime);
   // Ten time constants of the slowest pole (-0.217: 46 s), as keel delay FILE runs it.
   const DelayReportOptions o =
       with_step_run_for(loop, case_options(kCaseSampleTime, {0, 1, 40}, 5));
@@ -190,7 +188,8 @@ TEST(DelayReport, ContinuousMimoCase) {
 // figures to 1e-9: the sampled-data run is exact at the samples) and its predictor, whose extra
 // integer margin is the floor of the continuous one's fractional margin.
 TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
-  const DelayLoop continuous = case_delay_loop(case_file("example_lead_lag.json"), kCaseSampleTime);
+  const DelayLoop continuous =
+      case_delay_loop(test::example_case("example_lead_lag.json"), kCaseSampleTime);
   const DelayReportOptions o =
       with_step_run_for(continuous, case_options(kCaseSampleTime, {0, 3, 40}, 5));
   DelayLoop discrete = continuous;
@@ -225,7 +224,7 @@ TEST(DelayReport, DiscretePlantAgreesWithTheSampledContinuousOne) {
 // problems/cases/discrete_mimo.json (both models discrete, 2 x 2): the integer-delay report and
 // its relations.
 TEST(DelayReport, DiscreteMimoCaseFile) {
-  const DelayLoop loop = case_delay_loop(case_file("discrete_mimo.json"), 0.1);
+  const DelayLoop loop = case_delay_loop(test::example_case("discrete_mimo.json"), 0.1);
   const DelayReportOptions o = with_step_run_for(loop, case_options(0.1, {0, 2, 40}, 3));
   EXPECT_TRUE(loop.plant.is_discrete());
   EXPECT_FALSE(loop.continuous_controller.has_value());
@@ -233,7 +232,7 @@ TEST(DelayReport, DiscreteMimoCaseFile) {
   EXPECT_EQ(r["channels"], 2);
   EXPECT_GT(r["sampled"]["integer_margin"].get<int>(), 2);
   expect_delay_relations(r);
-  EXPECT_THROW(case_delay_loop(case_file("discrete_mimo.json"), 0.2), InvalidArgument);
+  EXPECT_THROW(case_delay_loop(test::example_case("discrete_mimo.json"), 0.2), InvalidArgument);
 }
 
 }  // namespace

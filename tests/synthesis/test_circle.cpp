@@ -69,12 +69,8 @@ TEST(Circle, UnstablePlantAroundNominalClosedForm) {
   EXPECT_FALSE(circle_test(P, gain(-4.0), {0.2, 2.0}).lower_gain_stable);
 }
 
-StateSpace uh60_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
-}
-
 TEST(Circle, Uh60MimoAndSisoTestsAgreeAndRespectGainMargins) {
-  const StateSpace P = models::uh60_plant(), K = uh60_controller();
+  const StateSpace P = models::uh60_plant(), K = test::uh60_companion_controller();
   const LargestSector mimo = largest_certified_sector(P, K, SectorFamily::AroundNominal, true);
   const LargestSector siso = largest_certified_sector(P, K, SectorFamily::AroundNominal, false);
   ASSERT_TRUE(mimo.exists);
@@ -96,7 +92,7 @@ TEST(Circle, Uh60MimoAndSisoTestsAgreeAndRespectGainMargins) {
 }
 
 TEST(Circle, Uh60SimulationInsideStableOutsideUnstable) {
-  const StateSpace P = models::uh60_plant(), K = uh60_controller();
+  const StateSpace P = models::uh60_plant(), K = test::uh60_companion_controller();
   const LargestSector s = largest_certified_sector(P, K, SectorFamily::AroundNominal, true);
   ASSERT_TRUE(s.exists);
   const double e = 0.95 * s.parameter;

@@ -18,6 +18,7 @@
 
 #include "base/error.hpp"
 #include "loop_util.hpp"
+#include "rational_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/exact_stability.hpp"
@@ -37,10 +38,7 @@ constexpr double kH = 0.05;  // sample time of the discrete cases (s)
 
 // ---- independent exact reference ------------------------------------------------------------
 
-cpp_rational pow2(int e) {
-  const cpp_int one = 1;
-  return e >= 0 ? cpp_rational(one << e) : cpp_rational(cpp_int(1), one << (-e));
-}
+using test::pow2;
 
 // The exact value of a finite double: m 2^(e - 53) with the integer mantissa m.
 cpp_rational exact_value(double x) {

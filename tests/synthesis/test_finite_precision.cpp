@@ -10,6 +10,7 @@
 
 #include "base/error.hpp"
 #include "models/uh60.hpp"
+#include "rational_util.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/finite_precision.hpp"
@@ -22,23 +23,20 @@ using boost::multiprecision::cpp_int;
 using boost::multiprecision::cpp_rational;
 using Eigen::Index;
 
-constexpr double kH = 0.01;
+constexpr double kSampleTime = 0.01;
 
 StateSpace uh60_discrete_controller() {
-  return discretize(controllable_companion(models::uh60_pitch_controller()), kH,
+  return discretize(controllable_companion(models::uh60_pitch_controller()), kSampleTime,
                     Discretization::Tustin);
 }
 
 StateSpace uh60_discrete_plant() {
-  return discretize(models::uh60_plant(), kH);
+  return discretize(models::uh60_plant(), kSampleTime);
 }
 
 // ---- independent exact reference ----------------------------------------------------------
 
-cpp_rational pow2(int e) {
-  cpp_int one = 1;
-  return e >= 0 ? cpp_rational(one << e) : cpp_rational(cpp_int(1), one << (-e));
-}
+using test::pow2;
 
 cpp_int floor_rational(const cpp_rational& v) {
   const cpp_int n = boost::multiprecision::numerator(v), d = boost::multiprecision::denominator(v);

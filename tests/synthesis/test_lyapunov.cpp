@@ -17,10 +17,6 @@ namespace {
 using Eigen::MatrixXd;
 
 /// Deterministic Gaussian random matrix (tests/test_util.hpp, argument order of this file).
-MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937& rng) {
-  return test::random_matrix(rng, rows, cols);
-}
-
 /// V D V^-1 with D block diagonal: 2x2 rotation-scaling blocks [a b; -b a] (eigenvalues
 /// a +- i b) and, when n is odd, one real eigenvalue; so the real Schur form has 2x2 blocks.
 MatrixXd with_complex_eigenvalues(Eigen::Index n, std::mt19937& rng, double re_lo, double re_hi,
@@ -36,7 +32,7 @@ MatrixXd with_complex_eigenvalues(Eigen::Index n, std::mt19937& rng, double re_l
     D(k + 1, k) = -b;
   }
   if (k < n) D(k, k) = re(rng);
-  const MatrixXd V = random_matrix(n, n, rng) + 3.0 * MatrixXd::Identity(n, n);
+  const MatrixXd V = test::random_matrix(rng, n, n) + 3.0 * MatrixXd::Identity(n, n);
   return V * D * V.inverse();
 }
 
@@ -99,9 +95,9 @@ TEST(Sylvester, MatchesKroneckerSolveOnRandomRealAndNonSquare) {
   std::mt19937 rng(12345);
   for (const auto& [n, m] : {std::pair{1, 1}, std::pair{3, 3}, std::pair{5, 2}, std::pair{2, 7},
                              std::pair{8, 6}, std::pair{12, 12}}) {
-    const MatrixXd A = random_matrix(n, n, rng) + 4.0 * MatrixXd::Identity(n, n);
-    const MatrixXd B = random_matrix(m, m, rng) + 4.0 * MatrixXd::Identity(m, m);
-    const MatrixXd C = random_matrix(n, m, rng);
+    const MatrixXd A = test::random_matrix(rng, n, n) + 4.0 * MatrixXd::Identity(n, n);
+    const MatrixXd B = test::random_matrix(rng, m, m) + 4.0 * MatrixXd::Identity(m, m);
+    const MatrixXd C = test::random_matrix(rng, n, m);
     const MatrixXd X = solve_sylvester(A, B, C);
     ASSERT_EQ(X.rows(), n);
     ASSERT_EQ(X.cols(), m);
@@ -114,7 +110,7 @@ TEST(Sylvester, MatchesKroneckerSolveWithComplexEigenvalues) {
   for (const auto& [n, m] : {std::pair{2, 2}, std::pair{4, 3}, std::pair{5, 6}, std::pair{9, 4}}) {
     const MatrixXd A = with_complex_eigenvalues(n, rng, 0.5, 3.0);
     const MatrixXd B = with_complex_eigenvalues(m, rng, 0.2, 2.0);
-    const MatrixXd C = random_matrix(n, m, rng);
+    const MatrixXd C = test::random_matrix(rng, n, m);
     const MatrixXd X = solve_sylvester(A, B, C);
     EXPECT_LT(rel_diff(X, kronecker_sylvester(A, B, C)), kAgree) << n << "x" << m;
   }
@@ -122,9 +118,9 @@ TEST(Sylvester, MatchesKroneckerSolveWithComplexEigenvalues) {
 
 TEST(Sylvester, ResidualIsTinyOnLargerProblem) {
   std::mt19937 rng(4);
-  const MatrixXd A = random_matrix(60, 60, rng);
-  const MatrixXd B = random_matrix(45, 45, rng) + 25.0 * MatrixXd::Identity(45, 45);
-  const MatrixXd C = random_matrix(60, 45, rng);
+  const MatrixXd A = test::random_matrix(rng, 60, 60);
+  const MatrixXd B = test::random_matrix(rng, 45, 45) + 25.0 * MatrixXd::Identity(45, 45);
+  const MatrixXd C = test::random_matrix(rng, 60, 45);
   const MatrixXd X = solve_sylvester(A, B, C);
   const double res = (A * X + X * B - C).norm();
   // Backward-stable Schur method: residual ~ eps (||A|| + ||B||) ||X||.
@@ -159,9 +155,9 @@ TEST(DiscreteSylvester, MatchesKroneckerSolveOnRandomProblems) {
   std::mt19937 rng(99);
   for (const auto& [n, m] : {std::pair{1, 1}, std::pair{1, 4}, std::pair{3, 3}, std::pair{6, 2},
                              std::pair{7, 9}, std::pair{10, 10}}) {
-    const MatrixXd A = make_schur_stable(random_matrix(n, n, rng), 0.9);
-    const MatrixXd B = make_schur_stable(random_matrix(m, m, rng), 0.8);
-    const MatrixXd C = random_matrix(n, m, rng);
+    const MatrixXd A = make_schur_stable(test::random_matrix(rng, n, n), 0.9);
+    const MatrixXd B = make_schur_stable(test::random_matrix(rng, m, m), 0.8);
+    const MatrixXd C = test::random_matrix(rng, n, m);
     const MatrixXd X = solve_discrete_sylvester(A, B, C);
     EXPECT_LT(rel_diff(X, kronecker_stein(A, B, C)), kAgree) << n << "x" << m;
   }
@@ -174,7 +170,7 @@ TEST(DiscreteSylvester, MatchesKroneckerSolveWithComplexBlocksAndUnstableFactors
   for (const auto& [n, m] : {std::pair{2, 2}, std::pair{4, 5}, std::pair{6, 3}, std::pair{8, 8}}) {
     const MatrixXd A = with_complex_eigenvalues(n, rng, 0.3, 0.6);
     const MatrixXd B = with_complex_eigenvalues(m, rng, 2.5, 3.0);
-    const MatrixXd C = random_matrix(n, m, rng);
+    const MatrixXd C = test::random_matrix(rng, n, m);
     const MatrixXd X = solve_discrete_sylvester(A, B, C);
     EXPECT_LT(rel_diff(X, kronecker_stein(A, B, C)), kAgree) << n << "x" << m;
     EXPECT_LT((A * X * B - X - C).norm() / C.norm(), 1e-12);
@@ -183,9 +179,9 @@ TEST(DiscreteSylvester, MatchesKroneckerSolveWithComplexBlocksAndUnstableFactors
 
 TEST(DiscreteSylvester, ResidualIsTinyOnLargerProblem) {
   std::mt19937 rng(5);
-  const MatrixXd A = make_schur_stable(random_matrix(50, 50, rng), 0.95);
-  const MatrixXd B = make_schur_stable(random_matrix(40, 40, rng), 0.9);
-  const MatrixXd C = random_matrix(50, 40, rng);
+  const MatrixXd A = make_schur_stable(test::random_matrix(rng, 50, 50), 0.95);
+  const MatrixXd B = make_schur_stable(test::random_matrix(rng, 40, 40), 0.9);
+  const MatrixXd C = test::random_matrix(rng, 50, 40);
   const MatrixXd X = solve_discrete_sylvester(A, B, C);
   const double res = (A * X * B - X - C).norm();
   EXPECT_LT(res / (A.norm() * B.norm() * X.norm() + X.norm() + C.norm()), 1e-13);
@@ -219,8 +215,8 @@ TEST(Lyapunov, DiagonalClosedForm) {
 TEST(Lyapunov, ControllabilityGramianIsSymmetricPositiveDefinite) {
   std::mt19937 rng(31);
   for (int n : {2, 4, 6}) {
-    const MatrixXd A = make_hurwitz(random_matrix(n, n, rng), 0.5);
-    const MatrixXd B = random_matrix(n, 2, rng);  // generically controllable
+    const MatrixXd A = make_hurwitz(test::random_matrix(rng, n, n), 0.5);
+    const MatrixXd B = test::random_matrix(rng, n, 2);  // generically controllable
     const MatrixXd Q = B * B.transpose();
     const MatrixXd X = solve_lyapunov(A, Q);
     EXPECT_EQ((X - X.transpose()).norm(), 0.0);
@@ -235,7 +231,7 @@ TEST(Lyapunov, MatchesKroneckerSolveWithComplexEigenvalues) {
   std::mt19937 rng(8);
   for (int n : {1, 3, 7, 12}) {
     const MatrixXd A = with_complex_eigenvalues(n, rng, -2.0, -0.3);
-    const MatrixXd G = random_matrix(n, n, rng);
+    const MatrixXd G = test::random_matrix(rng, n, n);
     const MatrixXd Q = G + G.transpose();  // symmetric, indefinite
     const MatrixXd X = solve_lyapunov(A, Q);
     EXPECT_LT(rel_diff(X, kronecker_sylvester(A, A.transpose(), -Q)), kAgree) << n;
@@ -272,8 +268,8 @@ TEST(DiscreteLyapunov, DiagonalClosedForm) {
 TEST(DiscreteLyapunov, GramianIsPositiveDefiniteAndMatchesKronecker) {
   std::mt19937 rng(64);
   for (int n : {1, 2, 5, 8, 11}) {
-    const MatrixXd A = make_schur_stable(random_matrix(n, n, rng), 0.9);
-    const MatrixXd B = random_matrix(n, 2, rng);
+    const MatrixXd A = make_schur_stable(test::random_matrix(rng, n, n), 0.9);
+    const MatrixXd B = test::random_matrix(rng, n, 2);
     const MatrixXd Q = B * B.transpose();
     const MatrixXd X = solve_discrete_lyapunov(A, Q);
     EXPECT_EQ((X - X.transpose()).norm(), 0.0);
@@ -286,7 +282,7 @@ TEST(DiscreteLyapunov, ComplexEigenvaluesAndErrors) {
   std::mt19937 rng(65);
   for (int n : {2, 3, 6, 9}) {
     const MatrixXd A = with_complex_eigenvalues(n, rng, -0.5, 0.5, 0.1, 0.8);  // |lambda| < 0.95
-    const MatrixXd G = random_matrix(n, n, rng);
+    const MatrixXd G = test::random_matrix(rng, n, n);
     const MatrixXd Q = G * G.transpose();
     const MatrixXd X = solve_discrete_lyapunov(A, Q);
     EXPECT_LT(rel_diff(X, kronecker_stein(A, A.transpose(), -Q)), kAgree) << n;

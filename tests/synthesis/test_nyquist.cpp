@@ -57,13 +57,9 @@ void expect_count_matches(const StateSpace& plant, const StateSpace& controller,
   EXPECT_NEAR(r.winding, r.clockwise_encirclements, 1e-3) << what;
 }
 
-StateSpace uh60_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
-}
-
 TEST(Nyquist, Uh60LoopBothVariantsContinuousAndDiscrete) {
   for (auto v : {models::Uh60Variant::RadianConsistent, models::Uh60Variant::Tabulated}) {
-    const StateSpace P = models::uh60_plant(v), K = uh60_controller();
+    const StateSpace P = models::uh60_plant(v), K = test::uh60_companion_controller();
     const NyquistResult r = generalized_nyquist(P, K);
     EXPECT_EQ(r.open_loop_unstable, 2);        // the plant's complex pair
     EXPECT_EQ(r.open_loop_boundary, 1);        // the controller's integrator
@@ -218,7 +214,7 @@ TEST(Margins, UnstablePlantClosedForms) {
 }
 
 TEST(Margins, Uh60GainMarginsBracketStability) {
-  const StateSpace P = models::uh60_plant(), K = uh60_controller();
+  const StateSpace P = models::uh60_plant(), K = test::uh60_companion_controller();
   const LoopMargins m = siso_margins(P, K);
   ASSERT_TRUE(m.closed_loop_stable);
   ASSERT_TRUE(std::isfinite(m.gain_increase));

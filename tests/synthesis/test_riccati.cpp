@@ -21,13 +21,9 @@ namespace {
 using Eigen::MatrixXd;
 
 /// Deterministic Gaussian random matrix (tests/test_util.hpp, argument order of this file).
-MatrixXd random_matrix(Eigen::Index rows, Eigen::Index cols, std::mt19937& rng) {
-  return test::random_matrix(rng, rows, cols);
-}
-
 /// Random symmetric positive definite matrix (eigenvalues >= shift).
 MatrixXd random_spd(Eigen::Index n, std::mt19937& rng, double shift = 0.5) {
-  const MatrixXd G = random_matrix(n, n, rng);
+  const MatrixXd G = test::random_matrix(rng, n, n);
   return G * G.transpose() / static_cast<double>(n) + shift * MatrixXd::Identity(n, n);
 }
 
@@ -144,9 +140,9 @@ TEST(Care, RandomStabilizableSystemsHaveTinyResidual) {
   for (int n = 2; n <= 20; ++n) {
     for (int variant = 0; variant < 3; ++variant) {
       const int m = input_count(n, variant);
-      const MatrixXd A = random_matrix(n, n, rng);
-      const MatrixXd B = random_matrix(n, m, rng);
-      const MatrixXd C = random_matrix(n, n, rng);
+      const MatrixXd A = test::random_matrix(rng, n, n);
+      const MatrixXd B = test::random_matrix(rng, n, m);
+      const MatrixXd C = test::random_matrix(rng, n, n);
       const MatrixXd Q = C.transpose() * C;
       const MatrixXd R = random_spd(m, rng);
       const RiccatiSolution s = solve_care(A, B, Q, R);
@@ -170,8 +166,8 @@ TEST(Care, IllConditionedSingleInputIsAccurateOrRefused) {
   std::mt19937 rng(99);
   int refused = 0;
   for (int n = 8; n <= 20; ++n) {
-    const MatrixXd A = random_matrix(n, n, rng), B = random_matrix(n, 1, rng);
-    const MatrixXd C = random_matrix(n, n, rng);
+    const MatrixXd A = test::random_matrix(rng, n, n), B = test::random_matrix(rng, n, 1);
+    const MatrixXd C = test::random_matrix(rng, n, n);
     const MatrixXd Q = C.transpose() * C, R = MatrixXd::Identity(1, 1);
     try {
       const RiccatiSolution s = solve_care(A, B, Q, R);
@@ -191,7 +187,7 @@ TEST(Care, SatisfiesClosedLoopLyapunovEquation) {
   // (A - B K)^T P + P (A - B K) + Q + K^T R K = 0.
   std::mt19937 rng(5);
   const int n = 6, m = 2;
-  const MatrixXd A = random_matrix(n, n, rng), B = random_matrix(n, m, rng);
+  const MatrixXd A = test::random_matrix(rng, n, n), B = test::random_matrix(rng, n, m);
   const MatrixXd Q = random_spd(n, rng), R = random_spd(m, rng);
   const RiccatiSolution s = solve_care(A, B, Q, R);
   const MatrixXd Acl = A - B * s.K;
@@ -205,9 +201,9 @@ TEST(Care, CrossTermMatchesEquivalentProblem) {
   std::mt19937 rng(17);
   for (int n : {2, 5, 9}) {
     const int m = 2;
-    const MatrixXd A = random_matrix(n, n, rng), B = random_matrix(n, m, rng);
+    const MatrixXd A = test::random_matrix(rng, n, n), B = test::random_matrix(rng, n, m);
     const MatrixXd R = random_spd(m, rng);
-    const MatrixXd S = 0.3 * random_matrix(n, m, rng);
+    const MatrixXd S = 0.3 * test::random_matrix(rng, n, m);
     const MatrixXd Q = random_spd(n, rng, 1.0) + S * R.ldlt().solve(S.transpose());
     const RiccatiSolution s = solve_care(A, B, Q, R, S);
     const MatrixXd RiSt = R.ldlt().solve(S.transpose());
@@ -301,9 +297,9 @@ TEST(Dare, RandomStabilizableSystemsHaveTinyResidual) {
     for (int variant = 0; variant < 3; ++variant) {
       const int m = input_count(n, variant);
       // Spectral radius ~ 1.2 (circular law): some modes unstable.
-      const MatrixXd A = 1.2 * random_matrix(n, n, rng) / std::sqrt(static_cast<double>(n));
-      const MatrixXd B = random_matrix(n, m, rng);
-      const MatrixXd C = random_matrix(n, n, rng);
+      const MatrixXd A = 1.2 * test::random_matrix(rng, n, n) / std::sqrt(static_cast<double>(n));
+      const MatrixXd B = test::random_matrix(rng, n, m);
+      const MatrixXd C = test::random_matrix(rng, n, n);
       const MatrixXd Q = C.transpose() * C;
       const MatrixXd R = random_spd(m, rng);
       const RiccatiSolution s = solve_dare(A, B, Q, R);
@@ -323,7 +319,7 @@ TEST(Dare, SatisfiesClosedLoopStein) {
   // (A - B K)^T P (A - B K) - P + Q + K^T R K = 0 (S = 0), solved by the Stein solver.
   std::mt19937 rng(9);
   const int n = 7, m = 2;
-  const MatrixXd A = random_matrix(n, n, rng) / 2.0, B = random_matrix(n, m, rng);
+  const MatrixXd A = test::random_matrix(rng, n, n) / 2.0, B = test::random_matrix(rng, n, m);
   const MatrixXd Q = random_spd(n, rng), R = random_spd(m, rng);
   const RiccatiSolution s = solve_dare(A, B, Q, R);
   const MatrixXd Acl = A - B * s.K;
@@ -335,9 +331,9 @@ TEST(Dare, CrossTermMatchesEquivalentProblem) {
   std::mt19937 rng(23);
   for (int n : {2, 4, 8}) {
     const int m = 2;
-    const MatrixXd A = random_matrix(n, n, rng) / 1.5, B = random_matrix(n, m, rng);
+    const MatrixXd A = test::random_matrix(rng, n, n) / 1.5, B = test::random_matrix(rng, n, m);
     const MatrixXd R = random_spd(m, rng);
-    const MatrixXd S = 0.3 * random_matrix(n, m, rng);
+    const MatrixXd S = 0.3 * test::random_matrix(rng, n, m);
     const MatrixXd Q = random_spd(n, rng, 1.0) + S * R.ldlt().solve(S.transpose());
     const RiccatiSolution s = solve_dare(A, B, Q, R, S);
     const MatrixXd RiSt = R.ldlt().solve(S.transpose());
@@ -351,19 +347,19 @@ TEST(Dare, CrossTermMatchesEquivalentProblem) {
 TEST(Dare, SingularA) {
   std::mt19937 rng(3);
   const int n = 4, m = 2;
-  const MatrixXd B = random_matrix(n, m, rng), R = random_spd(m, rng);
+  const MatrixXd B = test::random_matrix(rng, n, m), R = random_spd(m, rng);
   const MatrixXd Q = random_spd(n, rng);
   // A = 0, S = 0: A^T P A = 0 and A^T P B = 0, so P = Q and K = 0.
   const RiccatiSolution s = solve_dare(MatrixXd::Zero(n, n), B, Q, R);
   EXPECT_LT((s.P - Q).norm() / Q.norm(), 1e-13);
   EXPECT_LT(s.K.norm(), 1e-13);
   // A = 0, B = 0, S != 0: P = Q - S R^-1 S^T, K = R^-1 S^T (A - B K = 0).
-  const MatrixXd S = 0.2 * random_matrix(n, m, rng);
+  const MatrixXd S = 0.2 * test::random_matrix(rng, n, m);
   const RiccatiSolution t = solve_dare(MatrixXd::Zero(n, n), MatrixXd::Zero(n, m), Q, R, S);
   EXPECT_LT((t.P - (Q - S * R.ldlt().solve(S.transpose()))).norm() / Q.norm(), 1e-13);
   EXPECT_LT((t.K - R.ldlt().solve(S.transpose())).norm(), 1e-13);
   // Rank-deficient A (rank 2) with unstable modes and a cross term: residual check.
-  MatrixXd An = 1.5 * random_matrix(n, n, rng);
+  MatrixXd An = 1.5 * test::random_matrix(rng, n, n);
   An.col(0).setZero();
   An.row(2) = 1.5 * An.row(1);
   ASSERT_LT(An.fullPivLu().rank(), n);

@@ -105,14 +105,14 @@ TEST(LargePlants, SuiteLoopsAreStableAtEverySizeTested) {
 
 // Loops to compare: the two generator families, a random dense MIMO loop with D_c != 0 (as a
 // sparse plant) and a discrete one.
-struct Pair {
+struct SparsePair {
   std::string name;
   SparseStateSpace plant;
   StateSpace controller;
 };
 
-std::vector<Pair> comparison_loops() {
-  std::vector<Pair> out;
+std::vector<SparsePair> comparison_loops() {
+  std::vector<SparsePair> out;
   out.push_back({"chain-60", chain(60), chain_controller()});
   out.push_back(
       {"heat-50", models::heat_rod(50), models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
@@ -129,7 +129,7 @@ std::vector<Pair> comparison_loops() {
 }
 
 TEST(SparseLoop, ClosedLoopMatrixAndResponseMatchTheDensePath) {
-  for (const Pair& pr : comparison_loops()) {
+  for (const SparsePair& pr : comparison_loops()) {
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
     const ClosedLoop dl = to_dense(sl);
     EXPECT_LT(rel_diff(MatrixXd(sl.A_cl), dl.A_cl()), 1e-15) << pr.name;
@@ -209,7 +209,7 @@ TEST(SparseSpectrum, ArnoldiFindsTheEigenvaluesNearestTheBoundary) {
 }
 
 TEST(SparseStabilityRadius, RealAndComplexRadiiAgreeWithTheDensePath) {
-  std::vector<Pair> loops = comparison_loops();
+  std::vector<SparsePair> loops = comparison_loops();
   // Above dense_limit (200): the Arnoldi spectrum. Under the sanitizers, where the dense
   // reference (Eigen's eigensolvers on the 506 x 506 Hamiltonian of r_C) takes minutes, the same
   // path on 100 states with dense_limit 80.
@@ -219,7 +219,7 @@ TEST(SparseStabilityRadius, RealAndComplexRadiiAgreeWithTheDensePath) {
   loops.push_back({"chain-" + std::to_string(big), chain(big), chain_controller()});
   loops.push_back({"heat-" + std::to_string(big), models::heat_rod(big),
                    models::passive_lowpass_controller(3, 1.0, 0.01, 1.0)});
-  for (const Pair& pr : loops) {
+  for (const SparsePair& pr : loops) {
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
     const ClosedLoop dl = to_dense(sl);
     const RealStabilityRadius rs = real_stability_radius(sl, {}, spectrum);
@@ -254,7 +254,7 @@ TEST(SparseStabilityRadius, UnstableLoopHasZeroRadii) {
 }
 
 TEST(NyquistSweep, SparseAndDensePathsAgree) {
-  for (const Pair& pr : comparison_loops()) {
+  for (const SparsePair& pr : comparison_loops()) {
     std::vector<double> w;
     for (int i = 0; i < 50; ++i) w.push_back(1e-2 * std::pow(10.0, 4.0 * i / 49.0));
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
@@ -277,7 +277,7 @@ TEST(SparsePsi, EqualsTheDenseTermsOfTheEigenvaluesIncluded) {
   options[2].sensitivity_of = SensitivityOf::StabilityDistance;
   options[2].perturbation = Perturbation::Multiplicative;
   // Up to dense_limit every eigenvalue is included: the partial sum is psi_total.
-  for (const Pair& pr : comparison_loops()) {
+  for (const SparsePair& pr : comparison_loops()) {
     const SparseClosedLoop sl = form_sparse_closed_loop(pr.plant, pr.controller);
     for (const FragilityOptions& o : options) {
       const SparsePsi ps = partial_psi_total(sl, o);

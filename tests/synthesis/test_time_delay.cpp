@@ -27,10 +27,6 @@ using Eigen::MatrixXd;
 using Eigen::VectorXcd;
 using Eigen::VectorXd;
 
-StateSpace uh60_controller() {
-  return controllable_companion(models::uh60_pitch_controller());
-}
-
 // The closed loop of a discrete plant and controller driven by r (p x N), e = y - r, from rest:
 // the plant outputs at the samples (exact recursion of the discrete models).
 MatrixXd discrete_loop_response(const StateSpace& P, const StateSpace& K, const MatrixXd& r) {
@@ -120,7 +116,7 @@ TEST(TimeDelay, SampledLoopSimulatorWithDelayMatchesAugmentedLoop) {
 TEST(TimeDelay, SampledMarginBracketsTheLossOfStability) {
   const StateSpace P = models::uh60_plant();
   for (double h : {0.01, 0.05}) {
-    const StateSpace K = discretize(uh60_controller(), h, Discretization::Tustin);
+    const StateSpace K = discretize(test::uh60_companion_controller(), h, Discretization::Tustin);
     const SampledDelayMargin m = sampled_delay_margin(P, K);
     ASSERT_TRUE(m.stable_without_delay);
     ASSERT_TRUE(m.within_scan);
@@ -147,7 +143,7 @@ TEST(TimeDelay, SampledMarginBracketsTheLossOfStability) {
 // As h -> 0 the sampled loop behaves like the continuous loop with the hold's extra delay h/2:
 // tau_sampled(h) + h/2 -> the exact continuous delay margin phi/w_c.
 TEST(TimeDelay, SampledMarginTendsToTheContinuousMargin) {
-  const StateSpace P = models::uh60_plant(), Kc = uh60_controller();
+  const StateSpace P = models::uh60_plant(), Kc = test::uh60_companion_controller();
   const PhaseDelayMargin c = phase_delay_margin(P, Kc);
   ASSERT_TRUE(c.closed_loop_stable);
   ASSERT_TRUE(std::isfinite(c.delay));
@@ -211,7 +207,7 @@ TEST(TimeDelay, DiscretePhaseMarginPredictsTheIntegerMargin) {
   const StateSpace P = models::uh60_plant();
   for (double h : {0.005, 0.01, 0.02}) {
     const StateSpace Pd = discretize(P, h),
-                     K = discretize(uh60_controller(), h, Discretization::Tustin);
+                     K = discretize(test::uh60_companion_controller(), h, Discretization::Tustin);
     const PhaseDelayMargin pm = phase_delay_margin(Pd, K);
     ASSERT_EQ(pm.crossover_frequencies.size(), 1u);
     const double d_star = pm.delay / h;
@@ -288,7 +284,7 @@ TEST(TimeDelay, PredictorReproducesTheUndelayedResponseDelayed) {
   const StateSpace P = models::uh60_plant();
   const double h = 0.01;
   const StateSpace Pd = discretize(P, h),
-                   K = discretize(uh60_controller(), h, Discretization::Tustin);
+                   K = discretize(test::uh60_companion_controller(), h, Discretization::Tustin);
   const MatrixXd L =
       kalman_predictor_gain(Pd, Pd.B() * Pd.B().transpose(), MatrixXd::Identity(1, 1));
   const MatrixXd r = MatrixXd::Constant(1, 800, 0.1);
