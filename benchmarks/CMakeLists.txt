@@ -7,6 +7,29 @@ target_link_libraries(keel_benchmarks PUBLIC keel_studies keel_models keel_probl
                                              nlohmann_json::nlohmann_json
                                       PRIVATE keel_warnings)
 
+# SLICOT (Debian libslicot-dev, Fortran 77; needs LAPACK, BLAS and the gfortran runtime), the
+# reference of `keel bench reference` and keel_bench_reference. Only benchmarks/slicot.cpp calls
+# it; without it that file's wrappers throw "SLICOT was not built in".
+find_library(KEEL_SLICOT_LIBRARY NAMES slicot)
+find_library(KEEL_GFORTRAN_LIBRARY NAMES gfortran libgfortran.so.5)
+if(KEEL_SLICOT_LIBRARY AND KEEL_GFORTRAN_LIBRARY)
+  set(keel_slicot_found ON)
+else()
+  set(keel_slicot_found OFF)
+endif()
+option(KEEL_WITH_SLICOT "SLICOT as the reference of keel bench reference (libslicot-dev)"
+       ${keel_slicot_found})
+if(KEEL_WITH_SLICOT)
+  if(NOT keel_slicot_found)
+    message(FATAL_ERROR "KEEL_WITH_SLICOT=ON but libslicot or libgfortran was not found "
+                        "(scripts/install-deps.sh installs libslicot-dev)")
+  endif()
+  target_link_libraries(keel_benchmarks PRIVATE ${KEEL_SLICOT_LIBRARY} LAPACK::LAPACK
+                                                ${KEEL_GFORTRAN_LIBRARY})
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/slicot.cpp PROPERTIES
+                              COMPILE_DEFINITIONS "KEEL_WITH_SLICOT=1")
+endif()
+
 # `mpirun -np N keel bench` (benchmarks/bench_mpi.hpp): a library of its own, so that only
 # bench_mpi.cpp sees MPI (KEEL_WITH_MPI=1, Open MPI's headers and libraries) when KEEL_WITH_MPI is
 # ON; without it, the same file makes every run a single process.
@@ -64,8 +87,9 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
      "}  // namespace keel::bench\n")
 target_sources(keel_benchmarks PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp)
 
-# Benchmarks. micro/: Google Benchmark timings of kernel operations (keel_bench_kernel) and of
-# the sparse path against the dense one on the large loops (keel_bench_large).
+# Benchmarks. micro/: Google Benchmark timings of kernel operations (keel_bench_kernel), of
+# the sparse path against the dense one on the large loops (keel_bench_large) and of keel against
+# SLICOT (keel_bench_reference).
 if(KEEL_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_executable(keel_bench_kernel micro/bench_kernel.cpp)
@@ -74,4 +98,10 @@ if(KEEL_BUILD_BENCHMARKS)
   add_executable(keel_bench_large micro/bench_large.cpp)
   target_link_libraries(keel_bench_large PRIVATE keel_synthesis keel_models keel_problems benchmark::benchmark
                                                  keel_warnings)
+  # keel against SLICOT on the same inputs (benchmarks/bench_reference.hpp): with SLICOT only.
+  if(KEEL_WITH_SLICOT)
+    add_executable(keel_bench_reference micro/bench_reference.cpp)
+    target_link_libraries(keel_bench_reference PRIVATE keel_benchmarks benchmark::benchmark
+                                                       keel_warnings)
+  endif()
 endif()

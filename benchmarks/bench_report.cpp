@@ -597,8 +597,12 @@ const BenchTimingFields& bench_timing_fields() {
   static const BenchTimingFields f{
       {"jobs", "total_time_s", "machine", "resumed_entries", "mpi_ranks"},
       {"wall_time_s", "evaluation_time_s", "median_of", "mpi_rank"},
-      {"solves", "median_time_s"},
-      {"median_time_s", "runs"}};
+      {{"riccati", {"equation", "name"}, {"solves", "median_time_s"}},
+       {"scaling", {"name", "path", "measure"}, {"median_time_s", "runs"}},
+       {"reference",
+        {"kind", "case"},
+        {"keel_time_s", "keel_solves", "ref_time_s", "ref_solves", "ratio", "speed_goal_met",
+         "note"}}}};
   return f;
 }
 
@@ -611,14 +615,10 @@ json bench_results_without_timings(const json& results) {
       for (const std::string& k : f.record) r.erase(k);
     }
   }
-  if (out.contains("riccati") && out["riccati"].is_array()) {
-    for (json& r : out["riccati"]) {
-      for (const std::string& k : f.riccati) r.erase(k);
-    }
-  }
-  if (out.contains("scaling") && out["scaling"].is_array()) {
-    for (json& r : out["scaling"]) {
-      for (const std::string& k : f.scaling) r.erase(k);
+  for (const BenchTimingSection& section : f.sections) {
+    if (!out.contains(section.key) || !out[section.key].is_array()) continue;
+    for (json& r : out[section.key]) {
+      for (const std::string& k : section.fields) r.erase(k);
     }
   }
   return out;
@@ -645,17 +645,11 @@ json bench_timings(const json& results) {
     recs.push_back(pick(r, {"case", "problem", "solver", "start"}, f.record));
   }
   out["records"] = recs;
-  if (results.contains("riccati") && results["riccati"].is_array()) {
+  for (const BenchTimingSection& section : f.sections) {
+    if (!results.contains(section.key) || !results[section.key].is_array()) continue;
     json rows = json::array();
-    for (const json& r : results["riccati"])
-      rows.push_back(pick(r, {"equation", "name"}, f.riccati));
-    out["riccati"] = rows;
-  }
-  if (results.contains("scaling") && results["scaling"].is_array()) {
-    json rows = json::array();
-    for (const json& r : results["scaling"])
-      rows.push_back(pick(r, {"name", "path", "measure"}, f.scaling));
-    out["scaling"] = rows;
+    for (const json& r : results[section.key]) rows.push_back(pick(r, section.ids, section.fields));
+    out[section.key] = rows;
   }
   return out;
 }

@@ -111,10 +111,18 @@ std::string bench_results_csv(const nlohmann::json& results);
 /// on the seed and the build: at the top "jobs", "total_time_s", "machine", "resumed_entries" and
 /// "mpi_ranks" (processes of a distributed run, benchmarks/bench_mpi.hpp); in each record
 /// "wall_time_s", "evaluation_time_s", "median_of" and "mpi_rank" (the rank that solved it); in
-/// each "riccati" row "solves" and "median_time_s"; in each "scaling" row (the large suite,
-/// benchmarks/bench_scaling.hpp) "median_time_s" and "runs".
+/// each row of the suite sections (`sections`, one table): "riccati" rows "solves" and
+/// "median_time_s"; "scaling" rows (the large suite, benchmarks/bench_scaling.hpp)
+/// "median_time_s" and "runs"; "reference" rows (benchmarks/bench_reference.hpp) the times,
+/// solve counts, ratio, speed goal and note.
+struct BenchTimingSection {
+  std::string key;                  ///< the results field holding the rows, e.g. "riccati"
+  std::vector<std::string> ids;     ///< fields naming a row in timings.json
+  std::vector<std::string> fields;  ///< its timing fields
+};
 struct BenchTimingFields {
-  std::vector<std::string> top, record, riccati, scaling;
+  std::vector<std::string> top, record;
+  std::vector<BenchTimingSection> sections;
 };
 const BenchTimingFields& bench_timing_fields();
 
@@ -125,9 +133,9 @@ const BenchTimingFields& bench_timing_fields();
 nlohmann::json bench_results_without_timings(const nlohmann::json& results);
 
 /// The timing fields alone: what timings.json holds. {top fields..., "records": [{"case",
-/// "problem", "solver", "start", record timing fields...}], "riccati": [{"equation", "name",
-/// riccati timing fields...}] and "scaling": [{"name", "path", "measure", scaling timing
-/// fields...}] (when present)}, records in the order of results.records.
+/// "problem", "solver", "start", record timing fields...}] and, for each section present
+/// (BenchTimingFields::sections), KEY: [{its ids..., its timing fields...}]}, records and rows in
+/// the order of the results.
 nlohmann::json bench_timings(const nlohmann::json& results);
 
 /// The report as files (name -> contents), a pure function of `results` apart from running

@@ -17,9 +17,20 @@ using Eigen::MatrixXd;
 
 namespace {
 
-// The fixture's matrix convention (tests/fixture_io.hpp): an array of rows; a bare number is 1 x 1,
-// a flat array of numbers one row, [] or null empty.
-MatrixXd fixture_matrix(const json& j) {
+double rel_error(const MatrixXd& P, const MatrixXd& ref) {
+  return (P - ref).norm() / std::max(ref.norm(), 1e-300);
+}
+
+std::string num(const json& v, int digits = 3) {
+  if (!v.is_number()) return "-";
+  std::ostringstream os;
+  os << std::setprecision(digits) << v.get<double>();
+  return os.str();
+}
+
+}  // namespace
+
+MatrixXd riccati_fixture_matrix(const json& j) {
   if (j.is_null()) return MatrixXd();
   if (j.is_number()) return MatrixXd::Constant(1, 1, j.get<double>());
   if (!j.is_array()) throw InvalidArgument("riccati fixture: matrix expected, got " + j.dump());
@@ -48,19 +59,6 @@ MatrixXd fixture_matrix(const json& j) {
   return m;
 }
 
-double rel_error(const MatrixXd& P, const MatrixXd& ref) {
-  return (P - ref).norm() / std::max(ref.norm(), 1e-300);
-}
-
-std::string num(const json& v, int digits = 3) {
-  if (!v.is_number()) return "-";
-  std::ostringstream os;
-  os << std::setprecision(digits) << v.get<double>();
-  return os.str();
-}
-
-}  // namespace
-
 json riccati_benchmark(int repetitions) {
   if (repetitions < 1) {
     throw InvalidArgument("riccati_benchmark: repetitions " + std::to_string(repetitions) +
@@ -70,9 +68,9 @@ json riccati_benchmark(int repetitions) {
   json rows = json::array();
   for (const char* equation : {"care", "dare"}) {
     for (const json& c : fixture.at(equation)) {
-      const MatrixXd A = fixture_matrix(c.at("A")), B = fixture_matrix(c.at("B"));
-      const MatrixXd Q = fixture_matrix(c.at("Q")), R = fixture_matrix(c.at("R"));
-      const MatrixXd S = fixture_matrix(c.at("S"));
+      const MatrixXd A = riccati_fixture_matrix(c.at("A")), B = riccati_fixture_matrix(c.at("B"));
+      const MatrixXd Q = riccati_fixture_matrix(c.at("Q")), R = riccati_fixture_matrix(c.at("R"));
+      const MatrixXd S = riccati_fixture_matrix(c.at("S"));
       json row = {{"equation", equation},
                   {"name", c.at("name")},
                   {"source", c.at("source")},
@@ -96,8 +94,8 @@ json riccati_benchmark(int repetitions) {
         row["status"] = "solved";
         row["message"] = "";
         row["relative_residual"] = sol.relative_residual;
-        row["error_vs_reference"] = rel_error(sol.P, fixture_matrix(c.at("P_ref")));
-        const MatrixXd exact = fixture_matrix(c.at("P_exact"));
+        row["error_vs_reference"] = rel_error(sol.P, riccati_fixture_matrix(c.at("P_ref")));
+        const MatrixXd exact = riccati_fixture_matrix(c.at("P_exact"));
         row["error_vs_exact"] = exact.size() ? json(rel_error(sol.P, exact)) : json(nullptr);
       } catch (const std::exception& e) {
         row["status"] = "failed";

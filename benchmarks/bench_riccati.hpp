@@ -7,11 +7,16 @@
 #include <string>
 #include <string_view>
 
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "benchmarks/embedded_data.hpp"
 
 namespace keel::bench {
+
+/// A matrix of the fixture (tests/fixture_io.hpp's convention): an array of rows; a bare number is
+/// 1 x 1, a flat array of numbers one row, [] or null empty. InvalidArgument otherwise.
+Eigen::MatrixXd riccati_fixture_matrix(const nlohmann::json& j);
 
 /// Every "care" and "dare" case of the fixture solved by solve_care / solve_dare. JSON:
 ///   [{"equation": "care"|"dare", "name", "source", "n", "m", "status": "solved"|"failed",

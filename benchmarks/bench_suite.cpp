@@ -445,15 +445,16 @@ CaseFile builtin_case(const std::string& name) {
 }
 
 std::vector<std::string> suite_names() {
-  return {"uh60", "quadrotor", "random", "carex", "large", "default", "all"};
+  return {"uh60", "quadrotor", "random", "carex", "large", "reference", "default", "all"};
 }
 
 std::vector<BenchCase> suite_cases(const std::string& suite, unsigned seed) {
   if (suite == "uh60") return {uh60_case()};
   if (suite == "quadrotor") return {quadrotor_case()};
   if (suite == "random") return random_cases(seed);
-  if (suite == "carex") return {};  // Riccati solvers only: see suite_has_riccati
-  if (suite == "large") return {};  // scaling measurements only: see suite_has_scaling
+  if (suite == "carex") return {};      // Riccati solvers only: see suite_has_riccati
+  if (suite == "large") return {};      // scaling measurements only: see suite_has_scaling
+  if (suite == "reference") return {};  // keel against SLICOT only: see suite_has_reference
   if (suite == "default") return {uh60_case(), quadrotor_case()};
   if (suite == "all") {
     std::vector<BenchCase> out{uh60_case(), quadrotor_case()};
@@ -472,6 +473,10 @@ bool suite_has_riccati(const std::string& suite) {
 
 bool suite_has_scaling(const std::string& suite) {
   return suite == "large";
+}
+
+bool suite_has_reference(const std::string& suite) {
+  return suite == "reference";
 }
 
 std::vector<BenchCase> case_file_cases(const std::string& path) {

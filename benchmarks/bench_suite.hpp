@@ -64,7 +64,8 @@ struct BenchCase {
 /// Suite names (the uh60 and quadrotor cases are the built-in case files problems/cases/uh60.json
 /// and quadrotor.json, compiled in): "uh60", "quadrotor", "random", "carex" (the Riccati solvers on
 /// CAREX/DAREX, benchmarks/bench_riccati.hpp; no solver records), "large" (sparse/dense scaling of
-/// r_R and a Nyquist sweep, benchmarks/bench_scaling.hpp; no solver records), "default" (uh60 +
+/// r_R and a Nyquist sweep, benchmarks/bench_scaling.hpp; no solver records), "reference" (keel
+/// against SLICOT, benchmarks/bench_reference.hpp; no solver records), "default" (uh60 +
 /// quadrotor) and "all" (uh60 + quadrotor + random + carex).
 std::vector<std::string> suite_names();
 
@@ -80,6 +81,10 @@ bool suite_has_riccati(const std::string& suite);
 /// True for the suite with the sparse/dense scaling measurements (benchmarks/bench_scaling.hpp):
 /// "large" (not part of "all": its dense runs at n = 1000 take minutes).
 bool suite_has_scaling(const std::string& suite);
+
+/// True for the suite that compares keel with SLICOT (benchmarks/bench_reference.hpp):
+/// "reference" (not part of "all": it needs SLICOT, and its n = 1000 rows take minutes).
+bool suite_has_reference(const std::string& suite);
 
 /// The cases of a case file's realize, lqr_tuning and registered-kind tasks (one case; "all"
 /// solver lists mean every registered solver, as for keel realize). Throws CaseFileError for an

@@ -27,11 +27,13 @@
 #include "base/error.hpp"
 #include "base/hash.hpp"
 #include "benchmarks/bench_mpi.hpp"
+#include "benchmarks/bench_reference.hpp"
 #include "benchmarks/bench_report.hpp"
 #include "benchmarks/bench_riccati.hpp"
 #include "benchmarks/bench_scaling.hpp"
 #include "benchmarks/bench_suite.hpp"
 #include "benchmarks/embedded_data.hpp"
+#include "benchmarks/slicot.hpp"
 #include "problems/case_file.hpp"
 #include "solvers/registry.hpp"
 #include "studies/case_run.hpp"
@@ -342,10 +344,12 @@ constexpr unsigned kDefaultBenchSeed = 1;
 int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
               std::optional<int> repetitions_option, const std::string& solvers_csv, int jobs,
               unsigned seed, const std::string& out_dir, bool quiet, bool fresh,
-              const keel::bench::ScalingOptions& scaling_options, const std::string& sizes_csv) {
+              const keel::bench::ScalingOptions& scaling_options,
+              const keel::bench::ReferenceOptions& reference_options,
+              const std::string& sizes_csv) {
   if (jobs < 1) throw keel::InvalidArgument("--jobs: " + std::to_string(jobs) + ", expected >= 1");
   // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
-  // equation, 3 timed runs per large-suite measurement.
+  // equation, 3 timed runs per large-suite measurement and per side of a reference row.
   const int repetitions = repetitions_option.value_or(1);
   if (repetitions < 1) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
@@ -405,6 +409,14 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
     }
     if (scaling_options.nyquist_dense_limit != defaults.nyquist_dense_limit) {
       variant += "-nyquist-dense-" + std::to_string(scaling_options.nyquist_dense_limit);
+    }
+  }
+  if (!is_case_file(target) && keel::bench::suite_has_reference(target) &&
+      reference_options.sizes != keel::bench::ReferenceOptions().sizes) {
+    const char* separator = "-sizes-";
+    for (const Eigen::Index n : reference_options.sizes) {
+      variant += separator + std::to_string(n);
+      separator = "+";
     }
   }
   // A long selection becomes its hash (a folder name stays well under the file system's 255).
@@ -469,12 +481,29 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
         results["total_time_s"].get<double>() +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
+  nlohmann::json reference;
+  if (!is_case_file(target) && keel::bench::suite_has_reference(target)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (!quiet)
+      std::cerr << "bench: reference suite (keel against SLICOT), sizes " << sizes_csv << "\n";
+    keel::bench::ReferenceOptions reference_run = reference_options;
+    reference_run.repetitions = repetitions_option.value_or(reference_run.repetitions);
+    reference = keel::bench::reference_benchmark(reference_run);
+    results["reference"] = reference;
+    results["total_time_s"] =
+        results["total_time_s"].get<double>() +
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
   auto files = keel::bench::bench_report_files(results);
   if (!riccati.is_null()) {
     files["report.md"] += keel::bench::riccati_markdown(riccati);
     files["riccati.csv"] = keel::bench::riccati_csv(riccati);
   }
   if (!scaling.is_null()) files["report.md"] += keel::bench::scaling_markdown(scaling, files);
+  if (!reference.is_null()) {
+    files["report.md"] += keel::bench::reference_markdown(reference, files);
+    files["reference.csv"] = keel::bench::reference_csv(reference);
+  }
   keel::studies::write_files_atomically(dir, files);
   std::size_t ok = 0;
   for (const nlohmann::json& r : results["records"]) ok += keel::bench::is_success(r);
@@ -892,28 +921,32 @@ Command add_bench(CLI::App& app, const Context& ctx) {
     unsigned seed = kDefaultBenchSeed;
     bool quiet = false, fresh = false;
     long dense_limit = 1000, nyquist_dense_limit = 400;
-    std::vector<CLI::Option*> large_only;  // --sizes, --dense-limit, --nyquist-dense-limit
+    std::vector<CLI::Option*> large_only;  // --dense-limit, --nyquist-dense-limit
+    CLI::Option* sizes_option = nullptr;   // large and reference suites
   };
   auto a = std::make_shared<Args>();
   CLI::App* sub = app.add_subcommand(
       "bench",
       "every (case, problem, solver, start) of a suite or a case file; solver comparison report");
   sub->add_option("suite", a->suite,
-                  "uh60, quadrotor, random, carex, large, default (uh60 + quadrotor), all, or a "
-                  "case file")
+                  "uh60, quadrotor, random, carex, large, reference (keel against SLICOT), default "
+                  "(uh60 + quadrotor), all, or a case file")
       ->capture_default_str();
   sub->add_option("--jobs", a->jobs, "worker threads")->capture_default_str();
   CLI::Option* seed =
       sub->add_option("--seed", a->seed, "seed of the random suite")->capture_default_str();
   CLI::Option* repetitions = sub->add_option(
       "--repetitions", a->repetitions,
-      "solves per entry, median time (default 1; carex: 5 per equation; large: 3 timed runs)");
+      "solves per entry, median time (default 1; carex: 5 per equation; large: 3 timed runs; "
+      "reference: 3 per side and row)");
   sub->add_option("--solvers", a->solvers, "comma-separated solver names, or all")
       ->check(kSolverList)
       ->capture_default_str();
+  a->sizes_option = sub->add_option(
+      "--sizes", a->sizes,
+      "comma-separated orders: large suite, plant states (default 100,400,1000,4000,10000); "
+      "reference suite, the random equations and chain/heat loops (default 10,50,200,500,1000)");
   a->large_only = {
-      sub->add_option("--sizes", a->sizes, "large suite: plant orders, comma-separated")
-          ->capture_default_str(),
       sub->add_option("--dense-limit", a->dense_limit,
                       "large suite: the dense r_R runs up to this plant order")
           ->capture_default_str(),
@@ -934,15 +967,37 @@ Command add_bench(CLI::App& app, const Context& ctx) {
             const bool large_option_given =
                 std::any_of(a->large_only.begin(), a->large_only.end(),
                             [](const CLI::Option* o) { return o->count() > 0; });
-            if (large_option_given &&
-                (is_case_file(a->suite) || !keel::bench::suite_has_scaling(a->suite))) {
+            const bool large = !is_case_file(a->suite) && keel::bench::suite_has_scaling(a->suite);
+            const bool reference =
+                !is_case_file(a->suite) && keel::bench::suite_has_reference(a->suite);
+            if (large_option_given && !large) {
               throw keel::InvalidArgument(
-                  "--sizes, --dense-limit and --nyquist-dense-limit apply to the large suite only");
+                  "--dense-limit and --nyquist-dense-limit apply to the large suite only");
+            }
+            if (a->sizes_option->count() > 0 && !large && !reference) {
+              throw keel::InvalidArgument("--sizes applies to the large and reference suites only");
             }
             keel::bench::ScalingOptions scaling;
-            scaling.sizes.clear();
-            for (int n : parse_int_list(a->sizes, "--sizes", 4, 1000000)) {
-              scaling.sizes.push_back(n);
+            keel::bench::ReferenceOptions reference_options;
+            std::string sizes_csv = a->sizes;
+            if (reference && a->sizes_option->count() > 0) {
+              reference_options.sizes.clear();
+              for (int n : parse_int_list(a->sizes, "--sizes", 1, 100000)) {
+                reference_options.sizes.push_back(n);
+              }
+            } else if (reference) {
+              sizes_csv.clear();
+              for (Eigen::Index n : reference_options.sizes) {
+                sizes_csv += (sizes_csv.empty() ? "" : ",") + std::to_string(n);
+              }
+            }
+            // After the option checks (exit 2): a build without SLICOT fails with one line.
+            if (reference && !keel::bench::slicot_built_in()) throw keel::bench::SlicotNotBuilt();
+            if (large) {
+              scaling.sizes.clear();
+              for (int n : parse_int_list(a->sizes, "--sizes", 4, 1000000)) {
+                scaling.sizes.push_back(n);
+              }
             }
             if (a->dense_limit < 0) {
               throw keel::InvalidArgument("--dense-limit: " + std::to_string(a->dense_limit) +
@@ -958,7 +1013,8 @@ Command add_bench(CLI::App& app, const Context& ctx) {
             return ::run_bench(
                 ctx.mpi, a->suite,
                 repetitions->count() > 0 ? std::optional(a->repetitions) : std::nullopt, a->solvers,
-                a->jobs, a->seed, ctx.out_dir, a->quiet, a->fresh, scaling, a->sizes);
+                a->jobs, a->seed, ctx.out_dir, a->quiet, a->fresh, scaling, reference_options,
+                sizes_csv);
           }};
 }
 

@@ -18,6 +18,7 @@ PACKAGES=(
   nlohmann-json3-dev
   libgtest-dev libgmock-dev
   libbenchmark-dev
+  libslicot-dev libslicot0 libgfortran5
   gnuplot-nox
   python3 python3-dev pybind11-dev python3-numpy python3-pytest python3-matplotlib
   libopenmpi-dev openmpi-bin

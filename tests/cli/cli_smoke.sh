@@ -135,7 +135,7 @@ awk -F, 'NR > 1 { v[$2 "," $4 "," $5] = $6 }
     if (pairs != 6) { print "expected 6 sparse/dense pairs, got " pairs; exit 1 }
   }' "$tmp/bl/$large/scaling.csv"
 for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
-  "large --nyquist-dense-limit -1"; do
+  "large --nyquist-dense-limit -1" "reference --dense-limit 10" "reference --sizes 0"; do
   set +e
   # shellcheck disable=SC2086
   "$keel" bench $args --out "$tmp/blbad" 2> "$tmp/stderr11.txt"
