@@ -167,9 +167,10 @@ void judge(json& row) {
     if (!note.empty()) note += "; ";
     if (kind == "care" || kind == "dare") {
       note +=
-          "slower than SB02OD: after the Schur (CARE) or QZ (DARE) solve keel evaluates the "
-          "residual in long double (O(n^3) extended-precision products) and, above 10 n eps, "
-          "refines by Newton steps (a Lyapunov or Stein solve each), which SB02OD does not do";
+          "slower than SB02OD: besides the Schur (CARE) or QZ (DARE) step SB02OD also takes, keel "
+          "computes a Jacobi SVD of U11 (its condition number), the eigenvalues of A - B K (the "
+          "stabilization check) and the residual in long double, O(n^3) steps SB02OD does not "
+          "take";
     } else if (kind == "r_C") {
       note +=
           "slower than AB13DD: r_C is hinf_norm (see the hinf row) after one more check that the "
