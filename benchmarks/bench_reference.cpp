@@ -118,10 +118,10 @@ bool both_solved(const json& row) {
 }
 
 // The goals of a row and, when one is missed, the sentence on why (the kind's known reason).
-// Accuracy: keel's figure no larger than the reference's (figures below 4 eps = 8.9e-16, the
-// rounding level of a residual, count as equal; H-infinity and r_C within the common tolerance
-// 2 x 1e-10; r_R: keel's radius at most the grid's, which can only overestimate, and within 1e-6
-// of it). Speed: keel at least as fast, for CARE/DARE with n >= 200 and for hinf / r_C.
+// Accuracy: keel's figure at most max(the reference's, 4 eps = 8.9e-16), the rounding level of a
+// residual (H-infinity and r_C: at most max(AB13DD's, 2 x 1e-10), the common tolerance; r_R:
+// keel's radius at most 1e-9 above the grid's, which can only overestimate, and within 1e-6 of
+// it). Speed: keel at least as fast, for CARE/DARE with n >= 200 and for hinf / r_C.
 void judge(json& row) {
   if (!both_solved(row)) {
     row["note"] = row["keel_status"] == "failed"
@@ -482,9 +482,9 @@ std::string reference_markdown(const json& rows, std::map<std::string, std::stri
         "in long double, the same function for both sides; hinf and r_C, |norm - g*| / g* where "
         "g* is the largest sigma_max(G(jw)) attained at any frequency either side reports (a "
         "lower bound on the true norm); r_R, (r_keel - r_grid) / r_grid. Goals: keel's figure "
-        "no larger than the reference's (both below 4 eps = 8.9e-16 count as equal; hinf/r_C "
-        "within "
-        "the common 2e-10; r_R keel <= grid and within 1e-6); keel at least as fast for CARE/"
+        "at most max(the reference's, 4 eps = 8.9e-16), a residual's rounding level (hinf/r_C: at "
+        "most max(AB13DD's, 2e-10), the common tolerance; r_R: keel at most 1e-9 above the grid "
+        "and within 1e-6); keel at least as fast for CARE/"
         "DARE with n >= 200 and for hinf/r_C. Times: median wall time (s) of the solves shown.\n\n"
         "| kind | case | n | keel time (s) | ref time (s) | ratio keel/ref | keel accuracy | "
         "ref accuracy | reference | solves keel/ref | goals | note |\n"

@@ -6,7 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <map>
 #include <random>
@@ -19,6 +22,7 @@
 #include "benchmarks/bench_riccati.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "benchmarks/slicot.hpp"
+#include "studies/report.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/riccati.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -229,6 +233,16 @@ TEST(SlicotReference, SmallSuiteGivesTheTableCsvAndPlot) {
   std::size_t count = 0;
   while (std::getline(lines, line)) ++count;
   EXPECT_EQ(count, rows.size());
+  // Written as keel bench writes a report folder.
+  files["report.md"] = md;
+  files["reference.csv"] = csv;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("keel-reference-test-" + std::to_string(::getpid()));
+  studies::write_files_atomically(dir, files);
+  for (const char* f : {"report.md", "reference.csv", "reference.png", "reference.gp"}) {
+    EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SlicotReference, BadOptionsAreRefused) {
