@@ -964,15 +964,15 @@ Command add_bench(CLI::App& app, const Context& ctx) {
                                         " (only the random suite, alone or in all, is seeded; a "
                                         "case file's tasks have their own seed)");
             }
-            const bool large_option_given =
-                std::any_of(a->large_only.begin(), a->large_only.end(),
-                            [](const CLI::Option* o) { return o->count() > 0; });
+            const auto large_option_given =
+                std::find_if(a->large_only.begin(), a->large_only.end(),
+                             [](const CLI::Option* o) { return o->count() > 0; });
             const bool large = !is_case_file(a->suite) && keel::bench::suite_has_scaling(a->suite);
             const bool reference =
                 !is_case_file(a->suite) && keel::bench::suite_has_reference(a->suite);
-            if (large_option_given && !large) {
-              throw keel::InvalidArgument(
-                  "--dense-limit and --nyquist-dense-limit apply to the large suite only");
+            if (large_option_given != a->large_only.end() && !large) {
+              throw keel::InvalidArgument((*large_option_given)->get_name() +
+                                          " applies to the large suite only");
             }
             if (a->sizes_option->count() > 0 && !large && !reference) {
               throw keel::InvalidArgument("--sizes applies to the large and reference suites only");
