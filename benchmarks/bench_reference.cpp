@@ -541,7 +541,8 @@ std::string reference_markdown(const json& rows, std::map<std::string, std::stri
     gp << "# keel bench reference: time against n; data inline. Redraw: gnuplot reference.gp\n"
        << plot.str()
        << "set terminal pngcairo size 820,540 noenhanced font ',10'\nset output 'reference.png'\n"
-          "set logscale xy\nset xlabel 'order n (states)'\nset ylabel 'median wall time, s'\n"
+          "set logscale xy\nset format xy '%g'\nset xlabel 'order n (states)'\n"
+          "set ylabel 'median wall time, s'\n"
           "set key outside right\nset grid\nplot ";
     for (std::size_t i = 0; i < series.size(); ++i) {
       const bool keel = series[i].find(" keel") != std::string::npos;

@@ -19,6 +19,7 @@
 #include <Eigen/Dense>
 
 #include "base/error.hpp"
+#include "benchmarks/bench_report.hpp"
 #include "benchmarks/bench_riccati.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "benchmarks/slicot.hpp"
@@ -243,6 +244,19 @@ TEST(SlicotReference, SmallSuiteGivesTheTableCsvAndPlot) {
     EXPECT_GT(std::filesystem::file_size(dir / f), 100u) << f;
   }
   std::filesystem::remove_all(dir);
+  // results.json keeps the values and accuracy goals, timings.json the times, counts and notes.
+  const json results = {{"records", json::array()}, {"reference", rows}};
+  const json without = bench_results_without_timings(results);
+  const json timings = bench_timings(results);
+  ASSERT_EQ(without["reference"].size(), rows.size());
+  ASSERT_EQ(timings["reference"].size(), rows.size());
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_FALSE(without["reference"][i].contains("keel_time_s"));
+    EXPECT_FALSE(without["reference"][i].contains("ratio"));
+    EXPECT_EQ(without["reference"][i]["keel_accuracy"], rows[i]["keel_accuracy"]);
+    EXPECT_EQ(timings["reference"][i]["case"], rows[i]["case"]);
+    EXPECT_EQ(timings["reference"][i]["ref_time_s"], rows[i]["ref_time_s"]);
+  }
 }
 
 TEST(SlicotReference, BadOptionsAreRefused) {
