@@ -19,6 +19,7 @@
 
 namespace keel::bench {
 
+/// What reference_benchmark measures and how often.
 struct ReferenceOptions {
   /// Orders of the random CARE/DARE/Lyapunov/Sylvester problems and plant orders of the chain
   /// and heat loops (the chain rounds up to even; loops below 4 states are left out).
