@@ -14,6 +14,7 @@
 #include <functional>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -460,50 +461,58 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
     std::cerr << "keel bench: " << resumed << " of " << results["records"].size()
               << " entries from the results cache " << o.cache_path << " (--fresh to redo them)\n";
   }
-  nlohmann::json riccati;
-  if (!is_case_file(target) && keel::bench::suite_has_riccati(target)) {
+  // The parts of a suite beside its solver entries, one row each: the CAREX/DAREX equations, the
+  // large suite's scaling and keel against SLICOT. Each runs when its suite does, adds its rows
+  // under results[key] (and its time to total_time_s), then its part of the report.
+  using Files = std::map<std::string, std::string>;
+  struct Section {
+    const char* key;
+    bool (*applies)(const std::string& suite);
+    std::function<nlohmann::json()> run;
+    std::function<void(const nlohmann::json& rows, Files& files)> report;
+  };
+  const std::vector<Section> sections{
+      {"riccati", keel::bench::suite_has_riccati,
+       [&] { return keel::bench::riccati_benchmark(repetitions_option.value_or(5)); },
+       [](const nlohmann::json& rows, Files& files) {
+         files["report.md"] += keel::bench::riccati_markdown(rows);
+         files["riccati.csv"] = keel::bench::riccati_csv(rows);
+       }},
+      {"scaling", keel::bench::suite_has_scaling,
+       [&] {
+         if (!quiet) std::cerr << "bench: large suite, sizes " << sizes_csv << "\n";
+         keel::bench::ScalingOptions run = scaling_options;
+         run.repetitions = repetitions_option.value_or(run.repetitions);
+         return keel::bench::scaling_benchmark(run);
+       },
+       [](const nlohmann::json& rows, Files& files) {
+         files["report.md"] += keel::bench::scaling_markdown(rows, files);
+       }},
+      {"reference", keel::bench::suite_has_reference,
+       [&] {
+         if (!quiet) {
+           std::cerr << "bench: reference suite (keel against SLICOT), sizes " << sizes_csv << "\n";
+         }
+         keel::bench::ReferenceOptions run = reference_options;
+         run.repetitions = repetitions_option.value_or(run.repetitions);
+         return keel::bench::reference_benchmark(run);
+       },
+       [](const nlohmann::json& rows, Files& files) {
+         files["report.md"] += keel::bench::reference_markdown(rows, files);
+         files["reference.csv"] = keel::bench::reference_csv(rows);
+       }}};
+  std::vector<const Section*> ran;
+  for (const Section& section : sections) {
+    if (is_case_file(target) || !section.applies(target)) continue;
     const auto t0 = std::chrono::steady_clock::now();
-    riccati = keel::bench::riccati_benchmark(repetitions_option.value_or(5));
-    results["riccati"] = riccati;
+    results[section.key] = section.run();
     results["total_time_s"] =
         results["total_time_s"].get<double>() +
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ran.push_back(&section);
   }
-  nlohmann::json scaling;
-  if (!is_case_file(target) && keel::bench::suite_has_scaling(target)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!quiet) std::cerr << "bench: large suite, sizes " << sizes_csv << "\n";
-    keel::bench::ScalingOptions scaling_run = scaling_options;
-    scaling_run.repetitions = repetitions_option.value_or(scaling_run.repetitions);
-    scaling = keel::bench::scaling_benchmark(scaling_run);
-    results["scaling"] = scaling;
-    results["total_time_s"] =
-        results["total_time_s"].get<double>() +
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  nlohmann::json reference;
-  if (!is_case_file(target) && keel::bench::suite_has_reference(target)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!quiet)
-      std::cerr << "bench: reference suite (keel against SLICOT), sizes " << sizes_csv << "\n";
-    keel::bench::ReferenceOptions reference_run = reference_options;
-    reference_run.repetitions = repetitions_option.value_or(reference_run.repetitions);
-    reference = keel::bench::reference_benchmark(reference_run);
-    results["reference"] = reference;
-    results["total_time_s"] =
-        results["total_time_s"].get<double>() +
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
-  auto files = keel::bench::bench_report_files(results);
-  if (!riccati.is_null()) {
-    files["report.md"] += keel::bench::riccati_markdown(riccati);
-    files["riccati.csv"] = keel::bench::riccati_csv(riccati);
-  }
-  if (!scaling.is_null()) files["report.md"] += keel::bench::scaling_markdown(scaling, files);
-  if (!reference.is_null()) {
-    files["report.md"] += keel::bench::reference_markdown(reference, files);
-    files["reference.csv"] = keel::bench::reference_csv(reference);
-  }
+  Files files = keel::bench::bench_report_files(results);
+  for (const Section* section : ran) section->report(results[section->key], files);
   keel::studies::write_files_atomically(dir, files);
   std::size_t ok = 0;
   for (const nlohmann::json& r : results["records"]) ok += keel::bench::is_success(r);
