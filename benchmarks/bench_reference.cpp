@@ -22,6 +22,7 @@
 #include "models/random_loops.hpp"
 #include "models/uh60.hpp"
 #include "studies/gnuplot.hpp"
+#include "studies/json_util.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/lyapunov.hpp"
@@ -189,13 +190,6 @@ void judge(json& row) {
 StateSpace loop_system(const ClosedLoop& cl) {
   return StateSpace(cl.A_cl(), cl.M1, cl.M2, MatrixXd::Zero(cl.M2.rows(), cl.M1.cols()),
                     cl.sample_time);
-}
-
-std::string num(const json& v, int digits = 3) {
-  if (!v.is_number()) return "-";
-  std::ostringstream os;
-  os << std::setprecision(digits) << v.get<double>();
-  return os.str();
 }
 
 }  // namespace
@@ -492,7 +486,7 @@ std::string reference_markdown(const json& rows, std::map<std::string, std::stri
   int met = 0, missed = 0;
   for (const json& r : rows) {
     auto side = [&](const std::string& s, const char* field) {
-      return r[s + "_status"] == "solved" ? num(r[s + field])
+      return r[s + "_status"] == "solved" ? studies::number_text(r[s + field])
                                           : "failed: " + r[s + "_message"].get<std::string>();
     };
     std::string goals;
@@ -505,10 +499,10 @@ std::string reference_markdown(const json& rows, std::map<std::string, std::stri
     }
     md << "| " << r["kind"].get<std::string>() << " | " << r["case"].get<std::string>() << " | "
        << r["n"] << " | " << side("keel", "_time_s") << " | " << side("ref", "_time_s") << " | "
-       << num(r["ratio"]) << " | " << num(r["keel_accuracy"]) << " | " << num(r["ref_accuracy"])
-       << " | " << r["reference"].get<std::string>() << " | " << r["keel_solves"] << "/"
-       << r["ref_solves"] << " | " << (goals.empty() ? "-" : goals) << " | "
-       << r["note"].get<std::string>() << " |\n";
+       << studies::number_text(r["ratio"]) << " | " << studies::number_text(r["keel_accuracy"])
+       << " | " << studies::number_text(r["ref_accuracy"]) << " | "
+       << r["reference"].get<std::string>() << " | " << r["keel_solves"] << "/" << r["ref_solves"]
+       << " | " << (goals.empty() ? "-" : goals) << " | " << r["note"].get<std::string>() << " |\n";
   }
   md << "\n" << met << " goals met, " << missed << " missed, over " << rows.size() << " rows.\n";
 

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "studies/json_util.hpp"
 #include "synthesis/riccati.hpp"
 
 namespace keel::bench {
@@ -19,13 +20,6 @@ namespace {
 
 double rel_error(const MatrixXd& P, const MatrixXd& ref) {
   return (P - ref).norm() / std::max(ref.norm(), 1e-300);
-}
-
-std::string num(const json& v, int digits = 3) {
-  if (!v.is_number()) return "-";
-  std::ostringstream os;
-  os << std::setprecision(digits) << v.get<double>();
-  return os.str();
 }
 
 }  // namespace
@@ -130,11 +124,14 @@ std::string riccati_markdown(const json& rows) {
     solved += r["status"] == "solved";
     md << "| " << r["equation"].get<std::string>() << " | " << r["name"].get<std::string>() << " | "
        << r["n"] << " | " << r["m"] << " | "
-       << (r["status"] == "solved" ? num(r["relative_residual"])
+       << (r["status"] == "solved" ? studies::number_text(r["relative_residual"])
                                    : "failed: " + r["message"].get<std::string>())
-       << " | " << num(r["error_vs_reference"]) << " | " << num(r["error_vs_exact"]) << " | "
-       << num(r["octave_relative_residual"]) << " | " << num(r["octave_error_vs_exact"]) << " | "
-       << num(r["kappa_estimate"]) << " | " << num(r["median_time_s"]) << " |\n";
+       << " | " << studies::number_text(r["error_vs_reference"]) << " | "
+       << studies::number_text(r["error_vs_exact"]) << " | "
+       << studies::number_text(r["octave_relative_residual"]) << " | "
+       << studies::number_text(r["octave_error_vs_exact"]) << " | "
+       << studies::number_text(r["kappa_estimate"]) << " | "
+       << studies::number_text(r["median_time_s"]) << " |\n";
   }
   md << "\n" << solved << " of " << rows.size() << " equations solved.\n";
   return md.str();
@@ -145,7 +142,9 @@ std::string riccati_csv(const json& rows) {
   os << std::setprecision(10)
      << "equation,name,n,m,status,relative_residual,error_vs_reference,error_vs_exact,"
         "octave_relative_residual,octave_error_vs_exact,kappa_estimate,median_time_s,solves\n";
-  auto v = [](const json& x) { return x.is_number() ? num(x, 10) : std::string(); };
+  auto v = [](const json& x) {
+    return x.is_number() ? studies::number_text(x, 10) : std::string();
+  };
   for (const json& r : rows) {
     os << r["equation"].get<std::string>() << ",\"" << r["name"].get<std::string>() << "\","
        << r["n"] << "," << r["m"] << "," << r["status"].get<std::string>() << ","

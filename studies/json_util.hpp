@@ -1,16 +1,27 @@
-// JSON helpers shared by the report writers: numbers (non-finite -> null), vectors, matrices (as
-// arrays of rows) and eigenvalue lists.
+// JSON helpers shared by the report writers: numbers (non-finite -> null, table text), vectors,
+// matrices (as arrays of rows) and eigenvalue lists.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <iomanip>
+#include <sstream>
+#include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 #include "synthesis/eigen.hpp"
 
 namespace keel::studies {
+
+/// A JSON number for a report table, `digits` significant digits; "-" when v is not a number.
+inline std::string number_text(const nlohmann::json& v, int digits = 3) {
+  if (!v.is_number()) return "-";
+  std::ostringstream os;
+  os << std::setprecision(digits) << v.get<double>();
+  return os.str();
+}
 
 /// v, or null when v is NaN or infinite (JSON has no such numbers).
 inline nlohmann::json number_or_null(double v) {
