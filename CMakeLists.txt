@@ -38,7 +38,10 @@ set(KEEL_SANITIZE_PRODUCT "" CACHE STRING
 # target; KEEL_SANITIZE_PRODUCT and the fuzzers' coverage instrumentation only keel's libraries,
 # the keel executable and the fuzz targets: tests/CMakeLists.txt compiles the test code with
 # KEEL_SANITIZE alone (docs/hardening.md).
-set(KEEL_TEST_COMPILE_OPTIONS "")
+# The test code itself at -O1 in the optimized builds (the library code it calls keeps -O2): its
+# own work is small next to the library's, ctest took the same time summed (271.6 s against
+# 270.6 s), and the test units compiled in 345 s instead of about 400 s (docs/build.md).
+set(KEEL_TEST_COMPILE_OPTIONS $<$<CONFIG:RelWithDebInfo,Release>:-O1>)
 if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT)
   string(JOIN "," keel_sanitize_all ${KEEL_SANITIZE} ${KEEL_SANITIZE_PRODUCT})
   add_compile_options(-fsanitize=${keel_sanitize_all} -fno-sanitize-recover=all

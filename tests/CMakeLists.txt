@@ -37,7 +37,7 @@ function(keel_add_test_folder folder)
     # The largest tests run smaller sizes or fewer inputs there (test::kInstrumented).
     target_compile_definitions(${target} PRIVATE KEEL_TEST_INSTRUMENTED=1)
   endif()
-  keel_unity_build(${target} 5)
+  keel_unity_build(${target} 8)
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
 endfunction()
 
