@@ -16,8 +16,8 @@ target_link_libraries(keel_synthesis
   PRIVATE keel_warnings Boost::headers PkgConfig::LAPACKE LAPACK::LAPACK PkgConfig::GMP
           ${KEEL_KLU_LIBRARY})
 # Six files per unit at most (cmake/unity.cmake). The Eigen instances are the two largest units
-# and stay apart; svd.cpp defines LAPACKE's complex types before including lapacke.h, which other files
-# include with the defaults.
+# and stay apart; svd.cpp defines LAPACKE's complex types before including lapacke.h, which the
+# other files include with the defaults.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/eigen_instances_real.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/eigen_instances_complex.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/svd.cpp
