@@ -1,4 +1,5 @@
 #include "benchmarks/bench_reference.hpp"
+#include "synthesis/random_matrix.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -44,16 +45,9 @@ constexpr double kEps = std::numeric_limits<double>::epsilon();
 // The H-infinity tolerance of both sides (keel's hinf_norm default; AB13DD's TOL).
 constexpr double kHinfTolerance = 1e-10;
 
-MatrixXd normal(std::mt19937& rng, Index rows, Index cols) {
-  std::normal_distribution<double> d(0.0, 1.0);
-  MatrixXd m(rows, cols);
-  for (Index j = 0; j < cols; ++j)
-    for (Index i = 0; i < rows; ++i) m(i, j) = d(rng);
-  return m;
-}
-
 MatrixXd stable_matrix(std::mt19937& rng, Index n) {
-  return normal(rng, n, n) / std::sqrt(static_cast<double>(n)) - 1.5 * MatrixXd::Identity(n, n);
+  return standard_normal_matrix(rng, n, n) / std::sqrt(static_cast<double>(n)) -
+         1.5 * MatrixXd::Identity(n, n);
 }
 
 // One side of a row: up to `repetitions` timed runs (fewer once `budget` s are spent), the median
@@ -199,9 +193,10 @@ RiccatiProblem reference_riccati_problem(Index n, bool discrete, unsigned seed) 
   std::mt19937 rng(seed + static_cast<unsigned>(n));
   const Index m = std::max<Index>(1, n / 10);
   RiccatiProblem p;
-  p.A = (discrete ? 1.2 : 1.0) * normal(rng, n, n) / std::sqrt(static_cast<double>(n));
-  p.B = normal(rng, n, m);
-  const MatrixXd C = normal(rng, m, n);
+  p.A = (discrete ? 1.2 : 1.0) * standard_normal_matrix(rng, n, n) /
+        std::sqrt(static_cast<double>(n));
+  p.B = standard_normal_matrix(rng, n, m);
+  const MatrixXd C = standard_normal_matrix(rng, m, n);
   p.Q = C.transpose() * C;
   p.R = MatrixXd::Identity(m, m);
   return p;
@@ -211,7 +206,7 @@ std::pair<MatrixXd, MatrixXd> reference_lyapunov_problem(Index n, unsigned seed)
   if (n < 1) throw InvalidArgument("reference_lyapunov_problem: n " + std::to_string(n));
   std::mt19937 rng(seed + static_cast<unsigned>(n));
   const MatrixXd A = stable_matrix(rng, n);
-  const MatrixXd W = normal(rng, n, n);
+  const MatrixXd W = standard_normal_matrix(rng, n, n);
   return {A, W * W.transpose() / static_cast<double>(n)};
 }
 
@@ -221,7 +216,7 @@ SylvesterProblem reference_sylvester_problem(Index n, unsigned seed) {
   SylvesterProblem p;
   p.A = stable_matrix(rng, n);
   p.B = stable_matrix(rng, n);
-  p.C = normal(rng, n, n);
+  p.C = standard_normal_matrix(rng, n, n);
   return p;
 }
 

@@ -1,4 +1,5 @@
 #include "models/random_loops.hpp"
+#include "synthesis/random_matrix.hpp"
 
 #include <random>
 #include <string>
@@ -12,23 +13,15 @@ namespace {
 
 using Eigen::MatrixXd;
 
-MatrixXd normal_matrix(std::mt19937& rng, Eigen::Index rows, Eigen::Index cols) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  MatrixXd M(rows, cols);
-  for (Eigen::Index j = 0; j < cols; ++j)
-    for (Eigen::Index i = 0; i < rows; ++i) M(i, j) = nd(rng);
-  return M;
-}
-
 // A stable random system: A scaled to spectral radius < 1 and shifted by -1.1 I.
 StateSpace random_stable(std::mt19937& rng, Eigen::Index n, double gain) {
-  MatrixXd A = normal_matrix(rng, n, n);
+  MatrixXd A = standard_normal_matrix(rng, n, n);
   const double rho = A.eigenvalues().cwiseAbs().maxCoeff();
   A = A / (rho + 1e-3) - 1.1 * MatrixXd::Identity(n, n);
   // Draws in sequence (C before B, the order GCC happened to use): the order of evaluation of
   // function arguments is unspecified, and clang drew another loop from the same seed.
-  const MatrixXd C = gain * normal_matrix(rng, 1, n);
-  const MatrixXd B = normal_matrix(rng, n, 1);
+  const MatrixXd C = gain * standard_normal_matrix(rng, 1, n);
+  const MatrixXd B = standard_normal_matrix(rng, n, 1);
   return StateSpace(A, B, C, MatrixXd::Zero(1, 1));
 }
 

@@ -1,5 +1,6 @@
 #include "problems/realization_search.hpp"
 #include "base/numbers.hpp"
+#include "synthesis/random_matrix.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -20,14 +21,6 @@ using Eigen::Index;
 using Eigen::MatrixXcd;
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-MatrixXd random_normal(std::mt19937& rng, Index r, Index c) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  MatrixXd M(r, c);
-  for (Index j = 0; j < c; ++j)
-    for (Index i = 0; i < r; ++i) M(i, j) = nd(rng);
-  return M;
-}
 
 std::string sci(double v) {
   char buf[32];
@@ -245,7 +238,7 @@ void RealizationSearch::build_starts(const std::function<MatrixXd()>& schur_qr) 
   std::uniform_real_distribution<double> ud(0.5, 2.0);
   for (int i = 0; i < options.random_starts; ++i) {
     MatrixXd R = MatrixXd::Identity(nc_, nc_) +
-                 0.3 / std::sqrt(static_cast<double>(nc_)) * random_normal(rng, nc_, nc_);
+                 0.3 / std::sqrt(static_cast<double>(nc_)) * standard_normal_matrix(rng, nc_, nc_);
     for (Index j = 0; j < nc_; ++j) R.col(j) *= ud(rng);
     add("random-" + std::to_string(i), [&] { return MatrixXd(T_ref_ * R); });
   }

@@ -23,6 +23,7 @@
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/random_matrix.hpp"
 #include "synthesis/realization.hpp"
 #include "synthesis/riccati.hpp"
 #include "synthesis/stability_radius.hpp"
@@ -31,21 +32,13 @@ namespace {
 
 using Eigen::MatrixXd;
 
-MatrixXd random_matrix(std::mt19937& rng, Eigen::Index r, Eigen::Index c) {
-  std::normal_distribution<double> nd(0.0, 1.0);
-  MatrixXd M(r, c);
-  for (Eigen::Index j = 0; j < c; ++j)
-    for (Eigen::Index i = 0; i < r; ++i) M(i, j) = nd(rng);
-  return M;
-}
-
 // Random CARE data: A with entries N(0, 1/n) (spectral radius about 1, some unstable modes),
 // B n x m with m = n/5 + 1, Q = I, R = I: stabilizable and detectable with probability one.
 void BM_Care(benchmark::State& state) {
   const Eigen::Index n = state.range(0), m = n / 5 + 1;
   std::mt19937 rng(42);
-  const MatrixXd A = random_matrix(rng, n, n) / std::sqrt(static_cast<double>(n));
-  const MatrixXd B = random_matrix(rng, n, m);
+  const MatrixXd A = keel::standard_normal_matrix(rng, n, n) / std::sqrt(static_cast<double>(n));
+  const MatrixXd B = keel::standard_normal_matrix(rng, n, m);
   const MatrixXd Q = MatrixXd::Identity(n, n), R = MatrixXd::Identity(m, m);
   double residual = 0.0;
   for (auto _ : state) {
@@ -74,10 +67,13 @@ void BM_ClosedLoopRandom(benchmark::State& state) {
   const Eigen::Index np = state.range(0), nc = np / 5 + 1;
   std::mt19937 rng(7);
   // Drawn in sequence (the order of evaluation of function arguments is unspecified).
-  const MatrixXd Ap = random_matrix(rng, np, np), Bp = random_matrix(rng, np, 2),
-                 Cp = random_matrix(rng, 2, np);
-  const MatrixXd Ac = random_matrix(rng, nc, nc), Bc = random_matrix(rng, nc, 2),
-                 Cc = random_matrix(rng, 2, nc), Dc = random_matrix(rng, 2, 2);
+  const MatrixXd Ap = keel::standard_normal_matrix(rng, np, np),
+                 Bp = keel::standard_normal_matrix(rng, np, 2),
+                 Cp = keel::standard_normal_matrix(rng, 2, np);
+  const MatrixXd Ac = keel::standard_normal_matrix(rng, nc, nc),
+                 Bc = keel::standard_normal_matrix(rng, nc, 2),
+                 Cc = keel::standard_normal_matrix(rng, 2, nc),
+                 Dc = keel::standard_normal_matrix(rng, 2, 2);
   const keel::StateSpace plant(Ap, Bp, Cp, MatrixXd::Zero(2, 2));
   const keel::StateSpace ctrl(Ac, Bc, Cc, Dc);
   for (auto _ : state) {
@@ -145,16 +141,20 @@ void BM_PsiGradientOrder(benchmark::State& state) {
   const Eigen::Index nc = state.range(0), np = 4;
   std::mt19937 rng(static_cast<unsigned>(nc));
   const double s = 1.0 / std::sqrt(static_cast<double>(nc));
-  const MatrixXd Ap = -2.0 * MatrixXd::Identity(np, np) + 0.5 * random_matrix(rng, np, np);
-  const MatrixXd Bp = random_matrix(rng, np, 1), Cp = random_matrix(rng, 1, np);
-  const MatrixXd Ac = -2.0 * MatrixXd::Identity(nc, nc) + s * random_matrix(rng, nc, nc);
-  const MatrixXd Bc = 0.3 * s * random_matrix(rng, nc, 1);
-  const MatrixXd Cc = 0.3 * s * random_matrix(rng, 1, nc);
+  const MatrixXd Ap =
+      -2.0 * MatrixXd::Identity(np, np) + 0.5 * keel::standard_normal_matrix(rng, np, np);
+  const MatrixXd Bp = keel::standard_normal_matrix(rng, np, 1),
+                 Cp = keel::standard_normal_matrix(rng, 1, np);
+  const MatrixXd Ac =
+      -2.0 * MatrixXd::Identity(nc, nc) + s * keel::standard_normal_matrix(rng, nc, nc);
+  const MatrixXd Bc = 0.3 * s * keel::standard_normal_matrix(rng, nc, 1);
+  const MatrixXd Cc = 0.3 * s * keel::standard_normal_matrix(rng, 1, nc);
   const keel::ClosedLoop cl =
       keel::form_closed_loop(keel::StateSpace(Ap, Bp, Cp, MatrixXd::Zero(1, 1)),
                              keel::StateSpace(Ac, Bc, Cc, MatrixXd::Zero(1, 1)));
   const keel::PsiOfTransform psi(cl);
-  const MatrixXd T = MatrixXd::Identity(nc, nc) + 0.1 * s * random_matrix(rng, nc, nc);
+  const MatrixXd T =
+      MatrixXd::Identity(nc, nc) + 0.1 * s * keel::standard_normal_matrix(rng, nc, nc);
   MatrixXd g;
   for (auto _ : state) {
     benchmark::DoNotOptimize(psi.value_and_gradient(T, g));
