@@ -74,7 +74,16 @@ target_compile_options(keel_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL
 
 # Dependencies: all from Debian packages (scripts/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# BLAS and LAPACK through the generic names (libblas.so.3, liblapack.so.3): Debian's alternatives
+# (update-alternatives) then decide at run time which implementation is loaded: OpenBLAS when
+# libopenblas0-pthread is installed (scripts/install-deps.sh installs it), ATLAS or the reference
+# BLAS otherwise, and LD_LIBRARY_PATH can pick another one for a comparison
+# (scripts/bench-blas.sh). Without this, FindBLAS prefers ATLAS and links libatlas itself.
+if(NOT DEFINED BLA_VENDOR)
+  set(BLA_VENDOR Generic)
+endif()
 find_package(LAPACK REQUIRED)
+include(cmake/blas.cmake)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke)
 find_package(nlohmann_json 3 REQUIRED)

@@ -175,7 +175,7 @@ bool is_realization_problem(const std::string& kind) {
 }
 
 struct Results {
-  std::string suite, commit, keel_version, hostname, cpu;
+  std::string suite, commit, keel_version, hostname, cpu, blas;
   long long seed = 0, jobs = 0, cores = 0;
   double total_time_s = 0.0;
   std::vector<Case> cases;
@@ -196,6 +196,8 @@ Results parse_results(const json& j) {
   r.hostname = get_string(m, mpath, "hostname");
   r.cores = get_count(m, mpath, "cores");
   r.cpu = get_string(m, mpath, "cpu");
+  // Results written before the BLAS was recorded have no "blas".
+  if (m.contains("blas")) r.blas = get_string(m, mpath, "blas");
   r.commit = get_string(j, root, "commit");
   r.keel_version = get_string(j, root, "keel_version");
   const std::string cpath = root + ".cases";
@@ -675,7 +677,8 @@ std::map<std::string, std::string> bench_report_files(const json& results) {
     << "| seed | " << res.seed << " |\n"
     << "| machine | " << md(res.hostname) << ", " << res.cores << " cores, " << md(res.cpu)
     << " |\n"
-    << "| commit | " << md(res.commit) << " |\n"
+    << (res.blas.empty() ? std::string() : "| BLAS | " + md(res.blas) + " |\n") << "| commit | "
+    << md(res.commit) << " |\n"
     << "| keel version | " << md(res.keel_version) << " |\n"
     << "| jobs (threads) | " << res.jobs << " |\n"
     << "| total time | " << fmt(res.total_time_s) << " s |\n"

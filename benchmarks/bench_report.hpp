@@ -4,7 +4,8 @@
 //
 // The results JSON (every key required; "(or null)" marks the nullable ones):
 //   {"suite": string, "seed": integer, "jobs": integer, "total_time_s": number >= 0,
-//    "machine": {"hostname": string, "cores": integer, "cpu": string},
+//    "machine": {"hostname": string, "cores": integer, "cpu": string, "blas": string (optional:
+//                the BLAS and its thread count, synthesis/blas_runtime.hpp)},
 //    "commit": string, "keel_version": string,
 //    "cases": [{"name": string, "suite": string, "controller_order": integer,
 //               "plant_order": integer, "sample_time": number >= 0 (0 = continuous),

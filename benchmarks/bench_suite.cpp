@@ -38,6 +38,7 @@
 #include "studies/quadrotor_realize.hpp"
 #include "studies/realize.hpp"
 #include "studies/tune.hpp"
+#include "synthesis/blas_runtime.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/fragility.hpp"
@@ -523,6 +524,9 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
     throw InvalidArgument("--repetitions: " + std::to_string(o.repetitions) + ", expected >= 1");
   }
   const auto t0 = std::chrono::steady_clock::now();
+  // The entries run in parallel (o.jobs threads): one BLAS thread each, not one per core each.
+  const ScopedBlasThreads blas_threads(o.jobs > 1 ? 1 : 0);
+  const std::string blas = blas_runtime().description();
   std::vector<Entry> entries;
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const BenchCase& c = cases[i];
@@ -649,7 +653,8 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
           {"machine",
            {{"hostname", host_name()},
             {"cores", static_cast<int>(std::thread::hardware_concurrency())},
-            {"cpu", cpu_name()}}},
+            {"cpu", cpu_name()},
+            {"blas", blas}}},
           {"commit", KEEL_GIT_COMMIT},
           {"keel_version", KEEL_VERSION},
           {"resumed_entries", resumed},

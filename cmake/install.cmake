@@ -31,3 +31,5 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/keelConfigVersion.cmake
                                  COMPATIBILITY SameMinorVersion)
 install(FILES ${PROJECT_BINARY_DIR}/keelConfig.cmake ${PROJECT_BINARY_DIR}/keelConfigVersion.cmake
         DESTINATION ${keel_config_dir})
+install(FILES ${PROJECT_SOURCE_DIR}/cmake/blas.cmake DESTINATION ${keel_config_dir}
+        RENAME keelBlas.cmake)

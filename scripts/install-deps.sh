@@ -7,6 +7,7 @@ PACKAGES=(
   build-essential cmake pkg-config git ninja-build ccache
   libeigen3-dev
   liblapack-dev liblapacke-dev libblas-dev
+  libopenblas-dev libopenblas0-pthread  # the BLAS/LAPACK keel runs on (cmake/blas.cmake)
   coinor-libipopt-dev
   libnlopt-cxx-dev
   libceres-dev

@@ -27,6 +27,7 @@ if(KEEL_WITH_NLOPT)
 endif()
 if(KEEL_WITH_CERES)
   find_package(Ceres 2.1 REQUIRED CONFIG)
+  keel_generic_blas(Ceres::ceres)  # cmake/blas.cmake
   target_link_libraries(keel_solvers PRIVATE Ceres::ceres)
 endif()
 if(KEEL_WITH_IPOPT)

@@ -19,6 +19,10 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp
      "const char* keel_test_fixture_dir() { return \"${CMAKE_CURRENT_SOURCE_DIR}/fixtures\"; }\n")
 add_library(keel_test_paths STATIC ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
 
+# ctest -j runs one test per core: each gets one BLAS thread (OpenBLAS would otherwise start one
+# per core in every test; synthesis/blas_runtime.hpp).
+set(KEEL_TEST_ENVIRONMENT OPENBLAS_NUM_THREADS=1)
+
 function(keel_add_test_folder folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp)
   # The walkthrough backend is NLopt's C API behind keel::Solver (docs/add-a-solver.md).
@@ -38,7 +42,8 @@ function(keel_add_test_folder folder)
     target_compile_definitions(${target} PRIVATE KEEL_TEST_INSTRUMENTED=1)
   endif()
   keel_unity_build(${target} 8)
-  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 120 PROPERTIES TIMEOUT ${KEEL_TEST_TIMEOUT}
+                       ENVIRONMENT ${KEEL_TEST_ENVIRONMENT})
 endfunction()
 
 keel_add_test_folder(synthesis keel_synthesis keel_models)
@@ -114,4 +119,8 @@ if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT OR KEEL_BUILD_FUZZERS)
   if(keel_cli_tests)
     set_tests_properties(${keel_cli_tests} PROPERTIES ENVIRONMENT KEEL_TEST_INSTRUMENTED=1)
   endif()
+endif()
+get_property(keel_script_tests DIRECTORY PROPERTY TESTS)
+if(keel_script_tests)
+  set_property(TEST ${keel_script_tests} APPEND PROPERTY ENVIRONMENT ${KEEL_TEST_ENVIRONMENT})
 endif()
