@@ -47,6 +47,22 @@ Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
   return W;
 }
 
+Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const FragilityOptions& options) {
+  MatrixXd W = parameter_weights(X, options.parameter_weighting);
+  const MatrixXd& exact = options.exact_parameters;
+  if (exact.size() == 0) return W;
+  if (exact.rows() != X.rows() || exact.cols() != X.cols()) {
+    throw InvalidArgument("exact_parameters: " + std::to_string(exact.rows()) + " x " +
+                          std::to_string(exact.cols()) + ", expected the parameter matrix's " +
+                          std::to_string(X.rows()) + " x " + std::to_string(X.cols()));
+  }
+  if (options.parameter_weighting == ParameterWeighting::SkipTrivial) {
+    W = (exact.array() != 0.0).select(0.0, W);
+  }
+  return W;
+}
+
 double eigenvector_error_bound(const VectorXcd& eigenvalues, const VectorXd& kappa,
                                double backward) {
   double error = 0.0;
@@ -156,7 +172,7 @@ VectorXd psi_terms(const EigenSensitivities& s, const MatrixXd& X, double sample
                           std::to_string(X.rows()) + " x " + std::to_string(X.cols()) + ")");
   }
   const VectorXd w = eigenvalue_weights(s.eigenvalues, sample_time, options);
-  MatrixXd G = parameter_weights(X, options.parameter_weighting);
+  MatrixXd G = parameter_weights(X, options);
   if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(X.cwiseAbs2());
   const bool distance = options.sensitivity_of == SensitivityOf::StabilityDistance;
   const VectorXcd u = distance ? distance_factors(s.eigenvalues, sample_time)
@@ -186,7 +202,7 @@ FwlStability fwl_stability_measure(const EigenSensitivities& s, const MatrixXd& 
   FwlStability out;
   out.bits = -1;
   if (!s.well_defined) return out;
-  MatrixXd G = parameter_weights(X, options.parameter_weighting);
+  MatrixXd G = parameter_weights(X, options);
   if (options.perturbation == Perturbation::Multiplicative) G = G.cwiseProduct(X.cwiseAbs());
   double mu = std::numeric_limits<double>::infinity();
   for (Index k = 0; k < s.eigenvalues.size(); ++k) {
@@ -218,7 +234,7 @@ PsiOfTransform::PsiOfTransform(const EigenSensitivities& s, const MatrixXd& X, I
       p_(X.cols() - nc),
       nc_(nc),
       perturbation_(options.perturbation),
-      W_(parameter_weights(X, options.parameter_weighting)),
+      W_(parameter_weights(X, options)),
       X0_(X),
       s_(s) {
   if (!s_.well_defined) {

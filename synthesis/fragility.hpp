@@ -59,6 +59,12 @@ struct FragilityOptions {
   /// 9.8e10, a poor but defined figure), TF form 6e-6, quadrotor LQG 5e-11; a threshold of
   /// 1e-3 would make the unscaled modal form's Psi undefined.
   double max_eigenvector_error = 0.5;
+  /// Entries of the parameter matrix that are exact by construction and cost nothing in an
+  /// implementation although they are not 0 or +-1, e.g. the power-of-two step Delta of a
+  /// delta-operator form (a shift; synthesis/implicit_form.hpp): nonzero = exact, weighted 0
+  /// under ParameterWeighting::SkipTrivial (ignored under All, like the 0/+-1 entries). Empty
+  /// (the default): none. Otherwise the shape of the parameter matrix (InvalidArgument).
+  Eigen::MatrixXd exact_parameters;
 };
 
 /// d lambda_k / dX = a_k b_k^T for every closed-loop eigenvalue (rank one), with
@@ -95,6 +101,10 @@ EigenSensitivities closed_loop_eigen_sensitivity(const ClosedLoop& loop,
 /// exactly 0 or +-1 (SkipTrivial).
 Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
                                   ParameterWeighting weighting);
+/// The same for options.parameter_weighting, with options.exact_parameters also weighted 0 under
+/// SkipTrivial.
+Eigen::MatrixXd parameter_weights(const Eigen::Ref<const Eigen::MatrixXd>& X,
+                                  const FragilityOptions& options);
 
 /// Eigenvalue weights w_k for the options (validates the user vector's size and signs).
 Eigen::VectorXd eigenvalue_weights(const Eigen::VectorXcd& eigenvalues, double sample_time,
