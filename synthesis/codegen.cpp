@@ -1,9 +1,11 @@
 #include "synthesis/codegen.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <vector>
 
 #include "base/error.hpp"
 
@@ -54,8 +56,13 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
   const FixedPointArithmetic& ar = controller.arithmetic();
   const bool i16 = variant == FixedPointCodeVariant::Int16;
   const int max_w = i16 ? 16 : 32;
-  for (const FixedPointFormat* f :
-       {&q.formats[0], &q.formats[1], &q.formats[2], &q.formats[3], &s.y, &s.x, &s.u}) {
+  std::vector<const FixedPointFormat*> all = {&q.formats[0], &q.formats[1], &q.formats[2],
+                                              &q.formats[3], &s.y};
+  for (Eigen::Index i = 0; i < q.A.rows(); ++i) all.push_back(&s.x_format(i));
+  for (Eigen::Index i = 0; i < q.C.rows(); ++i) all.push_back(&s.u_format(i));
+  if (s.x_each.empty()) all.push_back(&s.x);
+  if (s.u_each.empty()) all.push_back(&s.u);
+  for (const FixedPointFormat* f : all) {
     if (f->word_length > max_w) {
       throw InvalidArgument(std::string("generate_fixed_point_c: a word length of ") +
                             std::to_string(f->word_length) + " bits does not fit the " +
@@ -67,7 +74,10 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
         std::string("generate_fixed_point_c: the ") + (i16 ? "int16" : "int32") +
         " variant needs SignalFormats::accumulator_bits = " + (i16 ? "32" : "64"));
   }
-  if (ar.state_shift > 62 || ar.output_shift > 62) {
+  int max_shift = 0;
+  for (int r : ar.state_shifts) max_shift = std::max(max_shift, r);
+  for (int r : ar.output_shifts) max_shift = std::max(max_shift, r);
+  if (max_shift > 62) {
     throw InvalidArgument(
         "generate_fixed_point_c: a result shift above 62 bits (coefficients far smaller than the "
         "signal resolution); choose other signal formats");
@@ -83,8 +93,20 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
     << acc << " accumulators.\n"
     << " *   x[k+1] = A x[k] + B y[k],  u[k] = C x[k] + D y[k]\n"
     << " * Formats (two's complement, saturating):\n"
-    << format_comment("y", s.y) << format_comment("x", s.x) << format_comment("u", s.u)
-    << format_comment("A", q.formats[kGroupA]) << format_comment("B", q.formats[kGroupB])
+    << format_comment("y", s.y);
+  if (s.x_each.empty()) {
+    c << format_comment("x", s.x);
+  } else {
+    for (Eigen::Index i = 0; i < n; ++i)
+      c << format_comment(("x[" + std::to_string(i) + "]").c_str(), s.x_format(i));
+  }
+  if (s.u_each.empty()) {
+    c << format_comment("u", s.u);
+  } else {
+    for (Eigen::Index i = 0; i < m; ++i)
+      c << format_comment(("u[" + std::to_string(i) + "]").c_str(), s.u_format(i));
+  }
+  c << format_comment("A", q.formats[kGroupA]) << format_comment("B", q.formats[kGroupB])
     << format_comment("C", q.formats[kGroupC]) << format_comment("D", q.formats[kGroupD])
     << " * Accumulator fractional bits: state " << ar.acc_fractional_bits_state << ", output "
     << ar.acc_fractional_bits_output << ". Rounding: "
@@ -132,14 +154,15 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
     }
     return t.str();
   };
-  auto equation = [&](const MatrixXi64& M1, int r1, const std::string& s1, const MatrixXi64& M2,
-                      int r2, const std::string& s2, Eigen::Index i, int shift,
-                      const FixedPointFormat& f, const std::string& target) {
+  auto equation = [&](const MatrixXi64& M1, const std::vector<int>& r1, const std::string& s1,
+                      const MatrixXi64& M2, const std::vector<int>& r2, const std::string& s2,
+                      Eigen::Index i, int shift, const FixedPointFormat& f,
+                      const std::string& target) {
     c << "  acc = 0;\n";
     for (Eigen::Index j = 0; j < M1.cols(); ++j)
-      if (M1(i, j) != 0) c << term(M1(i, j), s1 + "[" + std::to_string(j) + "]", r1);
+      if (M1(i, j) != 0) c << term(M1(i, j), s1 + "[" + std::to_string(j) + "]", r1[j]);
     for (Eigen::Index j = 0; j < M2.cols(); ++j)
-      if (M2(i, j) != 0) c << term(M2(i, j), s2 + "[" + std::to_string(j) + "]", r2);
+      if (M2(i, j) != 0) c << term(M2(i, j), s2 + "[" + std::to_string(j) + "]", r2[j]);
     c << "  " << target << " = " << P << "_saturate(";
     if (shift > 0) {
       c << P << "_round((int64_t)acc, " << shift << ")";
@@ -148,13 +171,14 @@ std::string generate_fixed_point_c(const FixedPointController& controller,
     }
     c << ", " << int_literal(f.min_integer()) << ", " << int_literal(f.max_integer()) << ");\n";
   };
+  const auto& cs = ar.column_shift;
   for (Eigen::Index i = 0; i < m; ++i) {
-    equation(q.C, ar.product_shift[kGroupC], "s->x", q.D, ar.product_shift[kGroupD], "y", i,
-             ar.output_shift, s.u, "u[" + std::to_string(i) + "]");
+    equation(q.C, cs[kGroupC], "s->x", q.D, cs[kGroupD], "y", i, ar.output_shifts[i], s.u_format(i),
+             "u[" + std::to_string(i) + "]");
   }
   for (Eigen::Index i = 0; i < n; ++i) {
-    equation(q.A, ar.product_shift[kGroupA], "s->x", q.B, ar.product_shift[kGroupB], "y", i,
-             ar.state_shift, s.x, "xn[" + std::to_string(i) + "]");
+    equation(q.A, cs[kGroupA], "s->x", q.B, cs[kGroupB], "y", i, ar.state_shifts[i], s.x_format(i),
+             "xn[" + std::to_string(i) + "]");
   }
   for (Eigen::Index i = 0; i < n; ++i) c << "  s->x[" << i << "] = xn[" << i << "];\n";
   if (n == 0) c << "  (void)xn;\n  (void)s;\n";

@@ -49,42 +49,61 @@ Eigen::MatrixXd dequantize(const MatrixXi64& Q, const FixedPointFormat& f) {
   return M;
 }
 
-// Worst-case |accumulator| of the rows of [M1 M2] applied to signals s1 (format f1) and s2 (f2),
-// with products shifted by r1, r2 (> 0 right, < 0 left), plus one unit per term for rounding.
-long double worst_case(const MatrixXi64& M1, const FixedPointFormat& f1, int r1,
-                       const MatrixXi64& M2, const FixedPointFormat& f2, int r2) {
+// Worst-case |accumulator| of the rows of [M1 M2] applied to signals s1 (format f1[j] for
+// column j) and s2 (f2[j]), with products shifted by r1[j], r2[j] (> 0 right, < 0 left), plus
+// one unit per term for rounding.
+long double worst_case(const MatrixXi64& M1, const std::vector<FixedPointFormat>& f1,
+                       const std::vector<int>& r1, const MatrixXi64& M2,
+                       const std::vector<FixedPointFormat>& f2, const std::vector<int>& r2) {
   long double worst = 0.0L;
-  const long double s1 = std::ldexp(1.0L, f1.word_length - 1);
-  const long double s2 = std::ldexp(1.0L, f2.word_length - 1);
   const Eigen::Index rows = std::max(M1.rows(), M2.rows());
   for (Eigen::Index i = 0; i < rows; ++i) {
     long double sum = 0.0L;
     for (Eigen::Index j = 0; j < M1.cols(); ++j) {
-      if (M1(i, j) != 0)
-        sum += std::ldexp(std::abs(static_cast<long double>(M1(i, j))) * s1, -r1) + 1;
+      if (M1(i, j) != 0) {
+        const long double s1 = std::ldexp(1.0L, f1[j].word_length - 1);
+        sum += std::ldexp(std::abs(static_cast<long double>(M1(i, j))) * s1, -r1[j]) + 1;
+      }
     }
     for (Eigen::Index j = 0; j < M2.cols(); ++j) {
-      if (M2(i, j) != 0)
-        sum += std::ldexp(std::abs(static_cast<long double>(M2(i, j))) * s2, -r2) + 1;
+      if (M2(i, j) != 0) {
+        const long double s2 = std::ldexp(1.0L, f2[j].word_length - 1);
+        sum += std::ldexp(std::abs(static_cast<long double>(M2(i, j))) * s2, -r2[j]) + 1;
+      }
     }
     worst = std::max(worst, sum);
   }
   return worst;
 }
 
-bool has_nonzero(const MatrixXi64& M) {
-  return M.size() > 0 && (M.array() != 0).any();
+// Product fractional bits F_group + F_signal_j of every column.
+std::vector<int> product_bits(int F_group, const std::vector<FixedPointFormat>& f) {
+  std::vector<int> P(f.size());
+  for (std::size_t j = 0; j < f.size(); ++j) P[j] = F_group + f[j].fractional_bits;
+  return P;
 }
 
-// Accumulator fractional bits for one equation (rows of [M1 M2]): returns F_acc and the worst
-// case in bits; throws if nothing fits.
-std::pair<int, double> accumulator_bits(const MatrixXi64& M1, int P1, const FixedPointFormat& f1,
-                                        const MatrixXi64& M2, int P2, const FixedPointFormat& f2,
-                                        int F_target, const SignalFormats& s, const char* what) {
+std::vector<int> shifts(const std::vector<int>& P, int Facc) {
+  std::vector<int> r(P.size());
+  for (std::size_t j = 0; j < P.size(); ++j) r[j] = P[j] - Facc;
+  return r;
+}
+
+// Accumulator fractional bits for one equation (rows of [M1 M2], column j of M1 with product
+// fractional bits P1[j] and signal format f1[j], likewise M2): returns F_acc and the worst case in
+// bits; throws if nothing fits. F_target: the largest fractional bits of the results.
+std::pair<int, double> accumulator_bits(const MatrixXi64& M1, const std::vector<int>& P1,
+                                        const std::vector<FixedPointFormat>& f1,
+                                        const MatrixXi64& M2, const std::vector<int>& P2,
+                                        const std::vector<FixedPointFormat>& f2, int F_target,
+                                        const SignalFormats& s, const char* what) {
   const long double limit = std::ldexp(1.0L, s.accumulator_bits - 1) - 1.0L;
   auto fits = [&](int Facc, long double& worst) {
-    const int r1 = P1 - Facc, r2 = P2 - Facc;
-    if ((has_nonzero(M1) && r1 < -62) || (has_nonzero(M2) && r2 < -62)) return false;
+    const std::vector<int> r1 = shifts(P1, Facc), r2 = shifts(P2, Facc);
+    for (Eigen::Index j = 0; j < M1.cols(); ++j)
+      if (r1[j] < -62 && (M1.col(j).array() != 0).any()) return false;
+    for (Eigen::Index j = 0; j < M2.cols(); ++j)
+      if (r2[j] < -62 && (M2.col(j).array() != 0).any()) return false;
     worst = worst_case(M1, f1, r1, M2, f2, r2);
     return worst <= limit;
   };
@@ -104,8 +123,10 @@ std::pair<int, double> accumulator_bits(const MatrixXi64& M1, int P1, const Fixe
     return {Facc, static_cast<double>(std::log2(std::max(worst, 1.0L)))};
   }
   int Facc = F_target;
-  if (has_nonzero(M1)) Facc = std::max(Facc, P1);
-  if (has_nonzero(M2)) Facc = std::max(Facc, P2);
+  for (Eigen::Index j = 0; j < M1.cols(); ++j)
+    if ((M1.col(j).array() != 0).any()) Facc = std::max(Facc, P1[j]);
+  for (Eigen::Index j = 0; j < M2.cols(); ++j)
+    if ((M2.col(j).array() != 0).any()) Facc = std::max(Facc, P2[j]);
   for (; Facc >= F_target; --Facc) {
     if (fits(Facc, worst)) return {Facc, static_cast<double>(std::log2(std::max(worst, 1.0L)))};
   }
@@ -200,15 +221,31 @@ QuantizedRealization quantize_realization(const StateSpace& k, const Coefficient
 }
 
 FixedPointArithmetic resolve_arithmetic(const QuantizedRealization& q, const SignalFormats& s) {
+  const Eigen::Index n = q.A.rows(), m = q.C.rows(), p = q.B.cols();
   validate_format(s.y, "signal format y");
-  validate_format(s.x, "signal format x");
-  validate_format(s.u, "signal format u");
+  if (!s.x_each.empty() && static_cast<Eigen::Index>(s.x_each.size()) != n) {
+    throw InvalidArgument("signal formats x_each: " + std::to_string(s.x_each.size()) +
+                          " entries, expected " + std::to_string(n) + " (one per state)");
+  }
+  if (!s.u_each.empty() && static_cast<Eigen::Index>(s.u_each.size()) != m) {
+    throw InvalidArgument("signal formats u_each: " + std::to_string(s.u_each.size()) +
+                          " entries, expected " + std::to_string(m) + " (one per output)");
+  }
+  if (s.x_each.empty()) validate_format(s.x, "signal format x");
+  if (s.u_each.empty()) validate_format(s.u, "signal format u");
+  for (const FixedPointFormat& f : s.x_each) validate_format(f, "signal format x_each");
+  for (const FixedPointFormat& f : s.u_each) validate_format(f, "signal format u_each");
   if (s.accumulator_bits != 64 && s.accumulator_bits != 32) {
     throw InvalidArgument("accumulator_bits: " + std::to_string(s.accumulator_bits) +
                           ", expected 32 or 64");
   }
+  std::vector<FixedPointFormat> fx(static_cast<std::size_t>(n)),
+      fy(static_cast<std::size_t>(p), s.y);
+  for (Eigen::Index j = 0; j < n; ++j) fx[j] = s.x_format(j);
   if (s.accumulator_bits == 32) {  // products are formed in the accumulator type
-    const int wy = s.y.word_length, wx = s.x.word_length;
+    int wx = s.x_each.empty() ? s.x.word_length : 0;
+    for (const FixedPointFormat& f : fx) wx = std::max(wx, f.word_length);
+    const int wy = s.y.word_length;
     for (int g = 0; g < 4; ++g) {
       const int ws = (g == kGroupA || g == kGroupC) ? wx : wy;
       if (q.formats[g].word_length + ws - 1 > 31) {
@@ -219,17 +256,27 @@ FixedPointArithmetic resolve_arithmetic(const QuantizedRealization& q, const Sig
   }
   const int FA = q.formats[kGroupA].fractional_bits, FB = q.formats[kGroupB].fractional_bits;
   const int FC = q.formats[kGroupC].fractional_bits, FD = q.formats[kGroupD].fractional_bits;
-  const int Fx = s.x.fractional_bits, Fy = s.y.fractional_bits, Fu = s.u.fractional_bits;
+  int Fx_max = s.x_each.empty() ? s.x.fractional_bits : std::numeric_limits<int>::min();
+  for (const FixedPointFormat& f : s.x_each) Fx_max = std::max(Fx_max, f.fractional_bits);
+  int Fu_max = s.u_each.empty() ? s.u.fractional_bits : std::numeric_limits<int>::min();
+  for (const FixedPointFormat& f : s.u_each) Fu_max = std::max(Fu_max, f.fractional_bits);
+  const std::vector<int> PA = product_bits(FA, fx), PB = product_bits(FB, fy);
+  const std::vector<int> PC = product_bits(FC, fx), PD = product_bits(FD, fy);
   FixedPointArithmetic ar;
-  const auto [fs, ws] =
-      accumulator_bits(q.A, FA + Fx, s.x, q.B, FB + Fy, s.y, Fx, s, "state update");
-  const auto [fo, wo] =
-      accumulator_bits(q.C, FC + Fx, s.x, q.D, FD + Fy, s.y, Fu, s, "output equation");
+  const auto [fs, ws] = accumulator_bits(q.A, PA, fx, q.B, PB, fy, Fx_max, s, "state update");
+  const auto [fo, wo] = accumulator_bits(q.C, PC, fx, q.D, PD, fy, Fu_max, s, "output equation");
   ar.acc_fractional_bits_state = fs;
   ar.acc_fractional_bits_output = fo;
-  ar.product_shift = {FA + Fx - fs, FB + Fy - fs, FC + Fx - fo, FD + Fy - fo};
-  ar.state_shift = fs - Fx;
-  ar.output_shift = fo - Fu;
+  ar.column_shift = {shifts(PA, fs), shifts(PB, fs), shifts(PC, fo), shifts(PD, fo)};
+  ar.state_shifts.resize(static_cast<std::size_t>(n));
+  ar.output_shifts.resize(static_cast<std::size_t>(m));
+  for (Eigen::Index i = 0; i < n; ++i) ar.state_shifts[i] = fs - s.x_format(i).fractional_bits;
+  for (Eigen::Index i = 0; i < m; ++i) ar.output_shifts[i] = fo - s.u_format(i).fractional_bits;
+  // Column-0 / row-0 values (every column's and row's when the formats are uniform).
+  const int Fx0 = s.x_format(0).fractional_bits, Fy = s.y.fractional_bits;
+  ar.product_shift = {FA + Fx0 - fs, FB + Fy - fs, FC + Fx0 - fo, FD + Fy - fo};
+  ar.state_shift = fs - Fx0;
+  ar.output_shift = fo - s.u_format(0).fractional_bits;
   ar.worst_case_bits = std::max(ws, wo);
   return ar;
 }
@@ -253,6 +300,8 @@ FixedPointController::FixedPointController(QuantizedRealization realization, Sig
 void FixedPointController::reset() {
   x_ = VectorXi64::Zero(q_.A.rows());
   saturations_ = 0;
+  state_saturations_.assign(static_cast<std::size_t>(q_.A.rows()), 0);
+  output_saturations_.assign(static_cast<std::size_t>(q_.C.rows()), 0);
 }
 
 VectorXi64 FixedPointController::step_integer(const VectorXi64& y) {
@@ -261,29 +310,34 @@ VectorXi64 FixedPointController::step_integer(const VectorXi64& y) {
                           " entries, expected " + std::to_string(q_.B.cols()));
   }
   const Rounding rd = s_.rounding;
-  auto row = [&](const MatrixXi64& M1, int r1, const MatrixXi64& M2, int r2, Eigen::Index i) {
+  auto row = [&](const MatrixXi64& M1, const std::vector<int>& r1, const MatrixXi64& M2,
+                 const std::vector<int>& r2, Eigen::Index i) {
     std::int64_t acc = 0;
     for (Eigen::Index j = 0; j < M1.cols(); ++j)
-      if (M1(i, j) != 0) acc += shift_round(M1(i, j) * x_[j], r1, rd);
+      if (M1(i, j) != 0) acc += shift_round(M1(i, j) * x_[j], r1[j], rd);
     for (Eigen::Index j = 0; j < M2.cols(); ++j)
-      if (M2(i, j) != 0) acc += shift_round(M2(i, j) * y[j], r2, rd);
+      if (M2(i, j) != 0) acc += shift_round(M2(i, j) * y[j], r2[j], rd);
     return acc;
   };
-  auto finish = [&](std::int64_t acc, int shift, const FixedPointFormat& f) {
+  auto finish = [&](std::int64_t acc, int shift, const FixedPointFormat& f, long& count) {
     const std::int64_t v = shift_round(acc, shift, rd);
     const std::int64_t c = saturate(v, f);
-    if (c != v) ++saturations_;
+    if (c != v) {
+      ++saturations_;
+      ++count;
+    }
     return c;
   };
+  const auto& cs = ar_.column_shift;
   VectorXi64 u(q_.C.rows());
   for (Eigen::Index i = 0; i < u.size(); ++i) {
-    u[i] = finish(row(q_.C, ar_.product_shift[kGroupC], q_.D, ar_.product_shift[kGroupD], i),
-                  ar_.output_shift, s_.u);
+    u[i] = finish(row(q_.C, cs[kGroupC], q_.D, cs[kGroupD], i), ar_.output_shifts[i],
+                  s_.u_format(i), output_saturations_[i]);
   }
   VectorXi64 xn(x_.size());
   for (Eigen::Index i = 0; i < xn.size(); ++i) {
-    xn[i] = finish(row(q_.A, ar_.product_shift[kGroupA], q_.B, ar_.product_shift[kGroupB], i),
-                   ar_.state_shift, s_.x);
+    xn[i] = finish(row(q_.A, cs[kGroupA], q_.B, cs[kGroupB], i), ar_.state_shifts[i],
+                   s_.x_format(i), state_saturations_[i]);
   }
   x_ = xn;
   return u;
@@ -295,7 +349,7 @@ Eigen::VectorXd FixedPointController::step(const Eigen::VectorXd& y) {
   const VectorXi64 ui = step_integer(yi);
   Eigen::VectorXd u(ui.size());
   for (Eigen::Index i = 0; i < u.size(); ++i)
-    u[i] = std::ldexp(static_cast<double>(ui[i]), -s_.u.fractional_bits);
+    u[i] = std::ldexp(static_cast<double>(ui[i]), -s_.u_format(i).fractional_bits);
   return u;
 }
 

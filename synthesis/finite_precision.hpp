@@ -95,6 +95,17 @@ struct SignalFormats {
   static constexpr int kAutomatic = -1000;
   int accumulator_fractional_bits = kAutomatic;
   int accumulator_bits = 64;  ///< 64 (int64) or 32 (int32, the int16 C variant)
+  /// Optional per-signal formats: when non-empty, x_each[i] is the format of state i (n
+  /// entries) and u_each[i] that of output i (m entries), and `x` / `u` are not used for them
+  /// (certified_signal_formats in synthesis/wcpg.hpp fills these).
+  std::vector<FixedPointFormat> x_each, u_each;
+  /// Format of state i / output i (x_each[i] or x; u_each[i] or u).
+  const FixedPointFormat& x_format(Eigen::Index i) const {
+    return x_each.empty() ? x : x_each[static_cast<std::size_t>(i)];
+  }
+  const FixedPointFormat& u_format(Eigen::Index i) const {
+    return u_each.empty() ? u : u_each[static_cast<std::size_t>(i)];
+  }
 };
 
 /// The integer arithmetic every fixed-point step performs, resolved for one realization:
@@ -104,13 +115,21 @@ struct SignalFormats {
 ///   result_i = saturate(shift(acc, F_acc -> F_x or F_u))
 /// where a right shift by r rounds by floor((p + 2^(r-1)) / 2^r) (Nearest) or floor(p / 2^r)
 /// (Truncate). The row order is j = 0..n-1 over x, then j = 0..p-1 over y.
+/// With per-signal formats (SignalFormats::x_each, u_each) F_x and F_u depend on the state or
+/// output, so the shifts are per column (column_shift) and per row (state_shifts,
+/// output_shifts); one F_acc per equation in either case.
 struct FixedPointArithmetic {
   int acc_fractional_bits_state = 0;   ///< F_acc of the state update
   int acc_fractional_bits_output = 0;  ///< F_acc of the output equation
-  /// Shift (F_product - F_acc; > 0 right with rounding, < 0 left) per group A, B, C, D.
+  /// Shift (F_product - F_acc; > 0 right with rounding, < 0 left) per group A, B, C, D, for
+  /// column 0 (the shift of every column when the signal formats are uniform).
   std::array<int, 4> product_shift{};
-  int state_shift = 0;   ///< F_acc_state - F_x (>= 0 right shift, < 0 left)
-  int output_shift = 0;  ///< F_acc_output - F_u
+  int state_shift = 0;   ///< F_acc_state - F_x of row 0 (>= 0 right shift); uniform case: all rows
+  int output_shift = 0;  ///< F_acc_output - F_u of row 0
+  /// column_shift[g][j]: the shift of the products of column j of group g (A, B, C, D).
+  std::array<std::vector<int>, 4> column_shift;
+  std::vector<int> state_shifts;   ///< F_acc_state - F_x_i per state row i (>= 0)
+  std::vector<int> output_shifts;  ///< F_acc_output - F_u_i per output row i (>= 0)
   /// log2 of the worst-case accumulator magnitude (all signals and coefficients at their extremes)
   double worst_case_bits = 0.0;
 };
@@ -136,8 +155,12 @@ class FixedPointController {
   const QuantizedRealization& realization() const { return q_; }
   const SignalFormats& signals() const { return s_; }
   const FixedPointArithmetic& arithmetic() const { return ar_; }
-  /// Saturation events (state or output) since the last reset.
+  /// Saturation events (state or output) since the last reset: a result that left its
+  /// format's range and was clamped (counted once per signal and step).
   long saturations() const { return saturations_; }
+  /// The same per state i / output i.
+  const std::vector<long>& state_saturations() const { return state_saturations_; }
+  const std::vector<long>& output_saturations() const { return output_saturations_; }
 
  private:
   QuantizedRealization q_;
@@ -145,6 +168,7 @@ class FixedPointController {
   FixedPointArithmetic ar_;
   VectorXi64 x_;
   long saturations_ = 0;
+  std::vector<long> state_saturations_, output_saturations_;
 };
 
 /// Shift helpers used by the simulator (and mirrored by the generated C code): v 2^-r with
