@@ -26,10 +26,10 @@ double dn(double v) {
   return std::nextafter(v, -kWcpgInf);
 }
 double add_up(double a, double b) {
-  return up(a + b);
+  return b == 0.0 ? a : (a == 0.0 ? b : up(a + b));  // adding 0 is exact
 }
 double add_dn(double a, double b) {
-  return dn(a + b);
+  return b == 0.0 ? a : (a == 0.0 ? b : dn(a + b));
 }
 double mul_up(double a, double b) {  // a, b >= 0
   return up(a * b);

@@ -49,22 +49,26 @@ struct WcpgResult {
   Eigen::MatrixXd upper;  ///< guaranteed upper bounds (truncated sum + tail, rounded up);
                           ///< +infinity where nothing is guaranteed (status Undefined)
   long terms = 0;         ///< truncation length N: terms k = 0..N-1 summed explicitly
-  /// Which basis the iteration ran in: "eigenvectors" (verified complex diagonalization
-  /// A = V L V^-1, the default) or "original" (A itself, when V cannot be verified).
+  /// Which basis the iteration ran in: "eigenvectors" (verified complex diagonalization),
+  /// "schur" (verified complex Schur vectors, A = U T U^*) or "original" (A itself).
   std::string basis;
   double spectral_radius = 0.0;  ///< max |eigenvalue of A| (floating-point estimate)
-  /// Rigorous theta < 1 and the tail factor used: |A~^j| <= G^j with G w <= theta w.
+  /// The proved contraction factor theta < 1: |A~^j| <= G^j and G w <= theta w for a positive w
+  /// (A~ the system matrix in `basis`); the tail bound carries 1 / (1 - theta).
   double contraction = 0.0;
   bool established() const { return status == WcpgStatus::Established; }
 };
 
 /// WCPG enclosure of a discrete system (InvalidArgument for a continuous system, epsilon <= 0
 /// or not finite, max_terms < 1). Method (docs/wcpg.md): the system is brought to a verified
-/// complex eigenvector basis (V, X ~ V^-1 with ||I - X V|| < 1 checked rigorously, so V^-1 is
-/// enclosed), the terms C A^k B are enclosed by midpoint-radius complex interval iteration, the
-/// lower sum is rounded down and the upper sum rounded up, and the tail sum_{k>=N} is bounded by
-/// |C~| G^j |Z_N| <= |C~| w alpha / (1 - theta) with a positive w, G w <= theta w, theta < 1.
-/// N grows until the requested width is met or max_terms is reached.
+/// basis (V, X ~ V^-1 with ||I - X V|| < 1/2 checked rigorously, so V^-1 is enclosed: complex
+/// eigenvectors, complex Schur vectors or the identity, whichever contracts and promises the
+/// narrowest result), the terms C A^k B are enclosed by midpoint-radius complex interval
+/// iteration, the lower sum is rounded down and the upper sum rounded up, and the tail
+/// sum_{k>=N} is bounded by |C~| G^j |Z_N| <= |C~| w alpha / (1 - theta) with a positive w,
+/// G w <= theta w, theta < 1. N grows until the requested width is met, max_terms is reached,
+/// or the binary64 rounding part of the width alone exceeds the request (NotEstablished, with
+/// the reason). Undefined when the floating-point spectral radius of A is >= 1.
 WcpgResult wcpg(const StateSpace& system, const WcpgOptions& options = {});
 
 /// Options of certified_signal_formats().
@@ -107,9 +111,10 @@ struct CertifiedFormats {
   int iterations = 0;
 };
 
-/// Certified formats (InvalidArgument for Y <= 0 or not finite, a bad word length, or when the
-/// WCPG is undefined/not established or no format fits within the iterations: the message says
-/// which).
+/// Certified formats (InvalidArgument for Y <= 0 or not finite, a bad word length or
+/// accumulator, inconsistent realization sizes, an infinite or undefined WCPG (e.g. a controller
+/// with an integrator), or when no format fits within the iterations: the message names the
+/// field). The WCPG upper ends are used even when its width goal was missed (they still hold).
 CertifiedFormats certified_signal_formats(const QuantizedRealization& realization,
                                           const CertifiedFormatOptions& options);
 

@@ -333,24 +333,24 @@ std::vector<VectorXd> worst_case_input(const StateSpace& K, Index target, long s
 
 struct RunStats {
   long saturations = 0;
-  std::vector<long> state, output;
-  double worst_state_ratio = 0.0;  // max |x_i| / certified bound
+  std::vector<long> state, output;  // saturations per signal
+  VectorXd peak;                    // max |value| per signal (states, then outputs), in units
 };
 
-RunStats run(const QuantizedRealization& q, const SignalFormats& s, const std::vector<VectorXd>& y,
-             const CertifiedFormats* cert = nullptr) {
+RunStats run(const QuantizedRealization& q, const SignalFormats& s,
+             const std::vector<VectorXd>& y) {
   FixedPointController sim(q, s);
+  const Index n = q.A.rows(), m = q.C.rows();
   RunStats st;
+  st.peak = VectorXd::Zero(n + m);
   for (const VectorXd& yk : y) {
-    sim.step(yk);
-    if (cert) {
-      for (Index i = 0; i < sim.state().size(); ++i) {
-        const double v =
-            std::ldexp(static_cast<double>(sim.state()[i]), -s.x_format(i).fractional_bits);
-        if (cert->state_bound[i] > 0)
-          st.worst_state_ratio = std::max(st.worst_state_ratio, std::abs(v) / cert->state_bound[i]);
-      }
+    const VectorXd u = sim.step(yk);
+    for (Index i = 0; i < n; ++i) {
+      const double v =
+          std::ldexp(static_cast<double>(sim.state()[i]), -s.x_format(i).fractional_bits);
+      st.peak[i] = std::max(st.peak[i], std::abs(v));
     }
+    for (Index i = 0; i < m; ++i) st.peak[n + i] = std::max(st.peak[n + i], std::abs(u[i]));
   }
   st.saturations = sim.saturations();
   st.state = sim.state_saturations();
@@ -392,9 +392,13 @@ int check_certified(const StateSpace& K, int W, double Y, Rounding rounding,
   int narrower_overflows = 0;
   for (Index target = 0; target < n + m; ++target) {
     const std::vector<VectorXd> y = worst_case_input(q.values, target, steps, Y);
-    const RunStats ok = run(q, cf.signals, y, &cf);
+    const RunStats ok = run(q, cf.signals, y);
     EXPECT_EQ(ok.saturations, 0) << name << " worst case of signal " << target;
-    EXPECT_LE(ok.worst_state_ratio, 1.0);
+    const double bound = target < n ? cf.state_bound[target] : cf.output_bound[target - n];
+    // The simulated peak stays within the certified bound (every signal, every run).
+    for (Index i = 0; i < n + m; ++i) {
+      EXPECT_LE(ok.peak[i], i < n ? cf.state_bound[i] : cf.output_bound[i - n]) << name << " " << i;
+    }
     SignalFormats narrow = cf.signals;
     FixedPointFormat& f = target < n ? narrow.x_each[target] : narrow.u_each[target - n];
     ++f.fractional_bits;  // MSB one lower, LSB one lower
@@ -407,10 +411,11 @@ int check_certified(const StateSpace& K, int W, double Y, Rounding rounding,
     }
     if (hit > 0) ++narrower_overflows;
     std::printf(
-        "[certified] %s signal %ld (%s %ld): certified max |x|/bound %.4f, 0 saturations; "
-        "one bit narrower: %ld saturations of that signal\n",
+        "[certified] %s signal %ld (%s %ld): worst-case peak / certified bound %.4f, %ld "
+        "saturations; one bit narrower: %ld saturations of that signal\n",
         name.c_str(), static_cast<long>(target), target < n ? "x" : "u",
-        static_cast<long>(target < n ? target : target - n), ok.worst_state_ratio, hit);
+        static_cast<long>(target < n ? target : target - n), ok.peak[target] / bound,
+        ok.saturations, hit);
   }
   // Random inputs at the bound (random signs of +-Y, and uniform in [-Y, Y]).
   std::mt19937 rng(2025);
