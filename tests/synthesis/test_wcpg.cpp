@@ -25,8 +25,9 @@
 #include "synthesis/transfer_function.hpp"
 #include "test_util.hpp"
 
+// Helpers live in a named namespace: the tests of this folder share unity units.
 namespace keel {
-namespace {
+namespace wcpg_test {
 
 using Eigen::Index;
 using Eigen::MatrixXd;
@@ -528,5 +529,5 @@ TEST(CertifiedFormats, GeneratedCIsBitExactWithSimulator) {
   }
 }
 
-}  // namespace
+}  // namespace wcpg_test
 }  // namespace keel
