@@ -392,6 +392,15 @@ RoundoffNoiseOfTransform::RoundoffNoiseOfTransform(const StateSpace& controller,
         "roundoff noise is a discrete-time model)");
   }
   fwl_check_noise_options(options, "RoundoffNoiseOfTransform");
+  const FwlChannels def;
+  const FwlChannels& ch = options.channels;
+  if (ch.input_disturbance != def.input_disturbance ||
+      ch.measurement_noise != def.measurement_noise || ch.output_y != def.output_y ||
+      ch.output_u != def.output_u) {
+    throw InvalidArgument(
+        "RoundoffNoiseOfTransform: RoundoffNoiseOptions.channels do not apply to the controller "
+        "alone (its input is y, its output u); leave them at their defaults");
+  }
   scaled_ = options.scaling == DynamicRangeScaling::L2;
   const Index nc = controller.order();
   if (!fwl_is_stable(controller.A())) {

@@ -148,7 +148,8 @@ class RoundoffNoiseOfTransform {
   /// The controller alone (open loop, input y, output u; discrete, stable): K and W are the
   /// controllability and observability Gramians of (A_c, B_c, C_c) and c = 0 (the m output rows
   /// add a T-independent m, left out), so with L2 scaling and All rows this is the
-  /// Mullis-Roberts measure sum_i (T^-1 K T^-T)_ii (T^T W T)_ii. options.channels are unused.
+  /// Mullis-Roberts measure sum_i (T^-1 K T^-T)_ii (T^T W T)_ii. options.channels do not apply
+  /// (InvalidArgument unless left at their defaults).
   explicit RoundoffNoiseOfTransform(const StateSpace& controller,
                                     const RoundoffNoiseOptions& options = {});
   Eigen::Index controller_order() const { return K_.rows(); }

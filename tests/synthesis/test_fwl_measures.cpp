@@ -315,6 +315,9 @@ TEST(FwlMeasures, BadInputAndUndefinedCases) {
   }
   EXPECT_THROW(roundoff_noise(cont), InvalidArgument);
   EXPECT_THROW(mullis_roberts_gain(cc), InvalidArgument);
+  RoundoffNoiseOptions alone;
+  alone.channels.output_u = true;  // the controller alone has no channel choice
+  EXPECT_THROW(RoundoffNoiseOfTransform(c.controller, alone), InvalidArgument);
   // Unstable discrete loop: +inf from the plain functions, NumericalError from the classes.
   const StateSpace pu(2.0 * MatrixXd::Identity(1, 1), MatrixXd::Ones(1, 1), MatrixXd::Ones(1, 1),
                       MatrixXd::Zero(1, 1), 0.1);
