@@ -276,6 +276,30 @@ TEST(FwlMeasures, SkipTrivialDropsExactEntriesAndRows) {
   EXPECT_LT(rs.gain, ra.gain);
 }
 
+TEST(FwlMeasures, StaticControllerHasNoStateRows) {
+  // n_c = 0: X = D_c only, T is 0 x 0. SISO first-order plant x+ = a x + b (u + w), y = c x,
+  // u = d y: A_cl = a + b d c, H_L (u-injection -> y) = H_R (w -> y) = c b / (z - A_cl).
+  const double a = 0.8, b = 0.5, cp = 2.0, d = -0.3, h = 0.1;
+  const StateSpace plant(MatrixXd::Constant(1, 1, a), MatrixXd::Constant(1, 1, b),
+                         MatrixXd::Constant(1, 1, cp), MatrixXd::Zero(1, 1), h);
+  const StateSpace ctrl = StateSpace::gain(MatrixXd::Constant(1, 1, d), h);
+  const ClosedLoop loop = form_closed_loop(plant, ctrl);
+  const double A = a + b * d * cp, g = cp * b;
+  // (c b)^2 / (z - A)^2 has impulse response g^2 (k - 1) A^(k - 2), k >= 2; sum of squares
+  // g^4 sum_j (j + 1)^2 A^(2j) = g^4 (1 + A^2) / (1 - A^2)^3.
+  const double expected = std::pow(g, 4) * (1.0 + A * A) / std::pow(1.0 - A * A, 3);
+  EXPECT_LE(fwl_rel(l2_sensitivity(loop), expected), 1e-12);
+  const L2SensitivityOfTransform l2(loop);
+  MatrixXd G;
+  EXPECT_LE(fwl_rel(l2.value_and_gradient(MatrixXd(0, 0), G), expected), 1e-12);
+  EXPECT_EQ(G.size(), 0);
+  // Noise: one rounded row (u), gain at y = sum_k (c A^k b)^2 = g^2 / (1 - A^2).
+  RoundoffNoiseOptions o;
+  const RoundoffNoise n = roundoff_noise(loop, o);
+  EXPECT_LE(fwl_rel(n.gain_y, g * g / (1.0 - A * A)), 1e-12);
+  EXPECT_LE(fwl_rel(RoundoffNoiseOfTransform(loop, o).value(MatrixXd(0, 0)), n.gain_y), 1e-12);
+}
+
 TEST(FwlMeasures, BadInputAndUndefinedCases) {
   const FwlCase c = fwl_case_named("mimo2x2_predictor");
   const ClosedLoop loop = form_closed_loop(c.plant, c.controller);
