@@ -121,9 +121,9 @@ struct SparseSpectrum {
   double modulus_bound = 0.0;     ///< ||A||_1 >= spectral radius
   bool stable = false;            ///< no eigenvalue found outside the stability region
   /// Stable and each found eigenvalue farther than 1e4 eps ||A||_F from the boundary: the
-  /// rounding bound kappa eps ||A||_F of boundary_clearance with the eigenvector condition kappa
-  /// taken as 1e4 (not computed here; a worse-conditioned eigenvalue within its own bound is not
-  /// rejected). The dense path (dense_limit) uses the computed kappa.
+  /// rounding bound of boundary_clearance with the eigenvector condition kappa taken as 1e4
+  /// and without its factor n (not computed here; a worse-conditioned eigenvalue within its own
+  /// bound is not rejected). The dense path (dense_limit) uses the computed kappa.
   bool clear = false;
   /// Largest signed distance to the boundary: max Re lambda (continuous) or max |lambda| - 1
   /// (discrete); negative = stable.

@@ -102,8 +102,8 @@ double clearance(cd l, double h) {
 }
 
 // The verdict from every eigenvalue of A (dense LAPACK dgeev), with the rounding bound of
-// boundary_clearance: min(kappa eps, sqrt(eps)) ||A||_F, kappa = ||x|| ||y|| / |y^H x| from
-// inverse iteration (right and left vectors) for the eigenvalues within sqrt(eps) ||A||_F of the
+// boundary_clearance: min(kappa n eps, sqrt(n eps)) ||A||_F, kappa = ||x|| ||y|| / |y^H x| from
+// inverse iteration (right and left vectors) for the eigenvalues within sqrt(n eps) ||A||_F of the
 // boundary only (the bound of every other eigenvalue is smaller than its distance).
 StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
   const Eigen::Index n = static_cast<Eigen::Index>(A.rows());
@@ -111,8 +111,10 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
       lapack_eigenvalues(MatrixXd(A), "sparse spectrum: the dense eigenvalue certificate");
   std::vector<double> wr(n), wi(n);
   for (Eigen::Index k = 0; k < n; ++k) wr[k] = ev[k].real(), wi[k] = ev[k].imag();
-  const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
-  const double cap = std::sqrt(eps) * norm;
+  // The backward error of dgeev, n eps ||A||_F (as boundary_clearance).
+  const double n_eps = static_cast<double>(n) * std::numeric_limits<double>::epsilon();
+  const double norm = A.norm();
+  const double cap = std::sqrt(n_eps) * norm;
   StabilityAssessment out;
   Index nearest = 0;
   for (Eigen::Index k = 0; k < n; ++k) {
@@ -144,7 +146,7 @@ StabilityAssessment dense_certificate(const SparseMatrixD& A, double h) {
       const Eigen::VectorXcd z = inverse_iteration(*lut, sigma);  // conj(left vector)
       const double yx = std::abs(cd(z.transpose() * x));
       const double kappa = yx > 0.0 ? 1.0 / yx : std::numeric_limits<double>::infinity();
-      if (std::isfinite(kappa)) bound = std::min(kappa * eps, std::sqrt(eps)) * norm;
+      if (std::isfinite(kappa)) bound = std::min(kappa * n_eps, std::sqrt(n_eps)) * norm;
     } catch (const NumericalError&) {
       // sigma I - A singular to KLU: keep the cap
     }

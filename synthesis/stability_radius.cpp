@@ -436,7 +436,12 @@ BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
   MatrixXcd V = es.eigenvectors();
   for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
   const Eigen::VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
+  // The eigensolver's backward error: n eps ||A||_F (the Hessenberg QR algorithm's bound is a
+  // modest multiple of n eps ||A||). With eps ||A||_F alone, OpenBLAS's dgeev put the pair on the
+  // unit circle of a 300-state loop (SparseVerdictStress) farther inside than its bound, and the
+  // marginal loop was called stable.
   const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
+  const double n_eps = static_cast<double>(A.rows()) * eps;
   auto distance = [&](Index k) { return h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real(); };
   for (Index k = 0; k < ev.size(); ++k) {
     if (!is_stable_eigenvalue(ev[k], h)) {
@@ -448,8 +453,9 @@ BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
     }
   }
   for (Index k = 0; k < ev.size(); ++k) {
-    const double bound = std::isfinite(kappa[k]) ? std::min(kappa[k] * eps, std::sqrt(eps)) * norm
-                                                 : std::sqrt(eps) * norm;
+    const double bound = std::isfinite(kappa[k])
+                             ? std::min(kappa[k] * n_eps, std::sqrt(n_eps)) * norm
+                             : std::sqrt(n_eps) * norm;
     if (!(distance(k) > bound)) {
       out.clear = false;
       out.eigenvalue = ev[k];

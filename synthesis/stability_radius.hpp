@@ -43,9 +43,10 @@ struct RealMuGradient {
 RealMuGradient real_mu_gradient(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 
 /// Whether every eigenvalue of A is certifiably on the stable side: farther from the stability
-/// boundary than its rounding error, the first-order bound kappa_k eps ||A||_F (kappa_k =
-/// ||y_k|| ||x_k|| with y_k^H x_k = 1), capped at sqrt(eps) ||A||_F, the size of the rounding
-/// split of a double defective eigenvalue. A pole on the boundary may be computed on its stable
+/// boundary than its rounding error, the first-order bound kappa_k n eps ||A||_F (kappa_k =
+/// ||y_k|| ||x_k|| with y_k^H x_k = 1; n eps ||A||_F the eigensolver's backward error for n
+/// states), capped at sqrt(n eps) ||A||_F, the size of the rounding split of a double defective
+/// eigenvalue. A pole on the boundary may be computed on its stable
 /// side (s = 0 came out as -8e-17); r_R, r_C and the realization search treat such a loop as not
 /// stable. Distances are signed: -Re(lambda) (continuous) or 1 - |lambda| (discrete, h > 0).
 struct BoundaryClearance {
