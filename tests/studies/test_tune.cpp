@@ -77,6 +77,10 @@ TEST(QuadrotorTune, RealRadiusIsIncreasedBySlsqp) {
   KEEL_REQUIRE_SOLVERS("nlopt:slsqp");
   LqrTuningOptions o;
   o.objective = LqrTuningObjective::RealRadius;
+  // max r_R is non-smooth with several local maxima: from the nominal weights alone SLSQP stops
+  // at 1.19x with OpenBLAS's LAPACK and above 1.5x with ATLAS's (last bits of the same
+  // decompositions); two random starts besides make the best run reach the same optimum on both.
+  o.random_starts = 2;
   const LqrWeightTuning problem = quadrotor_lqr_tuning(o);
   const nlohmann::json report = lqr_tuning_report("quadrotor", problem, {"nlopt:slsqp"}, {});
   EXPECT_TRUE(report["runs"][0]["accepted"].get<bool>());
