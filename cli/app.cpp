@@ -10,6 +10,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <iomanip>
@@ -49,6 +50,7 @@
 #include "studies/stability_analysis.hpp"
 #include "studies/time_delay.hpp"
 #include "studies/tune.hpp"
+#include "synthesis/blas_runtime.hpp"
 
 namespace {
 
@@ -1270,6 +1272,10 @@ int keel::cli::run(int argc, char** argv) {
   if (mpi.launched_without_mpi()) {
     return mpi.fail("keel: started by an MPI launcher, but built without -DKEEL_WITH_MPI=ON", 2);
   }
+  // One BLAS thread unless the user chose a count (OPENBLAS_NUM_THREADS): keel's dense matrices
+  // are small, and with a second OpenBLAS thread on a loaded 2-core machine the order-200 CARE
+  // took 15 times as long (docs/benchmarks.md, keel on each BLAS).
+  if (std::getenv("OPENBLAS_NUM_THREADS") == nullptr) keel::set_blas_threads(1);
   Context ctx{mpi};
   CLI::App app{"keel: non-fragile controller synthesis"};
   app.require_subcommand(0, 1);

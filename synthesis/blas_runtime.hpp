@@ -3,7 +3,8 @@
 // Debian's alternatives (OpenBLAS when installed, else ATLAS or the reference BLAS) or
 // LD_LIBRARY_PATH. OpenBLAS's pthread build runs one thread per core by default; where the caller
 // already runs work in parallel (`keel bench --jobs N`, ctest -j) that oversubscribes the cores,
-// so such callers pin it to one thread with ScopedBlasThreads.
+// so such callers pin it to one thread with ScopedBlasThreads; the keel command runs one thread
+// unless OPENBLAS_NUM_THREADS is set (docs/benchmarks.md, keel on each BLAS).
 #pragma once
 
 #include <string>
