@@ -8,6 +8,7 @@
 #include "base/error.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/realization.hpp"
+#include "synthesis/wcpg.hpp"
 
 namespace keel {
 
@@ -288,16 +289,41 @@ double L2SensitivityOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T,
 
 namespace {
 
-void fwl_check_noise_options(const RoundoffNoiseOptions& o, const char* who) {
+void fwl_check_noise_options(const RoundoffNoiseOptions& o, const char* who,
+                             bool worst_case_allowed) {
   if (!(o.quantization_step > 0.0) || !std::isfinite(o.quantization_step)) {
     throw InvalidArgument(std::string(who) +
                           ": RoundoffNoiseOptions.quantization_step must be finite and > 0");
   }
-  if (o.scaling == DynamicRangeScaling::WorstCase) {
+  if (o.scaling == DynamicRangeScaling::WorstCase && !worst_case_allowed) {
     throw InvalidArgument(std::string(who) +
-                          ": RoundoffNoiseOptions.scaling = WorstCase (l1 / worst-case peak gain "
-                          "scaling) is not implemented yet");
+                          ": RoundoffNoiseOptions.scaling = WorstCase does not apply (the worst-"
+                          "case peak gain is not differentiable in T; roundoff_noise takes it)");
   }
+}
+
+// Worst-case scale factors: the guaranteed upper bound on max_k |x_c,i(k)| for |r_j| <= 1, the
+// row sums of the WCPG enclosure from r to the controller states (synthesis/wcpg.hpp).
+VectorXd fwl_worst_case_scaling(const FwlParts& f, double h, const char* who) {
+  const Index n = f.A.rows(), nc = f.nc;
+  MatrixXd C = MatrixXd::Zero(nc, n);
+  C.rightCols(nc).setIdentity();
+  WcpgOptions wo;
+  wo.epsilon = 1e-6;
+  const WcpgResult w = wcpg(StateSpace(f.A, f.BR, C, MatrixXd::Zero(nc, f.BR.cols()), h), wo);
+  VectorXd s = w.upper.rowwise().sum();
+  for (Index i = 0; i < nc; ++i) {
+    if (w.status == WcpgStatus::Undefined || !std::isfinite(s[i])) {
+      throw NumericalError(std::string(who) + ": worst-case scaling: no finite peak gain bound (" +
+                           w.reason + ")");
+    }
+    if (!(s[i] > 0.0)) {
+      throw NumericalError(std::string(who) + ": controller state " + std::to_string(i) +
+                           " is not reached by the exogenous input: worst-case scaling is "
+                           "undefined");
+    }
+  }
+  return s;
 }
 
 // l2 scale factors sqrt(K_ii); NumericalError for a state not excited by r.
@@ -318,8 +344,8 @@ VectorXd fwl_l2_scaling(const MatrixXd& K, const char* who) {
 
 RoundoffNoise roundoff_noise(const ClosedLoop& loop, const RoundoffNoiseOptions& options) {
   fwl_check_discrete(loop, "roundoff_noise");
-  fwl_check_noise_options(options, "roundoff_noise");
-  const bool scaled = options.scaling == DynamicRangeScaling::L2;
+  fwl_check_noise_options(options, "roundoff_noise", true);
+  const bool scaled = options.scaling != DynamicRangeScaling::None;
   fwl_check_channels(options.channels, scaled, "RoundoffNoiseOptions");
   const FwlParts f = fwl_parts(loop, options.channels);
   const Index m = f.m, nc = f.nc;
@@ -338,8 +364,12 @@ RoundoffNoise roundoff_noise(const ClosedLoop& loop, const RoundoffNoiseOptions&
     gu += (f.M1.transpose() * fwl_obs_gramian(f.A, f.Cu) * f.M1).diagonal();
   }
   if (scaled && nc > 0) {
-    const MatrixXd P = fwl_ctrb_gramian(f.A, f.BR);
-    out.state_scaling = fwl_l2_scaling(P.bottomRightCorner(nc, nc), "roundoff_noise");
+    if (options.scaling == DynamicRangeScaling::L2) {
+      const MatrixXd P = fwl_ctrb_gramian(f.A, f.BR);
+      out.state_scaling = fwl_l2_scaling(P.bottomRightCorner(nc, nc), "roundoff_noise");
+    } else {
+      out.state_scaling = fwl_worst_case_scaling(f, loop.sample_time, "roundoff_noise");
+    }
     // T = diag(s): (T^T W T)_kk = s_k^2 W_kk.
     const VectorXd s2 = out.state_scaling.cwiseAbs2();
     gy.tail(nc) = gy.tail(nc).cwiseProduct(s2);
@@ -359,7 +389,7 @@ RoundoffNoise roundoff_noise(const ClosedLoop& loop, const RoundoffNoiseOptions&
 RoundoffNoiseOfTransform::RoundoffNoiseOfTransform(const ClosedLoop& loop,
                                                    const RoundoffNoiseOptions& options) {
   fwl_check_discrete(loop, "RoundoffNoiseOfTransform");
-  fwl_check_noise_options(options, "RoundoffNoiseOfTransform");
+  fwl_check_noise_options(options, "RoundoffNoiseOfTransform", false);
   scaled_ = options.scaling == DynamicRangeScaling::L2;
   fwl_check_channels(options.channels, scaled_, "RoundoffNoiseOptions");
   const FwlParts f = fwl_parts(loop, options.channels);
@@ -391,7 +421,7 @@ RoundoffNoiseOfTransform::RoundoffNoiseOfTransform(const StateSpace& controller,
         "RoundoffNoiseOfTransform: controller.sample_time must be > 0 (continuous controller: "
         "roundoff noise is a discrete-time model)");
   }
-  fwl_check_noise_options(options, "RoundoffNoiseOfTransform");
+  fwl_check_noise_options(options, "RoundoffNoiseOfTransform", false);
   const FwlChannels def;
   const FwlChannels& ch = options.channels;
   if (ch.input_disturbance != def.input_disturbance ||

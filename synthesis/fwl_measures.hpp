@@ -89,8 +89,11 @@ enum class DynamicRangeScaling {
   /// The scaled noise gain of the state rows is sum_i K_ii(T) W_ii(T), invariant under diagonal
   /// scaling of T.
   L2,
-  /// Reserved hook for worst-case (l1 / worst-case peak gain) scaling: K_ii is to be replaced by
-  /// the squared worst-case peak gain from r to x_c,i. Not implemented yet: InvalidArgument.
+  /// Worst-case (l-infinity) scaling: state i divided by the guaranteed upper bound of the
+  /// worst-case peak gain from r to x_c,i (the row sum of the WCPG enclosure, synthesis/wcpg.hpp,
+  /// width 1e-6 relative), so that |r_j| <= 1 can never drive a scaled state above 1. The scaled
+  /// gain of the state rows is sum_i s_i^2 W_ii. roundoff_noise only: the peak gain is not
+  /// differentiable in T, so RoundoffNoiseOfTransform refuses it (InvalidArgument).
   WorstCase,
 };
 
@@ -127,9 +130,9 @@ struct RoundoffNoise {
 
 /// The roundoff noise of the loop's controller realization, after the options' dynamic-range
 /// scaling. gain / power entries are +inf for an unstable loop. InvalidArgument for a continuous
-/// loop, a bad quantization step, no chosen output (or no input with L2 scaling), WorstCase
-/// scaling; NumericalError when a controller state is not excited by r (zero Gramian entry, l2
-/// scaling undefined).
+/// loop, a bad quantization step, no chosen output (or no input with L2 or WorstCase scaling);
+/// NumericalError when a controller state is not excited by r (zero Gramian entry or peak gain:
+/// the scaling is undefined).
 RoundoffNoise roundoff_noise(const ClosedLoop& loop, const RoundoffNoiseOptions& options = {});
 
 /// The roundoff noise gain (RoundoffNoise::gain, per unit row-noise variance) as a function of a

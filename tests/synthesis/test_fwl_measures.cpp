@@ -260,6 +260,52 @@ TEST(FwlMeasures, UnscaledNoiseGainIsNotScaleInvariantButL2ScaledIs) {
   EXPECT_LE(fwl_rel(scaled.value(D), scaled.value(MatrixXd::Identity(nc, nc))), 1e-12);
 }
 
+// Worst-case scaling against an independent computation: the peak gains from r to each
+// controller state by a long-double sum of |C A^k B| over 20,000 steps, the loop transformed by
+// T = diag(s) and its unscaled gain; and invariance under a diagonal scaling of the realization.
+TEST(FwlMeasures, WorstCaseScalingIsThePeakGainScaledGain) {
+  int checked = 0;
+  for (const std::string name : {"mimo2x2_current_similar", "siso4_current_companion"}) {
+    const FwlCase c = fwl_case_named(name);
+    const ClosedLoop loop = form_closed_loop(c.plant, c.controller);
+    const Index nc = loop.controller_order, n = loop.plant_order + nc;
+    const Index m = c.plant.inputs();
+    // x(k+1) = A_cl x + [B_p; 0] w (the default channel: disturbance at the plant input).
+    const MatrixXd A = loop.A_cl();
+    MatrixXd B = MatrixXd::Zero(n, m);
+    B.topRows(loop.plant_order) = c.plant.B();
+    Eigen::Matrix<long double, Eigen::Dynamic, Eigen::Dynamic> P = B.cast<long double>();
+    const auto Al = A.cast<long double>();
+    Eigen::Matrix<long double, Eigen::Dynamic, 1> peak =
+        Eigen::Matrix<long double, Eigen::Dynamic, 1>::Zero(nc);
+    for (int k = 0; k < 20000; ++k) {
+      peak += P.bottomRows(nc).cwiseAbs().rowwise().sum();
+      P = Al * P;
+    }
+    RoundoffNoiseOptions wc;
+    wc.scaling = DynamicRangeScaling::WorstCase;
+    const RoundoffNoise r = roundoff_noise(loop, wc);
+    for (Index i = 0; i < nc; ++i) {
+      EXPECT_LE(fwl_rel(r.state_scaling[i], static_cast<double>(peak[i])), 1e-5) << name;
+      EXPECT_GE(r.state_scaling[i], static_cast<double>(peak[i]) * (1 - 1e-12)) << name;
+    }
+    const MatrixXd T = r.state_scaling.asDiagonal();
+    RoundoffNoiseOptions none;
+    none.scaling = DynamicRangeScaling::None;
+    const RoundoffNoise direct =
+        roundoff_noise(form_closed_loop(c.plant, fwl_transformed(c.controller, T)), none);
+    EXPECT_LE(fwl_rel(r.gain, direct.gain), 1e-9) << name;
+    // A diagonal rescaling of the realization changes nothing after worst-case scaling.
+    MatrixXd D = MatrixXd::Identity(nc, nc);
+    D(0, 0) = 7.0;
+    const RoundoffNoise rescaled =
+        roundoff_noise(form_closed_loop(c.plant, fwl_transformed(c.controller, D)), wc);
+    EXPECT_LE(fwl_rel(rescaled.gain, r.gain), 1e-6) << name;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 2);
+}
+
 TEST(FwlMeasures, SkipTrivialDropsExactEntriesAndRows) {
   // Companion-form controller: X has exact 0 / 1 entries, and the state rows 1..n-1 of
   // [B_c A_c] are shifts (0 / 1 only), computed exactly.
@@ -312,8 +358,8 @@ TEST(FwlMeasures, BadInputAndUndefinedCases) {
   RoundoffNoiseOptions no;
   no.scaling = DynamicRangeScaling::WorstCase;
   try {
-    roundoff_noise(loop, no);
-    ADD_FAILURE() << "WorstCase accepted";
+    RoundoffNoiseOfTransform t(loop, no);
+    ADD_FAILURE() << "WorstCase accepted by the transform class";
   } catch (const InvalidArgument& e) {
     EXPECT_NE(std::string(e.what()).find("scaling"), std::string::npos) << e.what();
   }
