@@ -1,11 +1,11 @@
 #include "synthesis/fragility.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
 #include "base/error.hpp"
+#include "synthesis/realization.hpp"
 
 namespace keel {
 
@@ -276,26 +276,8 @@ double PsiOfTransform::value_and_gradient(const Eigen::Ref<const MatrixXd>& T,
 }
 
 double PsiOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T, MatrixXd* grad) const {
-  if (T.rows() != nc_ || T.cols() != nc_) {
-    throw InvalidArgument("PsiOfTransform: T is " + std::to_string(T.rows()) + "x" +
-                          std::to_string(T.cols()) + ", expected " + std::to_string(nc_) + "x" +
-                          std::to_string(nc_) + " (controller order)");
-  }
   const Index m = m_, p = p_, nc = nc_, N = s_.eigenvalues.size();
-  MatrixXd Tinv = MatrixXd::Identity(nc, nc);
-  if (nc > 0) {
-    const Eigen::PartialPivLU<MatrixXd> lu(T);
-    // Cheap singularity test (this is the hot path): ratio of the extreme LU pivots.
-    const auto piv = lu.matrixLU().diagonal().cwiseAbs();
-    const double ratio = piv.minCoeff() / piv.maxCoeff();
-    if (!(ratio >= 1e-14)) {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.3e", ratio);
-      throw NumericalError("PsiOfTransform: T is singular to working precision (LU pivot ratio " +
-                           std::string(buf) + " < 1e-14)");
-    }
-    Tinv = lu.inverse();
-  }
+  const MatrixXd Tinv = similarity_inverse(T, nc, "PsiOfTransform");
   // Entry weights at T: W (no copy on the additive hot path), or W .* X(T).^2.
   MatrixXd XT, Gm;
   if (perturbation_ == Perturbation::Multiplicative) {

@@ -1,7 +1,6 @@
 #include "synthesis/fwl_measures.hpp"
 
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -108,27 +107,6 @@ bool fwl_is_stable(const MatrixXd& A) {
     throw NumericalError("fwl: the closed-loop eigenvalue iteration did not converge");
   }
   return es.eigenvalues().cwiseAbs().maxCoeff() < 1.0;
-}
-
-// Inverse of a controller similarity, NumericalError when singular to working precision.
-MatrixXd fwl_inverse(const Eigen::Ref<const MatrixXd>& T, Index nc, const char* who) {
-  if (T.rows() != nc || T.cols() != nc) {
-    throw InvalidArgument(std::string(who) + ": T is " + std::to_string(T.rows()) + "x" +
-                          std::to_string(T.cols()) + ", expected " + std::to_string(nc) + "x" +
-                          std::to_string(nc) + " (controller order)");
-  }
-  if (nc == 0) return MatrixXd(0, 0);
-  const Eigen::PartialPivLU<MatrixXd> lu(T);
-  const auto piv = lu.matrixLU().diagonal().cwiseAbs();
-  const double ratio = piv.minCoeff() / piv.maxCoeff();
-  if (!(ratio >= 1e-14)) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.3e", ratio);
-    throw NumericalError(std::string(who) +
-                         ": T is singular to working precision (LU pivot ratio " + buf +
-                         " < 1e-14)");
-  }
-  return lu.inverse();
 }
 
 // 1 for a row of X with a nonzero weight, 0 for a row of trivial entries only (SkipTrivial).
@@ -240,7 +218,7 @@ double L2SensitivityOfTransform::value_and_gradient(const Eigen::Ref<const Matri
 
 double L2SensitivityOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T,
                                           MatrixXd* grad) const {
-  const MatrixXd Tinv = fwl_inverse(T, nc_, "L2SensitivityOfTransform");
+  const MatrixXd Tinv = similarity_inverse(T, nc_, "L2SensitivityOfTransform");
   const Index m = m_, p = p_, nc = nc_, mr = m + nc, pc = p + nc;
   // alpha_i = D_T e_i (columns of diag(I_m, T)), beta_j = E_T^T e_j (columns of
   // diag(I_p, T^-T)); A2, B2 hold vec(alpha_i alpha_i^T), vec(beta_j beta_j^T).
@@ -460,7 +438,7 @@ double RoundoffNoiseOfTransform::value_and_gradient(const Eigen::Ref<const Matri
 double RoundoffNoiseOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T,
                                           MatrixXd* grad) const {
   const Index nc = K_.rows();
-  const MatrixXd Tinv = fwl_inverse(T, nc, "RoundoffNoiseOfTransform");
+  const MatrixXd Tinv = similarity_inverse(T, nc, "RoundoffNoiseOfTransform");
   if (nc == 0) {
     if (grad) grad->resize(0, 0);
     return c_;

@@ -127,6 +127,7 @@ ImplicitFixedPoint::ImplicitFixedPoint(const ImplicitForm& form, ImplicitFormats
         coefficient_format(Z.block(r0, c0, rows, cols), f_.coefficient_bits);
   }
   zq_ = MatrixXd::Zero(Z.rows(), Z.cols());
+  zq_.topLeftCorner(l, l).diagonal().setConstant(-1.0);  // J's unit diagonal: implicit, exact
   for (Index i = 0; i < Z.rows(); ++i) {
     ImplicitRow row;
     row.target = i < l ? f_.t[static_cast<std::size_t>(i)]
@@ -135,7 +136,6 @@ ImplicitFixedPoint::ImplicitFixedPoint(const ImplicitForm& form, ImplicitFormats
     // Sources: t_1 .. t_{i-1} for intermediate i, all t for the others; x and e always.
     const Index t_end = i < l ? i : l;
     std::vector<int> product_bits;
-    double worst = 0.0;  // worst-case |sum| in units of 2^-max product bits, computed below
     for (Index j = 0; j < Z.cols(); ++j) {
       if (j < l && j >= t_end) continue;
       if (Z(i, j) == 0.0) continue;
@@ -152,7 +152,7 @@ ImplicitFixedPoint::ImplicitFixedPoint(const ImplicitForm& form, ImplicitFormats
     int acc = product_bits.empty() ? row.target.fractional_bits
                                    : *std::max_element(product_bits.begin(), product_bits.end());
     for (;; --acc) {
-      worst = 0.0;
+      double worst = 0.0;
       for (std::size_t k = 0; k < row.terms.size(); ++k) {
         const FixedPointFormat& sf = sources[static_cast<std::size_t>(row.terms[k].source)];
         worst += std::abs(static_cast<double>(row.terms[k].coefficient)) *
@@ -173,7 +173,6 @@ ImplicitFixedPoint::ImplicitFixedPoint(const ImplicitForm& form, ImplicitFormats
 
 void ImplicitFixedPoint::reset() {
   x_ = VectorXi64::Zero(form_.states());
-  t_ = VectorXi64::Zero(form_.intermediates());
   saturations_.assign(rows_.size(), 0);
 }
 
@@ -205,7 +204,6 @@ VectorXi64 ImplicitFixedPoint::step(const VectorXi64& e) {
       u[i - l - n] = v;
     }
   }
-  t_ = s.head(l);
   x_ = x_next;
   return u;
 }

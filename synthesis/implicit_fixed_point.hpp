@@ -75,7 +75,8 @@ class ImplicitFixedPoint {
   const ImplicitFormats& formats() const { return f_; }
   /// Rows in evaluation order: t_1 .. t_l, x_1(k+1) .. x_n(k+1), u_1 .. u_m.
   const std::vector<ImplicitRow>& rows() const { return rows_; }
-  /// The quantized coefficients as reals (Z with every used entry rounded).
+  /// The quantized coefficients as reals: Z with every used entry rounded (J's unit diagonal,
+  /// which is implicit, kept), so form().with_z(quantized_z()) is the implemented form.
   const Eigen::MatrixXd& quantized_z() const { return zq_; }
   const VectorXi64& state() const { return x_; }
   /// Saturations so far, per row (same order as rows()).
@@ -86,7 +87,7 @@ class ImplicitFixedPoint {
   ImplicitFormats f_;
   std::vector<ImplicitRow> rows_;
   Eigen::MatrixXd zq_;
-  VectorXi64 x_, t_;
+  VectorXi64 x_;
   std::vector<long> saturations_;
 };
 

@@ -20,7 +20,8 @@ std::string sif_shape(const MatrixXd& m) {
   return std::to_string(m.rows()) + " x " + std::to_string(m.cols());
 }
 
-void sif_expect_shape(const MatrixXd& m, Index rows, Index cols, const char* name) {
+void sif_expect_shape(const Eigen::Ref<const MatrixXd>& m, Index rows, Index cols,
+                      const char* name) {
   if (m.rows() != rows || m.cols() != cols) {
     throw InvalidArgument(std::string("implicit form: ") + name + " is " + sif_shape(m) +
                           ", expected " + std::to_string(rows) + " x " + std::to_string(cols));
@@ -61,6 +62,23 @@ MatrixXd ImplicitForm::Z() const {
   MatrixXd z(l + n + m, l + n + p);
   z << -J, M, N, K, P, Q, L, R, S;
   return z;
+}
+
+ImplicitForm ImplicitForm::with_z(const Eigen::Ref<const MatrixXd>& z) const {
+  const Index l = intermediates(), n = states(), m = outputs(), p = inputs();
+  sif_expect_shape(z, l + n + m, l + n + p, "Z");
+  ImplicitForm f = *this;
+  f.J = -z.block(0, 0, l, l);
+  f.M = z.block(0, l, l, n);
+  f.N = z.block(0, l + n, l, p);
+  f.K = z.block(l, 0, n, l);
+  f.P = z.block(l, l, n, n);
+  f.Q = z.block(l, l + n, n, p);
+  f.L = z.block(l + n, 0, m, l);
+  f.R = z.block(l + n, l, m, n);
+  f.S = z.block(l + n, l + n, m, p);
+  validate_implicit_form(f);
+  return f;
 }
 
 StateSpace ImplicitForm::state_space() const {

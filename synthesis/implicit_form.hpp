@@ -44,6 +44,10 @@ struct ImplicitForm {
   Eigen::Index outputs() const { return S.rows(); }        ///< m
   /// Z = [-J M N; K P Q; L R S].
   Eigen::MatrixXd Z() const;
+  /// The same structure (sizes, `structure`, `exact`, sample time) with the coefficients of Z
+  /// (the inverse of Z()); InvalidArgument for a Z of another shape or a J that is not unit lower
+  /// triangular.
+  ImplicitForm with_z(const Eigen::Ref<const Eigen::MatrixXd>& Z) const;
   /// The equivalent shift-operator state space (A, B, C, D) with the same sample time.
   StateSpace state_space() const;
   /// Y1 ((m + n) x (l + n + m)) and Y2 ((l + n + p) x (p + n)) with dX = Y1 dZ Y2 to first order

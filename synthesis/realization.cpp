@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -206,6 +207,26 @@ StateSpace with_matrices(const StateSpace& like, MatrixXd A, MatrixXd B, MatrixX
 }
 
 }  // namespace
+
+MatrixXd similarity_inverse(const Eigen::Ref<const MatrixXd>& T, Index n, const char* who) {
+  if (T.rows() != n || T.cols() != n) {
+    throw InvalidArgument(std::string(who) + ": T is " + std::to_string(T.rows()) + "x" +
+                          std::to_string(T.cols()) + ", expected " + std::to_string(n) + "x" +
+                          std::to_string(n) + " (controller order)");
+  }
+  if (n == 0) return MatrixXd(0, 0);
+  const Eigen::PartialPivLU<MatrixXd> lu(T);
+  const auto piv = lu.matrixLU().diagonal().cwiseAbs();
+  const double ratio = piv.minCoeff() / piv.maxCoeff();
+  if (!(ratio >= 1e-14)) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.3e", ratio);
+    throw NumericalError(std::string(who) +
+                         ": T is singular to working precision (LU pivot ratio " + buf +
+                         " < 1e-14)");
+  }
+  return lu.inverse();
+}
 
 StateSpace similarity_transform(const StateSpace& sys, const Eigen::Ref<const MatrixXd>& T) {
   const Index n = sys.order();

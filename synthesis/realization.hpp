@@ -16,6 +16,13 @@ namespace keel {
 /// T is singular to working precision (reciprocal condition number below 1e-14).
 StateSpace similarity_transform(const StateSpace& sys, const Eigen::Ref<const Eigen::MatrixXd>& T);
 
+/// T^-1 for a similarity T of an n-state controller, checked cheaply for the objectives' hot
+/// paths: InvalidArgument "WHO: T is RxC, expected nxn (controller order)" for a wrong size,
+/// NumericalError when the ratio of the extreme LU pivots is below 1e-14 (singular to working
+/// precision). 0 x 0 for n = 0.
+Eigen::MatrixXd similarity_inverse(const Eigen::Ref<const Eigen::MatrixXd>& T, Eigen::Index n,
+                                   const char* who);
+
 /// A realization together with the transform that produced it from the original.
 struct TransformedRealization {
   StateSpace system;

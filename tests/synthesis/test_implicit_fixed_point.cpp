@@ -116,23 +116,6 @@ std::vector<VectorXd> ifp_exact_run(const StateSpace& c, const std::vector<Vecto
   return u;
 }
 
-// The form with the simulator's rounded coefficients (J's unit diagonal restored).
-ImplicitForm ifp_with_z(const ImplicitForm& f, const MatrixXd& Zq) {
-  const Index l = f.intermediates(), n = f.states(), m = f.outputs(), p = f.inputs();
-  ImplicitForm g = f;
-  g.J = MatrixXd::Identity(l, l) - Zq.block(0, 0, l, l);
-  g.J.diagonal().setOnes();
-  g.M = Zq.block(0, l, l, n);
-  g.N = Zq.block(0, l + n, l, p);
-  g.K = Zq.block(l, 0, n, l);
-  g.P = Zq.block(l, l, n, n);
-  g.Q = Zq.block(l, l + n, n, p);
-  g.L = Zq.block(l + n, 0, m, l);
-  g.R = Zq.block(l + n, l, m, n);
-  g.S = Zq.block(l + n, l + n, m, p);
-  return g;
-}
-
 // The signals' rounding is all that separates the integer program from the same coefficients in
 // double: the simulator's outputs follow the double run of its rounded coefficients to within
 // a few least significant bits' worth, 2^12 times closer at 28 bits than at 16.
@@ -155,7 +138,7 @@ TEST(ImplicitFixedPoint, FollowsTheExactControllerToWithinItsRounding) {
       for (int W : {16, 28}) {
         ImplicitFixedPoint sim(f, implicit_formats(f, W, 1.0));
         const std::vector<VectorXd> exact =
-            ifp_exact_run(ifp_with_z(f, sim.quantized_z()).state_space(), e);
+            ifp_exact_run(f.with_z(sim.quantized_z()).state_space(), e);
         double worst = 0.0;
         for (std::size_t k = 0; k < e.size(); ++k) {
           worst = std::max(worst, (sim.step_real(e[k]) - exact[k]).cwiseAbs().maxCoeff());

@@ -64,22 +64,6 @@ StateSpace sif_random_siso(std::mt19937& rng, Index n, double h) {
   return discretize(test::random_system(rng, n, 1, 1, true, true), h, Discretization::Tustin);
 }
 
-// The form with Z replaced (blocks cut from Z by the form's sizes).
-ImplicitForm sif_with_z(const ImplicitForm& f, const MatrixXd& Z) {
-  const Index l = f.intermediates(), n = f.states(), m = f.outputs(), p = f.inputs();
-  ImplicitForm g = f;
-  g.J = -Z.block(0, 0, l, l);
-  g.M = Z.block(0, l, l, n);
-  g.N = Z.block(0, l + n, l, p);
-  g.K = Z.block(l, 0, n, l);
-  g.P = Z.block(l, l, n, n);
-  g.Q = Z.block(l, l + n, n, p);
-  g.L = Z.block(l + n, 0, m, l);
-  g.R = Z.block(l + n, l, m, n);
-  g.S = Z.block(l + n, l + n, m, p);
-  return g;
-}
-
 // Entries of Z that may move without leaving the form (J keeps its unit diagonal and zero upper
 // triangle).
 bool sif_movable(const ImplicitForm& f, Index i, Index j) {
@@ -159,6 +143,8 @@ TEST(ImplicitForm, DfiitCoefficientsAreTheTransferFunctionsAndDeltaIsExactlyShif
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(f.J(i + 1, 0), a[static_cast<std::size_t>(i)], 1e-15);
   for (int i = 0; i < 4; ++i) EXPECT_NEAR(f.N(i, 0), b[static_cast<std::size_t>(i)], 1e-15);
   EXPECT_TRUE(f.P.isZero());
+  EXPECT_TRUE(f.with_z(f.Z()).Z() == f.Z());  // with_z is the inverse of Z()
+  EXPECT_THROW(f.with_z(MatrixXd::Zero(2, 2)), InvalidArgument);
   // Delta form with a power of two: K = Delta I marked exact, a non-power of two not.
   std::mt19937 rng(8);
   const StateSpace c = sif_random_siso(rng, 3, 0.01);
@@ -191,7 +177,7 @@ TEST(ImplicitForm, ParameterMapAndEigenvalueSensitivitiesMatchCentralDifferences
           MatrixXd Zp = Z, Zm = Z;
           Zp(i, j) += step;
           Zm(i, j) -= step;
-          return std::pair{sif_with_z(f, Zp), sif_with_z(f, Zm)};
+          return std::pair{f.with_z(Zp), f.with_z(Zm)};
         };
         const auto [xp, xm] = perturbed(1e-6);
         const MatrixXd dX =
