@@ -33,12 +33,20 @@ Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M) {
   return s;
 }
 
+std::ptrdiff_t zgesdd_slack(std::ptrdiff_t rows) {
+  return rows + 32;
+}
+
 Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXcd>& M) {
   const lapack_int m = static_cast<lapack_int>(M.rows()), n = static_cast<lapack_int>(M.cols());
   Eigen::VectorXd s(std::min(m, n));
   if (s.size() == 0) return s;
-  Eigen::MatrixXcd a = M;
-  check(LAPACKE_zgesdd(LAPACK_COL_MAJOR, 'N', m, n, a.data(), m, s.data(), nullptr, 1, nullptr, 1),
+  // The m x n matrix followed by zgesdd_slack(m) zeros (see svd.hpp: OpenBLAS 0.3.21's zgemv_n
+  // reads up to a column past the end of the matrix it is given).
+  Eigen::VectorXcd buffer = Eigen::VectorXcd::Zero(M.size() + zgesdd_slack(m));
+  Eigen::Map<Eigen::MatrixXcd>(buffer.data(), m, n) = M;
+  check(LAPACKE_zgesdd(LAPACK_COL_MAJOR, 'N', m, n, buffer.data(), m, s.data(), nullptr, 1, nullptr,
+                       1),
         "zgesdd");
   return s;
 }

@@ -46,7 +46,12 @@ function(keel_add_test_folder folder)
                        ENVIRONMENT ${KEEL_TEST_ENVIRONMENT})
 endfunction()
 
+# test_svd.cpp calls LAPACKE itself (behind a guard page) with LAPACKE's complex types set to
+# std::complex, as synthesis/svd.cpp does: a unit of its own.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/synthesis/test_svd.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 keel_add_test_folder(synthesis keel_synthesis keel_models)
+target_link_libraries(keel_synthesis_tests PRIVATE PkgConfig::LAPACKE)
 keel_add_test_folder(models keel_models)
 keel_add_test_folder(problems keel_problems keel_models)
 # test_case_file checks solver names against the registry and reads problems/cases, tests/cases.

@@ -4,8 +4,20 @@
 
 #include <gtest/gtest.h>
 
+#include <sys/mman.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <complex>
+#include <cstdio>
 #include <random>
+#include <utility>
+#include <vector>
+
+// As in synthesis/svd.cpp: LAPACKE's complex types as std::complex.
+#define lapack_complex_float std::complex<float>
+#define lapack_complex_double std::complex<double>
+#include <lapacke.h>
 
 namespace keel {
 namespace {
@@ -55,6 +67,52 @@ TEST(SingularValues, ClosedFormsAndEmptyMatrices) {
   EXPECT_NEAR(u(1), 2.0, 1e-15);
   EXPECT_EQ(singular_values(Eigen::MatrixXd(0, 3)).size(), 0);
   EXPECT_EQ(singular_values(Eigen::MatrixXcd(4, 0)).size(), 0);
+}
+
+// Runs zgesdd (values only) in a child process on an m x n matrix placed so that `slack` complex
+// elements after it end exactly at an inaccessible page. True when the child ran to completion,
+// false when it was killed (the library read past the slack).
+bool zgesdd_stays_inside(int m, int n, std::ptrdiff_t slack) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const std::size_t bytes = sizeof(std::complex<double>) * (std::size_t(m) * n + slack);
+    const std::size_t page = std::size_t(sysconf(_SC_PAGESIZE)), pages = (bytes + page - 1) / page;
+    char* base = static_cast<char*>(mmap(nullptr, (pages + 1) * page, PROT_READ | PROT_WRITE,
+                                         MAP_PRIVATE | MAP_ANONYMOUS, -1, 0));
+    if (base == MAP_FAILED || mprotect(base + pages * page, page, PROT_NONE) != 0) _exit(2);
+    auto* a = reinterpret_cast<std::complex<double>*>(base + pages * page - bytes);
+    std::mt19937 rng(1000 * m + n);
+    std::normal_distribution<double> g(0.0, 1.0);
+    for (std::size_t i = 0; i < std::size_t(m) * n + slack; ++i) {
+      a[i] = i < std::size_t(m) * n ? std::complex<double>(g(rng), g(rng)) : 0.0;
+    }
+    std::vector<double> s(std::min(m, n));
+    const lapack_int info =
+        LAPACKE_zgesdd(LAPACK_COL_MAJOR, 'N', m, n, a, m, s.data(), nullptr, 1, nullptr, 1);
+    _exit(info == 0 ? 0 : 3);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+}
+
+// The slack singular_values leaves after the matrix is enough for the BLAS installed here: with
+// Debian 12's OpenBLAS zgesdd reads past the end of a bare matrix at most sizes (counted and
+// printed, not asserted: the reference BLAS reads nothing past it), never past the slack.
+TEST(SingularValues, ComplexSlackCoversTheLibrarysReadsPastTheMatrix) {
+  std::vector<std::pair<int, int>> sizes;
+  for (int m = 1; m <= 24; ++m) {
+    for (int n = 1; n <= 24; ++n) sizes.emplace_back(m, n);
+  }
+  for (const auto& mn : {std::pair{40, 39}, {60, 59}, {101, 101}, {150, 149}, {250, 250}}) {
+    sizes.push_back(mn);
+  }
+  int bare_faults = 0;
+  for (const auto& [m, n] : sizes) {
+    EXPECT_TRUE(zgesdd_stays_inside(m, n, zgesdd_slack(m))) << m << " x " << n;
+    if (!zgesdd_stays_inside(m, n, 0)) ++bare_faults;
+  }
+  std::printf("zgesdd read past a bare matrix at %d of %zu sizes\n", bare_faults, sizes.size());
 }
 
 }  // namespace
