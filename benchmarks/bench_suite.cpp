@@ -121,6 +121,12 @@ std::string objective_kind(RealizationObjective o) {
       return "max-rs";
     case RealizationObjective::Mixed:
       return "mix";
+    case RealizationObjective::L2:
+      return "min-l2";
+    case RealizationObjective::Noise:
+      return "min-noise";
+    case RealizationObjective::Weighted:
+      return "weighted";
   }
   return "min-psi";
 }

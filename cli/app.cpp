@@ -41,6 +41,7 @@
 #include "studies/case_run.hpp"
 #include "studies/certify.hpp"
 #include "studies/finite_precision.hpp"
+#include "studies/fwl_pareto.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/quadrotor.hpp"
 #include "studies/quadrotor_envelope.hpp"
@@ -270,6 +271,43 @@ int run_analyze(const std::string& case_name, double h, bool h_given, const std:
   for (const nlohmann::json& loop : a["loops"])
     rc = std::max(rc, stability_exit_code(loop["stability"]));
   return rc;
+}
+
+// `keel realize CASE --objective pareto`: the Pareto front of Psi_total, M_L2 and the noise gain
+// (studies/fwl_pareto.hpp) of a built-in case at --h (default 0.01 s) or a case file's loop (its
+// sample time, or --h for a continuous file).
+int run_realize_pareto(const std::string& case_name, const std::string& solver_name,
+                       int random_starts, double h, bool h_given, const std::string& out_dir,
+                       bool json_stdout) {
+  if (!starts_ok(random_starts)) return 2;
+  keel::studies::FwlParetoOptions o;
+  o.solver = solver_name;
+  o.search.random_starts = random_starts;
+  o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
+  keel::studies::FwlParetoResult r;
+  std::filesystem::path dir;
+  if (is_case_file(case_name)) {
+    const keel::CaseFile c = load_case_file(case_name);
+    h = case_sample_time(c, h, h_given);
+    dir = report_dir(out_dir, "pareto-" + c.name);
+    r = keel::studies::case_fwl_pareto(c, h, o);
+  } else {
+    const auto variant = parse_case(case_name);
+    if (!variant) {
+      std::cerr << "keel: realize: unknown case '" << case_name
+                << "', expected uh60, uh60-deg or a case file (FILE.json)\n";
+      return 2;
+    }
+    if (!h_given) h = 0.01;
+    dir = report_dir(out_dir, "pareto-" + case_name);
+    r = keel::studies::uh60_fwl_pareto(*variant, h, o);
+  }
+  write_report_files(dir, keel::studies::fwl_pareto_files(r), "pareto.md", "pareto.json",
+                     json_stdout);
+  return std::any_of(r.points.begin(), r.points.end(),
+                     [](const keel::studies::FwlParetoPoint& p) { return p.swept && p.accepted; })
+             ? 0
+             : 1;
 }
 
 int run_realize(const std::string& case_name, const std::string& objective,
@@ -840,8 +878,11 @@ CLI::Validator parsed_by(std::function<void(const std::string&)> parse, std::str
 const CLI::Validator kSolverName = parsed_by([](const std::string& s) { keel::solver_info(s); });
 const CLI::Validator kSolverList =
     parsed_by([](const std::string& s) { parse_solver_list(s); }, "--solvers: ");
-const CLI::Validator kRealizationObjective =
-    parsed_by([](const std::string& s) { keel::parse_realization_objective(s); }, "objective: ");
+const CLI::Validator kRealizationObjective = parsed_by(
+    [](const std::string& s) {
+      if (s != "pareto") keel::parse_realization_objective(s);
+    },
+    "objective: ");
 const CLI::Validator kTuningObjective =
     parsed_by([](const std::string& s) { keel::parse_lqr_tuning_objective(s); }, "objective: ");
 
@@ -897,9 +938,12 @@ Command add_realize(CLI::App& app, const Context& ctx) {
       "realize", "search a realization of the controller: min Psi_total, max r_R, or a mix");
   sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
       ->capture_default_str();
-  a->objective_option = sub->add_option("--objective", a->objective, "psi, rs (max r_R) or mix")
-                            ->check(kRealizationObjective)
-                            ->capture_default_str();
+  a->objective_option =
+      sub->add_option("--objective", a->objective,
+                      "psi, rs (max r_R), mix, l2 (L2 sensitivity), noise (roundoff noise gain), "
+                      "weighted (their geometric mean) or pareto (the front of psi, l2, noise)")
+          ->check(kRealizationObjective)
+          ->capture_default_str();
   a->solver_option = sub->add_option("--solver", a->solver, "solver name (keel bench lists them)")
                          ->check(kSolverName)
                          ->capture_default_str();
@@ -911,6 +955,10 @@ Command add_realize(CLI::App& app, const Context& ctx) {
           ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
   return {sub, [a, starts, h, &ctx] {
+            if (a->objective == "pareto") {
+              return run_realize_pareto(a->case_name, a->solver, a->random_starts, a->h,
+                                        h->count() > 0, ctx.out_dir, a->json);
+            }
             if (is_case_file(a->case_name)) {
               refuse_if_given(starts, "to a case file (its realize tasks' \"starts\" decide)");
               refuse_if_given(h, "to a case file (its sample_time is the loop's)");

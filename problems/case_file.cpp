@@ -1139,10 +1139,9 @@ CaseFile Parser::parse(const json& root) const {
           r.objectives.clear();
           for (std::size_t i = 0; i < jo.size(); ++i) {
             const std::string pi = index_path(p, static_cast<Index>(i));
-            const std::size_t k = choice(jo[i], pi, {"psi", "rs", "mix"}, "objective");
-            const RealizationObjective o = k == 0   ? RealizationObjective::Psi
-                                           : k == 1 ? RealizationObjective::RealRadius
-                                                    : RealizationObjective::Mixed;
+            static const std::vector<std::string> names{"psi", "rs", "mix", "l2", "noise"};
+            const RealizationObjective o =
+                parse_realization_objective(names[choice(jo[i], pi, names, "objective")]);
             if (std::find(r.objectives.begin(), r.objectives.end(), o) != r.objectives.end()) {
               fail(pi, "duplicate objective \"" + jo[i].get<std::string>() + "\"");
             }

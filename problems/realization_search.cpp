@@ -28,6 +28,11 @@ std::string sci(double v) {
   return buf;
 }
 
+bool rs_uses_fwl_measures(RealizationObjective o) {
+  return o == RealizationObjective::L2 || o == RealizationObjective::Noise ||
+         o == RealizationObjective::Weighted;
+}
+
 double cond2(const MatrixXd& T) {
   const VectorXd s = Eigen::JacobiSVD<MatrixXd>(T).singularValues();
   return s(s.size() - 1) > 0.0 ? s(0) / s(s.size() - 1) : kInf;
@@ -39,7 +44,11 @@ RealizationObjective parse_realization_objective(const std::string& name) {
   if (name == "psi") return RealizationObjective::Psi;
   if (name == "rs" || name == "rr") return RealizationObjective::RealRadius;
   if (name == "mix") return RealizationObjective::Mixed;
-  throw InvalidArgument("objective: unknown '" + name + "', expected psi, rs or mix");
+  if (name == "l2") return RealizationObjective::L2;
+  if (name == "noise") return RealizationObjective::Noise;
+  if (name == "weighted") return RealizationObjective::Weighted;
+  throw InvalidArgument("objective: unknown '" + name +
+                        "', expected psi, rs, mix, l2, noise or weighted");
 }
 
 std::string to_string(RealizationObjective objective) {
@@ -50,6 +59,12 @@ std::string to_string(RealizationObjective objective) {
       return "rs";
     case RealizationObjective::Mixed:
       return "mix";
+    case RealizationObjective::L2:
+      return "l2";
+    case RealizationObjective::Noise:
+      return "noise";
+    case RealizationObjective::Weighted:
+      return "weighted";
   }
   return "?";
 }
@@ -89,6 +104,18 @@ void RealizationSearch::check_options() const {
   if (options.random_starts < 0) {
     throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
   }
+  if (options.objective == RealizationObjective::Weighted) {
+    const auto& w = options.weights;
+    for (const auto& [v, name] : {std::pair{w.psi, "psi"}, {w.l2, "l2"}, {w.noise, "noise"}}) {
+      if (!(v >= 0.0) || !std::isfinite(v)) {
+        throw InvalidArgument(std::string("RealizationSearchOptions.weights.") + name +
+                              " must be finite and >= 0");
+      }
+    }
+    if (w.psi + w.l2 + w.noise == 0.0) {
+      throw InvalidArgument("RealizationSearchOptions.weights: all three are 0");
+    }
+  }
 }
 
 RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& controller,
@@ -120,6 +147,21 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   stability_ = assess_stability(loop_->A_cl(), loop_->sample_time);
   psi_ = std::make_unique<PsiOfTransform>(*loop_, options.fragility);
   radii_ = std::make_unique<StabilityRadiiOfTransform>(*loop_, options.radius);
+  if (rs_uses_fwl_measures(options.objective)) {
+    if (!(loop_->sample_time > 0.0)) {
+      throw InvalidArgument("RealizationSearch: objective " + to_string(options.objective) +
+                            " needs a discrete loop (the L2 sensitivity and the roundoff noise "
+                            "of a continuous loop are not defined)");
+    }
+    const bool weighted = options.objective == RealizationObjective::Weighted;
+    if (options.objective == RealizationObjective::L2 || (weighted && options.weights.l2 > 0.0)) {
+      l2_ = std::make_unique<L2SensitivityOfTransform>(*loop_, options.l2);
+    }
+    if (options.objective == RealizationObjective::Noise ||
+        (weighted && options.weights.noise > 0.0)) {
+      noise_ = std::make_unique<RoundoffNoiseOfTransform>(*loop_, options.noise);
+    }
+  }
   eigenvalues_ = psi_->eigenvalues();
   if (options.l2_scaling) {
     // Noise d added to the controller input: x_p' gets B_p D_c d, x_c' gets B_c d.
@@ -160,6 +202,11 @@ RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateS
           std::make_shared<const SparseClosedLoop>(form_sparse_closed_loop(plant, controller))),
       spectrum_options_(spectrum) {
   check_options();
+  if (rs_uses_fwl_measures(options.objective)) {
+    throw InvalidArgument("RealizationSearchOptions.objective: " + to_string(options.objective) +
+                          " is not available for a sparse plant (its Stein equations are those "
+                          "of the whole closed loop)");
+  }
   if (options.l2_scaling) {
     throw InvalidArgument(
         "RealizationSearchOptions.l2_scaling: not available for a sparse plant (the Gramian is a "
@@ -295,8 +342,11 @@ RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_r
     return out(psi, radii.real(I));
   }
   const ClosedLoop cl = form_closed_loop(*plant_, K);
-  return out(psi_total(cl, options_.fragility),
-             with_radius ? real_stability_radius(cl, options_.radius) : none);
+  RealizationMeasures m = out(psi_total(cl, options_.fragility),
+                              with_radius ? real_stability_radius(cl, options_.radius) : none);
+  if (l2_) m.l2 = keel::l2_sensitivity(cl, options_.l2);
+  if (noise_) m.noise = roundoff_noise(cl, options_.noise).gain;
+  return m;
 }
 
 PsiLowerBound RealizationSearch::psi_bound() const {
@@ -361,15 +411,66 @@ double RealizationSearch::objective(const Eigen::Ref<const VectorXd>& x) const {
     case RealizationObjective::Mixed:
       return options_.mix_weight * std::log(psi_->value(T)) -
              (1.0 - options_.mix_weight) * std::log(radii_->real(T, false).radius);
+    case RealizationObjective::L2:
+      return std::log(l2_->value(T));
+    case RealizationObjective::Noise:
+      return std::log(noise_->value(T));
+    case RealizationObjective::Weighted: {
+      const auto& w = options_.weights;
+      double f = 0.0;
+      if (w.psi > 0.0) f += w.psi * std::log(psi_->value(T));
+      if (w.l2 > 0.0) f += w.l2 * std::log(l2_->value(T));
+      if (w.noise > 0.0) f += w.noise * std::log(noise_->value(T));
+      return f;
+    }
   }
   return kInf;
 }
 
 VectorXd RealizationSearch::gradient(const Eigen::Ref<const VectorXd>& x) const {
-  if (options_.objective != RealizationObjective::Psi) return Problem::gradient(x);
-  MatrixXd G;
-  const double v = psi_->value_and_gradient(transform(x), G);
-  return vec(T_ref_.transpose() * G) / v;  // dT = T_ref dU
+  const MatrixXd T = transform(x);
+  MatrixXd G, Gi;
+  // d log f = df / f; dT = T_ref dU.
+  auto add = [&](double weight, auto& measure) {
+    const double v = measure.value_and_gradient(T, Gi);
+    G = G.size() == 0 ? MatrixXd(weight / v * Gi) : MatrixXd(G + weight / v * Gi);
+  };
+  switch (options_.objective) {
+    case RealizationObjective::Psi:
+      add(1.0, *psi_);
+      break;
+    case RealizationObjective::L2:
+      add(1.0, *l2_);
+      break;
+    case RealizationObjective::Noise:
+      add(1.0, *noise_);
+      break;
+    case RealizationObjective::Weighted:
+      if (options_.weights.psi > 0.0) add(options_.weights.psi, *psi_);
+      if (options_.weights.l2 > 0.0) add(options_.weights.l2, *l2_);
+      if (options_.weights.noise > 0.0) add(options_.weights.noise, *noise_);
+      break;
+    case RealizationObjective::RealRadius:
+    case RealizationObjective::Mixed:
+      return Problem::gradient(x);
+  }
+  return vec(T_ref_.transpose() * G);
+}
+
+double RealizationSearch::l2_sensitivity(const MatrixXd& T) const {
+  if (!l2_) {
+    throw InvalidArgument("RealizationSearch::l2_sensitivity: the " +
+                          to_string(options_.objective) + " search does not use M_L2");
+  }
+  return l2_->value(T);
+}
+
+double RealizationSearch::noise_gain(const MatrixXd& T) const {
+  if (!noise_) {
+    throw InvalidArgument("RealizationSearch::noise_gain: the " + to_string(options_.objective) +
+                          " search does not use the roundoff noise gain");
+  }
+  return noise_->value(T);
 }
 
 Index RealizationSearch::constraint_count() const {
@@ -427,9 +528,11 @@ MatrixXd RealizationSearch::constraint_jacobian(const Eigen::Ref<const VectorXd>
 
 ProblemCapabilities RealizationSearch::capabilities() const {
   ProblemCapabilities c;
-  c.gradient = options_.objective == RealizationObjective::Psi;
+  const bool smooth =
+      options_.objective == RealizationObjective::Psi || rs_uses_fwl_measures(options_.objective);
+  c.gradient = smooth;
   c.constraint_jacobian = true;
-  c.smooth = options_.objective == RealizationObjective::Psi;
+  c.smooth = smooth;
   return c;
 }
 
@@ -654,6 +757,8 @@ RealizationValidation validate_realization(const RealizationSearch& search,
     v.real_radius = m.real_radius;
     v.real_radius_certified = m.real_radius_certified;
     v.real_radius_note = m.real_radius_note;
+    v.l2 = m.l2;
+    v.noise = m.noise;
     double f = 0.0;
     switch (o.objective) {
       case RealizationObjective::Psi:
@@ -664,6 +769,17 @@ RealizationValidation validate_realization(const RealizationSearch& search,
         break;
       case RealizationObjective::Mixed:
         f = o.mix_weight * std::log(v.psi) - (1.0 - o.mix_weight) * std::log(v.real_radius);
+        break;
+      case RealizationObjective::L2:
+        f = std::log(m.l2);
+        break;
+      case RealizationObjective::Noise:
+        f = std::log(m.noise);
+        break;
+      case RealizationObjective::Weighted:
+        f = (o.weights.psi > 0.0 ? o.weights.psi * std::log(v.psi) : 0.0) +
+            (o.weights.l2 > 0.0 ? o.weights.l2 * std::log(m.l2) : 0.0) +
+            (o.weights.noise > 0.0 ? o.weights.noise * std::log(m.noise) : 0.0);
         break;
     }
     v.objective = f;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -17,6 +18,7 @@
 #include "solvers/problem.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/fwl_measures.hpp"
 #include "synthesis/realization_bounds.hpp"
 #include "synthesis/sensitivity_balancing.hpp"
 #include "synthesis/sparse_loop.hpp"
@@ -36,9 +38,20 @@ enum class RealizationObjective {
   RealRadius,
   /// f = mix_weight * log Psi_total(T) - (1 - mix_weight) * log r_R(T) (derivative-free).
   Mixed,
+  /// f = log M_L2(T), the closed-loop L2 transfer-function sensitivity (synthesis/fwl_measures.hpp,
+  /// options.l2; analytic gradient). Dense discrete loops only.
+  L2,
+  /// f = log G(T), the roundoff noise gain of the implemented controller in the loop
+  /// (options.noise, l2 or no scaling; analytic gradient). Dense discrete loops only.
+  Noise,
+  /// f = w_psi log Psi_total + w_l2 log M_L2 + w_noise log G (options.weights, each >= 0, not all
+  /// 0): the scalarization of the multi-objective search (studies/fwl_pareto.hpp), the log of a
+  /// weighted geometric mean, so the weights do not depend on the measures' units. Analytic
+  /// gradient; dense discrete loops only.
+  Weighted,
 };
 
-/// Parses "psi", "rs" (or "rr"), "mix"; InvalidArgument otherwise.
+/// Parses "psi", "rs" (or "rr"), "mix", "l2", "noise", "weighted"; InvalidArgument otherwise.
 RealizationObjective parse_realization_objective(const std::string& name);
 std::string to_string(RealizationObjective objective);
 
@@ -49,6 +62,13 @@ struct RealizationSearchOptions {
   /// Options of r_R (frequency grid).
   StabilityRadiusOptions radius;
   double mix_weight = 0.5;  ///< in [0, 1], RealizationObjective::Mixed only
+  /// Options of the L2 sensitivity and the roundoff noise gain (objectives L2, Noise, Weighted).
+  L2SensitivityOptions l2;
+  RoundoffNoiseOptions noise;
+  /// Weights of log Psi_total, log M_L2 and log G (RealizationObjective::Weighted only).
+  struct Weights {
+    double psi = 1.0, l2 = 1.0, noise = 1.0;
+  } weights;
   /// Equality constraints diag(T^-1 W T^-T) = 1 (l2 scaling of the controller states; W is the
   /// controllability Gramian of the controller states in the closed loop driven by white noise
   /// added to the controller input y, so it exists for controllers with integrators).
@@ -79,6 +99,10 @@ struct RealizationMeasures {
   double real_radius = 0.0;  ///< r_R, in the units of the weighted perturbation of X
   bool real_radius_certified = false;
   std::string real_radius_note;  ///< why r_R is not certified; empty when it is
+  /// M_L2 and the roundoff noise gain with the search's options; NaN unless the objective uses
+  /// them (L2, Noise, Weighted).
+  double l2 = std::numeric_limits<double>::quiet_NaN();
+  double noise = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The NLP for a plant and a dynamic controller (both continuous, or both discrete with the same
@@ -179,6 +203,10 @@ class RealizationSearch : public Problem {
   /// Psi_total(T) and r_R(T) of the controller realization T (measures, not the objective).
   double psi(const Eigen::MatrixXd& T) const;
   double real_radius(const Eigen::MatrixXd& T) const;
+  /// M_L2(T) and the roundoff noise gain G(T) (objectives L2, Noise, Weighted; InvalidArgument
+  /// for a search whose objective does not use the measure).
+  double l2_sensitivity(const Eigen::MatrixXd& T) const;
+  double noise_gain(const Eigen::MatrixXd& T) const;
   /// r_R(T) with its critical frequency, gamma and destabilizing perturbation (of X_T).
   RealStabilityRadius real_radius_detail(const Eigen::MatrixXd& T) const;
   /// The transformed controller (T^-1 A_c T, T^-1 B_c, C_c T, D_c).
@@ -205,6 +233,8 @@ class RealizationSearch : public Problem {
   Eigen::VectorXcd eigenvalues_;
   std::unique_ptr<PsiOfTransform> psi_;
   std::unique_ptr<StabilityRadiiOfTransform> radii_;
+  std::unique_ptr<L2SensitivityOfTransform> l2_;     // objectives L2, Weighted
+  std::unique_ptr<RoundoffNoiseOfTransform> noise_;  // objectives Noise, Weighted
   Eigen::MatrixXd T_ref_, T_ref_inv_;
   Eigen::MatrixXd W_;  // closed-loop Gramian of the controller states (l2 scaling)
   std::vector<StartingPoint> starts_;
@@ -266,8 +296,11 @@ struct RealizationValidation {
   double frequency_response_error = 0.0;  ///< max |K_T - K| / max |K| over the grid
   double objective = 0.0;                 ///< recomputed objective (problem's f)
   double psi = 0.0, real_radius = 0.0;    ///< the measures at T
-  bool real_radius_certified = false;     ///< r_R certified (RealizationMeasures)
-  std::string real_radius_note;           ///< why not, when it is not
+  /// M_L2 and the roundoff noise gain at T (NaN unless the objective uses them)
+  double l2 = std::numeric_limits<double>::quiet_NaN();
+  double noise = std::numeric_limits<double>::quiet_NaN();
+  bool real_radius_certified = false;  ///< r_R certified (RealizationMeasures)
+  std::string real_radius_note;        ///< why not, when it is not
   std::vector<std::string> reasons;
 };
 RealizationValidation validate_realization(const RealizationSearch& search,

@@ -38,6 +38,13 @@ std::string not_established_note(const RealizationSearch& search) {
 
 // Psi and r_R of the standard forms (continuous realizations) in the loop of `search`
 // (discretized like it).
+// "l2_sensitivity" and "noise_gain" of a realization, for a search whose objective uses them
+// (RealizationMeasures: NaN otherwise, and then no keys).
+void add_fwl_measures(json& j, double l2, double noise) {
+  if (!std::isnan(l2)) j["l2_sensitivity"] = number_or_null(l2);
+  if (!std::isnan(noise)) j["noise_gain"] = number_or_null(noise);
+}
+
 json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
   json out = json::array();
   const double h = search.sample_time();
@@ -53,17 +60,26 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
          {"real_radius", radius ? number_or_null(m.real_radius) : json(nullptr)},
          {"real_radius_certified", radius && m.real_radius_certified},
          {"real_radius_note", radius ? m.real_radius_note : not_established_note(search)}});
+    add_fwl_measures(out.back(), m.l2, m.noise);
   }
   return out;
 }
 
 json run_json(const RealizationSearch& search, const MultiStartRun& r) {
-  double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi;
+  double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi, l2 = psi, noise = psi;
+  const RealizationObjective o = search.options().objective;
+  const bool uses_l2 = o == RealizationObjective::L2 ||
+                       (o == RealizationObjective::Weighted && search.options().weights.l2 > 0.0);
+  const bool uses_noise =
+      o == RealizationObjective::Noise ||
+      (o == RealizationObjective::Weighted && search.options().weights.noise > 0.0);
   if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
     try {
       const Eigen::MatrixXd T = search.transform(r.result.x);
       psi = search.psi(T);
       if (reports_radius(search)) rr = search.real_radius(T);
+      if (uses_l2) l2 = search.l2_sensitivity(T);
+      if (uses_noise) noise = search.noise_gain(T);
     } catch (const std::exception&) {
     }
   }
@@ -76,20 +92,24 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
       }
     }
   }
-  return {{"start", r.start},
-          {"psi_start", number_or_null(psi0)},
-          {"status", to_string(r.result.status)},
-          {"raw_status", r.result.raw_status},
-          {"message", r.result.message},
-          {"objective_start", number_or_null(r.start_objective)},
-          {"objective", number_or_null(r.result.objective)},
-          {"psi_total", number_or_null(psi)},
-          {"real_radius", number_or_null(rr)},
-          {"iterations", r.result.iterations},
-          {"objective_evaluations", r.result.objective_evaluations},
-          {"gradient_evaluations", r.result.gradient_evaluations},
-          {"wall_time_s", r.result.wall_time_seconds},
-          {"accepted", r.accepted}};
+  json run = {{"start", r.start},
+              {"psi_start", number_or_null(psi0)},
+              {"status", to_string(r.result.status)},
+              {"raw_status", r.result.raw_status},
+              {"message", r.result.message},
+              {"objective_start", number_or_null(r.start_objective)},
+              {"objective", number_or_null(r.result.objective)},
+              {"psi_total", number_or_null(psi)},
+              {"real_radius", number_or_null(rr)},
+              {"iterations", r.result.iterations},
+              {"objective_evaluations", r.result.objective_evaluations},
+              {"gradient_evaluations", r.result.gradient_evaluations},
+              {"wall_time_s", r.result.wall_time_seconds},
+              {"accepted", r.accepted}};
+  // An evaluation that failed leaves NaN: the key is there (null) whenever the search uses it.
+  if (uses_l2) run["l2_sensitivity"] = number_or_null(l2);
+  if (uses_noise) run["noise_gain"] = number_or_null(noise);
+  return run;
 }
 
 ResultValidator validator_for(const RealizationSearch& search) {
@@ -345,6 +365,7 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
                  {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
                  {"real_radius_gain_over_best_standard",
                   radius ? number_or_null(v.real_radius / best_rr) : json(nullptr)}};
+  add_fwl_measures(out["best"], v.l2, v.noise);
   out["best"].update(
       certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
   return result;
@@ -356,6 +377,14 @@ static std::string not_certified(const json& m) {
   return " (r_R not certified: " + m.value("real_radius_note", std::string()) + ")";
 }
 
+// "  M_L2 X  noise Y" for a realization with the FWL measures of an l2 / noise / weighted search.
+static std::string fwl_text(const json& m) {
+  std::string s;
+  if (m.contains("l2_sensitivity")) s += "  M_L2 " + sci(m["l2_sensitivity"]);
+  if (m.contains("noise_gain")) s += "  noise gain " + sci(m["noise_gain"]);
+  return s;
+}
+
 std::string realize_text(const json& r) {
   std::ostringstream os;
   os << "case " << r["case"].get<std::string>() << ", objective "
@@ -365,7 +394,7 @@ std::string realize_text(const json& r) {
   for (const json& f : r["standard_forms"]) {
     os << "  " << std::left << std::setw(56) << f["name"].get<std::string>() << std::right
        << " Psi " << sci(f["psi_total"]) << "  r_R " << sci(f["real_radius"]) << not_certified(f)
-       << "\n";
+       << fwl_text(f) << "\n";
   }
   os << "\nstart         Psi(start)    status          Psi_total     r_R        iters  evals   "
         "time_ms\n";
@@ -387,7 +416,7 @@ std::string realize_text(const json& r) {
   }
   const json& b = r["best"];
   os << "\nbest: start " << b["start"].get<std::string>() << ", Psi_total " << sci(b["psi_total"])
-     << ", r_R " << sci(b["real_radius"]) << not_certified(b)
+     << ", r_R " << sci(b["real_radius"]) << not_certified(b) << fwl_text(b)
      << "\n  best standard Psi / this Psi = " << std::setprecision(4)
      << get_or_nan(b["psi_gain_over_best_standard"])
      << ", this r_R / best standard r_R = " << get_or_nan(b["real_radius_gain_over_best_standard"])
