@@ -323,6 +323,13 @@ int run_realize(const std::string& case_name, const std::string& objective,
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
   o.random_starts = random_starts;
+  if (h == 0.0 && (o.objective == keel::RealizationObjective::L2 ||
+                   o.objective == keel::RealizationObjective::Noise ||
+                   o.objective == keel::RealizationObjective::Weighted)) {
+    std::cerr << "keel: --h: objective " << objective
+              << " needs a discrete loop (give the sample time, e.g. --h 0.01)\n";
+    return 2;
+  }
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
   const keel::RealizationSearch search = keel::studies::uh60_realization_search(*variant, h, o);
   const keel::SolverOptions so =
@@ -880,7 +887,13 @@ const CLI::Validator kSolverList =
     parsed_by([](const std::string& s) { parse_solver_list(s); }, "--solvers: ");
 const CLI::Validator kRealizationObjective = parsed_by(
     [](const std::string& s) {
-      if (s != "pareto") keel::parse_realization_objective(s);
+      if (s == "pareto") return;
+      try {
+        keel::parse_realization_objective(s);
+      } catch (const keel::InvalidArgument&) {
+        throw keel::InvalidArgument("objective: unknown '" + s +
+                                    "', expected psi, rs, mix, l2, noise, weighted or pareto");
+      }
     },
     "objective: ");
 const CLI::Validator kTuningObjective =

@@ -193,6 +193,19 @@ test ! -e "$tmp/rbad"
 fi
 
 if [ "$part" != core ] && [ "$part" != quadrotor ]; then
+# realize --objective pareto: the front, checked in fixed point, with its files; l2 without a
+# sample time: exit 2 naming --h, nothing written.
+"$keel" realize uh60 --objective pareto --h 0.01 --json --out "$tmp/pa" > "$tmp/pa.json" 2> /dev/null
+grep -q '"rank_correlations"' "$tmp/pa.json"
+grep -q '"min_stable_word_length"' "$tmp/pa.json"
+for f in pareto.md pareto.json pareto.csv front.png; do test -s "$tmp/pa/pareto-uh60/$f"; done
+set +e
+"$keel" realize uh60 --objective l2 --out "$tmp/pabad" 2> "$tmp/stderr_pa.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "realize --objective l2 without --h: expected exit 2, got $rc"; exit 1; }
+grep -q "^keel: --h: " "$tmp/stderr_pa.txt" || { cat "$tmp/stderr_pa.txt"; exit 1; }
+test ! -e "$tmp/pabad"
 # finite-precision and simulate: tables and plots; a bad word length: exit 2, nothing written.
 "$keel" finite-precision --out "$tmp/fp" > "$tmp/fp.txt"
 grep -q "^| balanced" "$tmp/fp.txt"
