@@ -262,6 +262,28 @@ double L2SensitivityOfTransform::evaluate(const Eigen::Ref<const MatrixXd>& T,
   return total;
 }
 
+double L2SensitivityOfTransform::mapped_value(const Eigen::Ref<const MatrixXd>& Y1,
+                                              const Eigen::Ref<const MatrixXd>& Y2,
+                                              const Eigen::Ref<const MatrixXd>& Wz) const {
+  const Index mr = m_ + nc_, pc = p_ + nc_;
+  if (Y1.rows() != mr || Y2.cols() != pc || Wz.rows() != Y1.cols() || Wz.cols() != Y2.rows()) {
+    throw InvalidArgument(
+        "L2SensitivityOfTransform::mapped_value: Y1 must have m + n_c rows, Y2 p + n_c columns "
+        "and Wz the shape (Y1 columns) x (Y2 rows)");
+  }
+  // As evaluate with alpha_k = Y1 e_k and beta_l = Y2^T e_l.
+  MatrixXd A2(mr * mr, Y1.cols()), B2(pc * pc, Y2.rows());
+  for (Index k = 0; k < Y1.cols(); ++k) {
+    const MatrixXd o = Y1.col(k) * Y1.col(k).transpose();
+    A2.col(k) = Eigen::Map<const VectorXd>(o.data(), mr * mr);
+  }
+  for (Index l = 0; l < Y2.rows(); ++l) {
+    const MatrixXd o = Y2.row(l).transpose() * Y2.row(l);
+    B2.col(l) = Eigen::Map<const VectorXd>(o.data(), pc * pc);
+  }
+  return Wz.cwiseProduct(A2.transpose() * (theta_ * B2)).sum();
+}
+
 // ---------------------------------------------------------------------------------------------
 // Roundoff noise
 

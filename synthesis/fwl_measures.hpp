@@ -73,6 +73,14 @@ class L2SensitivityOfTransform {
   /// M_L2(T) and d M_L2 / d T_ij in `gradient` (n_c x n_c, resized).
   double value_and_gradient(const Eigen::Ref<const Eigen::MatrixXd>& T,
                             Eigen::MatrixXd& gradient) const;
+  /// The L2 sensitivity with respect to the coefficients Z of another structure of the same
+  /// controller, whose X moves as dX = Y1 dZ Y2 (synthesis/implicit_form.hpp, parameter_map):
+  ///   sum_kl Wz_kl || H_L Y1 e_k e_l^T Y2 H_R ||_2^2   at T = I,
+  /// from the same tensor. Y1 is (m + n_c) x r, Y2 s x (p + n_c), Wz r x s (InvalidArgument
+  /// otherwise).
+  double mapped_value(const Eigen::Ref<const Eigen::MatrixXd>& Y1,
+                      const Eigen::Ref<const Eigen::MatrixXd>& Y2,
+                      const Eigen::Ref<const Eigen::MatrixXd>& Wz) const;
 
  private:
   double evaluate(const Eigen::Ref<const Eigen::MatrixXd>& T, Eigen::MatrixXd* gradient) const;

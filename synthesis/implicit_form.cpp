@@ -3,6 +3,7 @@
 #include <cmath>
 #include <complex>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -306,6 +307,23 @@ double form_psi_total(const ClosedLoop& loop, const ImplicitForm& form,
   const EigenSensitivities s = form_eigen_sensitivity(loop, form, options);
   if (!s.well_defined) return std::numeric_limits<double>::infinity();
   return psi_terms(s, form.Z(), loop.sample_time, sif_options(form, options)).sum();
+}
+
+double form_l2_sensitivity(const ClosedLoop& loop, const ImplicitForm& form,
+                           const L2SensitivityOptions& options) {
+  std::optional<L2SensitivityOfTransform> s;
+  try {
+    s.emplace(loop, options);
+  } catch (const NumericalError&) {
+    return std::numeric_limits<double>::infinity();  // unstable loop: the norms are infinite
+  }
+  MatrixXd Y1, Y2;
+  form.parameter_map(Y1, Y2);
+  FragilityOptions fo;
+  fo.parameter_weighting = options.parameter_weighting;
+  const MatrixXd Z = form.Z();
+  fo.exact_parameters = form.exact.size() != 0 ? form.exact : MatrixXd::Zero(Z.rows(), Z.cols());
+  return s->mapped_value(Y1, Y2, parameter_weights(Z, fo));
 }
 
 FwlStability form_fwl_stability_measure(const ClosedLoop& loop, const ImplicitForm& form,

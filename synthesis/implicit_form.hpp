@@ -23,6 +23,7 @@
 
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/fwl_measures.hpp"
 #include "synthesis/state_space.hpp"
 #include "synthesis/transfer_function.hpp"
 
@@ -99,6 +100,14 @@ EigenSensitivities form_eigen_sensitivity(const ClosedLoop& loop, const Implicit
 /// the sensitivities are undefined.
 double form_psi_total(const ClosedLoop& loop, const ImplicitForm& form,
                       const FragilityOptions& options = {});
+
+/// The closed-loop L2 sensitivity of the structure (synthesis/fwl_measures.hpp) with respect to
+/// its coefficients Z: sum_kl W_kl ||dH/dZ_kl||_2^2 with dH/dZ_kl = H_L Y1 e_k e_l^T Y2 H_R, W
+/// the options' weighting on Z (SkipTrivial also zeroes the form's exact entries). Equal to
+/// l2_sensitivity for the state-space form. `loop` must be form_closed_loop(plant, form); +inf
+/// for an unstable loop; InvalidArgument as l2_sensitivity.
+double form_l2_sensitivity(const ClosedLoop& loop, const ImplicitForm& form,
+                           const L2SensitivityOptions& options = {});
 
 /// The first-order FWL stability measure of fragility.hpp for max-norm perturbations of Z.
 FwlStability form_fwl_stability_measure(const ClosedLoop& loop, const ImplicitForm& form,

@@ -9,6 +9,7 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <random>
 #include <type_traits>
 #include <utility>
@@ -20,6 +21,7 @@
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/fragility.hpp"
+#include "synthesis/fwl_measures.hpp"
 
 namespace keel {
 namespace {
@@ -253,6 +255,107 @@ TEST(ImplicitForm, PsiOfTheStateSpaceFormIsPsiTotalAndTheDeltaFormsHasItsClosedF
       }
     }
   }
+}
+
+// X = [D C; B A] of the structure with coefficients Z, J = -Z_tt taken as it is (not
+// necessarily unit lower triangular): the equivalent state space of the file comment, computed
+// here independently of ImplicitForm::state_space and parameter_map.
+MatrixXd sif_x_of_z(const ImplicitForm& f, const MatrixXd& Z) {
+  const Index l = f.intermediates(), n = f.states(), m = f.outputs(), p = f.inputs();
+  const MatrixXd J = -Z.topLeftCorner(l, l), M = Z.block(0, l, l, n), N = Z.block(0, l + n, l, p);
+  const MatrixXd K = Z.block(l, 0, n, l), P = Z.block(l, l, n, n), Q = Z.block(l, l + n, n, p);
+  const MatrixXd L = Z.block(l + n, 0, m, l), R = Z.block(l + n, l, m, n),
+                 S = Z.block(l + n, l + n, m, p);
+  const MatrixXd JM = l ? MatrixXd(J.partialPivLu().solve(M)) : MatrixXd::Zero(0, n);
+  const MatrixXd JN = l ? MatrixXd(J.partialPivLu().solve(N)) : MatrixXd::Zero(0, p);
+  MatrixXd X(m + n, p + n);
+  X << L * JN + S, L * JM + R, K * JN + Q, K * JM + P;
+  return X;
+}
+
+// The closed-loop response w -> y (disturbance at the plant input, keel's positive feedback
+// u = D_c y + C_c x_c) at z = exp(j 2 pi i / N), for the controller matrix X.
+MatrixXcd sif_loop_response(const StateSpace& plant, const MatrixXd& X, Index nc, double theta) {
+  const Index np = plant.order(), m = plant.inputs(), p = plant.outputs();
+  MatrixXd A = MatrixXd::Zero(np + nc, np + nc);
+  A.topLeftCorner(np, np) = plant.A() + plant.B() * X.topLeftCorner(m, p) * plant.C();
+  A.topRightCorner(np, nc) = plant.B() * X.topRightCorner(m, nc);
+  A.bottomLeftCorner(nc, np) = X.bottomLeftCorner(nc, p) * plant.C();
+  A.bottomRightCorner(nc, nc) = X.bottomRightCorner(nc, nc);
+  MatrixXd Bw = MatrixXd::Zero(np + nc, m), Cy = MatrixXd::Zero(p, np + nc);
+  Bw.topRows(np) = plant.B();
+  Cy.leftCols(np) = plant.C();
+  const MatrixXcd zI_A = std::polar(1.0, theta) * MatrixXcd::Identity(np + nc, np + nc) -
+                         A.cast<std::complex<double>>();
+  return Cy.cast<std::complex<double>>() *
+         zI_A.partialPivLu().solve(Bw.cast<std::complex<double>>());
+}
+
+// Brute force: sum over every entry of Z of (1/N) sum_i ||dH/dZ_kl(e^(j 2 pi i/N))||_F^2, the
+// derivatives by central differences of the loop response of sif_x_of_z; the periodic
+// trapezoid doubled (N = 256, 512, ...: the new points are the odd ones) until two sums agree to
+// 1e-11 relative.
+double sif_brute_force_l2(const StateSpace& plant, const ImplicitForm& f) {
+  const MatrixXd Z = f.Z();
+  const Index nc = f.states();
+  std::vector<std::pair<MatrixXd, MatrixXd>> moved;  // X(Z + d E_kl), X(Z - d E_kl), 2 d
+  std::vector<double> step;
+  for (Index k = 0; k < Z.rows(); ++k) {
+    for (Index l = 0; l < Z.cols(); ++l) {
+      const double d = 1e-6 * std::max(1.0, std::abs(Z(k, l)));
+      MatrixXd Zp = Z, Zm = Z;
+      Zp(k, l) += d;
+      Zm(k, l) -= d;
+      moved.emplace_back(sif_x_of_z(f, Zp), sif_x_of_z(f, Zm));
+      step.push_back(2.0 * d);
+    }
+  }
+  auto at = [&](double theta) {
+    double v = 0.0;
+    for (std::size_t e = 0; e < moved.size(); ++e) {
+      v += ((sif_loop_response(plant, moved[e].first, nc, theta) -
+             sif_loop_response(plant, moved[e].second, nc, theta)) /
+            step[e])
+               .squaredNorm();
+    }
+    return v;
+  };
+  int N = 256;
+  double sum = 0.0;
+  for (int i = 0; i < N; ++i) sum += at(2.0 * M_PI * i / N);
+  double previous = sum / N;
+  for (; N <= (1 << 16); N *= 2) {
+    for (int i = 0; i < N; ++i) sum += at(2.0 * M_PI * (i + 0.5) / N);
+    const double value = sum / (2 * N);
+    if (std::abs(value - previous) <= 1e-11 * value) return value;
+    previous = value;
+  }
+  ADD_FAILURE() << "the trapezoid did not converge";
+  return previous;
+}
+
+TEST(ImplicitForm, L2SensitivityOfEveryStructureMatchesFrequencyIntegration) {
+  std::mt19937 rng(31);
+  int checked = 0;
+  double worst = 0.0;
+  for (int trial = 0; trial < 2; ++trial) {
+    const test::PlantController pc = test::random_stable_pair(rng, 2, 1, 1, 2 + trial, 0.1);
+    for (const ImplicitForm& f : sif_siso_forms(pc.controller)) {
+      const ClosedLoop loop = form_closed_loop(pc.plant, f);
+      const double keel_value = form_l2_sensitivity(loop, f);
+      const double brute = sif_brute_force_l2(pc.plant, f);
+      const double rel = std::abs(keel_value - brute) / brute;
+      worst = std::max(worst, rel);
+      EXPECT_LE(rel, 1e-6) << f.structure << " trial " << trial << ": keel " << keel_value
+                           << ", brute force " << brute;
+      if (f.structure == "state space") {
+        EXPECT_NEAR(keel_value, l2_sensitivity(loop), 1e-10 * keel_value);
+      }
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, 10);
+  std::printf("form_l2_sensitivity against frequency integration: worst %.2e relative\n", worst);
 }
 
 TEST(ImplicitForm, BadInputIsRefusedNamingTheField) {
