@@ -42,6 +42,7 @@
 #include "studies/certify.hpp"
 #include "studies/finite_precision.hpp"
 #include "studies/fwl_pareto.hpp"
+#include "studies/fwl_table.hpp"
 #include "studies/implementation_responses.hpp"
 #include "studies/quadrotor.hpp"
 #include "studies/quadrotor_envelope.hpp"
@@ -308,6 +309,39 @@ int run_realize_pareto(const std::string& case_name, const std::string& solver_n
                      [](const keel::studies::FwlParetoPoint& p) { return p.swept && p.accepted; })
              ? 0
              : 1;
+}
+
+// `keel fwl CASE`: the finite-word-length table (studies/fwl_table.hpp) of a built-in case at --h
+// (default 0.01 s) or a case file's loop (its sample time, or --h for a continuous file).
+int run_fwl(const std::string& case_name, double h, bool h_given, int word_length,
+            const std::string& out_dir, bool json_stdout) {
+  keel::studies::FwlTableOptions o;
+  o.word_length = word_length;
+  keel::studies::FwlTableResult r;
+  std::filesystem::path dir;
+  if (is_case_file(case_name)) {
+    const keel::CaseFile c = load_case_file(case_name);
+    h = case_sample_time(c, h, h_given);
+    if (!(h > 0.0) || !std::isfinite(h)) {
+      throw keel::InvalidArgument("--h: the case is continuous; give a sample time > 0 s");
+    }
+    dir = report_dir(out_dir, "fwl-" + c.name);
+    r = keel::studies::case_fwl_table(c, h, o);
+  } else {
+    const auto variant = parse_case(case_name);
+    if (!variant) {
+      std::cerr << "keel: fwl: unknown case '" << case_name
+                << "', expected uh60, uh60-deg or a case file (FILE.json)\n";
+      return 2;
+    }
+    if (!(h > 0.0) || !std::isfinite(h)) {
+      throw keel::InvalidArgument("--h: " + std::to_string(h) + ", expected a sample time > 0 s");
+    }
+    dir = report_dir(out_dir, "fwl-" + case_name);
+    r = keel::studies::uh60_fwl_table(*variant, h, o);
+  }
+  write_report_files(dir, keel::studies::fwl_table_files(r), "fwl.md", "fwl.json", json_stdout);
+  return 0;
 }
 
 int run_realize(const std::string& case_name, const std::string& objective,
@@ -973,6 +1007,33 @@ Command add_realize(CLI::App& app, const Context& ctx) {
           }};
 }
 
+Command add_fwl(CLI::App& app, const Context& ctx) {
+  struct Args {
+    std::string case_name = "uh60";
+    double h = 0.01;
+    int word_length = 16;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  CLI::App* sub = app.add_subcommand(
+      "fwl",
+      "finite-word-length table: every realization x structure (shift, delta, DFIIt, "
+      "rho-DFIIt) with Psi_total, FWL bits, M_L2, noise gain, min stable W, MAEs, certificate");
+  sub->add_option("case", a->case_name, "uh60, uh60-deg or a case file (FILE.json)")
+      ->capture_default_str();
+  CLI::Option* h = sub->add_option("--h", a->h, "sample time, s (a discrete case file has its own)")
+                       ->capture_default_str();
+  sub->add_option("--word-length", a->word_length,
+                  "fixed-point word length of the checks and certified formats, bits")
+      ->check(CLI::Range(2, 32))
+      ->capture_default_str();
+  sub->add_flag("--json", a->json, "print the table as JSON (fwl.json) on stdout");
+  return {sub, [a, h, &ctx] {
+            return run_fwl(a->case_name, a->h, h->count() > 0, a->word_length, ctx.out_dir,
+                           a->json);
+          }};
+}
+
 Command add_bench(CLI::App& app, const Context& ctx) {
   struct Args {
     std::string suite = "default", solvers = "all", sizes = "100,400,1000,4000,10000";
@@ -1337,6 +1398,7 @@ int keel::cli::run(int argc, char** argv) {
   std::vector<Command> commands = {uh60,
                                    add_analyze(app, ctx),
                                    add_realize(app, ctx),
+                                   add_fwl(app, ctx),
                                    add_bench(app, ctx),
                                    add_simulate(app, ctx),
                                    add_finite_precision(app, ctx),

@@ -2,8 +2,8 @@
 # End-to-end check of the keel command: the default run writes a report; bad input exits 2
 # with a one-line error naming the option and writes nothing.
 # Usage: cli_smoke.sh KEEL [PART]; PART: core (the default run, analyze, realize, bench, certify),
-# quadrotor (simulate, tune, envelope, realize), studies (finite precision, simulate, Nyquist,
-# circle, delay) or all (the default); ctest runs the three parts as three tests.
+# quadrotor (simulate, tune, envelope, realize), studies (finite precision, simulate, fwl,
+# Nyquist, circle, delay) or all (the default); ctest runs the three parts as three tests.
 set -euo pipefail
 keel=$1
 tmp=$(mktemp -d)
@@ -206,6 +206,25 @@ set -e
 test "$rc" -eq 2 || { echo "simulate --word-lengths 12,x: expected exit 2, got $rc"; exit 1; }
 test "$(wc -l < "$tmp/stderr7.txt")" -eq 1
 test ! -e "$tmp/simbad"
+# fwl: the finite-word-length table (--json prints fwl.json); a word length out of 2..32 or a
+# bad --h: exit 2, one line naming the option, nothing written.
+"$keel" fwl uh60 --json --out "$tmp/fw" > "$tmp/fw.json"
+cmp "$tmp/fw.json" "$tmp/fw/fwl-uh60/fwl.json"
+grep -q '"structure": "delta state space"' "$tmp/fw.json"
+grep -q '"structure": "rho-DFIIt"' "$tmp/fw.json"
+grep -q '"l2_sensitivity_reason": "not computed: ' "$tmp/fw.json"
+for f in fwl.md fwl.csv; do test -s "$tmp/fw/fwl-uh60/$f"; done
+for args in "--word-length 40" "--word-length 1" "--h -1"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" fwl uh60 $args --out "$tmp/fwbad" 2> "$tmp/stderr_fwl.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "fwl $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr_fwl.txt")" -eq 1 || { cat "$tmp/stderr_fwl.txt"; exit 1; }
+  grep -q -- "${args%% *}" "$tmp/stderr_fwl.txt"
+  test ! -e "$tmp/fwbad"
+done
 # nyquist / circle: encirclement table and plots; an unknown case: exit 2, nothing written.
 "$keel" nyquist --t-end 60 --out "$tmp/ny" > "$tmp/ny.txt"
 grep -q "closed-loop unstable poles, Nyquist | 0" "$tmp/ny.txt"
