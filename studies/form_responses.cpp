@@ -144,7 +144,14 @@ FormImplementationCheck check_form_implementation(const StateSpace& plant_d,
       mean_absolute_error(simulate_steps(step, noise), simulate_discrete(exact, noise)));
   out.saturations += fr_total_saturations(fx);
   fx.reset();
-  const SampledLoopResponse r = simulate_sampled_loop(plant_d, step, reference, lo);
+  // A W-bit loop that is not stable can diverge over a long run until the plant output, the
+  // controller's input, is no longer finite: the run goes on with NaN outputs (its MAE is NaN,
+  // "not finite") instead of handing the simulator's quantizer an infinite input.
+  const Index m = form.outputs();
+  const DiscreteControllerStep loop_step = [&fx, m](const VectorXd& e) {
+    return e.allFinite() ? fx.step_real(e) : VectorXd::Constant(m, std::nan(""));
+  };
+  const SampledLoopResponse r = simulate_sampled_loop(plant_d, loop_step, reference, lo);
   out.mae_step = fr_finite_or_nan(mean_absolute_error(r.y, ideal.y));
   out.saturations += fr_total_saturations(fx);
   return out;

@@ -170,5 +170,24 @@ TEST(FormResponses, BadInputIsNamed) {
   fr_expect_invalid([&] { check_form_implementation(plant_d, form, 16, o, 12, 8); }, "min_w = 12");
 }
 
+// A W-bit loop that is not stable diverges over a long step run: the plant output, and with it
+// the controller input, overflows to infinity. That is a step MAE that is not finite (NaN, as
+// documented), not an error of the check: the word-length search and the certificate are still
+// reported. The uh60-deg loop's unscaled modal form under the delta operator at W = 8 diverges
+// within the step run of step_run_length (its 10 time constants, 20 s at least).
+TEST(FormResponses, DivergingStepRunIsNaNNotAnError) {
+  const double h = 0.01;
+  const StateSpace plant_d = discretize(models::uh60_plant(models::Uh60Variant::Tabulated), h);
+  const std::vector<NamedRealization> forms = uh60_discrete_standard_forms(h);
+  ImplementationResponseOptions o = fr_test_options();
+  o.step_duration = step_run_length(plant_d, forms[1].controller, 20.0);
+  const ImplicitForm form = delta_form(forms[1].controller, std::ldexp(1.0, -7));
+  FormImplementationCheck c;
+  ASSERT_NO_THROW(c = check_form_implementation(plant_d, form, 8, o));
+  EXPECT_TRUE(std::isnan(c.mae_step));
+  EXPECT_FALSE(c.certified_stable);
+  EXPECT_GT(c.min_stable_word_length, 8);
+}
+
 }  // namespace
 }  // namespace keel::studies
