@@ -94,12 +94,16 @@ FwlTableRow ft_row(const StateSpace& plant_d, const std::string& form_name,
     r.fwl_mu.reason = why;
     r.fwl_bits.reason = why;
   }
+  // M_L2 of every structure with respect to its own coefficients (form_l2_sensitivity; for the
+  // shift state space it is l2_sensitivity on X).
+  try {
+    r.l2_sensitivity =
+        ft_value(shift ? l2_sensitivity(loop, o.l2) : form_l2_sensitivity(loop, form, o.l2),
+                 "infinite: the loop is not stable");
+  } catch (const std::exception& e) {
+    r.l2_sensitivity.reason = std::string("not computed: ") + e.what();
+  }
   if (shift) {
-    try {
-      r.l2_sensitivity = ft_value(l2_sensitivity(loop, o.l2), "infinite: the loop is not stable");
-    } catch (const std::exception& e) {
-      r.l2_sensitivity.reason = std::string("not computed: ") + e.what();
-    }
     try {
       r.noise_gain =
           ft_value(roundoff_noise(loop, o.noise).gain, "infinite: the loop is not stable");
@@ -107,10 +111,10 @@ FwlTableRow ft_row(const StateSpace& plant_d, const std::string& form_name,
       r.noise_gain.reason = std::string("not computed: ") + e.what();
     }
   } else {
-    const std::string why = "not computed: defined on a state space's X = [D C; B A], not on the " +
-                            form.structure + " structure's Z";
-    r.l2_sensitivity.reason = why;
-    r.noise_gain.reason = why;
+    r.noise_gain.reason =
+        "not computed: the noise model rounds the rows of a state space's X = [D C; B A], not "
+        "the sums of products of the " +
+        form.structure + " structure";
   }
   const std::string W = std::to_string(o.word_length);
   try {

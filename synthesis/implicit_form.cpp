@@ -3,7 +3,6 @@
 #include <cmath>
 #include <complex>
 #include <limits>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -311,19 +310,23 @@ double form_psi_total(const ClosedLoop& loop, const ImplicitForm& form,
 
 double form_l2_sensitivity(const ClosedLoop& loop, const ImplicitForm& form,
                            const L2SensitivityOptions& options) {
-  std::optional<L2SensitivityOfTransform> s;
-  try {
-    s.emplace(loop, options);
-  } catch (const NumericalError&) {
-    return std::numeric_limits<double>::infinity();  // unstable loop: the norms are infinite
+  if (!(loop.sample_time > 0.0)) {
+    throw InvalidArgument(
+        "form_l2_sensitivity: continuous loop (the L2 sensitivity is defined for discrete loops)");
   }
+  // An unstable loop has infinite norms; any other failure (a nearly singular Stein equation)
+  // propagates, as from l2_sensitivity.
+  if (loop.A_cl().rows() > 0 && !(loop.A_cl().eigenvalues().cwiseAbs().maxCoeff() < 1.0)) {
+    return std::numeric_limits<double>::infinity();
+  }
+  const L2SensitivityOfTransform s(loop, options);
   MatrixXd Y1, Y2;
   form.parameter_map(Y1, Y2);
   FragilityOptions fo;
   fo.parameter_weighting = options.parameter_weighting;
   const MatrixXd Z = form.Z();
   fo.exact_parameters = form.exact.size() != 0 ? form.exact : MatrixXd::Zero(Z.rows(), Z.cols());
-  return s->mapped_value(Y1, Y2, parameter_weights(Z, fo));
+  return s.mapped_value(Y1, Y2, parameter_weights(Z, fo));
 }
 
 FwlStability form_fwl_stability_measure(const ClosedLoop& loop, const ImplicitForm& form,

@@ -177,7 +177,7 @@ TEST(FwlTable, MimoControllerHasNoTransferFunctionRows) {
 // M_L2 and the noise gain are defined on X = [D C; B A]; a structure with intermediate
 // variables has another coefficient matrix Z, and its row says "not computed" with the reason
 // (null and the reason in JSON), never a number; so do its certified formats.
-TEST(FwlTable, NonShiftRowsSayWhyL2IsNotComputed) {
+TEST(FwlTable, NonShiftRowsHaveTheirL2AndSayWhyNoiseIsNotComputed) {
   const FtLoop l = ft_uh60(0.01);
   const FwlTableResult r = fwl_table("uh60", l.plant, l.forms, ft_test_options());
   const nlohmann::json j = fwl_table_json(r);
@@ -193,21 +193,28 @@ TEST(FwlTable, NonShiftRowsSayWhyL2IsNotComputed) {
     }
     ++non_shift;
     ASSERT_TRUE(row.error.empty()) << row.error;
-    for (const FwlValue* v : {&row.l2_sensitivity, &row.noise_gain}) {
-      EXPECT_FALSE(v->defined());
-      EXPECT_TRUE(std::isnan(v->value));
-      EXPECT_EQ(v->reason.rfind("not computed: ", 0), 0u) << v->reason;
+    // M_L2 is that of the structure's own coefficients (form_l2_sensitivity); the noise gain
+    // is not defined for it and says why.
+    if (row.l2_sensitivity.defined()) {
+      const ClosedLoop loop = form_closed_loop(l.plant, *row.implementation);
+      EXPECT_NEAR(row.l2_sensitivity.value, form_l2_sensitivity(loop, *row.implementation),
+                  1e-9 * row.l2_sensitivity.value);
+      EXPECT_TRUE(jr["l2_sensitivity"].is_number());
+    } else {
+      EXPECT_EQ(row.l2_sensitivity.reason.rfind("not computed: ", 0), 0u);
     }
-    EXPECT_TRUE(jr["l2_sensitivity"].is_null());
-    EXPECT_EQ(jr["l2_sensitivity_reason"], row.l2_sensitivity.reason);
+    EXPECT_FALSE(row.noise_gain.defined());
+    EXPECT_TRUE(std::isnan(row.noise_gain.value));
+    EXPECT_EQ(row.noise_gain.reason.rfind("not computed: ", 0), 0u) << row.noise_gain.reason;
     EXPECT_TRUE(jr["noise_gain"].is_null());
+    EXPECT_EQ(jr["noise_gain_reason"], row.noise_gain.reason);
     EXPECT_FALSE(row.formats.established);
     EXPECT_FALSE(row.formats.reason.empty());
     EXPECT_TRUE(row.psi_total.defined()) << row.psi_total.reason;
   }
   EXPECT_EQ(non_shift, 6);
   const std::string md = fwl_table_markdown(r);
-  EXPECT_NE(md.find("not computed: defined on a state space's X"), std::string::npos);
+  EXPECT_NE(md.find("not computed: the noise model rounds the rows"), std::string::npos);
   EXPECT_NE(md.find("not established: "), std::string::npos);
   const auto files = fwl_table_files(r);
   for (const char* name : {"fwl.md", "fwl.json", "fwl.csv"}) EXPECT_EQ(files.count(name), 1u);
