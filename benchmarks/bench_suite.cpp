@@ -127,6 +127,8 @@ std::string objective_kind(RealizationObjective o) {
       return "min-noise";
     case RealizationObjective::Weighted:
       return "weighted";
+    case RealizationObjective::DeltaPsi:
+      return "min-delta-psi";
   }
   return "min-psi";
 }

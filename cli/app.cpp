@@ -359,7 +359,8 @@ int run_realize(const std::string& case_name, const std::string& objective,
   o.random_starts = random_starts;
   if (h == 0.0 && (o.objective == keel::RealizationObjective::L2 ||
                    o.objective == keel::RealizationObjective::Noise ||
-                   o.objective == keel::RealizationObjective::Weighted)) {
+                   o.objective == keel::RealizationObjective::Weighted ||
+                   o.objective == keel::RealizationObjective::DeltaPsi)) {
     std::cerr << "keel: --h: objective " << objective
               << " needs a discrete loop (give the sample time, e.g. --h 0.01)\n";
     return 2;
@@ -925,8 +926,9 @@ const CLI::Validator kRealizationObjective = parsed_by(
       try {
         keel::parse_realization_objective(s);
       } catch (const keel::InvalidArgument&) {
-        throw keel::InvalidArgument("objective: unknown '" + s +
-                                    "', expected psi, rs, mix, l2, noise, weighted or pareto");
+        throw keel::InvalidArgument(
+            "objective: unknown '" + s +
+            "', expected psi, rs, mix, l2, noise, weighted, delta-psi or pareto");
       }
     },
     "objective: ");
@@ -988,7 +990,8 @@ Command add_realize(CLI::App& app, const Context& ctx) {
   a->objective_option =
       sub->add_option("--objective", a->objective,
                       "psi, rs (max r_R), mix, l2 (L2 sensitivity), noise (roundoff noise gain), "
-                      "weighted (their geometric mean) or pareto (the front of psi, l2, noise)")
+                      "weighted (their geometric mean), delta-psi (Psi of the delta-operator form; "
+                      "derivative-free solvers) or pareto (the front of psi, l2, noise)")
           ->check(kRealizationObjective)
           ->capture_default_str();
   a->solver_option = sub->add_option("--solver", a->solver, "solver name (keel bench lists them)")

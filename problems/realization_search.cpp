@@ -10,6 +10,7 @@
 #include <tuple>
 
 #include "base/error.hpp"
+#include "synthesis/implicit_form.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/realization.hpp"
 
@@ -30,7 +31,14 @@ std::string sci(double v) {
 
 bool rs_uses_fwl_measures(RealizationObjective o) {
   return o == RealizationObjective::L2 || o == RealizationObjective::Noise ||
-         o == RealizationObjective::Weighted;
+         o == RealizationObjective::Weighted || o == RealizationObjective::DeltaPsi;
+}
+
+// Psi_total of the delta-operator form of the controller k with step delta, in the loop.
+double rs_delta_psi(const StateSpace& plant, const StateSpace& k, double delta,
+                    const FragilityOptions& options) {
+  const ImplicitForm form = delta_form(k, delta);
+  return form_psi_total(form_closed_loop(plant, form), form, options);
 }
 
 double cond2(const MatrixXd& T) {
@@ -47,8 +55,9 @@ RealizationObjective parse_realization_objective(const std::string& name) {
   if (name == "l2") return RealizationObjective::L2;
   if (name == "noise") return RealizationObjective::Noise;
   if (name == "weighted") return RealizationObjective::Weighted;
+  if (name == "delta-psi") return RealizationObjective::DeltaPsi;
   throw InvalidArgument("objective: unknown '" + name +
-                        "', expected psi, rs, mix, l2, noise or weighted");
+                        "', expected psi, rs, mix, l2, noise, weighted or delta-psi");
 }
 
 std::string to_string(RealizationObjective objective) {
@@ -65,6 +74,8 @@ std::string to_string(RealizationObjective objective) {
       return "noise";
     case RealizationObjective::Weighted:
       return "weighted";
+    case RealizationObjective::DeltaPsi:
+      return "delta-psi";
   }
   return "?";
 }
@@ -150,8 +161,8 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   if (rs_uses_fwl_measures(options.objective)) {
     if (!(loop_->sample_time > 0.0)) {
       throw InvalidArgument("RealizationSearch: objective " + to_string(options.objective) +
-                            " needs a discrete loop (the L2 sensitivity and the roundoff noise "
-                            "of a continuous loop are not defined)");
+                            " needs a discrete loop (the L2 sensitivity, the roundoff noise and "
+                            "the delta-operator form are defined for discrete loops)");
     }
     const bool weighted = options.objective == RealizationObjective::Weighted;
     if (options.objective == RealizationObjective::L2 || (weighted && options.weights.l2 > 0.0)) {
@@ -160,6 +171,14 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
     if (options.objective == RealizationObjective::Noise ||
         (weighted && options.weights.noise > 0.0)) {
       noise_ = std::make_unique<RoundoffNoiseOfTransform>(*loop_, options.noise);
+    }
+    if (options.objective == RealizationObjective::DeltaPsi) {
+      if (!(options.delta_step >= 0.0) || !std::isfinite(options.delta_step)) {
+        throw InvalidArgument(
+            "RealizationSearchOptions.delta_step must be >= 0 (0 = the power of two nearest h)");
+      }
+      delta_step_ = options.delta_step > 0.0 ? options.delta_step
+                                             : std::exp2(std::round(std::log2(loop_->sample_time)));
     }
   }
   eigenvalues_ = psi_->eigenvalues();
@@ -346,6 +365,9 @@ RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_r
                               with_radius ? real_stability_radius(cl, options_.radius) : none);
   if (l2_) m.l2 = keel::l2_sensitivity(cl, options_.l2);
   if (noise_) m.noise = roundoff_noise(cl, options_.noise).gain;
+  if (options_.objective == RealizationObjective::DeltaPsi) {
+    m.delta_psi = rs_delta_psi(*plant_, K, delta_step_, options_.fragility);
+  }
   return m;
 }
 
@@ -423,6 +445,8 @@ double RealizationSearch::objective(const Eigen::Ref<const VectorXd>& x) const {
       if (w.noise > 0.0) f += w.noise * std::log(noise_->value(T));
       return f;
     }
+    case RealizationObjective::DeltaPsi:
+      return std::log(delta_psi(T));
   }
   return kInf;
 }
@@ -452,6 +476,7 @@ VectorXd RealizationSearch::gradient(const Eigen::Ref<const VectorXd>& x) const 
       break;
     case RealizationObjective::RealRadius:
     case RealizationObjective::Mixed:
+    case RealizationObjective::DeltaPsi:
       return Problem::gradient(x);
   }
   return vec(T_ref_.transpose() * G);
@@ -463,6 +488,14 @@ double RealizationSearch::l2_sensitivity(const MatrixXd& T) const {
                           to_string(options_.objective) + " search does not use M_L2");
   }
   return l2_->value(T);
+}
+
+double RealizationSearch::delta_psi(const MatrixXd& T) const {
+  if (options_.objective != RealizationObjective::DeltaPsi) {
+    throw InvalidArgument("RealizationSearch::delta_psi: the " + to_string(options_.objective) +
+                          " search does not use the delta form");
+  }
+  return rs_delta_psi(*plant_, realization(T), delta_step_, options_.fragility);
 }
 
 double RealizationSearch::noise_gain(const MatrixXd& T) const {
@@ -530,7 +563,7 @@ ProblemCapabilities RealizationSearch::capabilities() const {
   ProblemCapabilities c;
   const bool smooth =
       options_.objective == RealizationObjective::Psi || rs_uses_fwl_measures(options_.objective);
-  c.gradient = smooth;
+  c.gradient = smooth && options_.objective != RealizationObjective::DeltaPsi;
   c.constraint_jacobian = true;
   c.smooth = smooth;
   return c;
@@ -759,6 +792,7 @@ RealizationValidation validate_realization(const RealizationSearch& search,
     v.real_radius_note = m.real_radius_note;
     v.l2 = m.l2;
     v.noise = m.noise;
+    v.delta_psi = m.delta_psi;
     double f = 0.0;
     switch (o.objective) {
       case RealizationObjective::Psi:
@@ -775,6 +809,9 @@ RealizationValidation validate_realization(const RealizationSearch& search,
         break;
       case RealizationObjective::Noise:
         f = std::log(m.noise);
+        break;
+      case RealizationObjective::DeltaPsi:
+        f = std::log(m.delta_psi);
         break;
       case RealizationObjective::Weighted:
         f = (o.weights.psi > 0.0 ? o.weights.psi * std::log(v.psi) : 0.0) +

@@ -49,9 +49,16 @@ enum class RealizationObjective {
   /// weighted geometric mean, so the weights do not depend on the measures' units. Analytic
   /// gradient; dense discrete loops only.
   Weighted,
+  /// f = log Psi_total of the delta-operator form of the realization T
+  /// (synthesis/implicit_form.hpp:
+  /// delta_form with options.delta_step; Psi over the form's coefficients Z, form_psi_total): the
+  /// delta structure's own similarity search. Derivative-free solvers (no analytic gradient);
+  /// dense discrete loops only.
+  DeltaPsi,
 };
 
-/// Parses "psi", "rs" (or "rr"), "mix", "l2", "noise", "weighted"; InvalidArgument otherwise.
+/// Parses "psi", "rs" (or "rr"), "mix", "l2", "noise", "weighted", "delta-psi"; InvalidArgument
+/// otherwise.
 RealizationObjective parse_realization_objective(const std::string& name);
 std::string to_string(RealizationObjective objective);
 
@@ -69,6 +76,9 @@ struct RealizationSearchOptions {
   struct Weights {
     double psi = 1.0, l2 = 1.0, noise = 1.0;
   } weights;
+  /// Step Delta (s) of the delta-operator form (RealizationObjective::DeltaPsi); 0 = the power of
+  /// two nearest the sample time, so that the multiplications by it are shifts.
+  double delta_step = 0.0;
   /// Equality constraints diag(T^-1 W T^-T) = 1 (l2 scaling of the controller states; W is the
   /// controllability Gramian of the controller states in the closed loop driven by white noise
   /// added to the controller input y, so it exists for controllers with integrators).
@@ -103,6 +113,8 @@ struct RealizationMeasures {
   /// them (L2, Noise, Weighted).
   double l2 = std::numeric_limits<double>::quiet_NaN();
   double noise = std::numeric_limits<double>::quiet_NaN();
+  /// Psi_total of the delta-operator form (NaN unless the objective is DeltaPsi).
+  double delta_psi = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// The NLP for a plant and a dynamic controller (both continuous, or both discrete with the same
@@ -207,6 +219,9 @@ class RealizationSearch : public Problem {
   /// for a search whose objective does not use the measure).
   double l2_sensitivity(const Eigen::MatrixXd& T) const;
   double noise_gain(const Eigen::MatrixXd& T) const;
+  /// Psi_total of the delta-operator form of the realization T, and the step Delta it uses (s).
+  double delta_psi(const Eigen::MatrixXd& T) const;
+  double delta_step() const { return delta_step_; }
   /// r_R(T) with its critical frequency, gamma and destabilizing perturbation (of X_T).
   RealStabilityRadius real_radius_detail(const Eigen::MatrixXd& T) const;
   /// The transformed controller (T^-1 A_c T, T^-1 B_c, C_c T, D_c).
@@ -235,6 +250,7 @@ class RealizationSearch : public Problem {
   std::unique_ptr<StabilityRadiiOfTransform> radii_;
   std::unique_ptr<L2SensitivityOfTransform> l2_;     // objectives L2, Weighted
   std::unique_ptr<RoundoffNoiseOfTransform> noise_;  // objectives Noise, Weighted
+  double delta_step_ = 0.0;                          // objective DeltaPsi
   Eigen::MatrixXd T_ref_, T_ref_inv_;
   Eigen::MatrixXd W_;  // closed-loop Gramian of the controller states (l2 scaling)
   std::vector<StartingPoint> starts_;
@@ -296,9 +312,11 @@ struct RealizationValidation {
   double frequency_response_error = 0.0;  ///< max |K_T - K| / max |K| over the grid
   double objective = 0.0;                 ///< recomputed objective (problem's f)
   double psi = 0.0, real_radius = 0.0;    ///< the measures at T
-  /// M_L2 and the roundoff noise gain at T (NaN unless the objective uses them)
+  /// M_L2, the roundoff noise gain and the delta form's Psi_total at T (NaN unless the
+  /// objective uses them)
   double l2 = std::numeric_limits<double>::quiet_NaN();
   double noise = std::numeric_limits<double>::quiet_NaN();
+  double delta_psi = std::numeric_limits<double>::quiet_NaN();
   bool real_radius_certified = false;  ///< r_R certified (RealizationMeasures)
   std::string real_radius_note;        ///< why not, when it is not
   std::vector<std::string> reasons;

@@ -197,7 +197,34 @@ FwlParetoResult fwl_pareto(const std::string& case_name, const StateSpace& plant
       out.points.push_back(std::move(p));
     }
   }
-  for (const NamedRealization& r : references) {
+  // The delta structure's own similarity search: min Psi_total of the delta form over T.
+  std::vector<NamedRealization> refs = references;
+  if (!options.delta_solver.empty()) {
+    say("pareto: delta-form search (" + options.delta_solver + ")");
+    RealizationSearchOptions so = options.search;
+    so.objective = RealizationObjective::DeltaPsi;
+    so.delta_step = out.delta;
+    const RealizationSearch search(plant_d, controller, so);
+    const std::unique_ptr<Solver> dsolver = make_solver(options.delta_solver);
+    const MultiStartResult ms =
+        multi_start(*dsolver, search, search.starting_points(),
+                    realization_solver_options(dsolver->name(), search, options.tolerance),
+                    [&search](const Eigen::VectorXd& x) {
+                      const RealizationValidation v = validate_realization(search, x);
+                      return v.passed ? std::string() : v.reasons.front();
+                    });
+    if (const MultiStartRun* best = ms.best_run()) {
+      refs.push_back({"min delta-form Psi (" + dsolver->name() + ")",
+                      search.realization(search.transform(best->result.x))});
+    } else {
+      FwlParetoPoint p;
+      p.label = "min delta-form Psi (" + dsolver->name() + ")";
+      p.swept = false;
+      p.message = "no start converged to a validated realization";
+      out.points.push_back(std::move(p));
+    }
+  }
+  for (const NamedRealization& r : refs) {
     FwlParetoPoint p;
     p.label = r.name;
     p.swept = false;
@@ -390,11 +417,12 @@ std::string fwl_pareto_markdown(const FwlParetoResult& r) {
      << "; every point checked in fixed point (W = " << W
      << " for the errors) as the shift-operator state space and as the delta-operator form "
      << "(Delta = " << r.delta << " s).\n\n"
-     << "| realization | front | Psi_total | M_L2 | G | shift: min W | delta: min W | shift "
+     << "| realization | front | Psi_total | M_L2 | G | Psi_total of the delta form | shift: min W "
+        "| delta: min W | shift "
         "MAE chirp | delta MAE chirp | shift MAE random | delta MAE random | shift MAE step | "
         "delta MAE step | W = "
      << W << " certified (shift / delta) |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const FwlParetoPoint& p : r.points) {
     os << "| " << p.label << (p.swept ? "" : " (reference)") << " | ";
     if (!p.accepted) {
@@ -408,9 +436,9 @@ std::string fwl_pareto_markdown(const FwlParetoResult& r) {
       return c.error.empty() ? (c.certified_stable ? "yes" : "no") : "error";
     };
     os << (p.on_front ? "yes" : "") << " | " << fp_sci(p.psi) << " | " << fp_sci(p.l2) << " | "
-       << fp_sci(p.noise) << " | " << wl(p.shift) << " | " << wl(p.delta) << " | "
-       << fp_sci(p.shift.mae_chirp) << " | " << fp_sci(p.delta.mae_chirp) << " | "
-       << fp_sci(p.shift.mae_random) << " | " << fp_sci(p.delta.mae_random) << " | "
+       << fp_sci(p.noise) << " | " << fp_sci(p.delta.psi) << " | " << wl(p.shift) << " | "
+       << wl(p.delta) << " | " << fp_sci(p.shift.mae_chirp) << " | " << fp_sci(p.delta.mae_chirp)
+       << " | " << fp_sci(p.shift.mae_random) << " | " << fp_sci(p.delta.mae_random) << " | "
        << fp_sci(p.shift.mae_step) << " | " << fp_sci(p.delta.mae_step) << " | " << cert(p.shift)
        << " / " << cert(p.delta) << " |\n";
   }

@@ -43,6 +43,10 @@ struct FwlParetoOptions {
   /// Step of the delta-operator implementation (s); 0 = the power of two nearest the sample time,
   /// so that the multiplications by it are shifts.
   double delta = 0.0;
+  /// Derivative-free solver of the delta structure's own search (RealizationObjective::DeltaPsi,
+  /// min Psi_total of the delta form over T), whose optimum joins the references as
+  /// "min delta-form Psi"; "" = not run.
+  std::string delta_solver = "nlopt:sbplx";
   /// Psi_total, M_L2 and noise options of every search (objective and weights are set per point;
   /// random_starts etc. as given).
   RealizationSearchOptions search;

@@ -40,9 +40,10 @@ std::string not_established_note(const RealizationSearch& search) {
 // (discretized like it).
 // "l2_sensitivity" and "noise_gain" of a realization, for a search whose objective uses them
 // (RealizationMeasures: NaN otherwise, and then no keys).
-void add_fwl_measures(json& j, double l2, double noise) {
+void add_fwl_measures(json& j, double l2, double noise, double delta_psi) {
   if (!std::isnan(l2)) j["l2_sensitivity"] = number_or_null(l2);
   if (!std::isnan(noise)) j["noise_gain"] = number_or_null(noise);
+  if (!std::isnan(delta_psi)) j["delta_psi_total"] = number_or_null(delta_psi);
 }
 
 json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
@@ -60,7 +61,7 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
          {"real_radius", radius ? number_or_null(m.real_radius) : json(nullptr)},
          {"real_radius_certified", radius && m.real_radius_certified},
          {"real_radius_note", radius ? m.real_radius_note : not_established_note(search)}});
-    add_fwl_measures(out.back(), m.l2, m.noise);
+    add_fwl_measures(out.back(), m.l2, m.noise, m.delta_psi);
   }
   return out;
 }
@@ -73,6 +74,8 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
   const bool uses_noise =
       o == RealizationObjective::Noise ||
       (o == RealizationObjective::Weighted && search.options().weights.noise > 0.0);
+  const bool uses_delta = o == RealizationObjective::DeltaPsi;
+  double delta_psi = psi;
   if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
     try {
       const Eigen::MatrixXd T = search.transform(r.result.x);
@@ -80,6 +83,7 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
       if (reports_radius(search)) rr = search.real_radius(T);
       if (uses_l2) l2 = search.l2_sensitivity(T);
       if (uses_noise) noise = search.noise_gain(T);
+      if (uses_delta) delta_psi = search.delta_psi(T);
     } catch (const std::exception&) {
     }
   }
@@ -109,6 +113,7 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
   // An evaluation that failed leaves NaN: the key is there (null) whenever the search uses it.
   if (uses_l2) run["l2_sensitivity"] = number_or_null(l2);
   if (uses_noise) run["noise_gain"] = number_or_null(noise);
+  if (uses_delta) run["delta_psi_total"] = number_or_null(delta_psi);
   return run;
 }
 
@@ -290,6 +295,11 @@ SolverOptions realization_solver_options(const std::string& solver, const Realiz
   SolverOptions so;
   so.tolerance = tolerance;
   so.backend_options = recommended_options(solver, search);
+  // The delta form's search is derivative-free on n_c^2 variables: NLopt's sbplx on the UH-60
+  // controller (9 variables) stops at the default 1000 evaluations before it converges.
+  if (search.options().objective == RealizationObjective::DeltaPsi) {
+    so.max_iterations = std::max(so.max_iterations, 20000);
+  }
   return so;
 }
 
@@ -365,7 +375,7 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
                  {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
                  {"real_radius_gain_over_best_standard",
                   radius ? number_or_null(v.real_radius / best_rr) : json(nullptr)}};
-  add_fwl_measures(out["best"], v.l2, v.noise);
+  add_fwl_measures(out["best"], v.l2, v.noise, v.delta_psi);
   out["best"].update(
       certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
   return result;
@@ -382,6 +392,7 @@ static std::string fwl_text(const json& m) {
   std::string s;
   if (m.contains("l2_sensitivity")) s += "  M_L2 " + sci(m["l2_sensitivity"]);
   if (m.contains("noise_gain")) s += "  noise gain " + sci(m["noise_gain"]);
+  if (m.contains("delta_psi_total")) s += "  delta-form Psi " + sci(m["delta_psi_total"]);
   return s;
 }
 

@@ -17,6 +17,7 @@
 #include "solvers/registry.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/fwl_measures.hpp"
+#include "synthesis/implicit_form.hpp"
 
 namespace keel {
 namespace {
@@ -134,6 +135,46 @@ TEST(RealizationSearchFwl, MinL2SearchValidatesAndBeatsEveryStart) {
   }
 }
 
+// The delta form's own similarity search: derivative-free (no analytic gradient; a gradient
+// solver refuses it), validated against the realization's delta form recomputed without T, and
+// far below the companion form it starts from.
+TEST(RealizationSearchFwl, DeltaFormPsiSearchIsDerivativeFreeAndValidates) {
+  KEEL_REQUIRE_SOLVERS("nlopt:sbplx", "nlopt:lbfgs");
+  const auto loop_pair = rfwl_uh60(0.001);
+  const StateSpace &plant = loop_pair.first, &ctrl = loop_pair.second;
+  RealizationSearchOptions o;
+  o.objective = RealizationObjective::DeltaPsi;
+  const RealizationSearch search(plant, ctrl, o);
+  EXPECT_EQ(search.delta_step(), 1.0 / 1024.0);  // the power of two nearest 1 ms
+  EXPECT_FALSE(search.capabilities().gradient);
+  // The objective at a start is the log of form_psi_total of delta_form of that realization.
+  const StartingPoint identity = search.starting_points()[0];
+  const ImplicitForm f0 = delta_form(ctrl, 1.0 / 1024.0);
+  EXPECT_NEAR(search.objective(identity.x),
+              std::log(form_psi_total(form_closed_loop(plant, f0), f0)),
+              1e-9);  // T = T_ref U is I up to rounding, amplified by the companion form
+  SolverOptions so;
+  so.tolerance = 1e-8;
+  so.max_iterations = 20000;
+  const SolverResult refused = make_solver("nlopt:lbfgs")->solve(search, identity.x, so);
+  EXPECT_EQ(refused.status, SolverStatus::Refused) << refused.message;
+  const auto solver = make_solver("nlopt:sbplx");
+  const MultiStartResult ms =
+      multi_start(*solver, search, search.starting_points(), so, [&](const VectorXd& x) {
+        const RealizationValidation v = validate_realization(search, x);
+        return v.passed ? std::string() : v.reasons.front();
+      });
+  const MultiStartRun* best = ms.best_run();
+  ASSERT_NE(best, nullptr);
+  const RealizationValidation v = validate_realization(search, best->result.x);
+  ASSERT_TRUE(v.passed);
+  EXPECT_NEAR(std::log(v.delta_psi), best->result.objective, 1e-6);
+  const double start = std::exp(search.objective(identity.x));
+  EXPECT_LT(v.delta_psi, 1e-3 * start);  // the companion form's delta Psi is 1.8e8
+  std::printf("delta-form Psi: companion %.4g, found %.4g (%s)\n", start, v.delta_psi,
+              best->start.c_str());
+}
+
 TEST(RealizationSearchFwl, RefusesWhatTheObjectivesDoNotApplyTo) {
   RealizationSearchOptions o;
   o.objective = RealizationObjective::L2;
@@ -159,6 +200,7 @@ TEST(RealizationSearchFwl, RefusesWhatTheObjectivesDoNotApplyTo) {
   EXPECT_EQ(parse_realization_objective("l2"), RealizationObjective::L2);
   EXPECT_EQ(parse_realization_objective("noise"), RealizationObjective::Noise);
   EXPECT_EQ(parse_realization_objective("weighted"), RealizationObjective::Weighted);
+  EXPECT_EQ(parse_realization_objective("delta-psi"), RealizationObjective::DeltaPsi);
   EXPECT_EQ(to_string(RealizationObjective::Noise), "noise");
   EXPECT_THROW(parse_realization_objective("L2 "), InvalidArgument);
 }

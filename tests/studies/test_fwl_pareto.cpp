@@ -23,7 +23,7 @@ TEST(FwlPareto, Uh60CoarseFrontIsConsistent) {
   int messages = 0;
   o.progress = [&](const std::string&) { ++messages; };
   const FwlParetoResult r = uh60_fwl_pareto(models::Uh60Variant::RadianConsistent, 0.01, o);
-  ASSERT_EQ(r.points.size(), 6u + 4u);  // the sweep and the four standard forms
+  ASSERT_EQ(r.points.size(), 6u + 4u + 1u);  // the sweep, the four standard forms, min delta Psi
   EXPECT_EQ(r.delta, 1.0 / 128.0);      // the power of two nearest 0.01 s
   EXPECT_GE(messages, 6);
   const FwlParetoPoint& ref = r.points.front();  // the w = (0, 0, 1) point
@@ -87,6 +87,20 @@ TEST(FwlPareto, Uh60CoarseFrontIsConsistent) {
     }
   }
   EXPECT_FALSE(r.best_overall.empty());
+  // The delta structure's own search: its optimum's delta-form Psi is below that of the
+  // companion form it started from (a start of the search) by orders of magnitude, and below the
+  // balanced form's.
+  const FwlParetoPoint* dmin = nullptr;
+  const FwlParetoPoint *tf = nullptr, *balanced = nullptr;
+  for (const FwlParetoPoint& p : r.points) {
+    if (p.label.rfind("min delta-form Psi", 0) == 0) dmin = &p;
+    if (p.label.rfind("transfer-function", 0) == 0) tf = &p;
+    if (p.label.rfind("balanced", 0) == 0) balanced = &p;
+  }
+  ASSERT_TRUE(dmin && tf && balanced);
+  ASSERT_TRUE(dmin->accepted) << dmin->message;
+  EXPECT_LT(dmin->delta.psi, 1e-3 * tf->delta.psi);
+  EXPECT_LT(dmin->delta.psi, balanced->delta.psi);
   // The report files: the table has a row per point.
   const auto files = fwl_pareto_files(r);
   for (const char* name : {"pareto.md", "pareto.json", "pareto.csv", "front.png"}) {
