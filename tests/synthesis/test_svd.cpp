@@ -19,6 +19,8 @@
 #define lapack_complex_double std::complex<double>
 #include <lapacke.h>
 
+#include "test_util.hpp"
+
 namespace keel {
 namespace {
 
@@ -99,10 +101,13 @@ bool zgesdd_stays_inside(int m, int n, std::ptrdiff_t slack) {
 // The slack singular_values leaves after the matrix is enough for the BLAS installed here: with
 // Debian 12's OpenBLAS zgesdd reads past the end of a bare matrix at most sizes (counted and
 // printed, not asserted: the reference BLAS reads nothing past it), never past the slack.
+// Under the sanitizers a fork of the instrumented process and each sanitizer report of a child
+// cost a second or more: a 12 x 12 grid, and no bare runs (their faults are the reports).
 TEST(SingularValues, ComplexSlackCoversTheLibrarysReadsPastTheMatrix) {
   std::vector<std::pair<int, int>> sizes;
-  for (int m = 1; m <= 24; ++m) {
-    for (int n = 1; n <= 24; ++n) sizes.emplace_back(m, n);
+  const int grid = test::kInstrumented ? 12 : 24;
+  for (int m = 1; m <= grid; ++m) {
+    for (int n = 1; n <= grid; ++n) sizes.emplace_back(m, n);
   }
   for (const auto& mn : {std::pair{40, 39}, {60, 59}, {101, 101}, {150, 149}, {250, 250}}) {
     sizes.push_back(mn);
@@ -110,9 +115,11 @@ TEST(SingularValues, ComplexSlackCoversTheLibrarysReadsPastTheMatrix) {
   int bare_faults = 0;
   for (const auto& [m, n] : sizes) {
     EXPECT_TRUE(zgesdd_stays_inside(m, n, zgesdd_slack(m))) << m << " x " << n;
-    if (!zgesdd_stays_inside(m, n, 0)) ++bare_faults;
+    if (!test::kInstrumented && !zgesdd_stays_inside(m, n, 0)) ++bare_faults;
   }
-  std::printf("zgesdd read past a bare matrix at %d of %zu sizes\n", bare_faults, sizes.size());
+  if (!test::kInstrumented) {
+    std::printf("zgesdd read past a bare matrix at %d of %zu sizes\n", bare_faults, sizes.size());
+  }
 }
 
 }  // namespace
