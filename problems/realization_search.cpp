@@ -338,7 +338,12 @@ Index RealizationSearch::plant_order() const {
 
 RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_radius) const {
   auto out = [](double psi, const RealStabilityRadius& r) {
-    return RealizationMeasures{psi, r.radius, r.certified, r.not_certified_reason};
+    RealizationMeasures m;
+    m.psi = psi;
+    m.real_radius = r.radius;
+    m.real_radius_certified = r.certified;
+    m.real_radius_note = r.not_certified_reason;
+    return m;
   };
   RealStabilityRadius none;
   none.radius = std::numeric_limits<double>::quiet_NaN();
@@ -363,10 +368,21 @@ RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_r
   const ClosedLoop cl = form_closed_loop(*plant_, K);
   RealizationMeasures m = out(psi_total(cl, options_.fragility),
                               with_radius ? real_stability_radius(cl, options_.radius) : none);
-  if (l2_) m.l2 = keel::l2_sensitivity(cl, options_.l2);
-  if (noise_) m.noise = roundoff_noise(cl, options_.noise).gain;
+  // A measure that cannot be computed for this realization is NaN with the reason (the loop as
+  // a whole is fine: the search's own objective says so where it is evaluated).
+  auto guarded = [&m](const auto& measure) {
+    try {
+      return measure();
+    } catch (const std::exception& e) {
+      if (m.fwl_note.empty()) m.fwl_note = e.what();
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  };
+  if (l2_) m.l2 = guarded([&] { return keel::l2_sensitivity(cl, options_.l2); });
+  if (noise_) m.noise = guarded([&] { return roundoff_noise(cl, options_.noise).gain; });
   if (options_.objective == RealizationObjective::DeltaPsi) {
-    m.delta_psi = rs_delta_psi(*plant_, K, delta_step_, options_.fragility);
+    m.delta_psi =
+        guarded([&] { return rs_delta_psi(*plant_, K, delta_step_, options_.fragility); });
   }
   return m;
 }

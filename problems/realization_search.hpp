@@ -115,6 +115,9 @@ struct RealizationMeasures {
   double noise = std::numeric_limits<double>::quiet_NaN();
   /// Psi_total of the delta-operator form (NaN unless the objective is DeltaPsi).
   double delta_psi = std::numeric_limits<double>::quiet_NaN();
+  /// Why one of l2, noise, delta_psi is NaN although the objective uses it (the first failure,
+  /// e.g. a nearly singular Stein equation of a badly scaled realization); empty otherwise.
+  std::string fwl_note;
 };
 
 /// The NLP for a plant and a dynamic controller (both continuous, or both discrete with the same

@@ -38,12 +38,21 @@ std::string not_established_note(const RealizationSearch& search) {
 
 // Psi and r_R of the standard forms (continuous realizations) in the loop of `search`
 // (discretized like it).
-// "l2_sensitivity" and "noise_gain" of a realization, for a search whose objective uses them
-// (RealizationMeasures: NaN otherwise, and then no keys).
-void add_fwl_measures(json& j, double l2, double noise, double delta_psi) {
-  if (!std::isnan(l2)) j["l2_sensitivity"] = number_or_null(l2);
-  if (!std::isnan(noise)) j["noise_gain"] = number_or_null(noise);
-  if (!std::isnan(delta_psi)) j["delta_psi_total"] = number_or_null(delta_psi);
+// "l2_sensitivity", "noise_gain" and "delta_psi_total" of a realization, for a search whose
+// objective uses them (null, with "fwl_note" saying why, where one could not be computed); no
+// keys for a search that does not use them.
+void add_fwl_measures(json& j, const RealizationSearch& search, double l2, double noise,
+                      double delta_psi, const std::string& note = "") {
+  const RealizationObjective o = search.options().objective;
+  const bool weighted = o == RealizationObjective::Weighted;
+  if (o == RealizationObjective::L2 || (weighted && search.options().weights.l2 > 0.0)) {
+    j["l2_sensitivity"] = number_or_null(l2);
+  }
+  if (o == RealizationObjective::Noise || (weighted && search.options().weights.noise > 0.0)) {
+    j["noise_gain"] = number_or_null(noise);
+  }
+  if (o == RealizationObjective::DeltaPsi) j["delta_psi_total"] = number_or_null(delta_psi);
+  if (!note.empty()) j["fwl_note"] = note;
 }
 
 json standard_forms(const RealizationSearch& search, const std::vector<ControllerForm>& forms) {
@@ -61,7 +70,7 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
          {"real_radius", radius ? number_or_null(m.real_radius) : json(nullptr)},
          {"real_radius_certified", radius && m.real_radius_certified},
          {"real_radius_note", radius ? m.real_radius_note : not_established_note(search)}});
-    add_fwl_measures(out.back(), m.l2, m.noise, m.delta_psi);
+    add_fwl_measures(out.back(), search, m.l2, m.noise, m.delta_psi, m.fwl_note);
   }
   return out;
 }
@@ -375,7 +384,7 @@ RealizeResult realize_search(const std::string& case_name, const RealizationSear
                  {"psi_gain_over_best_standard", number_or_null(best_psi / v.psi)},
                  {"real_radius_gain_over_best_standard",
                   radius ? number_or_null(v.real_radius / best_rr) : json(nullptr)}};
-  add_fwl_measures(out["best"], v.l2, v.noise, v.delta_psi);
+  add_fwl_measures(out["best"], search, v.l2, v.noise, v.delta_psi);
   out["best"].update(
       certified_gaps_json(out["bounds"], out["best"]["psi_total"], out["best"]["real_radius"]));
   return result;
@@ -393,6 +402,7 @@ static std::string fwl_text(const json& m) {
   if (m.contains("l2_sensitivity")) s += "  M_L2 " + sci(m["l2_sensitivity"]);
   if (m.contains("noise_gain")) s += "  noise gain " + sci(m["noise_gain"]);
   if (m.contains("delta_psi_total")) s += "  delta-form Psi " + sci(m["delta_psi_total"]);
+  if (m.contains("fwl_note")) s += " (" + m["fwl_note"].get<std::string>() + ")";
   return s;
 }
 

@@ -56,8 +56,14 @@ VectorXd implicit_signal_bounds(const ImplicitForm& form, int horizon) {
       l > 0 ? MatrixXd(form.J.triangularView<Eigen::UnitLower>().solve(form.M)) : MatrixXd(0, n);
   const MatrixXd JN =
       l > 0 ? MatrixXd(form.J.triangularView<Eigen::UnitLower>().solve(form.N)) : MatrixXd(0, p);
-  Cs << JM, MatrixXd::Identity(n, n), ss.C();
-  Ds << JN, MatrixXd::Zero(n, p), ss.D();
+  // Block by block: a comma initializer into an empty Cs (a static controller, n = 0) would
+  // offset its null data pointer.
+  Cs.topRows(l) = JM;
+  Cs.middleRows(l, n).setIdentity();
+  Cs.bottomRows(m) = ss.C();
+  Ds.topRows(l) = JN;
+  Ds.middleRows(l, n).setZero();
+  Ds.bottomRows(m) = ss.D();
   // The state x(k) is driven by e(k - 1): its row sums start one step later, which the same
   // recursion covers (its Ds is 0).
   VectorXd bound = Ds.cwiseAbs().rowwise().sum();

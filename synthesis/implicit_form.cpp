@@ -90,20 +90,24 @@ StateSpace ImplicitForm::state_space() const {
 void ImplicitForm::parameter_map(MatrixXd& Y1, MatrixXd& Y2) const {
   const Index l = intermediates(), n = states(), m = outputs(), p = inputs();
   // Y1 = [[L; K] J^-1, E], E taking Z's rows (x, u) to X's rows (u, x).
-  MatrixXd LK(m + n, l);
-  LK << L, K;
   Y1 = MatrixXd::Zero(m + n, l + n + m);
-  if (l > 0) {  // [L; K] J^-1 = (J^-T [L; K]^T)^T
+  if (l > 0) {  // [L; K] J^-1 = (J^-T [L; K]^T)^T (no comma initializer into an empty LK)
+    MatrixXd LK(m + n, l);
+    LK.topRows(m) = L;
+    LK.bottomRows(n) = K;
     Y1.leftCols(l) =
         J.transpose().triangularView<Eigen::UnitUpper>().solve(LK.transpose()).transpose();
   }
   Y1.block(0, l + n, m, m).setIdentity();
   Y1.block(m, l, n, n).setIdentity();
   // Y2 = [J^-1 [N M]; F], F taking Z's columns (x, e) to X's columns (e, x).
-  MatrixXd NM(l, p + n);
-  NM << N, M;
   Y2 = MatrixXd::Zero(l + n + p, p + n);
-  if (l > 0) Y2.topRows(l) = sif_solve_j(J, NM);
+  if (l > 0) {
+    MatrixXd NM(l, p + n);
+    NM.leftCols(p) = N;
+    NM.rightCols(n) = M;
+    Y2.topRows(l) = sif_solve_j(J, NM);
+  }
   Y2.block(l, p, n, n).setIdentity();
   Y2.block(l + n, 0, p, p).setIdentity();
 }

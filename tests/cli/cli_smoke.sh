@@ -199,6 +199,11 @@ if [ "$part" != core ] && [ "$part" != quadrotor ]; then
 grep -q '"rank_correlations"' "$tmp/pa.json"
 grep -q '"min_stable_word_length"' "$tmp/pa.json"
 for f in pareto.md pareto.json pareto.csv front.png; do test -s "$tmp/pa/pareto-uh60/$f"; done
+# min M_L2 on the sampled loop: a validated realization; the unscaled modal form, whose Stein
+# equations are refused, has M_L2 null with the reason.
+"$keel" realize uh60 --objective l2 --h 0.01 --json --out "$tmp/l2" > "$tmp/l2.json"
+grep -q '"l2_sensitivity"' "$tmp/l2.json"
+grep -q '"fwl_note"' "$tmp/l2.json"
 set +e
 "$keel" realize uh60 --objective l2 --out "$tmp/pabad" 2> "$tmp/stderr_pa.txt"
 rc=$?
