@@ -80,7 +80,8 @@ foreach(part ${keel_smoke_parts})
            $<TARGET_FILE:keel> ${part})
 endforeach()
 if(KEEL_ALL_BACKENDS)
-  foreach(part malformed good studies delay limits)
+  # The malformed files in two halves (each about 9 s: 4 commands on every file).
+  foreach(part malformed-1 malformed-2 good studies delay limits)
     add_test(NAME cli.case_files.${part} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/case_files.sh
              $<TARGET_FILE:keel> ${PROJECT_SOURCE_DIR} ${part})
   endforeach()

@@ -6,12 +6,14 @@
 set -euo pipefail
 keel=$1
 src=$2
-part=${3:-all}  # malformed (the bad files), good (the example and sparse files), studies
+part=${3:-all}  # malformed (the bad files; malformed-1 / malformed-2 the odd / even ones, two
+# ctest tests of half the time each), good (the example and sparse files), studies
 # (finite-precision, simulate, nyquist and circle on a continuous and a discrete file), delay (the
 # same for keel delay), limits (costs,
 # concurrent runs, failed writes) or all
-case "$part" in malformed | good | studies | delay | limits | all) ;; *)
-  echo "case_files.sh: PART must be malformed, good, studies, delay, limits or all, got '$part'" >&2
+case "$part" in malformed | malformed-1 | malformed-2 | good | studies | delay | limits | all) ;; *)
+  echo "case_files.sh: PART must be malformed, malformed-1, malformed-2, good, studies, delay," \
+    "limits or all, got '$part'" >&2
   exit 2
   ;;
 esac
@@ -34,11 +36,16 @@ refused() {
   test ! -e "$out" || { echo "keel $*: wrote $out"; exit 1; }
   test ! -s "$tmp/refusal.out" || { echo "keel $*: printed to stdout"; exit 1; }
 }
-if [ "$part" = malformed ] || [ "$part" = all ]; then
+if [ "$part" = malformed ] || [ "$part" = malformed-1 ] || [ "$part" = malformed-2 ] ||
+  [ "$part" = all ]; then
 bad="$src/tests/cases/bad"
 count=0
+index=0
 while IFS=$'\t' read -r file field message when; do
   case "$file" in '#'* | '') continue ;; esac
+  index=$((index + 1))
+  if [ "$part" = malformed-1 ] && [ $((index % 2)) -eq 0 ]; then continue; fi
+  if [ "$part" = malformed-2 ] && [ $((index % 2)) -eq 1 ]; then continue; fi
   commands="analyze realize bench certify"
   if [ "$when" = run ]; then
     # The file parses; only the commands that run its tasks refuse it. The others study the loop:
@@ -71,7 +78,8 @@ while IFS=$'\t' read -r file field message when; do
   done
   count=$((count + 1))
 done < "$bad/expected.txt"
-test "$count" -ge 25 || { echo "only $count malformed files"; exit 1; }
+case "$part" in malformed-*) least=12 ;; *) least=25 ;; esac
+test "$count" -ge "$least" || { echo "only $count malformed files"; exit 1; }
 
 # Options that do not apply to the input are errors naming the option (exit 2, one line, nothing
 # written), not ignored: analyze --h other than a discrete case file's sample time or with a sparse
