@@ -278,10 +278,15 @@ int run_analyze(const std::string& case_name, double h, bool h_given, const std:
 // (studies/fwl_pareto.hpp) of a built-in case at --h (default 0.01 s) or a case file's loop (its
 // sample time, or --h for a continuous file).
 int run_realize_pareto(const std::string& case_name, const std::string& solver_name,
-                       int random_starts, double h, bool h_given, const std::string& out_dir,
-                       bool json_stdout) {
+                       int random_starts, int grid_steps, double h, bool h_given,
+                       const std::string& out_dir, bool json_stdout) {
   if (!starts_ok(random_starts)) return 2;
+  if (grid_steps < 1 || grid_steps > 20) {
+    std::cerr << "keel: --grid-steps: " << grid_steps << ", expected 1..20\n";
+    return 2;
+  }
   keel::studies::FwlParetoOptions o;
+  o.grid_steps = grid_steps;
   o.solver = solver_name;
   o.search.random_starts = random_starts;
   o.progress = [](const std::string& line) { std::cerr << line << "\n"; };
@@ -976,7 +981,7 @@ Command add_analyze(CLI::App& app, const Context& ctx) {
 Command add_realize(CLI::App& app, const Context& ctx) {
   struct Args {
     std::string case_name = "uh60", objective = "psi", solver = default_solver_name();
-    int random_starts = 2;
+    int random_starts = 2, grid_steps = 4;
     double h = 0.0;
     bool json = false;
     CLI::Option* objective_option = nullptr;
@@ -1003,12 +1008,18 @@ Command add_realize(CLI::App& app, const Context& ctx) {
   CLI::Option* h =
       sub->add_option("--h", a->h, "sample time, s (0 = continuous loop; built-in cases)")
           ->capture_default_str();
+  CLI::Option* grid =
+      sub->add_option("--grid-steps", a->grid_steps,
+                      "pareto: the weights' simplex grid has step 1/N (1..20; (N+1)(N+2)/2 "
+                      "searches)")
+          ->capture_default_str();
   sub->add_flag("--json", a->json, "print the JSON report on stdout");
-  return {sub, [a, starts, h, &ctx] {
+  return {sub, [a, starts, h, grid, &ctx] {
             if (a->objective == "pareto") {
-              return run_realize_pareto(a->case_name, a->solver, a->random_starts, a->h,
-                                        h->count() > 0, ctx.out_dir, a->json);
+              return run_realize_pareto(a->case_name, a->solver, a->random_starts, a->grid_steps,
+                                        a->h, h->count() > 0, ctx.out_dir, a->json);
             }
+            refuse_if_given(grid, "to the objective " + a->objective + " (pareto only)");
             if (is_case_file(a->case_name)) {
               refuse_if_given(starts, "to a case file (its realize tasks' \"starts\" decide)");
               refuse_if_given(h, "to a case file (its sample_time is the loop's)");

@@ -70,7 +70,7 @@ keel_add_test_folder(benchmarks keel_benchmarks)
 # minute).
 if(KEEL_WITH_IPOPT AND KEEL_WITH_NLOPT AND KEEL_WITH_CERES)
   set(KEEL_ALL_BACKENDS ON)
-  set(keel_smoke_parts core quadrotor studies)
+  set(keel_smoke_parts core quadrotor studies fwl pareto)
 else()
   set(KEEL_ALL_BACKENDS OFF)
   set(keel_smoke_parts studies)

@@ -2,15 +2,16 @@
 # End-to-end check of the keel command: the default run writes a report; bad input exits 2
 # with a one-line error naming the option and writes nothing.
 # Usage: cli_smoke.sh KEEL [PART]; PART: core (the default run, analyze, realize, bench, certify),
-# quadrotor (simulate, tune, envelope, realize), studies (finite precision, simulate, fwl,
-# Nyquist, circle, delay) or all (the default); ctest runs the three parts as three tests.
+# quadrotor (simulate, tune, envelope, realize), studies (finite precision, simulate, Nyquist,
+# circle, delay), fwl (realize --objective l2, keel fwl), pareto (realize --objective pareto) or
+# all (the default); ctest runs the five parts as five tests.
 set -euo pipefail
 keel=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 part=${2:-all}
-case "$part" in core | quadrotor | studies | all) ;; *)
-  echo "cli_smoke.sh: PART must be core, quadrotor, studies or all, got '$part'" >&2
+case "$part" in core | quadrotor | studies | fwl | pareto | all) ;; *)
+  echo "cli_smoke.sh: PART must be core, quadrotor, studies, fwl, pareto or all, got '$part'" >&2
   exit 2
   ;;
 esac
@@ -147,7 +148,7 @@ for args in "large --sizes 3" "uh60 --sizes 100" "large --dense-limit -1" \
 done
 fi
 
-if [ "$part" != core ] && [ "$part" != studies ]; then
+if [ "$part" = quadrotor ] || [ "$part" = all ]; then
 # quadrotor simulate: CSV, PNG plots (gnuplot) and report; bad --t-end: exit 2, nothing written.
 "$keel" quadrotor simulate --t-end 4 --json --out "$tmp/q" > "$tmp/q.json"
 for f in report.md report.json nonlinear.csv linear.csv attitudes.png rates.png rotors.png; do
@@ -192,14 +193,32 @@ test "$(wc -l < "$tmp/stderr6.txt")" -eq 1
 test ! -e "$tmp/rbad"
 fi
 
-if [ "$part" != core ] && [ "$part" != quadrotor ]; then
-# realize --objective pareto: the front, checked in fixed point, with its files; l2 without a
-# sample time: exit 2 naming --h, nothing written.
-"$keel" realize uh60 --objective pareto --h 0.01 --json --out "$tmp/pa" > "$tmp/pa.json" 2> /dev/null
+if [ "$part" = pareto ] || [ "$part" = all ]; then
+# realize --objective pareto: the front, checked in fixed point, with its files (a 3-point
+# weight grid: 6 searches); --grid-steps out of range or with another objective: exit 2 naming it.
+"$keel" realize uh60 --objective pareto --grid-steps 2 --h 0.01 --json --out "$tmp/pa" \
+  > "$tmp/pa.json" 2> /dev/null
+grep -q '"weights": \[' "$tmp/pa.json"
+test "$(grep -c '"swept": true' "$tmp/pa.json")" -eq 6
+for args in "--objective pareto --grid-steps 0" "--objective psi --grid-steps 2"; do
+  set +e
+  # shellcheck disable=SC2086
+  "$keel" realize uh60 $args --out "$tmp/pabad2" 2> "$tmp/stderr_grid.txt"
+  rc=$?
+  set -e
+  test "$rc" -eq 2 || { echo "realize $args: expected exit 2, got $rc"; exit 1; }
+  test "$(wc -l < "$tmp/stderr_grid.txt")" -eq 1 || { cat "$tmp/stderr_grid.txt"; exit 1; }
+  grep -q -- "--grid-steps" "$tmp/stderr_grid.txt" || { cat "$tmp/stderr_grid.txt"; exit 1; }
+  test ! -e "$tmp/pabad2"
+done
 grep -q '"rank_correlations"' "$tmp/pa.json"
 grep -q '"min_stable_word_length"' "$tmp/pa.json"
 for f in pareto.md pareto.json pareto.csv front.png; do test -s "$tmp/pa/pareto-uh60/$f"; done
-# min M_L2 on the sampled loop: a validated realization; the unscaled modal form, whose Stein
+fi
+
+if [ "$part" = fwl ] || [ "$part" = all ]; then
+# min M_L2 on the sampled loop: a validated realization (l2 without a sample time: exit 2 naming
+# --h, nothing written); the unscaled modal form, whose Stein
 # equations are refused, has M_L2 null with the reason.
 "$keel" realize uh60 --objective l2 --h 0.01 --json --out "$tmp/l2" > "$tmp/l2.json"
 grep -q '"l2_sensitivity"' "$tmp/l2.json"
@@ -211,19 +230,6 @@ set -e
 test "$rc" -eq 2 || { echo "realize --objective l2 without --h: expected exit 2, got $rc"; exit 1; }
 grep -q "^keel: --h: " "$tmp/stderr_pa.txt" || { cat "$tmp/stderr_pa.txt"; exit 1; }
 test ! -e "$tmp/pabad"
-# finite-precision and simulate: tables and plots; a bad word length: exit 2, nothing written.
-"$keel" finite-precision --out "$tmp/fp" > "$tmp/fp.txt"
-grep -q "^| balanced" "$tmp/fp.txt"
-test -s "$tmp/fp/finite-precision-uh60/report.json"
-"$keel" simulate --word-lengths 12 --mantissa-bits 10 --out "$tmp/sim" > /dev/null
-for f in responses.md responses.csv chirp.png step.png; do test -s "$tmp/sim/simulate-uh60/$f"; done
-set +e
-"$keel" simulate --word-lengths 12,x --out "$tmp/simbad" 2> "$tmp/stderr7.txt"
-rc=$?
-set -e
-test "$rc" -eq 2 || { echo "simulate --word-lengths 12,x: expected exit 2, got $rc"; exit 1; }
-test "$(wc -l < "$tmp/stderr7.txt")" -eq 1
-test ! -e "$tmp/simbad"
 # fwl: the finite-word-length table (--json prints fwl.json); a word length out of 2..32 or a
 # bad --h: exit 2, one line naming the option, nothing written.
 "$keel" fwl uh60 --json --out "$tmp/fw" > "$tmp/fw.json"
@@ -243,6 +249,22 @@ for args in "--word-length 40" "--word-length 1" "--h -1"; do
   grep -q -- "${args%% *}" "$tmp/stderr_fwl.txt"
   test ! -e "$tmp/fwbad"
 done
+fi
+
+if [ "$part" = studies ] || [ "$part" = all ]; then
+# finite-precision and simulate: tables and plots; a bad word length: exit 2, nothing written.
+"$keel" finite-precision --out "$tmp/fp" > "$tmp/fp.txt"
+grep -q "^| balanced" "$tmp/fp.txt"
+test -s "$tmp/fp/finite-precision-uh60/report.json"
+"$keel" simulate --word-lengths 12 --mantissa-bits 10 --out "$tmp/sim" > /dev/null
+for f in responses.md responses.csv chirp.png step.png; do test -s "$tmp/sim/simulate-uh60/$f"; done
+set +e
+"$keel" simulate --word-lengths 12,x --out "$tmp/simbad" 2> "$tmp/stderr7.txt"
+rc=$?
+set -e
+test "$rc" -eq 2 || { echo "simulate --word-lengths 12,x: expected exit 2, got $rc"; exit 1; }
+test "$(wc -l < "$tmp/stderr7.txt")" -eq 1
+test ! -e "$tmp/simbad"
 # nyquist / circle: encirclement table and plots; an unknown case: exit 2, nothing written.
 "$keel" nyquist --t-end 60 --out "$tmp/ny" > "$tmp/ny.txt"
 grep -q "closed-loop unstable poles, Nyquist | 0" "$tmp/ny.txt"
