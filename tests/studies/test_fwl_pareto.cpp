@@ -24,7 +24,7 @@ TEST(FwlPareto, Uh60CoarseFrontIsConsistent) {
   o.progress = [&](const std::string&) { ++messages; };
   const FwlParetoResult r = uh60_fwl_pareto(models::Uh60Variant::RadianConsistent, 0.01, o);
   ASSERT_EQ(r.points.size(), 6u + 4u + 1u);  // the sweep, the four standard forms, min delta Psi
-  EXPECT_EQ(r.delta, 1.0 / 128.0);      // the power of two nearest 0.01 s
+  EXPECT_EQ(r.delta, 1.0 / 128.0);           // the power of two nearest 0.01 s
   EXPECT_GE(messages, 6);
   const FwlParetoPoint& ref = r.points.front();  // the w = (0, 0, 1) point
   // Every point realizes the same controller: frequency responses agree.
