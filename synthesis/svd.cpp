@@ -34,7 +34,7 @@ Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXd>& M) {
 }
 
 std::ptrdiff_t zgesdd_slack(std::ptrdiff_t rows) {
-  return rows + 32;
+  return 2 * rows + 64;
 }
 
 Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXcd>& M) {

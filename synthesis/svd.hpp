@@ -21,8 +21,9 @@ Eigen::VectorXd singular_values(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 /// hands to zgesdd: OpenBLAS 0.3.21 (Debian 12) has an out-of-bounds read in its Haswell/Zen
 /// zgemv_n kernel (OpenBLAS issue #4013, fixed upstream in 0.3.22) that reads up to one column
 /// past the end of the matrix and crashes when that lands on an unmapped page. Measured here: at
-/// most 0.995 columns for every size up to 60 x 60 and at sizes to 400 x 400; the slack is one
-/// column plus 32 elements. tests/synthesis/test_svd.cpp checks it behind a guard page.
+/// most 0.995 columns for every size up to 60 x 60 and at sizes to 400 x 400 (Haswell kernel;
+/// CI's machines take the Zen one); the slack is two columns plus 64 elements, twice that.
+/// tests/synthesis/test_svd.cpp checks it behind a guard page.
 std::ptrdiff_t zgesdd_slack(std::ptrdiff_t rows);
 
 }  // namespace keel
