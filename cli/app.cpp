@@ -362,10 +362,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
   o.random_starts = random_starts;
-  if (h == 0.0 && (o.objective == keel::RealizationObjective::L2 ||
-                   o.objective == keel::RealizationObjective::Noise ||
-                   o.objective == keel::RealizationObjective::Weighted ||
-                   o.objective == keel::RealizationObjective::DeltaPsi)) {
+  if (h == 0.0 && keel::needs_discrete_loop(o.objective)) {
     std::cerr << "keel: --h: objective " << objective
               << " needs a discrete loop (give the sample time, e.g. --h 0.01)\n";
     return 2;

@@ -29,11 +29,6 @@ std::string sci(double v) {
   return buf;
 }
 
-bool rs_uses_fwl_measures(RealizationObjective o) {
-  return o == RealizationObjective::L2 || o == RealizationObjective::Noise ||
-         o == RealizationObjective::Weighted || o == RealizationObjective::DeltaPsi;
-}
-
 // Psi_total of the delta-operator form of the controller k with step delta, in the loop.
 double rs_delta_psi(const StateSpace& plant, const StateSpace& k, double delta,
                     const FragilityOptions& options) {
@@ -47,6 +42,19 @@ double cond2(const MatrixXd& T) {
 }
 
 }  // namespace
+
+bool needs_discrete_loop(RealizationObjective o) {
+  return o == RealizationObjective::L2 || o == RealizationObjective::Noise ||
+         o == RealizationObjective::Weighted || o == RealizationObjective::DeltaPsi;
+}
+
+std::function<std::string(const Eigen::VectorXd&)> realization_validator(
+    const RealizationSearch& search) {
+  return [&search](const Eigen::VectorXd& x) {
+    const RealizationValidation v = validate_realization(search, x);
+    return v.passed ? std::string() : v.reasons.front();
+  };
+}
 
 RealizationObjective parse_realization_objective(const std::string& name) {
   if (name == "psi") return RealizationObjective::Psi;
@@ -158,7 +166,7 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
   stability_ = assess_stability(loop_->A_cl(), loop_->sample_time);
   psi_ = std::make_unique<PsiOfTransform>(*loop_, options.fragility);
   radii_ = std::make_unique<StabilityRadiiOfTransform>(*loop_, options.radius);
-  if (rs_uses_fwl_measures(options.objective)) {
+  if (needs_discrete_loop(options.objective)) {
     if (!(loop_->sample_time > 0.0)) {
       throw InvalidArgument("RealizationSearch: objective " + to_string(options.objective) +
                             " needs a discrete loop (the L2 sensitivity, the roundoff noise and "
@@ -221,7 +229,7 @@ RealizationSearch::RealizationSearch(const SparseStateSpace& plant, const StateS
           std::make_shared<const SparseClosedLoop>(form_sparse_closed_loop(plant, controller))),
       spectrum_options_(spectrum) {
   check_options();
-  if (rs_uses_fwl_measures(options.objective)) {
+  if (needs_discrete_loop(options.objective)) {
     throw InvalidArgument("RealizationSearchOptions.objective: " + to_string(options.objective) +
                           " is not available for a sparse plant (its Stein equations are those "
                           "of the whole closed loop)");
@@ -578,7 +586,7 @@ MatrixXd RealizationSearch::constraint_jacobian(const Eigen::Ref<const VectorXd>
 ProblemCapabilities RealizationSearch::capabilities() const {
   ProblemCapabilities c;
   const bool smooth =
-      options_.objective == RealizationObjective::Psi || rs_uses_fwl_measures(options_.objective);
+      options_.objective == RealizationObjective::Psi || needs_discrete_loop(options_.objective);
   c.gradient = smooth && options_.objective != RealizationObjective::DeltaPsi;
   c.constraint_jacobian = true;
   c.smooth = smooth;

@@ -57,6 +57,9 @@ enum class RealizationObjective {
   DeltaPsi,
 };
 
+/// True for the objectives defined on discrete loops only (L2, Noise, Weighted, DeltaPsi).
+bool needs_discrete_loop(RealizationObjective objective);
+
 /// Parses "psi", "rs" (or "rr"), "mix", "l2", "noise", "weighted", "delta-psi"; InvalidArgument
 /// otherwise.
 RealizationObjective parse_realization_objective(const std::string& name);
@@ -222,6 +225,9 @@ class RealizationSearch : public Problem {
   /// for a search whose objective does not use the measure).
   double l2_sensitivity(const Eigen::MatrixXd& T) const;
   double noise_gain(const Eigen::MatrixXd& T) const;
+  /// Whether the objective uses M_L2 / the noise gain (L2, Noise, or Weighted with its weight > 0).
+  bool uses_l2_sensitivity() const { return l2_ != nullptr; }
+  bool uses_noise_gain() const { return noise_ != nullptr; }
   /// Psi_total of the delta-operator form of the realization T, and the step Delta it uses (s).
   double delta_psi(const Eigen::MatrixXd& T) const;
   double delta_step() const { return delta_step_; }
@@ -327,6 +333,10 @@ struct RealizationValidation {
 RealizationValidation validate_realization(const RealizationSearch& search,
                                            const Eigen::Ref<const Eigen::VectorXd>& x,
                                            double max_condition = 1e8);
+/// validate_realization as multi_start's validator: "" when it passes, else its first reason.
+/// `search` must outlive the returned function.
+std::function<std::string(const Eigen::VectorXd&)> realization_validator(
+    const RealizationSearch& search);
 /// The same checks for a realization as it will be reported or implemented (e.g. read back from
 /// a file), against the transform x it claims to come from.
 RealizationValidation validate_realization(const RealizationSearch& search,

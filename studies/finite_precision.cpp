@@ -135,10 +135,7 @@ json finite_precision_report(const std::string& case_name, const StateSpace& pla
     for (const StartingPoint& s : search.starting_points())
       if (s.name == "schur-qr") starts.push_back(s);
     if (starts.empty()) throw NumericalError("no schur-qr start for the realization search");
-    const ResultValidator validate = [&search](const Eigen::VectorXd& x) {
-      const RealizationValidation v = validate_realization(search, x);
-      return v.passed ? std::string() : v.reasons.front();
-    };
+    const ResultValidator validate = realization_validator(search);
     const MultiStartResult ms = multi_start(
         *solver, search, starts, realization_solver_options(solver_name, search, 1e-10), validate);
     const MultiStartRun* best = ms.best_run();

@@ -43,15 +43,11 @@ std::string not_established_note(const RealizationSearch& search) {
 // keys for a search that does not use them.
 void add_fwl_measures(json& j, const RealizationSearch& search, double l2, double noise,
                       double delta_psi, const std::string& note = "") {
-  const RealizationObjective o = search.options().objective;
-  const bool weighted = o == RealizationObjective::Weighted;
-  if (o == RealizationObjective::L2 || (weighted && search.options().weights.l2 > 0.0)) {
-    j["l2_sensitivity"] = number_or_null(l2);
+  if (search.uses_l2_sensitivity()) j["l2_sensitivity"] = number_or_null(l2);
+  if (search.uses_noise_gain()) j["noise_gain"] = number_or_null(noise);
+  if (search.options().objective == RealizationObjective::DeltaPsi) {
+    j["delta_psi_total"] = number_or_null(delta_psi);
   }
-  if (o == RealizationObjective::Noise || (weighted && search.options().weights.noise > 0.0)) {
-    j["noise_gain"] = number_or_null(noise);
-  }
-  if (o == RealizationObjective::DeltaPsi) j["delta_psi_total"] = number_or_null(delta_psi);
   if (!note.empty()) j["fwl_note"] = note;
 }
 
@@ -77,13 +73,8 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
 
 json run_json(const RealizationSearch& search, const MultiStartRun& r) {
   double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi, l2 = psi, noise = psi;
-  const RealizationObjective o = search.options().objective;
-  const bool uses_l2 = o == RealizationObjective::L2 ||
-                       (o == RealizationObjective::Weighted && search.options().weights.l2 > 0.0);
-  const bool uses_noise =
-      o == RealizationObjective::Noise ||
-      (o == RealizationObjective::Weighted && search.options().weights.noise > 0.0);
-  const bool uses_delta = o == RealizationObjective::DeltaPsi;
+  const bool uses_l2 = search.uses_l2_sensitivity(), uses_noise = search.uses_noise_gain();
+  const bool uses_delta = search.options().objective == RealizationObjective::DeltaPsi;
   double delta_psi = psi;
   if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
     try {
@@ -124,13 +115,6 @@ json run_json(const RealizationSearch& search, const MultiStartRun& r) {
   if (uses_noise) run["noise_gain"] = number_or_null(noise);
   if (uses_delta) run["delta_psi_total"] = number_or_null(delta_psi);
   return run;
-}
-
-ResultValidator validator_for(const RealizationSearch& search) {
-  return [&search](const Eigen::VectorXd& x) {
-    const RealizationValidation v = validate_realization(search, x);
-    return v.passed ? std::string() : v.reasons.front();
-  };
 }
 
 // max r_R by the epigraph form with an exchange of frequencies: solve with the current set, add
@@ -196,7 +180,7 @@ MultiStartRun epigraph_run(const RealizationSearch& search, const Solver& solver
 // multi_start, or the epigraph exchange for a gradient solver on the max-r_R objective.
 MultiStartResult solve_all(const RealizationSearch& search, const Solver& solver,
                            const std::vector<StartingPoint>& starts, const SolverOptions& options) {
-  const ResultValidator validate = validator_for(search);
+  const ResultValidator validate = realization_validator(search);
   if (search.options().objective != RealizationObjective::RealRadius ||
       !solver.capabilities().needs_gradient) {
     return multi_start(solver, search, starts, options, validate);

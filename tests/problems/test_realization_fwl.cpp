@@ -115,10 +115,7 @@ TEST(RealizationSearchFwl, MinL2SearchValidatesAndBeatsEveryStart) {
     so.tolerance = 1e-10;
     const auto solver = make_solver("nlopt:lbfgs");
     const MultiStartResult ms =
-        multi_start(*solver, search, search.starting_points(), so, [&](const VectorXd& x) {
-          const RealizationValidation v = validate_realization(search, x);
-          return v.passed ? std::string() : v.reasons.front();
-        });
+        multi_start(*solver, search, search.starting_points(), so, realization_validator(search));
     const MultiStartRun* best = ms.best_run();
     ASSERT_NE(best, nullptr) << to_string(objective);
     const RealizationValidation v = validate_realization(search, best->result.x);
@@ -160,10 +157,7 @@ TEST(RealizationSearchFwl, DeltaFormPsiSearchIsDerivativeFreeAndValidates) {
   EXPECT_EQ(refused.status, SolverStatus::Refused) << refused.message;
   const auto solver = make_solver("nlopt:sbplx");
   const MultiStartResult ms =
-      multi_start(*solver, search, search.starting_points(), so, [&](const VectorXd& x) {
-        const RealizationValidation v = validate_realization(search, x);
-        return v.passed ? std::string() : v.reasons.front();
-      });
+      multi_start(*solver, search, search.starting_points(), so, realization_validator(search));
   const MultiStartRun* best = ms.best_run();
   ASSERT_NE(best, nullptr);
   const RealizationValidation v = validate_realization(search, best->result.x);
