@@ -55,15 +55,8 @@ FwlImplementationChecks fp_form_checks(const StateSpace& plant_d, const Implicit
   FwlImplementationChecks c;
   try {
     c.psi = form_psi_total(form_closed_loop(plant_d, form), form, o.search.fragility);
-    const FormImplementationCheck f =
+    static_cast<FormImplementationCheck&>(c) =
         check_form_implementation(plant_d, form, o.word_length, o.responses);
-    c.min_stable_word_length = f.min_stable_word_length;
-    c.mae_chirp = f.mae_chirp;
-    c.mae_random = f.mae_random;
-    c.mae_step = f.mae_step;
-    c.certified_stable = f.certified_stable;
-    c.certificate = f.certificate_note;
-    c.saturations = f.saturations;
   } catch (const std::exception& e) {
     c.error = e.what();
   }
@@ -175,11 +168,8 @@ FwlParetoResult fwl_pareto(const std::string& case_name, const StateSpace& plant
       so.weights = {p.w_psi, p.w_l2, p.w_noise};
       const RealizationSearch search(plant_d, controller, so);
       const SolverOptions sopt = realization_solver_options(out.solver, search, options.tolerance);
-      const MultiStartResult ms = multi_start(
-          *solver, search, search.starting_points(), sopt, [&search](const Eigen::VectorXd& x) {
-            const RealizationValidation v = validate_realization(search, x);
-            return v.passed ? std::string() : v.reasons.front();
-          });
+      const MultiStartResult ms = multi_start(*solver, search, search.starting_points(), sopt,
+                                              realization_validator(search));
       if (const MultiStartRun* best = ms.best_run()) {
         p.accepted = true;
         p.start = best->start;
@@ -209,10 +199,7 @@ FwlParetoResult fwl_pareto(const std::string& case_name, const StateSpace& plant
     const MultiStartResult ms =
         multi_start(*dsolver, search, search.starting_points(),
                     realization_solver_options(dsolver->name(), search, options.tolerance),
-                    [&search](const Eigen::VectorXd& x) {
-                      const RealizationValidation v = validate_realization(search, x);
-                      return v.passed ? std::string() : v.reasons.front();
-                    });
+                    realization_validator(search));
     if (const MultiStartRun* best = ms.best_run()) {
       refs.push_back({"min delta-form Psi (" + dsolver->name() + ")",
                       search.realization(search.transform(best->result.x))});
@@ -354,10 +341,10 @@ namespace {
 
 json fp_checks_json(const FwlImplementationChecks& c) {
   if (!c.error.empty()) return {{"error", c.error}};
-  return {{"psi_total", fp_num(c.psi)},       {"min_stable_word_length", c.min_stable_word_length},
-          {"mae_chirp", fp_num(c.mae_chirp)}, {"mae_random", fp_num(c.mae_random)},
-          {"mae_step", fp_num(c.mae_step)},   {"certified_stable", c.certified_stable},
-          {"certificate", c.certificate},     {"saturations", c.saturations}};
+  return {{"psi_total", fp_num(c.psi)},        {"min_stable_word_length", c.min_stable_word_length},
+          {"mae_chirp", fp_num(c.mae_chirp)},  {"mae_random", fp_num(c.mae_random)},
+          {"mae_step", fp_num(c.mae_step)},    {"certified_stable", c.certified_stable},
+          {"certificate", c.certificate_note}, {"saturations", c.saturations}};
 }
 
 std::string fp_wl(int w) {

@@ -21,6 +21,7 @@
 
 #include "models/uh60.hpp"
 #include "problems/realization_search.hpp"
+#include "studies/form_responses.hpp"
 #include "studies/implementation_responses.hpp"
 
 namespace keel {
@@ -54,20 +55,14 @@ struct FwlParetoOptions {
   std::function<void(const std::string&)> progress;
 };
 
-/// Fixed-point checks of one implementation of a point at W = word_length.
-struct FwlImplementationChecks {
+/// Fixed-point checks of one implementation of a point at W = word_length: those of
+/// check_form_implementation (smallest stable W from 2..32, MAEs at W, the exact certificate,
+/// saturations), with the structure's Psi_total.
+struct FwlImplementationChecks : FormImplementationCheck {
   static constexpr double nan = std::numeric_limits<double>::quiet_NaN();
   /// Psi_total of the structure's coefficients (form_psi_total of the implicit form).
   double psi = nan;
-  /// Smallest W in 2..32 from which every longer W keeps the loop stable; -1 if none.
-  int min_stable_word_length = -1;
-  /// Mean absolute errors at W against the exact loop (implementation_responses' definitions).
-  double mae_chirp = nan, mae_random = nan, mae_step = nan;
-  /// The W-bit loop certified stable in exact arithmetic (certify_closed_loop), and how.
-  bool certified_stable = false;
-  std::string certificate;
-  long saturations = 0;  ///< saturation events during the runs
-  std::string error;     ///< non-empty when the checks could not be run (then the rest is unset)
+  std::string error;  ///< non-empty when the checks could not be run (then the rest is unset)
 };
 
 /// One realization: a point of the sweep (swept) or a reference realization (a standard form).
