@@ -47,6 +47,19 @@ if(KEEL_SANITIZE OR KEEL_SANITIZE_PRODUCT)
   add_compile_options(-fsanitize=${keel_sanitize_all} -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=${keel_sanitize_all})
+  if(keel_sanitize_all MATCHES "undefined" AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    # UBSan for keel's code, not the third-party headers (cmake/ubsan-ignorelist.txt). The list
+    # is copied into the build folder and named relative to it where the compiles run there
+    # (Ninja), so that ccache, which hashes the option as written and the file's content, hits
+    # from a clone in another folder. The older spelling -fsanitize-blacklist is the one ccache
+    # 4.7 knows as an input file (it does not hash -fsanitize-ignorelist's file).
+    configure_file(cmake/ubsan-ignorelist.txt ubsan-ignorelist.txt COPYONLY)
+    if(CMAKE_GENERATOR MATCHES "Ninja")
+      add_compile_options(-fsanitize-blacklist=ubsan-ignorelist.txt)
+    else()
+      add_compile_options(-fsanitize-blacklist=${CMAKE_BINARY_DIR}/ubsan-ignorelist.txt)
+    endif()
+  endif()
   if(KEEL_SANITIZE)
     list(APPEND KEEL_TEST_COMPILE_OPTIONS -fsanitize=${KEEL_SANITIZE} -fno-sanitize-recover=all
          -fno-omit-frame-pointer)
