@@ -2,7 +2,8 @@
 # Case files through the keel command: every malformed file in tests/cases/bad gives,
 # for `keel analyze FILE`, `keel realize FILE`, `keel bench FILE` and `keel certify FILE`, exit code 2, exactly one line on stderr that
 # contains the expected JSON path and message (tests/cases/bad/expected.txt), and no output
-# folder; the example case file runs end to end.
+# folder (sanitizer builds, KEEL_TEST_INSTRUMENTED=1: each file through one of the four commands
+# in turn); the example case file runs end to end.
 set -euo pipefail
 keel=$1
 src=$2
@@ -47,6 +48,13 @@ while IFS=$'\t' read -r file field message when; do
   if [ "$part" = malformed-1 ] && [ $((index % 2)) -eq 0 ]; then continue; fi
   if [ "$part" = malformed-2 ] && [ $((index % 2)) -eq 1 ]; then continue; fi
   commands="analyze realize bench certify"
+  if [ "${KEEL_TEST_INSTRUMENTED:-0}" = 1 ]; then
+    # Sanitizer builds: each file through one of the four commands in turn (each command still
+    # refuses a quarter of the files; the case-file fuzzer parses every one of them as a seed),
+    # as a sanitized keel takes 0.1 s to start and exit.
+    every=(analyze realize bench certify)
+    commands=${every[count % 4]}
+  fi
   if [ "$when" = run ]; then
     # The file parses; only the commands that run its tasks refuse it. The others study the loop:
     # analyze reports it (exit 0), certify says whether it is stable (exit 0, or 1 when not).
@@ -331,4 +339,6 @@ test "$rc" -eq 1 || { echo "bench with an unwritable cache: expected exit 1, got
 test "$(wc -l < "$tmp/full_stderr.txt")" -eq 1
 grep -q "^keel: error: bench: results cache .*: write failed" "$tmp/full_stderr.txt"
 fi
-echo "case files ($part): ${count:-no} malformed files x 4 commands and ${n:-no} inapplicable options ok; part $part ok"
+per_file="x 4 commands"
+[ "${KEEL_TEST_INSTRUMENTED:-0}" = 1 ] && per_file="x 1 command of 4 in turn"
+echo "case files ($part): ${count:-no} malformed files $per_file and ${n:-no} inapplicable options ok; part $part ok"
