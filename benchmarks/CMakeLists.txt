@@ -86,7 +86,7 @@ file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp
      "  throw InvalidArgument(\"builtin_case_json: no built-in case '\" + name + \"'\");\n}\n"
      "}  // namespace keel::bench\n")
 target_sources(keel_benchmarks PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/embedded_data.cpp)
-keel_unity_build(keel_benchmarks 6)
+keel_unity_build(keel_benchmarks 12)
 
 # Benchmarks. micro/: Google Benchmark timings of kernel operations (keel_bench_kernel), of
 # the sparse path against the dense one on the large loops (keel_bench_large) and of keel against

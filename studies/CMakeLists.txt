@@ -7,4 +7,4 @@ add_library(keel_studies ${KEEL_STUDIES_SOURCES})
 target_link_libraries(keel_studies PUBLIC keel_models keel_problems keel_solvers
                                           nlohmann_json::nlohmann_json
                                    PRIVATE keel_warnings)
-keel_unity_build(keel_studies 6)
+keel_unity_build(keel_studies 12)

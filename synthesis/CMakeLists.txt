@@ -22,4 +22,4 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/eigen_instances_real.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/eigen_instances_complex.cpp
                             ${CMAKE_CURRENT_SOURCE_DIR}/svd.cpp
                             PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
-keel_unity_build(keel_synthesis 6)
+keel_unity_build(keel_synthesis 12)
