@@ -10,6 +10,8 @@ keel=$1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 part=${2:-all}
+# shellcheck source=refused.sh
+source "$(dirname "$0")/refused.sh"
 case "$part" in core | quadrotor | studies | fwl | pareto | all) ;; *)
   echo "cli_smoke.sh: PART must be core, quadrotor, studies, fwl, pareto or all, got '$part'" >&2
   exit 2
@@ -72,15 +74,8 @@ grep -q '"best"' "$tmp/re.json"
 grep -q '"frequency_response_error"' "$tmp/re.json"
 test -s "$tmp/re/realize-uh60-psi/report.md"
 for args in "--solver nlopt:nosuch" "--objective psy" "--starts -1"; do
-  set +e
   # shellcheck disable=SC2086
-  "$keel" realize uh60 $args --out "$tmp/rebad" 2> "$tmp/stderr3.txt"
-  rc=$?
-  set -e
-  test "$rc" -eq 2 || { echo "realize $args: expected exit 2, got $rc"; exit 1; }
-  test "$(wc -l < "$tmp/stderr3.txt")" -eq 1 || { cat "$tmp/stderr3.txt"; exit 1; }
-  grep -q "^keel: ${args%% *}: " "$tmp/stderr3.txt" || { cat "$tmp/stderr3.txt"; exit 1; }
-  test ! -e "$tmp/rebad"
+  refused "^keel: ${args%% *}: " "$tmp/rebad" realize uh60 $args
 done
 # --repetitions reaches every part of a suite: the CAREX/DAREX timings solve each equation that
 # many times (5 when not given; fewer only once 0.2 s are spent, far from it here).
@@ -201,15 +196,8 @@ if [ "$part" = pareto ] || [ "$part" = all ]; then
 grep -q '"weights": \[' "$tmp/pa.json"
 test "$(grep -c '"swept": true' "$tmp/pa.json")" -eq 6
 for args in "--objective pareto --grid-steps 0" "--objective psi --grid-steps 2"; do
-  set +e
   # shellcheck disable=SC2086
-  "$keel" realize uh60 $args --out "$tmp/pabad2" 2> "$tmp/stderr_grid.txt"
-  rc=$?
-  set -e
-  test "$rc" -eq 2 || { echo "realize $args: expected exit 2, got $rc"; exit 1; }
-  test "$(wc -l < "$tmp/stderr_grid.txt")" -eq 1 || { cat "$tmp/stderr_grid.txt"; exit 1; }
-  grep -q -- "--grid-steps" "$tmp/stderr_grid.txt" || { cat "$tmp/stderr_grid.txt"; exit 1; }
-  test ! -e "$tmp/pabad2"
+  refused "--grid-steps" "$tmp/pabad2" realize uh60 $args
 done
 grep -q '"rank_correlations"' "$tmp/pa.json"
 grep -q '"min_stable_word_length"' "$tmp/pa.json"
