@@ -388,7 +388,7 @@ RealizationMeasures RealizationSearch::measures(const StateSpace& K, bool with_r
   };
   if (l2_) m.l2 = guarded([&] { return keel::l2_sensitivity(cl, options_.l2); });
   if (noise_) m.noise = guarded([&] { return roundoff_noise(cl, options_.noise).gain; });
-  if (options_.objective == RealizationObjective::DeltaPsi) {
+  if (uses_delta_form()) {
     m.delta_psi =
         guarded([&] { return rs_delta_psi(*plant_, K, delta_step_, options_.fragility); });
   }
@@ -515,7 +515,7 @@ double RealizationSearch::l2_sensitivity(const MatrixXd& T) const {
 }
 
 double RealizationSearch::delta_psi(const MatrixXd& T) const {
-  if (options_.objective != RealizationObjective::DeltaPsi) {
+  if (!uses_delta_form()) {
     throw InvalidArgument("RealizationSearch::delta_psi: the " + to_string(options_.objective) +
                           " search does not use the delta form");
   }
@@ -587,7 +587,7 @@ ProblemCapabilities RealizationSearch::capabilities() const {
   ProblemCapabilities c;
   const bool smooth =
       options_.objective == RealizationObjective::Psi || needs_discrete_loop(options_.objective);
-  c.gradient = smooth && options_.objective != RealizationObjective::DeltaPsi;
+  c.gradient = smooth && !uses_delta_form();
   c.constraint_jacobian = true;
   c.smooth = smooth;
   return c;

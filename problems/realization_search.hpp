@@ -228,6 +228,8 @@ class RealizationSearch : public Problem {
   /// Whether the objective uses M_L2 / the noise gain (L2, Noise, or Weighted with its weight > 0).
   bool uses_l2_sensitivity() const { return l2_ != nullptr; }
   bool uses_noise_gain() const { return noise_ != nullptr; }
+  /// Whether the objective is the delta-operator form's Psi_total (DeltaPsi; delta_step() > 0).
+  bool uses_delta_form() const { return delta_step_ > 0.0; }
   /// Psi_total of the delta-operator form of the realization T, and the step Delta it uses (s).
   double delta_psi(const Eigen::MatrixXd& T) const;
   double delta_step() const { return delta_step_; }

@@ -45,7 +45,7 @@ void add_fwl_measures(json& j, const RealizationSearch& search, double l2, doubl
                       double delta_psi, const std::string& note = "") {
   if (search.uses_l2_sensitivity()) j["l2_sensitivity"] = number_or_null(l2);
   if (search.uses_noise_gain()) j["noise_gain"] = number_or_null(noise);
-  if (search.options().objective == RealizationObjective::DeltaPsi) {
+  if (search.uses_delta_form()) {
     j["delta_psi_total"] = number_or_null(delta_psi);
   }
   if (!note.empty()) j["fwl_note"] = note;
@@ -74,7 +74,7 @@ json standard_forms(const RealizationSearch& search, const std::vector<Controlle
 json run_json(const RealizationSearch& search, const MultiStartRun& r) {
   double psi = std::numeric_limits<double>::quiet_NaN(), rr = psi, l2 = psi, noise = psi;
   const bool uses_l2 = search.uses_l2_sensitivity(), uses_noise = search.uses_noise_gain();
-  const bool uses_delta = search.options().objective == RealizationObjective::DeltaPsi;
+  const bool uses_delta = search.uses_delta_form();
   double delta_psi = psi;
   if (r.result.x.size() == search.dimension() && r.result.x.allFinite()) {
     try {
@@ -290,7 +290,7 @@ SolverOptions realization_solver_options(const std::string& solver, const Realiz
   so.backend_options = recommended_options(solver, search);
   // The delta form's search is derivative-free on n_c^2 variables: NLopt's sbplx on the UH-60
   // controller (9 variables) stops at the default 1000 evaluations before it converges.
-  if (search.options().objective == RealizationObjective::DeltaPsi) {
+  if (search.uses_delta_form()) {
     so.max_iterations = std::max(so.max_iterations, 20000);
   }
   return so;
