@@ -24,7 +24,10 @@ nlohmann::json realization_bounds_json(const ClosedLoop& loop, const FragilityOp
 nlohmann::json realization_bounds_json(const PsiLowerBound& psi, const RadiusUpperBound& radius);
 
 /// {"psi_certified_gap": Psi / bound - 1 | null, "real_radius_certified_ratio": r_R / bound |
-/// null} for the figures `psi` and `real_radius` (numbers or null) against `bounds` (as above).
+/// null, each with a "..._note"} for the figures `psi` and `real_radius` (numbers or null)
+/// against `bounds` (as above). The gap is never negative and the ratio never above 1: a value
+/// that violates that by at most 1e-9 relative (both sides computed to rounding) is reported as 0
+/// / 1 with a note; a larger violation is null with the note saying why.
 nlohmann::json certified_gaps_json(const nlohmann::json& bounds, const nlohmann::json& psi,
                                    const nlohmann::json& real_radius);
 

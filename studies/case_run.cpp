@@ -21,6 +21,7 @@
 #include "synthesis/realization_bounds.hpp"
 #include "synthesis/sparse_loop.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel::studies {
 
@@ -128,7 +129,7 @@ json fragility_options_json(const FragilityOptions& o) {
 }
 
 json stability_json(const StabilityAssessment& a) {
-  return {{"verdict", to_string(a.verdict)}, {"reason", a.reason}};
+  return {{"verdict", to_string(a.verdict)}, {"exact", a.exact}, {"reason", a.reason}};
 }
 
 // analyze_case for a sparse_state_space plant: the partial spectrum of the given loop once (the
@@ -203,7 +204,7 @@ json analyze_dense_loop(const CaseFile& c, const StateSpace& plant, const StateS
                         const std::vector<ControllerForm>& forms, json discretization) {
   const ClosedLoop loop = form_closed_loop(plant, controller);
   const Eigen::VectorXcd poles = loop.A_cl().eigenvalues();
-  const StabilityAssessment stability = assess_stability(loop.A_cl(), loop.sample_time);
+  const StabilityAssessment stability = stability_verdict(loop);
   const json bounds = realization_bounds_json(loop, c.fragility);
   FragilityOptions skip = c.fragility;
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;

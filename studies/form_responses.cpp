@@ -113,7 +113,8 @@ FormImplementationCheck check_form_implementation(const StateSpace& plant_d,
   FormImplementationCheck out;
 
   // Word-length search: the coefficient quantization of the simulator at each W (its signal
-  // formats do not change the coefficients), the eigenvalue test of fixed_point_word_length.
+  // formats do not change the coefficients), keel's stability verdict (stability_verdict: a loop
+  // within rounding of the unit circle is decided exactly, never called stable by floating point).
   std::vector<bool> stable;
   for (int W = min_w; W <= max_w; ++W) {
     bool ok = false;

@@ -17,6 +17,7 @@
 #include "synthesis/discretize.hpp"
 #include "synthesis/finite_precision.hpp"
 #include "synthesis/simulation.hpp"
+#include "synthesis/stability_verdict.hpp"
 #include "synthesis/time_delay.hpp"
 
 namespace keel::studies {
@@ -96,6 +97,10 @@ std::vector<NamedRealization> uh60_implementation_forms(double h, const std::str
 }
 
 double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least) {
+  // A loop not proved stable (keel's verdict; e.g. a mode at z = -1 computed at |z| = 1 - 1e-16)
+  // gets the short run: ten "time constants" of a pole on the circle are the 10^4 s cap.
+  if (stability_verdict(form_closed_loop(plant_d, k)).verdict != StabilityVerdict::Stable)
+    return at_least;
   const double rho = closed_loop_spectral_radius(plant_d, k);
   if (!(rho > 0.0 && rho < 1.0)) return at_least;
   return std::clamp(-10.0 * plant_d.sample_time() / std::log(rho), at_least, 1e4);
@@ -191,7 +196,7 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
       im = make_implementation(f.controller, kind, bits, y_max);
       const double mae_noise = mean_absolute_error(simulate_steps(im.step, noise), exact_noise);
       im = make_implementation(f.controller, kind, bits, y_max);
-      const bool stable = quantized_loop(plant_d, im.values).stable;
+      const StabilityAssessment verdict = quantized_loop(plant_d, im.values).stability;
       const SampledLoopResponse r = simulate_sampled_loop(plant, im.step, reference, lo);
       const double mae_step = mean_absolute_error(r.y, ideal.y);
       json row = {{"form", f.name},
@@ -199,7 +204,11 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
                   {"bits", bits},
                   {"mae_chirp", number_or_null(mae_chirp)},
                   {"mae_random", number_or_null(mae_noise)},
-                  {"stable", stable},
+                  {"stable", verdict.verdict == StabilityVerdict::Stable},
+                  {"stability",
+                   {{"verdict", to_string(verdict.verdict)},
+                    {"exact", verdict.exact},
+                    {"reason", verdict.reason}}},
                   {"mae_step", number_or_null(mae_step)},
                   {"saturations", im.fixed ? json(im.fixed->saturations()) : json(nullptr)}};
       const json m = r.y.allFinite() ? metrics_json(step_metrics(r.t, r.y.row(0), final_value))
@@ -258,9 +267,10 @@ std::string implementation_responses_markdown(const json& report) {
     os << "| " << r["form"].get<std::string>() << " | "
        << (r["implementation"] == "fixed" ? "fixed W = " : "float p = ") << r["bits"].get<int>()
        << " | " << cell(r["mae_chirp"]) << " | " << cell(r["mae_random"]) << " | "
-       << (r["stable"].get<bool>() ? "stable" : "**unstable**") << " | " << cell(r["mae_step"])
-       << " | " << cell(r["rise_time"]) << " | " << cell(r["settling_time"]) << " | "
-       << cell(r["overshoot_percent"]) << " | "
+       << (r["stable"].get<bool>() ? std::string("stable")
+                                   : "**" + r["stability"]["verdict"].get<std::string>() + "**")
+       << " | " << cell(r["mae_step"]) << " | " << cell(r["rise_time"]) << " | "
+       << cell(r["settling_time"]) << " | " << cell(r["overshoot_percent"]) << " | "
        << (r["saturations"].is_number() ? std::to_string(r["saturations"].get<long>()) : "-")
        << " |\n";
   }

@@ -491,9 +491,10 @@ StabilityCertificate certify_stability(const MatrixXd& A, double sample_time) {
   return certify(exact(A), A, sample_time, start);
 }
 
-StabilityCertificate certify_closed_loop(const ClosedLoop& loop) {
-  const auto start = std::chrono::steady_clock::now();
-  const std::string where = "certify_closed_loop";
+namespace {
+
+// A_cl = M0 + M1 (X M2), exactly, after checking the loop's shapes and entries.
+QMatrix exact_closed_loop_matrix(const ClosedLoop& loop, const std::string& where) {
   const Index n = loop.M0.rows();
   const auto shape = [](const MatrixXd& M) {
     return std::to_string(M.rows()) + "x" + std::to_string(M.cols());
@@ -519,7 +520,6 @@ StabilityCertificate certify_closed_loop(const ClosedLoop& loop) {
   require_finite(loop.M2, where, "M2");
   validate_sample_time(loop.sample_time, where);
 
-  // A_cl = M0 + M1 (X M2), exactly.
   const Index q = loop.X.rows();
   QMatrix XM2(q, n);
   for (Index i = 0; i < q; ++i)
@@ -537,7 +537,30 @@ StabilityCertificate certify_closed_loop(const ClosedLoop& loop) {
       for (Index j = 0; j < n; ++j)
         if (sgn(XM2(l, j)) != 0) A(i, j) += m * XM2(l, j);
     }
-  return certify(A, loop.A_cl(), loop.sample_time, start);
+  return A;
+}
+
+bool exact_test(const QMatrix& A, double h) {
+  const std::vector<Q> c = characteristic_polynomial(A);
+  return h > 0.0 ? schur_cohn(c) : routh_hurwitz(c);
+}
+
+}  // namespace
+
+StabilityCertificate certify_closed_loop(const ClosedLoop& loop) {
+  const auto start = std::chrono::steady_clock::now();
+  return certify(exact_closed_loop_matrix(loop, "certify_closed_loop"), loop.A_cl(),
+                 loop.sample_time, start);
+}
+
+bool exactly_stable(const Eigen::MatrixXd& A, double sample_time) {
+  validate_matrix(A, "exactly_stable");
+  validate_sample_time(sample_time, "exactly_stable");
+  return exact_test(exact(A), sample_time);
+}
+
+bool exactly_stable(const ClosedLoop& loop) {
+  return exact_test(exact_closed_loop_matrix(loop, "exactly_stable"), loop.sample_time);
 }
 
 std::vector<std::string> exact_characteristic_polynomial(const MatrixXd& A) {

@@ -68,6 +68,13 @@ StabilityCertificate certify_stability(const Eigen::MatrixXd& A, double sample_t
 /// sample_time from the loop. InvalidArgument for inconsistent shapes or non-finite entries.
 StabilityCertificate certify_closed_loop(const ClosedLoop& loop);
 
+/// The exact verdict alone (no floating-point enclosure, about 20x cheaper than the
+/// certificates above for small loops): every root of the exact det(zI - A) strictly inside the
+/// unit circle (sample_time > 0) or in the open left half plane (0). InvalidArgument as for
+/// certify_stability / certify_closed_loop.
+bool exactly_stable(const Eigen::MatrixXd& A, double sample_time);
+bool exactly_stable(const ClosedLoop& loop);
+
 /// The exact coefficients of det(zI - A), highest power first (c_N = "1"), as reduced "p/q"
 /// strings ("p" when q = 1). InvalidArgument as for certify_stability.
 std::vector<std::string> exact_characteristic_polynomial(const Eigen::MatrixXd& A);

@@ -8,6 +8,7 @@
 
 #include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel {
 
@@ -481,7 +482,8 @@ QuantizedLoop quantized_loop(const StateSpace& plant, const StateSpace& controll
   QuantizedLoop out;
   out.eigenvalues = Eigen::EigenSolver<Eigen::MatrixXd>(cl.A_cl(), false).eigenvalues();
   out.spectral_radius = out.eigenvalues.size() ? out.eigenvalues.cwiseAbs().maxCoeff() : 0.0;
-  out.stable = out.eigenvalues.allFinite() && out.spectral_radius < 1.0;
+  out.stability = stability_verdict(cl);
+  out.stable = out.stability.verdict == StabilityVerdict::Stable;
   return out;
 }
 

@@ -15,6 +15,7 @@
 #include "synthesis/eigen.hpp"
 
 #include "synthesis/fragility.hpp"
+#include "synthesis/stability_radius.hpp"
 #include "synthesis/state_space.hpp"
 
 namespace keel {
@@ -239,11 +240,15 @@ StateSpace scale_states(const StateSpace& controller, const ScalingOptions& opti
 SignalFormats signal_formats(const StateSpace& controller, int word_length, double y_max,
                              int guard_bits = 1, int horizon = 2000);
 
-/// Closed loop of a discrete plant with a (quantized) controller.
+/// Closed loop of a discrete plant with a (quantized) controller: its computed eigenvalues and
+/// keel's stability verdict of it (stability_verdict: floating point with rounding bounds, then
+/// the exact rational test of the loop with exactly these coefficients). `stable` is true only
+/// when the verdict is Stable: a loop within rounding of the unit circle is never stable here.
 struct QuantizedLoop {
   Eigen::VectorXcd eigenvalues;
   double spectral_radius = 0.0;
   bool stable = false;
+  StabilityAssessment stability;
 };
 QuantizedLoop quantized_loop(const StateSpace& plant, const StateSpace& controller_values);
 

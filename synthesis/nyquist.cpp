@@ -11,6 +11,7 @@
 #include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel {
 
@@ -184,13 +185,9 @@ cd det_return_difference(const StateSpace& plant, const StateSpace& controller, 
   return M.rows() == 1 ? M(0, 0) : M.partialPivLu().determinant();
 }
 
+// keel's verdict (stability_verdict): the margins are given only for a loop proved stable.
 bool closed_loop_stable(const StateSpace& plant, const StateSpace& controller) {
-  const ClosedLoop cl = form_closed_loop(plant, controller);
-  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(cl.A_cl()).eigenvalues();
-  for (Index k = 0; k < ev.size(); ++k) {
-    if (!is_stable_eigenvalue(ev[k], cl.sample_time)) return false;
-  }
-  return true;
+  return stability_verdict(form_closed_loop(plant, controller)).verdict == StabilityVerdict::Stable;
 }
 
 // Margins of a scalar loop l(nu) on the positive boundary.

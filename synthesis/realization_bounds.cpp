@@ -7,6 +7,7 @@
 
 #include "base/error.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel {
 
@@ -77,7 +78,7 @@ RadiusUpperBound real_radius_upper_bound(const ClosedLoop& loop) {
   const Index m = loop.X.rows() - nc, p = loop.X.cols() - nc;
   if (nc == 0) return real_radius_upper_bound_from({}, m, p, nc, true);
   const MatrixXd A = loop.A_cl();
-  if (!boundary_clearance(A, loop.sample_time).clear) {
+  if (stability_verdict(A, loop.sample_time).verdict != StabilityVerdict::Stable) {
     return real_radius_upper_bound_from({}, m, p, nc, false);
   }
   std::vector<ControllerBlockAt> blocks;

@@ -1,4 +1,5 @@
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/stability_verdict.hpp"
 #include "synthesis/svd.hpp"
 
 #include <algorithm>
@@ -340,15 +341,10 @@ RealStabilityRadius finish_real_radius(const MatrixXcd& G, double w) {
   return out;
 }
 
-bool all_stable(const Eigen::VectorXcd& ev, double h) {
-  for (Index k = 0; k < ev.size(); ++k) {
-    if (!is_stable_eigenvalue(ev[k], h)) return false;
-  }
-  return true;
-}
-
-bool clear_of_boundary(const MatrixXd& A, double h) {
-  return boundary_clearance(A, h).clear;
+// keel's verdict (stability_verdict: rounding bounds, then the exact test of A_cl formed exactly
+// from the loop's doubles): the radii are computed only for a loop proved stable.
+bool clear_of_boundary(const ClosedLoop& loop) {
+  return stability_verdict(loop).verdict == StabilityVerdict::Stable;
 }
 
 // The scan's peak after the certificate (certify_boundary_peak): raised where the level sets
@@ -426,13 +422,15 @@ RealStabilityRadius real_radius_from_peak(const Peak& scan,
 
 }  // namespace
 
-BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
-  BoundaryClearance out;
+EigenvalueRoundingBounds eigenvalue_rounding_bounds(const MatrixXd& A) {
+  EigenvalueRoundingBounds out;
+  out.eigenvalues = Eigen::VectorXcd(0);
+  out.bounds = Eigen::VectorXd(0);
   if (A.rows() == 0) return out;
   const Eigen::EigenSolver<MatrixXd> es(A, true);
   if (es.info() != Eigen::Success)
     throw NumericalError("stability boundary test: eigensolver failed");
-  const Eigen::VectorXcd ev = es.eigenvalues();
+  out.eigenvalues = es.eigenvalues();
   MatrixXcd V = es.eigenvectors();
   for (Index k = 0; k < V.cols(); ++k) V.col(k).normalize();
   const Eigen::VectorXd kappa = V.partialPivLu().inverse().rowwise().norm();
@@ -442,25 +440,38 @@ BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
   // marginal loop was called stable.
   const double eps = std::numeric_limits<double>::epsilon(), norm = A.norm();
   const double n_eps = static_cast<double>(A.rows()) * eps;
-  auto distance = [&](Index k) { return h > 0.0 ? 1.0 - std::abs(ev[k]) : -ev[k].real(); };
+  out.bounds.resize(out.eigenvalues.size());
+  for (Index k = 0; k < out.eigenvalues.size(); ++k) {
+    out.bounds[k] = std::isfinite(kappa[k]) ? std::min(kappa[k] * n_eps, std::sqrt(n_eps)) * norm
+                                            : std::sqrt(n_eps) * norm;
+  }
+  return out;
+}
+
+double boundary_distance(std::complex<double> lambda, double h) {
+  return h > 0.0 ? 1.0 - std::abs(lambda) : -lambda.real();
+}
+
+BoundaryClearance boundary_clearance(const MatrixXd& A, double h) {
+  BoundaryClearance out;
+  if (A.rows() == 0) return out;
+  const EigenvalueRoundingBounds eb = eigenvalue_rounding_bounds(A);
+  const Eigen::VectorXcd& ev = eb.eigenvalues;
   for (Index k = 0; k < ev.size(); ++k) {
     if (!is_stable_eigenvalue(ev[k], h)) {
       out.clear = false;
       out.unstable = true;
       out.eigenvalue = ev[k];
-      out.distance = distance(k);
+      out.distance = boundary_distance(ev[k], h);
       return out;
     }
   }
   for (Index k = 0; k < ev.size(); ++k) {
-    const double bound = std::isfinite(kappa[k])
-                             ? std::min(kappa[k] * n_eps, std::sqrt(n_eps)) * norm
-                             : std::sqrt(n_eps) * norm;
-    if (!(distance(k) > bound)) {
+    if (!(boundary_distance(ev[k], h) > eb.bounds[k])) {
       out.clear = false;
       out.eigenvalue = ev[k];
-      out.distance = distance(k);
-      out.bound = bound;
+      out.distance = boundary_distance(ev[k], h);
+      out.bound = eb.bounds[k];
       return out;
     }
   }
@@ -623,8 +634,7 @@ RealStabilityRadius real_stability_radius(const ClosedLoop& loop,
                                           const StabilityRadiusOptions& options) {
   check_options(options);
   const LoopFrequencyResponse response(loop);
-  if (!all_stable(response.eigenvalues(), loop.sample_time) ||
-      !clear_of_boundary(loop.A_cl(), loop.sample_time)) {
+  if (!clear_of_boundary(loop)) {
     RealStabilityRadius out;  // radius 0: exact for a loop that is not (clearly) stable
     out.certified = true;
     return out;
@@ -702,8 +712,7 @@ StabilityRadiiOfTransform::StabilityRadiiOfTransform(const ClosedLoop& loop,
   check_options(options);
   const auto response = std::make_shared<const LoopFrequencyResponse>(loop);
   response_ = [response](double w) { return (*response)(w); };
-  stable_ = all_stable(response->eigenvalues(), loop.sample_time) &&
-            clear_of_boundary(loop.A_cl(), loop.sample_time);
+  stable_ = clear_of_boundary(loop);
   if (!stable_) return;
   system_ = BoundaryTriple{loop.A_cl(), loop.M1, loop.M2, loop.sample_time};
   grid_ = boundary_frequency_grid(response->eigenvalues(), loop.sample_time, options.grid_points);
@@ -921,8 +930,19 @@ ComplexStabilityRadius complex_stability_radius(const ClosedLoop& loop) {
   out.certified = true;  // 0 for a loop that is not clear of the boundary, else the level sets
   const StateSpace g(loop.A_cl(), loop.M1, loop.M2, MatrixXd::Zero(loop.M2.rows(), loop.M1.cols()),
                      loop.sample_time);
-  if (!g.is_stable() || !clear_of_boundary(g.A(), loop.sample_time)) return out;
-  const HinfNorm h = hinf_norm(g);
+  if (!clear_of_boundary(loop)) return out;
+  HinfNorm h;
+  try {
+    h = hinf_norm(g);
+  } catch (const std::exception& e) {  // NumericalError, or InvalidArgument from is_stable()
+    // A loop proved stable whose pole lies within rounding of the boundary (2^-40 from s = 0):
+    // G(s) is numerically singular there, and the norm is undefined in double precision.
+    out.radius = std::numeric_limits<double>::quiet_NaN();
+    out.certified = false;
+    out.not_certified_reason =
+        std::string("the H-infinity norm of the loop could not be computed: ") + e.what();
+    return out;
+  }
   out.radius = h.norm > 0.0 ? 1.0 / h.norm : std::numeric_limits<double>::infinity();
   out.frequency = h.frequency;
   out.certified_tolerance = 2e-10;  // hinf_norm's default: at most 2 x 1e-10 below the supremum

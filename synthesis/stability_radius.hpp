@@ -42,6 +42,19 @@ struct RealMuGradient {
 };
 RealMuGradient real_mu_gradient(const Eigen::Ref<const Eigen::MatrixXcd>& M);
 
+/// The eigenvalues of A (Eigen::EigenSolver) with the first-order rounding bound of each,
+/// min(kappa_k n eps, sqrt(n eps)) ||A||_F (see boundary_clearance). NumericalError if the
+/// eigensolver fails.
+struct EigenvalueRoundingBounds {
+  Eigen::VectorXcd eigenvalues;
+  Eigen::VectorXd bounds;  ///< bounds[k]: rounding bound of eigenvalues[k] (same units)
+};
+EigenvalueRoundingBounds eigenvalue_rounding_bounds(const Eigen::MatrixXd& A);
+
+/// Signed distance of lambda to the stability boundary: -Re(lambda) (continuous, h = 0) or
+/// 1 - |lambda| (discrete, h > 0); > 0 on the stable side.
+double boundary_distance(std::complex<double> lambda, double sample_time);
+
 /// Whether every eigenvalue of A is certifiably on the stable side: farther from the stability
 /// boundary than its rounding error, the first-order bound kappa_k n eps ||A||_F (kappa_k =
 /// ||y_k|| ||x_k|| with y_k^H x_k = 1; n eps ||A||_F the eigensolver's backward error for n
@@ -70,6 +83,9 @@ std::string to_string(StabilityVerdict verdict);
 
 struct StabilityAssessment {
   StabilityVerdict verdict = StabilityVerdict::NotEstablished;
+  /// The verdict was decided by the exact rational test (stability_verdict, exact_stability.hpp)
+  /// rather than by floating point with its rounding bound.
+  bool exact = false;
   /// One line: how the verdict was reached, or why stability is not established.
   std::string reason;
   /// The eigenvalue that decided it: an unstable one, the one within its bound, or (Stable) the

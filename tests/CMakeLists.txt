@@ -89,6 +89,12 @@ if(KEEL_ALL_BACKENDS)
   # (scripts/doc-outputs.py regenerates them).
   add_test(NAME docs.outputs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/doc-outputs.py
            --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
+  # Issue 37's boundary family through analyze, certify, simulate, fwl and finite-precision.
+  foreach(part discrete-uncontrollable discrete-unobservable continuous)
+    add_test(NAME cli.boundary_verdict.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/boundary_verdict.sh $<TARGET_FILE:keel>
+                     ${PROJECT_SOURCE_DIR} ${part})
+  endforeach()
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}
