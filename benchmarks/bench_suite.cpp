@@ -24,6 +24,7 @@
 
 #include "base/error.hpp"
 #include "base/hash.hpp"
+#include "base/interrupt.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
@@ -620,9 +621,11 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   } else {
     std::atomic<std::size_t> next{0};
     std::exception_ptr failure;
+    const std::atomic<bool>* interrupt_flag = current_interrupt_flag();  // the caller's, if any
     auto worker = [&] {
+      const InterruptScope interrupt_scope(interrupt_flag);
       for (;;) {
-        if (stopped()) return;
+        if (stopped() || interrupted()) return;
         const std::size_t t = next.fetch_add(1);
         if (t >= todo.size()) return;
         json rec;

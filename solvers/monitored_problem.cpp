@@ -6,6 +6,8 @@
 #include <sstream>
 #include <utility>
 
+#include "base/interrupt.hpp"
+
 namespace keel {
 
 namespace {
@@ -28,6 +30,9 @@ bool guarded(MonitoredProblem& monitor, const char* what, long evaluation, Body&
   try {
     body();
     return true;
+  } catch (const Interrupted&) {
+    monitor.request_stop(StopReason::Interrupted, std::string(what) + " interrupted");
+    return false;
   } catch (const std::exception& e) {
     error = e.what();
   } catch (...) {
@@ -61,6 +66,10 @@ void MonitoredProblem::request_stop(StopReason reason, std::string message) {
 
 bool MonitoredProblem::keep_going() {
   if (stop_reason_ != StopReason::None) return false;
+  if (interrupted()) {
+    request_stop(StopReason::Interrupted, "interrupted");
+    return false;
+  }
   if (time_limit_ > 0.0) {
     const double t = elapsed_seconds();
     if (t >= time_limit_) {

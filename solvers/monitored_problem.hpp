@@ -1,6 +1,7 @@
 // MonitoredProblem: the Problem as a backend sees it inside SolverBase::solve. It counts
 // evaluations, records the best-so-far history, and turns exceptions, NaN/Inf values, the time
-// limit and the evaluation budget into a stop request that the backend must honour.
+// limit, the evaluation budget and an interruption into a stop request that the backend must
+// honour.
 #pragma once
 
 #include <algorithm>
@@ -22,6 +23,8 @@ enum class StopReason {
   TimeLimit,         ///< SolverOptions::time_limit reached (-> MaxTime)
   EvaluationBudget,  ///< SolverOptions::max_evaluations objective evaluations done
                      ///< (-> MaxIterations)
+  Interrupted,       ///< the thread's interrupt flag (base/interrupt.hpp) was raised
+                     ///< (-> Solver::solve throws keel::Interrupted)
 };
 
 /// Counting, timing, failure-detecting wrapper around a Problem (one per solve, not shared
@@ -52,7 +55,8 @@ class MonitoredProblem {
   /// Lower the objective-evaluation budget (initially SolverOptions::max_evaluations), e.g. to
   /// min(max_iterations, max_evaluations) for backends whose iterations are evaluations.
   void limit_evaluations(long budget) { max_evaluations_ = std::min(max_evaluations_, budget); }
-  /// For iteration callbacks: false if a stop was requested or the time limit is reached now.
+  /// For iteration callbacks: false if a stop was requested, the time limit is reached now or
+  /// the thread's interrupt flag is raised (base/interrupt.hpp).
   bool keep_going();
   /// Record a stop (ignored if one is already recorded).
   void request_stop(StopReason reason, std::string message);

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "base/interrupt.hpp"
+
 namespace keel {
 
 void accept_if_valid(MultiStartRun& run, const ResultValidator& validator) {
@@ -29,6 +31,7 @@ MultiStartResult multi_start(const Solver& solver, const Problem& problem,
   MultiStartResult out;
   double best = std::numeric_limits<double>::infinity();
   for (const StartingPoint& s : starts) {
+    throw_if_interrupted();  // between starts too (solve throws it inside one)
     MultiStartRun run;
     run.start = s.name;
     try {

@@ -35,7 +35,8 @@ struct MultiStartResult {
 /// rejected converged run becomes Failed with the reason in its message.
 void accept_if_valid(MultiStartRun& run, const ResultValidator& validator);
 
-/// Solves `problem` from each start in turn (sequentially, deterministic).
+/// Solves `problem` from each start in turn (sequentially, deterministic). keel::Interrupted
+/// when the thread's interrupt flag is raised (base/interrupt.hpp).
 MultiStartResult multi_start(const Solver& solver, const Problem& problem,
                              const std::vector<StartingPoint>& starts, const SolverOptions& options,
                              const ResultValidator& validator = {});

@@ -109,6 +109,15 @@ const SolverInfo& solver_info(const std::string& name) {
   return find(r.entries, name).info;
 }
 
+bool solver_is_thread_safe(const std::string& name) {
+  Registry& r = registry();
+  const std::lock_guard<std::mutex> lock(r.mutex);
+  for (const RegisteredSolver& e : r.entries) {
+    if (e.info.name == name) return e.info.thread_safe;
+  }
+  return true;
+}
+
 std::unique_ptr<Solver> make_solver(const std::string& name) {
   SolverFactory make;
   {

@@ -56,6 +56,11 @@ const SolverInfo& solver_info(const std::string& name);
 /// is built without NLopt (configure with -DKEEL_WITH_NLOPT=ON)"; empty for any other name.
 std::string solver_not_built_reason(const std::string& name);
 
+/// False when `name` is registered with SolverInfo::thread_safe false; true for any other name
+/// (also an unregistered one: a test's or a user's solver object that was never registered).
+/// SolverBase::solve serializes the solves of the solvers for which it is false.
+bool solver_is_thread_safe(const std::string& name);
+
 /// A new solver for `name` (one of solver_names()). Throws InvalidArgument, listing the valid
 /// names, for an unknown name.
 std::unique_ptr<Solver> make_solver(const std::string& name);

@@ -5,11 +5,14 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
 
+#include "base/interrupt.hpp"
 #include "solvers/monitored_problem.hpp"
+#include "solvers/registry.hpp"
 
 namespace keel {
 
@@ -187,6 +190,12 @@ SolverResult SolverBase::solve(const Problem& problem, const Eigen::VectorXd& x0
     return r;
   };
 
+  // Solvers the registry does not call thread-safe run one at a time (their option parsing too).
+  static std::mutex serial;
+  std::unique_lock<std::mutex> serialized(serial, std::defer_lock);
+  if (!solver_is_thread_safe(r.solver)) serialized.lock();
+  throw_if_interrupted();
+
   // 1-2. Validation and capability checks: nothing is evaluated yet.
   Eigen::VectorXd lb, ub, cl, cu;
   Eigen::Index n = 0, m = 0;
@@ -228,6 +237,8 @@ SolverResult SolverBase::solve(const Problem& problem, const Eigen::VectorXd& x0
   BackendResult b;
   try {
     b = run(monitor, start_x, options);
+  } catch (const Interrupted&) {
+    monitor.request_stop(StopReason::Interrupted, "interrupted");
   } catch (const std::exception& e) {
     b = BackendResult{};
     b.raw_status = "exception";
@@ -237,9 +248,11 @@ SolverResult SolverBase::solve(const Problem& problem, const Eigen::VectorXd& x0
     b.raw_status = "exception";
     b.message = "backend threw an unknown exception";
   }
+  if (monitor.stop_reason() == StopReason::Interrupted) throw Interrupted{};
   r.raw_status = b.raw_status;
   r.iterations = b.iterations;
   switch (monitor.stop_reason()) {
+    case StopReason::Interrupted:  // thrown above
     case StopReason::EvaluationError:
       r.status = SolverStatus::Failed;
       r.message = monitor.stop_message();

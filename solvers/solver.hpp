@@ -109,7 +109,8 @@ struct SolverRequirements {
 };
 
 /// Abstract solver backend. solve() never throws for problem or option issues: it reports them
-/// as Refused / Failed in the result.
+/// as Refused / Failed in the result. It throws keel::Interrupted (base/interrupt.hpp) when the
+/// calling thread's interrupt flag is raised during the solve.
 class Solver {
  public:
   virtual ~Solver() = default;
@@ -136,7 +137,10 @@ std::string unsupported_reason(const SolverRequirements& requirements, const Pro
 /// the time limit (-> MaxTime) and on the evaluation budget (-> MaxIterations); (5) re-evaluates
 /// f and c at the returned x (not counted) and computes the violation; a non-finite f is
 /// Failed, and Converged with a violation above feasibility_tolerance becomes Stalled. No
-/// exception escapes solve().
+/// exception escapes solve() but keel::Interrupted, thrown when the thread's interrupt flag
+/// stopped the backend (base/interrupt.hpp). The solves of a solver that is not thread-safe
+/// (solver_is_thread_safe(name()) false: Ipopt 3.11 with MUMPS) are serialized process-wide:
+/// one at a time, whichever thread calls.
 class SolverBase : public Solver {
  public:
   SolverResult solve(const Problem& problem, const Eigen::VectorXd& x0,
