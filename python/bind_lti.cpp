@@ -29,9 +29,24 @@ std::string shape_of(const py::array& a) {
   return s + (a.ndim() == 1 ? ",)" : ")");
 }
 
+// A real scalar argument (a Python or numpy int or float, not bool or complex), refused naming
+// `field` otherwise.
+double real_number(const py::handle& value, const std::string& field) {
+  if (py::isinstance<py::float_>(value) || py::isinstance<py::int_>(value)) {
+    if (!py::isinstance<py::bool_>(value)) return value.cast<double>();
+  }
+  const py::object np = py::module_::import("numpy");
+  if (py::isinstance(value, np.attr("integer")) || py::isinstance(value, np.attr("floating"))) {
+    return value.cast<double>();
+  }
+  throw InvalidArgument(field + ": expected a real number, got " +
+                        std::string(py::str(py::type::handle_of(value).attr("__name__"))));
+}
+
 // A StateSpace from numpy arrays; D absent = zeros (outputs of C x inputs of B).
 StateSpace make_state_space(const py::handle& A, const py::handle& B, const py::handle& C,
-                            const py::handle& D, double dt) {
+                            const py::handle& D, const py::handle& dt_value) {
+  const double dt = real_number(dt_value, "dt");
   const Eigen::MatrixXd a = to_matrix(A, "A"), b = to_matrix(B, "B"), c = to_matrix(C, "C");
   if (a.rows() != a.cols()) {
     throw InvalidArgument("A: " + std::to_string(a.rows()) + " x " + std::to_string(a.cols()) +
@@ -80,20 +95,46 @@ Eigen::MatrixXd optional_matrix(const py::handle& h, const std::string& field) {
 
 }  // namespace
 
-Eigen::MatrixXd to_matrix(const py::handle& value, const std::string& field, bool allow_vector,
-                          bool allow_infinite) {
-  py::array_t<double, py::array::forcecast> a;
+namespace {
+
+// `value` as a float64 array, refused naming `field` unless its entries are real numbers (bool,
+// integer or float dtype): a complex array would lose its imaginary part in the cast, a string
+// or object array has no numbers.
+py::array_t<double, py::array::forcecast> real_array(const py::handle& value,
+                                                     const std::string& field) {
+  const std::string type = py::str(py::type::handle_of(value).attr("__name__"));
+  if (value.is_none()) throw InvalidArgument(field + ": expected a numeric array, got None");
+  py::array raw;
   try {
-    a = py::array_t<double, py::array::forcecast>::ensure(value);
+    raw = py::array::ensure(value);
   } catch (const py::error_already_set&) {
   }
-  if (!a) {
+  if (!raw) {
     PyErr_Clear();
-    throw InvalidArgument(field + ": expected a numeric array, got " +
-                          std::string(py::str(py::type::handle_of(value).attr("__name__"))));
+    throw InvalidArgument(field + ": expected a numeric array, got " + type);
   }
+  const char kind = raw.dtype().kind();
+  if (kind == 'c') {
+    throw InvalidArgument(field + ": complex entries (" + type + " of dtype " +
+                          std::string(py::str(raw.dtype())) +
+                          "), expected real numbers (keel's models are real)");
+  }
+  if (kind != 'f' && kind != 'i' && kind != 'u' && kind != 'b') {
+    throw InvalidArgument(field + ": expected a numeric array, got " + type + " of dtype " +
+                          std::string(py::str(raw.dtype())));
+  }
+  return py::array_t<double, py::array::forcecast>::ensure(raw);
+}
+
+}  // namespace
+
+Eigen::MatrixXd to_matrix(const py::handle& value, const std::string& field, bool allow_vector,
+                          bool allow_infinite) {
+  const py::array_t<double, py::array::forcecast> a = real_array(value, field);
   if (a.ndim() != 2 && !(allow_vector && a.ndim() == 1)) {
-    throw InvalidArgument(field + ": expected a 2-D array, got shape " + shape_of(a));
+    throw InvalidArgument(field + ": expected a 2-D array" +
+                          (allow_vector ? std::string(" or a 1-D one") : std::string()) +
+                          ", got shape " + shape_of(a));
   }
   const py::ssize_t rows = a.shape(0), cols = a.ndim() == 2 ? a.shape(1) : 1;
   Eigen::MatrixXd M(rows, cols);
@@ -112,15 +153,7 @@ Eigen::MatrixXd to_matrix(const py::handle& value, const std::string& field, boo
 }
 
 Eigen::VectorXd to_vector(const py::handle& value, const std::string& field) {
-  py::array_t<double, py::array::forcecast> a;
-  try {
-    a = py::array_t<double, py::array::forcecast>::ensure(value);
-  } catch (const py::error_already_set&) {
-  }
-  if (!a) {
-    PyErr_Clear();
-    throw InvalidArgument(field + ": expected a numeric array");
-  }
+  const py::array_t<double, py::array::forcecast> a = real_array(value, field);
   if (a.ndim() != 1) {
     throw InvalidArgument(field + ": expected a 1-D array, got shape " + shape_of(a));
   }
@@ -132,7 +165,7 @@ void bind_lti(py::module_& m) {
                          "x' = A x + B u, y = C x + D u (dt = 0), or x[k+1] = A x[k] + B u[k] "
                          "(dt > 0 s). Arrays are read-only views of keel's matrices.")
       .def(py::init(&make_state_space), py::arg("A"), py::arg("B"), py::arg("C"),
-           py::arg("D") = py::none(), py::arg("dt") = 0.0)
+           py::arg("D") = py::none(), py::arg("dt") = 0)
       .def_property_readonly("A", &StateSpace::A, py::return_value_policy::reference_internal)
       .def_property_readonly("B", &StateSpace::B, py::return_value_policy::reference_internal)
       .def_property_readonly("C", &StateSpace::C, py::return_value_policy::reference_internal)

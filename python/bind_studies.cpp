@@ -3,13 +3,17 @@
 // files and the studies on them, the realization search, Python-defined problems on the solver
 // backends, and the benchmark runner.
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <pybind11/complex.h>
@@ -21,7 +25,11 @@
 #include <nlohmann/json.hpp>
 
 #include "base/error.hpp"
+#include "base/interrupt.hpp"
+#include "benchmarks/bench_reference.hpp"
 #include "benchmarks/bench_report.hpp"
+#include "benchmarks/bench_riccati.hpp"
+#include "benchmarks/bench_scaling.hpp"
 #include "benchmarks/bench_suite.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "problems/case_file.hpp"
@@ -99,18 +107,116 @@ RealizationObjective objective_of(const std::string& name) {
   return parse_realization_objective(name);
 }
 
+// One interruptible call (run_interruptible): the flag the computation polls and the Python
+// exception that stopped it (a KeyboardInterrupt from Ctrl-C, one raised in a callback, or a
+// ValueError for a callback's malformed value), raised again when the call returns.
+class Interruption {
+ public:
+  std::atomic<bool>& flag() { return flag_; }
+  // With the GIL: keeps the current Python error (clearing it) and raises the flag.
+  void keep_python_error() {
+    if (!error_) error_.emplace();  // py::error_already_set fetches and clears the error
+    PyErr_Clear();
+    flag_.store(true);
+  }
+  // With the GIL: a ValueError with `message`, kept as above.
+  void keep_value_error(const std::string& message) {
+    PyErr_SetString(PyExc_ValueError, message.c_str());
+    keep_python_error();
+  }
+  bool has_error() const { return error_.has_value(); }
+  // With the GIL: raises the kept error (as a C++ exception pybind11 turns back into it).
+  [[noreturn]] void raise() {
+    py::error_already_set e = std::move(*error_);
+    error_.reset();
+    throw e;
+  }
+
+ private:
+  std::atomic<bool> flag_{false};
+  std::optional<py::error_already_set> error_;
+};
+
+// f() without the GIL, stoppable. On Python's main thread f runs in a helper thread (with this
+// call's interrupt flag, base/interrupt.hpp) while this thread checks for signals every 20 ms
+// (PyErr_CheckSignals, which runs Python's handlers: Ctrl-C's KeyboardInterrupt); a signal's
+// exception raises the flag, the library stops at its next evaluation, and the exception is
+// raised here. On another thread (where Python runs no signal handlers) f runs in place, still
+// stoppable by `stop` (a callback's error). Either way an error kept in `stop` is raised when f
+// returns, whatever f returned.
+template <class F>
+auto run_interruptible(Interruption& stop, F&& f) {
+  using R = decltype(f());
+  std::optional<R> result;
+  std::exception_ptr failure;
+  auto body = [&] {
+    const InterruptScope scope(&stop.flag());
+    try {
+      result.emplace(f());
+    } catch (...) {
+      failure = std::current_exception();
+    }
+  };
+  const bool main_thread =
+      PyThread_get_thread_ident() ==
+      py::module_::import("threading").attr("main_thread")().attr("ident").cast<unsigned long>();
+  {
+    py::gil_scoped_release release;
+    if (!main_thread) {
+      body();
+    } else {
+      std::mutex m;
+      std::condition_variable cv;
+      bool done = false;
+      std::thread worker([&] {
+        body();
+        const std::lock_guard<std::mutex> lock(m);
+        done = true;
+        cv.notify_all();
+      });
+      std::unique_lock<std::mutex> lock(m);
+      while (!cv.wait_for(lock, std::chrono::milliseconds(20), [&] { return done; })) {
+        lock.unlock();
+        {
+          py::gil_scoped_acquire gil;
+          if (!stop.flag().load() && PyErr_CheckSignals() != 0) stop.keep_python_error();
+        }
+        lock.lock();
+      }
+      lock.unlock();
+      worker.join();
+    }
+  }
+  if (stop.has_error()) stop.raise();
+  if (failure) std::rethrow_exception(failure);
+  return std::move(*result);
+}
+
+// The shape of a numpy array, "(2, 2)".
+std::string shape_text(const py::array& a) {
+  std::string s = "(";
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) s += (i ? ", " : "") + std::to_string(a.shape(i));
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
 // A Python object with the Problem protocol (python/keel/__init__.py, keel.Problem) as a
-// keel::Problem. Every call takes the GIL (the solve runs without it) and turns a Python
-// exception into a C++ one, so that no Python object leaves the GIL.
+// keel::Problem. Every call takes the GIL (the solve runs without it). A Python exception in a
+// callback becomes a C++ one (the solve ends "failed" with its message), except a
+// KeyboardInterrupt or another BaseException that is not an Exception (SystemExit), which stops
+// the solve and is raised again by keel.solve; so is a ValueError for a value of the wrong shape
+// or type (a gradient that is not n numbers, a complex objective), which the solve never uses.
 class PythonProblem final : public Problem {
  public:
-  explicit PythonProblem(py::object obj) : obj_(std::move(obj)) {
+  PythonProblem(py::object obj, Interruption& stop) : obj_(std::move(obj)), stop_(stop) {
     name_ = py::str(obj_.attr("name")());
-    n_ = obj_.attr("dimension")().cast<Eigen::Index>();
+    n_ = count_of("dimension");
     if (n_ < 1) throw InvalidArgument("dimension: " + std::to_string(n_) + ", expected >= 1");
-    m_ = obj_.attr("constraint_count")().cast<Eigen::Index>();
-    caps_.gradient = obj_.attr("has_gradient")().cast<bool>();
-    caps_.constraint_jacobian = obj_.attr("has_jacobian")().cast<bool>();
+    m_ = count_of("constraint_count");
+    if (m_ < 0) {
+      throw InvalidArgument("constraint_count: " + std::to_string(m_) + ", expected >= 0");
+    }
+    caps_.gradient = py::bool_(obj_.attr("has_gradient")());
+    caps_.constraint_jacobian = py::bool_(obj_.attr("has_jacobian")());
     lower_ = vector_or(obj_.attr("lower_bounds")(), n_, -INFINITY, "lower_bounds");
     upper_ = vector_or(obj_.attr("upper_bounds")(), n_, INFINITY, "upper_bounds");
     if (m_ > 0) {
@@ -120,8 +226,10 @@ class PythonProblem final : public Problem {
                           "constraint_upper_bounds");
     }
     for (const py::handle& s : obj_.attr("starting_points")()) {
-      const py::tuple t(py::reinterpret_borrow<py::object>(s));  // (name, x), any sequence
-      if (t.size() != 2) throw InvalidArgument("starting_points: expected (name, x) pairs");
+      if (!py::isinstance<py::sequence>(s) || py::isinstance<py::str>(s) || py::len(s) != 2) {
+        throw InvalidArgument("starting_points: expected (name, x) pairs");
+      }
+      const py::sequence t = py::reinterpret_borrow<py::sequence>(s);
       starts_.push_back({py::str(t[0]), to_vector(t[1], "starting_points")});
       if (starts_.back().x.size() != n_) {
         throw InvalidArgument("starting_points: a start of size " +
@@ -137,41 +245,104 @@ class PythonProblem final : public Problem {
   Eigen::VectorXd upper_bounds() const override { return upper_; }
   std::vector<StartingPoint> starting_points() const override { return starts_; }
   double objective(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
-    return call<double>("objective", x);
+    return call("objective", x, 0, 0)(0, 0);
   }
   Eigen::VectorXd gradient(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
-    return call<Eigen::VectorXd>("gradient", x);
+    return call("gradient", x, n_, 0).col(0);
   }
   Eigen::Index constraint_count() const override { return m_; }
   Eigen::VectorXd constraint_lower_bounds() const override { return clower_; }
   Eigen::VectorXd constraint_upper_bounds() const override { return cupper_; }
   Eigen::VectorXd constraints(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
-    return call<Eigen::VectorXd>("constraints", x);
+    return call("constraints", x, m_, 0).col(0);
   }
   Eigen::MatrixXd constraint_jacobian(const Eigen::Ref<const Eigen::VectorXd>& x) const override {
-    return call<Eigen::MatrixXd>("jacobian", x);
+    return call("jacobian", x, m_, n_);
   }
   ProblemCapabilities capabilities() const override { return caps_; }
 
  private:
-  template <class T>
-  T call(const char* method, const Eigen::Ref<const Eigen::VectorXd>& x) const {
+  // An integer from a method (dimension, constraint_count), refused naming it otherwise.
+  Eigen::Index count_of(const char* method) const {
+    const py::object v = obj_.attr(method)();
+    if (py::isinstance<py::bool_>(v) || !py::hasattr(v, "__index__")) {
+      throw InvalidArgument(std::string(method) + ": returned " +
+                            std::string(py::str(py::type::handle_of(v).attr("__name__"))) +
+                            ", expected an integer");
+    }
+    return py::int_(v).cast<Eigen::Index>();
+  }
+
+  // What a callback returns, as a rows x cols matrix: rows = cols = 0 a real number (or a
+  // 1-element array), cols = 0 a vector of `rows` entries (shape (rows,), or (rows, 1) / (1,
+  // rows)), else a (rows, cols) array. Real entries only; NaN/Inf pass to the solver's monitor
+  // (a failed solve). A value of another shape or type stops the solve with a ValueError.
+  Eigen::MatrixXd call(const char* method, const Eigen::Ref<const Eigen::VectorXd>& x,
+                       Eigen::Index rows, Eigen::Index cols) const {
     py::gil_scoped_acquire gil;
+    if (stop_.has_error()) throw std::runtime_error("stopped");
+    py::object r;
     try {
-      const py::object r = obj_.attr(method)(Eigen::VectorXd(x));
-      if constexpr (std::is_same_v<T, double>) {
-        return py::float_(r).cast<double>();
-      } else if constexpr (std::is_same_v<T, Eigen::VectorXd>) {
-        return to_matrix(r, method, true).col(0);
-      } else {
-        return to_matrix(r, method);
-      }
+      r = obj_.attr(method)(Eigen::VectorXd(x));
     } catch (py::error_already_set& e) {
+      if (!e.matches(PyExc_Exception)) {  // KeyboardInterrupt, SystemExit: stop and raise it
+        e.restore();
+        stop_.keep_python_error();
+        throw std::runtime_error(std::string(method) + " interrupted");
+      }
       const std::string what = e.what();
-      e.restore();
-      PyErr_Clear();
       throw std::runtime_error(std::string(method) + ": " + what);
     }
+    const std::string expected =
+        rows == 0 && cols == 0
+            ? "a real number"
+            : (cols == 0 ? "shape (" + std::to_string(rows) + ",), one entry per " +
+                               (std::string(method) == "gradient" ? "variable" : "constraint")
+                         : "shape (" + std::to_string(rows) + ", " + std::to_string(cols) +
+                               "), constraints x variables");
+    auto refuse = [&](const std::string& got) -> Eigen::MatrixXd {
+      stop_.keep_value_error(std::string(method) + ": returned " + got + ", expected " + expected);
+      throw std::runtime_error(std::string(method) + ": malformed value");
+    };
+    py::array a;
+    try {
+      a = py::array::ensure(r);
+    } catch (py::error_already_set&) {
+    }
+    if (!a || r.is_none()) {
+      PyErr_Clear();
+      return refuse(std::string(py::str(py::type::handle_of(r).attr("__name__"))));
+    }
+    const char kind = a.dtype().kind();
+    if (kind == 'c') return refuse("a complex value");
+    if (kind != 'f' && kind != 'i' && kind != 'u') {
+      return refuse(std::string(py::str(py::type::handle_of(r).attr("__name__"))) + " of dtype " +
+                    std::string(py::str(a.dtype())));
+    }
+    const py::ssize_t size = a.size();
+    bool fits;
+    if (rows == 0 && cols == 0) {
+      fits = size == 1 && a.ndim() <= 1;
+    } else if (cols == 0) {
+      fits = size == rows &&
+             (a.ndim() == 1 || (a.ndim() == 2 && (a.shape(0) == 1 || a.shape(1) == 1)));
+    } else {
+      fits = a.ndim() == 2 && a.shape(0) == rows && a.shape(1) == cols;
+    }
+    if (!fits) return refuse("shape " + shape_text(a));
+    const auto d = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+    const Eigen::Index out_rows = rows == 0 ? 1 : rows, out_cols = cols == 0 ? 1 : cols;
+    Eigen::MatrixXd M(out_rows, out_cols);
+    const double* p = d.data();
+    if (cols == 0) {
+      for (Eigen::Index i = 0; i < out_rows; ++i) M(i, 0) = p[i];  // any 1-row/1-col layout
+    } else {
+      const auto v = d.unchecked<2>();
+      for (Eigen::Index i = 0; i < rows; ++i) {
+        for (Eigen::Index j = 0; j < cols; ++j) M(i, j) = v(i, j);
+      }
+    }
+    return M;
   }
   static Eigen::VectorXd vector_or(const py::object& v, Eigen::Index n, double fill,
                                    const std::string& field) {
@@ -185,6 +356,7 @@ class PythonProblem final : public Problem {
   }
 
   py::object obj_;
+  Interruption& stop_;
   std::string name_;
   Eigen::Index n_ = 0, m_ = 0;
   ProblemCapabilities caps_;
@@ -246,11 +418,22 @@ py::dict result_dict(const SolverResult& r) {
 CaseFile case_from(const py::handle& source) {
   CaseFileOptions o;
   o.known_solvers = solver_names();
+  // A Python error of the conversion (json.dumps of a complex entry, os.fspath of a number) as
+  // a ValueError naming the argument.
+  auto convert = [](const char* module, const char* function, const py::handle& value) {
+    try {
+      return std::string(py::str(py::module_::import(module).attr(function)(value)));
+    } catch (py::error_already_set& e) {
+      if (!e.matches(PyExc_Exception)) throw;
+      throw InvalidArgument("case: " + std::string(py::str(e.value())) +
+                            " (expected a case file's path, a built-in name or a dict of its "
+                            "keys with JSON values)");
+    }
+  };
   if (py::isinstance<py::dict>(source)) {
-    const std::string text = py::str(py::module_::import("json").attr("dumps")(source));
-    return parse_case_json(text, "(dict)", o);
+    return parse_case_json(convert("json", "dumps", source), "(dict)", o);
   }
-  const std::string path = py::str(py::module_::import("os").attr("fspath")(source));
+  const std::string path = convert("os", "fspath", source);
   if (path == "uh60" || path == "uh60-deg" || path == "quadrotor") return bench::builtin_case(path);
   return parse_case_file(path, o);
 }
@@ -378,7 +561,8 @@ void bind_studies(py::module_& m) {
       [](const py::object& problem, const std::string& solver, const py::handle& x0,
          double tolerance, int max_iterations, double time_limit) {
         const std::unique_ptr<Solver> s = make_solver(solver);
-        const PythonProblem p(problem);
+        Interruption stop;
+        const PythonProblem p(problem, stop);
         const Eigen::VectorXd start =
             x0.is_none() ? p.starting_points().front().x : to_vector(x0, "x0");
         if (start.size() != p.dimension()) {
@@ -389,7 +573,7 @@ void bind_studies(py::module_& m) {
         o.tolerance = tolerance;
         o.max_iterations = max_iterations;
         o.time_limit = time_limit;
-        return result_dict(without_gil([&] { return s->solve(p, start, o); }));
+        return result_dict(run_interruptible(stop, [&] { return s->solve(p, start, o); }));
       },
       py::arg("problem"), py::arg("solver"), py::arg("x0") = py::none(),
       py::arg("tolerance") = 1e-8, py::arg("max_iterations") = 1000, py::arg("time_limit") = 0.0);
@@ -415,7 +599,8 @@ void bind_studies(py::module_& m) {
           [](const RealizationSearch& search, const std::string& solver, double tolerance,
              const std::string& name, const StateSpace& controller) {
             const std::unique_ptr<Solver> s = make_solver(solver);
-            return to_python(without_gil([&] {
+            Interruption stop;
+            return to_python(run_interruptible(stop, [&] {
               return studies::realize(
                   name, search, *s, studies::realization_solver_options(solver, search, tolerance),
                   studies::case_controller_forms(controller));
@@ -438,16 +623,18 @@ void bind_studies(py::module_& m) {
         "uh60-deg, quadrotor)");
   m.def(
       "_analyze",
-      [](const CaseFile& c, std::optional<double> h) {
-        const studies::AnalyzeOptions o = studies::analyze_options(c, h, "h");
-        const json a = without_gil([&] { return studies::analyze_case(c, o); });
+      [](const CaseFile& c, std::optional<double> h, const std::string& h_field) {
+        const studies::AnalyzeOptions o = studies::analyze_options(c, h, h_field);
+        Interruption stop;
+        const json a = run_interruptible(stop, [&] { return studies::analyze_case(c, o); });
         return py::make_tuple(to_python(a), a.dump(2), studies::analyze_case_markdown(a));
       },
-      py::arg("case"), py::arg("h"));
+      py::arg("case"), py::arg("h"), py::arg("h_field") = "h");
   m.def(
       "_realize_case",
       [](const CaseFile& c) {
-        return to_python(without_gil([&] { return studies::realize_case(c); }));
+        Interruption stop;
+        return to_python(run_interruptible(stop, [&] { return studies::realize_case(c); }));
       },
       py::arg("case"));
   m.def(
@@ -460,11 +647,16 @@ void bind_studies(py::module_& m) {
       "writes a report folder as keel does (refuses one it did not write)");
 
   m.def(
+      "_check_report_target", [](const std::string& dir) { studies::check_report_target(dir); },
+      py::arg("dir"),
+      "refuses a report folder keel may not write (before the work, as the keel command does)");
+  m.def(
       "_finite_precision",
       [](const CaseFile& c, std::optional<double> h, const std::string& solver) {
         const double hs = study_sample_time(c, h, 0.01, "h");
+        Interruption stop;
         return to_python(
-            without_gil([&] { return studies::case_finite_precision(c, hs, solver); }));
+            run_interruptible(stop, [&] { return studies::case_finite_precision(c, hs, solver); }));
       },
       py::arg("case"), py::arg("h"), py::arg("solver"));
   m.def(
@@ -479,8 +671,9 @@ void bind_studies(py::module_& m) {
         const LqrWeightTuning problem(plant, to_vector(q, "q"), to_vector(r, "r"),
                                       to_vector(x0, "x0"), o);
         for (const std::string& name : solvers) solver_info(name);  // unknown names: ValueError
-        return to_python(without_gil(
-            [&] { return studies::lqr_tuning_report("python", problem, solvers, {}); }));
+        Interruption stop;
+        return to_python(run_interruptible(
+            stop, [&] { return studies::lqr_tuning_report("python", problem, solvers, {}); }));
       },
       py::arg("plant"), py::arg("q"), py::arg("r"), py::arg("x0"), py::arg("objective"),
       py::arg("solvers"), py::arg("starts"), py::arg("cost_margin"));
@@ -492,7 +685,9 @@ void bind_studies(py::module_& m) {
         studies::StabilityAnalysisOptions o;
         o.sample_time = study_sample_time(c, h, 0.01, "h");
         if (loop.plant.is_discrete()) o.sample_time = 0.0;  // its own loop, alone
-        return to_python(without_gil([&] { return studies::stability_analysis(loop, o); }));
+        Interruption stop;
+        return to_python(
+            run_interruptible(stop, [&] { return studies::stability_analysis(loop, o); }));
       },
       py::arg("case"), py::arg("h"));
 
@@ -534,25 +729,86 @@ void bind_studies(py::module_& m) {
   // ---- benchmarks
   m.def(
       "_bench",
-      [](const std::string& suite_or_file, int jobs, const std::string& out_dir) {
+      [](const std::string& suite_or_file, int jobs, const std::string& out_dir,
+         const std::optional<std::vector<Eigen::Index>>& sizes, std::optional<int> repetitions,
+         std::optional<int> grid_points) {
+        if (jobs < 1) throw InvalidArgument("jobs: " + std::to_string(jobs) + ", expected >= 1");
+        if (repetitions && *repetitions < 1) {
+          throw InvalidArgument("repetitions: " + std::to_string(*repetitions) + ", expected >= 1");
+        }
+        if (grid_points && *grid_points < 100) {
+          throw InvalidArgument("grid_points: " + std::to_string(*grid_points) +
+                                ", expected >= 100");
+        }
+        for (const Eigen::Index n : sizes.value_or(std::vector<Eigen::Index>{})) {
+          if (n < 1) throw InvalidArgument("sizes: " + std::to_string(n) + ", expected >= 1");
+        }
+        if (sizes && sizes->empty()) throw InvalidArgument("sizes: empty, expected orders >= 1");
         const bool file =
             suite_or_file.find('/') != std::string::npos ||
             (suite_or_file.size() > 5 && suite_or_file.substr(suite_or_file.size() - 5) == ".json");
-        const json results = without_gil([&] {
+        const bool scaling = !file && bench::suite_has_scaling(suite_or_file);
+        const bool reference = !file && bench::suite_has_reference(suite_or_file);
+        if (sizes && !scaling && !reference) {
+          throw InvalidArgument("sizes: only for the large and reference suites");
+        }
+        if (grid_points && !reference) {
+          throw InvalidArgument("grid_points: only for the reference suite");
+        }
+        // The report folder checked and locked before the work, as `keel bench` does.
+        std::optional<studies::ReportLock> lock;
+        if (!out_dir.empty()) {
+          studies::check_report_target(out_dir);
+          lock.emplace(out_dir);
+        }
+        Interruption stop;
+        const json results = run_interruptible(stop, [&] {
           const std::vector<bench::BenchCase> cases =
               file ? bench::case_file_cases(suite_or_file) : bench::suite_cases(suite_or_file);
           bench::BenchRunOptions o;
           o.jobs = jobs;
           o.suite = file ? cases.front().name : suite_or_file;
+          o.stop = &stop.flag();  // no new entry after Ctrl-C; the running ones stop too
+          o.repetitions = repetitions.value_or(1);
           json r = bench::run_bench(cases, o);
-          if (!out_dir.empty()) {
-            studies::write_files_atomically(out_dir, bench::bench_report_files(r));
+          // The parts of a suite beside its solver entries, as `keel bench` runs them: the
+          // CAREX/DAREX equations, the large suite's scaling, keel against SLICOT.
+          std::map<std::string, std::string> files = bench::bench_report_files(r);
+          if (!file && bench::suite_has_riccati(suite_or_file)) {
+            r["riccati"] = bench::riccati_benchmark(repetitions.value_or(5));
+            if (!out_dir.empty()) {
+              files["report.md"] += bench::riccati_markdown(r["riccati"]);
+              files["riccati.csv"] = bench::riccati_csv(r["riccati"]);
+            }
           }
+          throw_if_interrupted();
+          if (scaling) {
+            bench::ScalingOptions so;
+            if (sizes) so.sizes = *sizes;
+            so.repetitions = repetitions.value_or(so.repetitions);
+            r["scaling"] = bench::scaling_benchmark(so);
+            if (!out_dir.empty())
+              files["report.md"] += bench::scaling_markdown(r["scaling"], files);
+          }
+          if (reference) {
+            bench::ReferenceOptions ro;
+            if (sizes) ro.sizes = *sizes;
+            ro.repetitions = repetitions.value_or(ro.repetitions);
+            ro.grid_points = grid_points.value_or(ro.grid_points);
+            r["reference"] = bench::reference_benchmark(ro);
+            if (!out_dir.empty()) {
+              files["report.md"] += bench::reference_markdown(r["reference"], files);
+              files["reference.csv"] = bench::reference_csv(r["reference"]);
+            }
+          }
+          throw_if_interrupted();
+          if (!out_dir.empty()) studies::write_files_atomically(out_dir, files);
           return r;
         });
         return to_python(results);
       },
-      py::arg("suite"), py::arg("jobs") = 1, py::arg("out") = "");
+      py::arg("suite"), py::arg("jobs") = 1, py::arg("out") = "", py::arg("sizes") = py::none(),
+      py::arg("repetitions") = py::none(), py::arg("grid_points") = py::none());
 }
 
 }  // namespace keel::python

@@ -6,6 +6,7 @@
 #include <pybind11/pybind11.h>
 
 #include "base/error.hpp"
+#include "base/interrupt.hpp"
 #include "python/bindings.hpp"
 
 PYBIND11_MODULE(_keel, m) {
@@ -19,6 +20,8 @@ PYBIND11_MODULE(_keel, m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const keel::NumericalError& e) {
       numerical(e.what());
+    } catch (const keel::Interrupted&) {  // a stop without a kept Python error: as Ctrl-C
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
     }
   });
   keel::python::bind_lti(m);

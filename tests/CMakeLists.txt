@@ -89,6 +89,15 @@ if(KEEL_ALL_BACKENDS)
   # (scripts/doc-outputs.py regenerates them).
   add_test(NAME docs.outputs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/doc-outputs.py
            --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
+  # python3 -m keel on hostile input (issue 37): exit 2, one line naming the field, nothing
+  # written; each part under ~10 s (a python3 start is 0.6 s).
+  if(KEEL_WITH_PYTHON)
+    foreach(part options-1 options-2 files-1 files-2 files-3 files-4)
+      add_test(NAME cli.hostile_python.${part}
+               COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_python.sh ${KEEL_PYTHON}
+                       ${CMAKE_BINARY_DIR}/python ${PROJECT_SOURCE_DIR} ${part})
+    endforeach()
+  endif()
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}

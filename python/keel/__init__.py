@@ -90,8 +90,9 @@ def as_statespace(sys):
         dt = 0
     if dt is True:
         raise ValueError("dt: True (a discrete model without a sample time); give the period in s")
-    return StateSpace(_np.asarray(sys.A, dtype=float), _np.asarray(sys.B, dtype=float),
-                      _np.asarray(sys.C, dtype=float), _np.asarray(sys.D, dtype=float), float(dt))
+    # The arrays as they are: keel refuses complex or non-numeric entries naming the matrix
+    # (numpy's float cast would drop an imaginary part).
+    return StateSpace(sys.A, sys.B, sys.C, sys.D, dt)
 
 
 def closed_loop(plant, controller):
@@ -135,9 +136,9 @@ def _case(case):
     return case if isinstance(case, CaseFile) else load_case(case)
 
 
-def _analysis(case, h=None):
+def _analysis(case, h=None, h_field="h"):
     c = _case(case)
-    report, text, markdown = _keel._analyze(c, h)
+    report, text, markdown = _keel._analyze(c, h, h_field)
     return c, _report(report), text, markdown
 
 
@@ -175,10 +176,35 @@ def tune_lqr(plant, q, r, x0, objective="psi", solvers=("nlopt:slsqp",), starts=
                                    starts, cost_margin))
 
 
-def bench(suite, jobs=1, out=None):
-    """`keel bench`: a suite name (uh60, quadrotor, random, default, all) or a case file; the
-    results (records and cases) as in results.json, and the report written to `out` when given."""
-    return _report(_keel._bench(str(suite), jobs, "" if out is None else str(out)))
+def _count(value, field):
+    """An int argument (not bool, not float), else ValueError naming it."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, _np.integer)):
+        raise ValueError("%s: expected an integer, got %r" % (field, value))
+    return int(value)
+
+
+def bench(suite, jobs=1, out=None, sizes=None, repetitions=None, grid_points=None):
+    """`keel bench`: a suite name (uh60, quadrotor, random, carex, large, reference, default, all)
+    or a case file; the results as in results.json (records and cases; the carex equations under
+    'riccati', the large suite's measurements under 'scaling', keel against SLICOT under
+    'reference'), and the report written to the folder `out` when given (checked before the
+    work). sizes: the orders of the large and reference suites (`keel bench --sizes`);
+    repetitions: timed runs per entry or row (`--repetitions`; defaults 1 per solver entry, 5 per
+    equation, 3 per measurement); grid_points: frequencies of the reference suite's brute-force
+    r_R grid (default 20,000, >= 100). Ctrl-C stops it within a second (KeyboardInterrupt)."""
+    if sizes is not None:
+        if isinstance(sizes, (str, bytes)) or not all(
+                isinstance(n, (int, _np.integer)) and not isinstance(n, bool) for n in sizes):
+            raise ValueError("sizes: expected a list of integers (state orders), got %r" % (sizes,))
+        sizes = [int(n) for n in sizes]
+    jobs = _count(jobs, "jobs")
+    if out is not None and str(out) == "":
+        raise ValueError("out: empty, expected a folder")
+    return _report(_keel._bench(str(suite), jobs, "" if out is None else str(out), sizes,
+                                _count(repetitions, "repetitions"),
+                                _count(grid_points, "grid_points")))
 
 
 class Problem:
