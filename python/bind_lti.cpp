@@ -217,8 +217,12 @@ void bind_lti(py::module_& m) {
       [](const StateSpace& a, const StateSpace& b, int sign) { return feedback(a, b, sign); },
       py::arg("sys1"), py::arg("sys2"), py::arg("sign") = -1,
       "sys1 with sys2 in its feedback path, u1 = r + sign * y2 (python-control's sign)");
-  m.def("similarity_transform", &similarity_transform, py::arg("sys"), py::arg("T"),
-        "(T^-1 A T, T^-1 B, C T, D)");
+  m.def(
+      "similarity_transform",
+      [](const StateSpace& sys, const py::handle& T) {
+        return similarity_transform(sys, to_matrix(T, "T"));
+      },
+      py::arg("sys"), py::arg("T"), "(T^-1 A T, T^-1 B, C T, D)");
 
   py::class_<ClosedLoop>(
       m, "ClosedLoop",

@@ -20,28 +20,8 @@ from ._keel import (  # noqa: F401  (the public names)
     Realization,
     StateSpace,
     TransferFunction,
-    balanced_realization,
-    c2d,
-    care,
-    complex_stability_radius,
-    controllable_companion,
-    dare,
-    dlqr,
-    eigenvalue_sensitivities,
-    feedback,
-    fwl_margin,
     load_case,
-    lqr,
-    modal_form,
-    normalized_modal_form,
-    observable_companion,
-    realization_bounds,
-    real_stability_radius,
-    schur_form,
-    similarity_transform,
     solver_names,
-    ss,
-    tf,
 )
 
 __all__ = [
@@ -74,17 +54,63 @@ def _report(value):
     return value
 
 
-def as_statespace(sys):
+# ---- argument checks: a wrong type is a ValueError naming the argument (not pybind11's
+# "incompatible function arguments" with the C++ signature)
+
+def _what(value):
+    text = repr(value)
+    return "%s %s" % (type(value).__name__, text if len(text) <= 40 else text[:37] + "...")
+
+
+def _int(value, field, lo=None, hi=None):
+    """An integer argument (int or numpy integer, not bool) in [lo, hi]."""
+    if isinstance(value, bool) or not isinstance(value, (int, _np.integer)):
+        raise ValueError("%s: expected an integer, got %s" % (field, _what(value)))
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        expected = (">= %d" % lo if hi is None else "<= %d" % hi if lo is None
+                    else "%d to %d" % (lo, hi))
+        raise ValueError("%s: %d, expected %s" % (field, v, expected))
+    return v
+
+
+def _real(value, field, positive=False, allow_zero=True):
+    """A real, finite argument (int, float or numpy real, not bool); > 0 when positive (>= 0 with
+    allow_zero)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, _np.integer, _np.floating)):
+        raise ValueError("%s: expected a real number, got %s" % (field, _what(value)))
+    v = float(value)
+    if not _math.isfinite(v):
+        raise ValueError("%s: %r, expected a finite number" % (field, v))
+    if positive and not (v > 0 or (allow_zero and v == 0)):
+        raise ValueError("%s: %r, expected %s" % (field, v, ">= 0" if allow_zero else "> 0"))
+    return v
+
+
+def _text(value, field):
+    if not isinstance(value, str):
+        raise ValueError("%s: expected a string, got %s" % (field, _what(value)))
+    return value
+
+
+def _tf(value, field="tf"):
+    if not isinstance(value, TransferFunction):
+        raise ValueError("%s: expected a keel.TransferFunction, got %s" % (field, _what(value)))
+    return value
+
+
+def as_statespace(sys, field="sys"):
     """A keel.StateSpace from a keel.StateSpace, a keel.TransferFunction, or any object with
-    A, B, C, D and dt attributes (python-control's StateSpace: dt None or 0 is continuous)."""
+    A, B, C, D and dt attributes (python-control's StateSpace: dt None or 0 is continuous).
+    ValueError naming `field` for anything else."""
     if isinstance(sys, StateSpace):
         return sys
     if isinstance(sys, TransferFunction):
-        return ss(sys)
+        return _keel.ss(sys)
     missing = [k for k in ("A", "B", "C", "D") if not hasattr(sys, k)]
     if missing:
-        raise ValueError("sys: a %s has no %s (expected a state-space model)"
-                         % (type(sys).__name__, ", ".join(missing)))
+        raise ValueError("%s: a %s has no %s (expected a state-space model)"
+                         % (field, type(sys).__name__, ", ".join(missing)))
     dt = getattr(sys, "dt", 0)
     if dt is None:
         dt = 0
@@ -95,9 +121,89 @@ def as_statespace(sys):
     return StateSpace(sys.A, sys.B, sys.C, sys.D, dt)
 
 
+def ss(tf):
+    """A transfer function's controllable companion form (keel's transfer-function form)."""
+    return _keel.ss(_tf(tf))
+
+
+def controllable_companion(tf):
+    """The controllable companion form of a keel.TransferFunction."""
+    return _keel.controllable_companion(_tf(tf))
+
+
+def observable_companion(tf):
+    """The observable companion form of a keel.TransferFunction."""
+    return _keel.observable_companion(_tf(tf))
+
+
+def tf(sys):
+    """A SISO state-space model as a keel.TransferFunction."""
+    return _keel.tf(as_statespace(sys))
+
+
+def c2d(sys, h, method="zoh"):
+    """Discretization at h seconds (> 0): 'zoh' or 'tustin'."""
+    return _keel.c2d(as_statespace(sys), _real(h, "h", positive=True, allow_zero=False),
+                     _text(method, "method"))
+
+
+def feedback(sys1, sys2, sign=-1):
+    """sys1 with sys2 in its feedback path, u1 = r + sign * y2 (python-control's sign)."""
+    if _int(sign, "sign") not in (-1, 1):
+        raise ValueError("sign: %d, expected -1 or +1" % sign)
+    return _keel.feedback(as_statespace(sys1, "sys1"), as_statespace(sys2, "sys2"), int(sign))
+
+
+def similarity_transform(sys, T):
+    """(T^-1 A T, T^-1 B, C T, D)."""
+    return _keel.similarity_transform(as_statespace(sys), T)
+
+
+def modal_form(sys):
+    """Real modal (Jordan) form, unscaled: a keel.Realization (system, T)."""
+    return _keel.modal_form(as_statespace(sys))
+
+
+def normalized_modal_form(sys):
+    """Real modal form with normalized eigenvectors: a keel.Realization."""
+    return _keel.normalized_modal_form(as_statespace(sys))
+
+
+def balanced_realization(sys):
+    """Balanced stable part (normalized modal for the rest): a keel.Realization."""
+    return _keel.balanced_realization(as_statespace(sys))
+
+
+def schur_form(sys):
+    """Ordered real Schur form: a keel.Realization."""
+    return _keel.schur_form(as_statespace(sys))
+
+
+def care(A, B, Q, R, S=None):
+    """Stabilizing CARE solution: {'P', 'K', 'closed_loop_eigenvalues', 'relative_residual',
+    'condition_u11'}."""
+    return _keel.care(A, B, Q, R, S)
+
+
+def dare(A, B, Q, R, S=None):
+    """Stabilizing DARE solution, the same keys as care."""
+    return _keel.dare(A, B, Q, R, S)
+
+
+def lqr(sys, Q, R):
+    """Continuous LQR: (K, P, eigenvalues of A - B K), as python-control's lqr."""
+    return _keel.lqr(as_statespace(sys), Q, R)
+
+
+def dlqr(sys, Q, R):
+    """Discrete LQR: (K, P, eigenvalues)."""
+    return _keel.dlqr(as_statespace(sys), Q, R)
+
+
 def closed_loop(plant, controller):
     """keel's closed loop of plant and controller (u = +controller(y)): A_cl = M0 + M1 X M2."""
-    return _keel.closed_loop(as_statespace(plant), as_statespace(controller))
+    return _keel.closed_loop(as_statespace(plant, "plant"),
+                             as_statespace(controller, "controller"))
 
 
 def _loop(loop_or_plant, controller):
@@ -106,6 +212,32 @@ def _loop(loop_or_plant, controller):
             raise ValueError("loop: expected a keel.ClosedLoop, or a plant and a controller")
         return loop_or_plant
     return closed_loop(loop_or_plant, controller)
+
+
+def eigenvalue_sensitivities(loop_or_plant, controller=None):
+    """d lambda_k / d X = a_k b_k^T: {'eigenvalues', 'a', 'b', 'eigenvector_condition',
+    'well_defined'}."""
+    return _keel.eigenvalue_sensitivities(_loop(loop_or_plant, controller))
+
+
+def real_stability_radius(loop_or_plant, controller=None):
+    """r_R: {'radius', 'frequency' (rad/s), 'certified', 'note', 'destabilizing_perturbation'}."""
+    return _keel.real_stability_radius(_loop(loop_or_plant, controller))
+
+
+def complex_stability_radius(loop_or_plant, controller=None):
+    """r_C: {'radius', 'frequency', 'certified', 'note'}."""
+    return _keel.complex_stability_radius(_loop(loop_or_plant, controller))
+
+
+def fwl_margin(loop_or_plant, controller=None, perturbation="additive"):
+    """(mu, bits): the first-order max-norm FWL margin and the word length it implies."""
+    return _keel.fwl_margin(_loop(loop_or_plant, controller), _text(perturbation, "perturbation"))
+
+
+def realization_bounds(loop_or_plant, controller=None):
+    """Psi_total and r_R bounds over every realization of the controller."""
+    return _keel.realization_bounds(_loop(loop_or_plant, controller))
 
 
 def psi_total(loop_or_plant, controller=None, **options):
@@ -122,22 +254,36 @@ def psi_total_of_T(loop_or_plant, controller=None, **options):
     return PsiOfT(_loop(loop_or_plant, controller), **options)
 
 
+# Random starts of a search: the range of `keel realize --starts` and of a case file's "starts"
+# (each start keeps its point and run record: 10^7 starts took 2.8 GB in 120 s).
+MAX_STARTS = 100000
+
+
 def realize(plant, controller, objective="psi", solver="nlopt:lbfgs", starts=2, seed=1,
             tolerance=1e-10, name="python", **options):
     """The realization search of `keel realize` on any loop: every start (identity, modal,
     balanced, Schur/QR and `starts` seeded random ones) with `solver`, validated independently;
     the report has the keys of `keel realize --json` (best: A, B, C, D, T, psi_total, ...)."""
-    k = as_statespace(controller)
-    search = _keel.RealizationSearch(as_statespace(plant), k, objective, starts, seed, **options)
-    return _report(search.solve(solver, tolerance, name, k))
+    k = as_statespace(controller, "controller")
+    search = _keel.RealizationSearch(
+        as_statespace(plant, "plant"), k, _text(objective, "objective"),
+        _int(starts, "starts", 0, MAX_STARTS), _int(seed, "seed", 0, 2 ** 32 - 1), **options)
+    return _report(search.solve(_text(solver, "solver"),
+                                _real(tolerance, "tolerance", positive=True, allow_zero=False),
+                                _text(name, "name"), k))
 
 
 def _case(case):
     return case if isinstance(case, CaseFile) else load_case(case)
 
 
+def _h(h, field="h"):
+    return None if h is None else _real(h, field)
+
+
 def _analysis(case, h=None, h_field="h"):
     c = _case(case)
+    h = _h(h, h_field)
     report, text, markdown = _keel._analyze(c, h, h_field)
     return c, _report(report), text, markdown
 
@@ -157,14 +303,14 @@ def finite_precision(case, h=None, solver="nlopt:lbfgs"):
     """`keel finite-precision` for a case: per discrete realization the shortest stable word
     lengths (fixed point, floating point) and the poles with quantized coefficients, and the
     min-Psi optimum. A continuous case is sampled at h (default 0.01 s), a discrete one at its own."""
-    return _report(_keel._finite_precision(_case(case), h, solver))
+    return _report(_keel._finite_precision(_case(case), _h(h), _text(solver, "solver")))
 
 
 def stability_analysis(case, h=None):
     """`keel nyquist` / `keel circle` for a case: the multivariable Nyquist count, gain, phase and
     disk margins, the circle-criterion sectors and their simulations, for the loop as given and,
     for continuous models, sampled at h (default 0.01 s; a discrete case at its own)."""
-    return _report(_keel._stability_analysis(_case(case), h))
+    return _report(_keel._stability_analysis(_case(case), _h(h)))
 
 
 def tune_lqr(plant, q, r, x0, objective="psi", solvers=("nlopt:slsqp",), starts=0,
@@ -172,17 +318,12 @@ def tune_lqr(plant, q, r, x0, objective="psi", solvers=("nlopt:slsqp",), starts=
     """LQR weight tuning (`keel quadrotor tune` on any continuous plant): the diagonal weights
     around q, r that minimize Psi_total (objective 'psi') or maximize r_R ('rs') of the LQR loop,
     with the decay and cost constraints; the report of lqr_tuning_report (best, runs, nominal)."""
-    return _report(_keel._tune_lqr(as_statespace(plant), q, r, x0, objective, list(solvers),
-                                   starts, cost_margin))
-
-
-def _count(value, field):
-    """An int argument (not bool, not float), else ValueError naming it."""
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, (int, _np.integer)):
-        raise ValueError("%s: expected an integer, got %r" % (field, value))
-    return int(value)
+    if isinstance(solvers, str) or not all(isinstance(n, str) for n in solvers):
+        raise ValueError("solvers: expected a list of solver names, got %s" % _what(solvers))
+    return _report(_keel._tune_lqr(as_statespace(plant, "plant"), q, r, x0,
+                                   _text(objective, "objective"), list(solvers),
+                                   _int(starts, "starts", 0, MAX_STARTS),
+                                   _real(cost_margin, "cost_margin")))
 
 
 def bench(suite, jobs=1, out=None, sizes=None, repetitions=None, grid_points=None):
@@ -198,13 +339,15 @@ def bench(suite, jobs=1, out=None, sizes=None, repetitions=None, grid_points=Non
         if isinstance(sizes, (str, bytes)) or not all(
                 isinstance(n, (int, _np.integer)) and not isinstance(n, bool) for n in sizes):
             raise ValueError("sizes: expected a list of integers (state orders), got %r" % (sizes,))
-        sizes = [int(n) for n in sizes]
-    jobs = _count(jobs, "jobs")
+        sizes = [_int(n, "sizes", 1, 100000) for n in sizes]
+    jobs = _int(jobs, "jobs", 1, 1024)
     if out is not None and str(out) == "":
         raise ValueError("out: empty, expected a folder")
     return _report(_keel._bench(str(suite), jobs, "" if out is None else str(out), sizes,
-                                _count(repetitions, "repetitions"),
-                                _count(grid_points, "grid_points")))
+                                None if repetitions is None
+                                else _int(repetitions, "repetitions", 1, 1000),
+                                None if grid_points is None
+                                else _int(grid_points, "grid_points", 100, 10 ** 7)))
 
 
 class Problem:
@@ -268,7 +411,10 @@ def solve(problem, solver="nlopt:lbfgs", x0=None, tolerance=1e-8, max_iterations
     with status 'failed' and its message."""
     if not isinstance(problem, Problem):
         raise ValueError("problem: expected a keel.Problem subclass, got %s" % type(problem).__name__)
-    r = _report(_keel._solve(problem, solver, x0, tolerance, max_iterations, time_limit))
+    r = _report(_keel._solve(problem, _text(solver, "solver"), x0,
+                             _real(tolerance, "tolerance", positive=True, allow_zero=False),
+                             _int(max_iterations, "max_iterations", 1, 2 ** 31 - 1),
+                             _real(time_limit, "time_limit", positive=True)))
     if isinstance(r.get("objective"), float) and _math.isnan(r["objective"]):
         r["objective"] = None
     return r

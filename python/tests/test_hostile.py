@@ -286,6 +286,82 @@ def test_a_real_valued_numpy_input_of_any_real_dtype_is_read_exactly():
     assert s.A[0, 0] == -3.0 and s.B[0, 0] == 1.0 and s.C[0, 0] == 0.5 and s.dt == 0.25
 
 
+# ---- scalar and model arguments: a ValueError naming the argument, not pybind11's TypeError
+# with the C++ signature
+
+P = keel.StateSpace([[0.0, 1.0], [0.0, -2.0]], [[0.0], [1.0]], [[1.0, 0.0]])
+_K = keel.ss(keel.TransferFunction([8, 8], [1, 6]))
+K = keel.StateSpace(_K.A, _K.B, -_K.C, -_K.D)  # dc_motor_lead's controller, u = +K y
+
+
+class Square(keel.Problem):
+    x0 = [1.0]
+
+    def dimension(self):
+        return 1
+
+    def objective(self, x):
+        return float(x[0] ** 2)
+
+    def gradient(self, x):
+        return [2 * x[0]]
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: keel.c2d(np.eye(2), 0.1), "^sys: a ndarray has no A, B, C, D"),
+    (lambda: keel.c2d(P, "0.1"), "^h: expected a real number, got str '0.1'$"),
+    (lambda: keel.c2d(P, 0.1j), "^h: expected a real number, got complex 0.1j$"),
+    (lambda: keel.c2d(P, float("nan")), "^h: nan, expected a finite number$"),
+    (lambda: keel.c2d(P, 0.0), "^h: 0.0, expected > 0$"),
+    (lambda: keel.c2d(P, -0.1), r"^h: -0.1, expected > 0$"),
+    (lambda: keel.c2d(P, 0.1, 3), "^method: expected a string, got int 3$"),
+    (lambda: keel.feedback(P, K, "x"), "^sign: expected an integer, got str 'x'$"),
+    (lambda: keel.feedback(P, K, 2), r"^sign: 2, expected -1 or \+1$"),
+    (lambda: keel.feedback(P, 3), "^sys2: a int has no A, B, C, D"),
+    (lambda: keel.tf(np.eye(2)), "^sys: a ndarray has no A, B, C, D"),
+    (lambda: keel.ss(P), "^tf: expected a keel.TransferFunction, got StateSpace"),
+    (lambda: keel.lqr(np.eye(2), np.eye(2), [[1.0]]), "^sys: a ndarray has no"),
+    (lambda: keel.lqr(P, np.eye(2) * 1j, [[1.0]]), "^Q: complex entries"),
+    (lambda: keel.similarity_transform(K, [[1j]]), "^T: complex entries"),
+    (lambda: keel.modal_form("K"), "^sys: a str has no A, B, C, D"),
+    (lambda: keel.closed_loop(1, K), "^plant: a int has no A, B, C, D"),
+    (lambda: keel.closed_loop(P, None), "^controller: a NoneType has no A, B, C, D"),
+    (lambda: keel.fwl_margin(3), "^loop: expected a keel.ClosedLoop"),
+    (lambda: keel.real_stability_radius(P), "^loop: expected a keel.ClosedLoop"),
+    (lambda: keel.realize(P, K, starts="2"), "^starts: expected an integer, got str '2'$"),
+    (lambda: keel.realize(P, K, starts=2.5), "^starts: expected an integer, got float 2.5$"),
+    (lambda: keel.realize(P, K, starts=-1), "^starts: -1, expected 0 to 100000$"),
+    (lambda: keel.realize(P, K, starts=10 ** 7), "^starts: 10000000, expected 0 to 100000$"),
+    (lambda: keel.realize(P, K, seed=-1), "^seed: -1, expected 0 to 4294967295$"),
+    (lambda: keel.realize(P, K, tolerance="x"), "^tolerance: expected a real number"),
+    (lambda: keel.realize(P, K, tolerance=0), "^tolerance: 0.0, expected > 0$"),
+    (lambda: keel.realize(P, K, solver=3), "^solver: expected a string, got int 3$"),
+    (lambda: keel.realize(P, K, objective=None), "^objective: expected a string"),
+    (lambda: keel.solve(Square(), tolerance="x"), "^tolerance: expected a real number"),
+    (lambda: keel.solve(Square(), max_iterations=2.5), "^max_iterations: expected an integer"),
+    (lambda: keel.solve(Square(), max_iterations=0), "^max_iterations: 0, expected 1 to"),
+    (lambda: keel.solve(Square(), time_limit=-1), r"^time_limit: -1.0, expected >= 0$"),
+    (lambda: keel.solve(Square(), 3), "^solver: expected a string, got int 3$"),
+    (lambda: keel.analyze("uh60", h="x"), "^h: expected a real number, got str 'x'$"),
+    (lambda: keel.analyze("uh60", h=1j), "^h: expected a real number, got complex 1j$"),
+    (lambda: keel.finite_precision("uh60", h=[0.1]), "^h: expected a real number, got list"),
+    (lambda: keel.stability_analysis("uh60", h=float("inf")), "^h: inf, expected a finite"),
+    (lambda: keel.tune_lqr(P, [1j, 1], [1], [1, 0]), "^q: complex entries"),
+    (lambda: keel.tune_lqr(P, [1, 1], [1], [1, 0], solvers="nlopt:slsqp"),
+     "^solvers: expected a list of solver names, got str 'nlopt:slsqp'$"),
+    (lambda: keel.tune_lqr(P, [1, 1], [1], [1, 0], starts=10 ** 6),
+     "^starts: 1000000, expected 0 to 100000$"),
+    (lambda: keel.TransferFunction([1.0], [1.0, 1.0], dt="x"), None),
+])
+def test_a_wrong_argument_is_a_value_error_naming_it(call, message):
+    if message is None:  # a C++ class's own scalar: still a TypeError, but never accepted
+        with pytest.raises((TypeError, ValueError)):
+            call()
+        return
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
 # ---- case files: every malformed file of tests/cases/bad, through the module
 
 def _bad_case_files():
@@ -482,16 +558,20 @@ def test_bench_refuses_a_user_folder_before_the_work(tmp_path):
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(jobs=0), "^jobs: 0, expected >= 1$"),
-    (dict(jobs=1.5), "^jobs: expected an integer, got 1.5$"),
+    (dict(jobs=0), "^jobs: 0, expected 1 to 1024$"),
+    (dict(jobs=10 ** 12), "^jobs: 1000000000000, expected 1 to 1024$"),
+    (dict(jobs=1.5), "^jobs: expected an integer, got float 1.5$"),
+    (dict(jobs=True), "^jobs: expected an integer, got bool True$"),
     (dict(sizes="10"), "^sizes: expected a list of integers"),
     (dict(sizes=[10.5]), "^sizes: expected a list of integers"),
     (dict(sizes=[10]), "^sizes: only for the large and reference suites$"),
-    (dict(sizes=[0]), "^sizes: 0, expected >= 1$"),
+    (dict(sizes=[0]), "^sizes: 0, expected 1 to 100000$"),
+    (dict(sizes=[10 ** 9]), "^sizes: 1000000000, expected 1 to 100000$"),
     (dict(sizes=[]), "^sizes: empty"),
-    (dict(repetitions=0), "^repetitions: 0, expected >= 1$"),
+    (dict(repetitions=0), "^repetitions: 0, expected 1 to 1000$"),
+    (dict(repetitions=2000000000), "^repetitions: 2000000000, expected 1 to 1000$"),
     (dict(repetitions="3"), "^repetitions: expected an integer"),
-    (dict(grid_points=99), "^grid_points: 99, expected >= 100$"),
+    (dict(grid_points=99), "^grid_points: 99, expected 100 to 10000000$"),
     (dict(grid_points=1000), "^grid_points: only for the reference suite$"),
     (dict(out=""), "^out: empty, expected a folder$"),
 ])
