@@ -169,7 +169,14 @@ auto run_interruptible(Interruption& stop, F&& f) {
       std::condition_variable cv;
       bool done = false;
       std::thread worker([&] {
-        body();
+        {
+          // A Python thread state for the helper thread, kept for the whole call: the callbacks
+          // of a Python-defined problem take the GIL with it (otherwise each would create and
+          // delete one: 25 us instead of 1-2 us a callback).
+          const py::gil_scoped_acquire thread_state;
+          const py::gil_scoped_release run_without_gil;
+          body();
+        }
         const std::lock_guard<std::mutex> lock(m);
         done = true;
         cv.notify_all();
