@@ -190,9 +190,10 @@ SolverResult SolverBase::solve(const Problem& problem, const Eigen::VectorXd& x0
     return r;
   };
 
-  // Solvers the registry does not call thread-safe run one at a time (their option parsing too).
-  static std::mutex serial;
-  std::unique_lock<std::mutex> serialized(serial, std::defer_lock);
+  // Solvers the registry does not call thread-safe run one at a time (their option parsing too);
+  // recursive, so that a problem may still solve another problem inside its own callbacks.
+  static std::recursive_mutex serial;
+  std::unique_lock<std::recursive_mutex> serialized(serial, std::defer_lock);
   if (!solver_is_thread_safe(r.solver)) serialized.lock();
   throw_if_interrupted();
 

@@ -517,6 +517,40 @@ def test_four_threads_realize_with_ipopt():
         assert r.best.psi_total == pytest.approx(serial.best.psi_total, rel=1e-9)
 
 
+def test_an_ipopt_solve_inside_an_ipopt_callback_does_not_deadlock(tmp_path):
+    # The serialization is per process but reentrant: the inner solve runs on the thread that
+    # holds it. Outer: min (y*(x) - 1)^2 with y*(x) = argmin (y - x)^2 = x, so x* = 1.
+    script = tmp_path / "nested.py"
+    script.write_text(textwrap.dedent("""
+        import keel
+        class Inner(keel.Problem):
+            def __init__(self, x):
+                self.x0, self.target = [0.0], x
+            def dimension(self):
+                return 1
+            def objective(self, y):
+                return float((y[0] - self.target) ** 2)
+            def gradient(self, y):
+                return [2 * (y[0] - self.target)]
+        class Outer(keel.Problem):
+            x0 = [3.0]
+            def dimension(self):
+                return 1
+            def objective(self, x):
+                y = keel.solve(Inner(float(x[0])), "ipopt", tolerance=1e-12).x[0]
+                return (y - 1) ** 2
+            def gradient(self, x):
+                return [2 * (x[0] - 1)]
+        r = keel.solve(Outer(), "ipopt", tolerance=1e-12)
+        print(r.status, r.x[0])
+    """))
+    p = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                       timeout=20 * SLOW)
+    status, x = p.stdout.split()
+    assert p.returncode == 0 and status == "converged", p.stderr
+    assert float(x) == pytest.approx(1.0, abs=1e-6)
+
+
 # ---- bench: every suite returns its results; a report folder is checked before the work
 
 def test_bench_reference_returns_the_slicot_comparison():

@@ -9,8 +9,9 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -163,19 +164,23 @@ int most_at_once(const std::string& name) {
   return most.load();
 }
 
+// In a child process (a gtest death test that exits 0): the toys registered there do not join
+// the registry of the other tests, which put every registered solver through its checks.
 TEST(SerializedSolvers, ASolverRegisteredAsNotThreadSafeRunsOneSolveAtATime) {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    register_solver([] { return std::make_unique<Toy<false>>(); }, /*thread_safe=*/false);
-    register_solver([] { return std::make_unique<Toy<true>>(); }, /*thread_safe=*/true);
-  });
-  EXPECT_FALSE(solver_is_thread_safe("toy:serial"));
-  EXPECT_TRUE(solver_is_thread_safe("toy:parallel"));
-  EXPECT_TRUE(solver_is_thread_safe("not registered"));
-  if (!registered_solvers({"ipopt"}).empty()) EXPECT_FALSE(solver_is_thread_safe("ipopt"));
-  EXPECT_EQ(most_at_once("toy:serial"), 1);
-  // The same toy registered as thread-safe overlaps (6 threads of 30 ms each): the count is real.
-  EXPECT_GT(most_at_once("toy:parallel"), 1);
+  EXPECT_EXIT(
+      {
+        register_solver([] { return std::make_unique<Toy<false>>(); }, /*thread_safe=*/false);
+        register_solver([] { return std::make_unique<Toy<true>>(); }, /*thread_safe=*/true);
+        bool ok = !solver_is_thread_safe("toy:serial") && solver_is_thread_safe("toy:parallel") &&
+                  solver_is_thread_safe("not registered");
+        if (!registered_solvers({"ipopt"}).empty()) ok = ok && !solver_is_thread_safe("ipopt");
+        const int serial = most_at_once("toy:serial");
+        // The same toy registered as thread-safe overlaps (6 threads of 30 ms): the count is real.
+        const int parallel = most_at_once("toy:parallel");
+        std::fprintf(stderr, "most at once: serial %d, parallel %d\n", serial, parallel);
+        std::exit(ok && serial == 1 && parallel > 1 ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "most at once: serial 1, parallel [2-6]");
 }
 
 }  // namespace
