@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "base/interrupt.hpp"
 #include "problems/realization_search.hpp"
 #include "solvers/registry.hpp"
 #include "studies/bounds.hpp"
@@ -155,6 +156,7 @@ json analyze_sparse_loop(const CaseFile& c, const StateSpace& k,
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;
   json rows = json::array();
   for (const ControllerForm& f : forms) {
+    throw_if_interrupted();  // between forms (keel's Python module on Ctrl-C; base/interrupt.hpp)
     const SparseClosedLoop cl = form_sparse_closed_loop(plant, f.system);
     json psi = nullptr, psi_skip = nullptr;
     const PartialEigenSensitivities ps = partial_eigen_sensitivities(cl, sp, c.fragility);
@@ -209,6 +211,7 @@ json analyze_dense_loop(const CaseFile& c, const StateSpace& plant, const StateS
   skip.parameter_weighting = ParameterWeighting::SkipTrivial;
   json rows = json::array();
   for (const ControllerForm& f : forms) {
+    throw_if_interrupted();  // between forms (keel's Python module on Ctrl-C; base/interrupt.hpp)
     const ClosedLoop cl = form_closed_loop(plant, f.system);
     // One eigendecomposition per form for Psi_total, Psi(skip) and the FWL margin (the
     // sensitivities do not depend on the parameter weighting).
