@@ -38,11 +38,11 @@ out="$tmp/out"
 if [ "$part" = options-1 ]; then
   expect "argument --h: invalid float value: 'x'" "$out" analyze --h x
   expect "argument --h: invalid float value: ''" "$out" analyze --h ''
-  expect "^keel: --h: sample time nan s" "$out" analyze --h nan
-  expect "^keel: --h: sample time inf s" "$out" analyze --h inf
+  expect "^keel: --h: nan, expected a finite number$" "$out" analyze --h nan
+  expect "^keel: --h: inf, expected a finite number$" "$out" analyze --h inf
   expect "^keel: --h: sample time -1" "$out" analyze --h -1
   expect "^keel: --h: sample time 0" "$out" analyze --h 0
-  expect "^keel: --h: sample time -inf s" "$out" analyze --h=-inf
+  expect "^keel: --h: -inf, expected a finite number$" "$out" analyze --h=-inf
   expect "argument --h: expected one argument" "$out" analyze --h
   expect "unknown case 'quadrotor'" "$out" analyze quadrotor
   expect "unknown case 'UH60'" "$out" analyze UH60
