@@ -644,3 +644,20 @@ def test_python_m_keel_refuses_an_out_folder_it_did_not_write(tmp_path):
     assert p.returncode == 2 and len(p.stderr.splitlines()) == 1, p.stderr
     assert "Traceback" not in p.stderr and str(victim) in p.stderr
     assert (victim / "report.md").read_bytes() == b"mine\n"
+
+
+def test_python_m_keel_ctrl_c_exits_130_in_one_line(tmp_path):
+    # analyze of the 1000-state sparse chain: about 6 s of work, interrupted after 2 s.
+    case = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
+        os.path.abspath(__file__)))), "problems", "cases", "chain-1000.json")
+    child = subprocess.Popen([sys.executable, "-m", "keel", "analyze", case, "--out",
+                              str(tmp_path / "o")], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, cwd=str(tmp_path))
+    time.sleep(2.0 * SLOW)
+    assert child.poll() is None, "analyze ended before the interrupt"
+    sent = time.monotonic()
+    child.send_signal(signal.SIGINT)
+    out, err = child.communicate(timeout=30 * SLOW)
+    print("SIGINT -> exit: %.3f s" % (time.monotonic() - sent))
+    assert child.returncode == 130 and err == "keel: interrupted\n", (child.returncode, err)
+    assert out == "" and not (tmp_path / "o").exists()  # no report, not even the folder
