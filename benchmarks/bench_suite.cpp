@@ -1,5 +1,7 @@
 #include "benchmarks/bench_suite.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,6 +39,7 @@
 #include "studies/json_util.hpp"
 #include "studies/quadrotor_realize.hpp"
 #include "studies/realize.hpp"
+#include "studies/report.hpp"
 #include "studies/tune.hpp"
 #include "synthesis/blas_runtime.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -214,6 +217,10 @@ double start_objective(const Problem& problem, const StartingPoint& s) {
   }
 }
 
+// How every line keel appends to a results cache starts (compact JSON, keys sorted): a file at
+// the cache's path that starts otherwise is not keel's.
+constexpr const char* kCacheSignature = "{\"key\":{\"case\":";
+
 // The appending side of the results cache: one JSON line per finished entry, flushed at once so
 // that a killed process loses at most the entry being written.
 class CacheWriter {
@@ -223,15 +230,25 @@ class CacheWriter {
     const std::filesystem::path p(path);
     std::error_code ec;
     if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-    // A line cut short by a kill would swallow the next record: start on a fresh line.
-    bool needs_newline = false;
-    if (std::FILE* in = std::fopen(path.c_str(), "rb")) {
-      if (std::fseek(in, -1, SEEK_END) == 0) needs_newline = std::fgetc(in) != '\n';
-      std::fclose(in);
+    check_results_cache(path);
+    // Never through a symbolic link (O_NOFOLLOW), and only into a regular file of one link: one
+    // swapped in since the check is refused here.
+    const int fd = ::open(path.c_str(),
+                          O_RDWR | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
+    struct stat st;
+    if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_nlink != 1) {
+      const std::string why = fd < 0 ? std::strerror(errno) : "not a regular file of its own";
+      if (fd >= 0) ::close(fd);
+      throw InvalidArgument("--out: results cache " + path + ": cannot open for appending: " + why);
     }
-    f_ = std::fopen(path.c_str(), "ab");
+    // A line cut short by a kill would swallow the next record: start on a fresh line.
+    char last = '\n';
+    const bool needs_newline =
+        st.st_size > 0 && ::pread(fd, &last, 1, st.st_size - 1) == 1 && last != '\n';
+    f_ = ::fdopen(fd, "ab");
     if (!f_) {
-      throw InvalidArgument("bench: results cache " + path +
+      ::close(fd);
+      throw InvalidArgument("--out: results cache " + path +
                             ": cannot open for appending: " + std::strerror(errno));
     }
     if (needs_newline) std::fputc('\n', f_);
@@ -275,6 +292,25 @@ std::unordered_map<std::string, json> read_cache(const std::string& path) {
   }
   return out;
 }
+
+}  // namespace
+
+void check_results_cache(const std::string& path) {
+  if (path.empty()) return;
+  studies::check_own_file(path, kCacheSignature, "a results cache");
+}
+
+void prepare_results_cache(const std::string& path, bool fresh) {
+  check_results_cache(path);
+  if (!fresh || path.empty()) return;
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  if (ec) {
+    throw InvalidArgument("--fresh: cannot remove the results cache " + path + ": " + ec.message());
+  }
+}
+
+namespace {
 
 // Held while a solver that is not thread-safe (SolverInfo::thread_safe) runs an entry.
 std::mutex& serial_solver_mutex() {
@@ -531,6 +567,7 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   if (o.repetitions < 1) {
     throw InvalidArgument("--repetitions: " + std::to_string(o.repetitions) + ", expected >= 1");
   }
+  check_results_cache(o.cache_path);  // before any solve: never append to what keel did not write
   const auto t0 = std::chrono::steady_clock::now();
   // The entries run in parallel (o.jobs threads): one BLAS thread each, not one per core each.
   const ScopedBlasThreads blas_threads(o.jobs > 1 ? 1 : 0);

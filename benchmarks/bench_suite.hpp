@@ -162,6 +162,15 @@ class BenchInterrupted : public std::runtime_error {
 /// was raised. With options.distribute, null in the helper processes (see BenchDistributor).
 nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& options);
 
+/// Throws InvalidArgument (one line naming the path and why) unless the results cache at `path`
+/// is absent, empty or a cache keel wrote: a regular file of one hard link (not a symbolic link,
+/// a folder or a device) whose first line starts as keel's records do. run_bench checks it before
+/// any solve, so a user's file (or a link out of --out) at that path is never appended to.
+void check_results_cache(const std::string& path);
+
+/// check_results_cache, then (when `fresh`) removes the cache: --fresh deletes only keel's own.
+void prepare_results_cache(const std::string& path, bool fresh);
+
 /// A progress bar on stderr for run_bench: silent for the first second; on a terminal one line
 /// redrawn in place, otherwise a line at every further 10%. Thread-safe (run_bench serializes).
 std::function<void(std::size_t, std::size_t, const std::string&)> stderr_progress();

@@ -517,7 +517,7 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   if (!quiet && root) o.progress = keel::bench::stderr_progress();
   o.cache_path = (std::filesystem::path(out_dir) / (name + ".cache.jsonl")).string();
   if (!root) o.cache_path.clear();
-  if (fresh && root) std::filesystem::remove(o.cache_path);
+  if (root) keel::bench::prepare_results_cache(o.cache_path, fresh);  // keel's own only
   o.distribute = mpi.distributor();
   o.mpi_ranks = mpi.size();
   o.mpi_rank = mpi.rank();

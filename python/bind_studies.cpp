@@ -453,6 +453,7 @@ void bind_studies(py::module_& m) {
   m.def(
       "_write_report",
       [](const std::string& dir, const std::map<std::string, std::string>& files) {
+        studies::check_report_target(dir, "out");
         const studies::ReportLock lock(dir);
         studies::write_files_atomically(dir, files);
       },
@@ -538,6 +539,12 @@ void bind_studies(py::module_& m) {
         const bool file =
             suite_or_file.find('/') != std::string::npos ||
             (suite_or_file.size() > 5 && suite_or_file.substr(suite_or_file.size() - 5) == ".json");
+        // A folder keel may not replace is refused before the run, not after it.
+        std::optional<studies::ReportLock> lock;
+        if (!out_dir.empty()) {
+          studies::check_report_target(out_dir, "out");
+          lock.emplace(out_dir);
+        }
         const json results = without_gil([&] {
           const std::vector<bench::BenchCase> cases =
               file ? bench::case_file_cases(suite_or_file) : bench::suite_cases(suite_or_file);

@@ -10,10 +10,18 @@
 
 namespace keel::studies {
 
-/// Writes every entry of `files` into a private temporary folder, runs `gnuplot script` there
-/// and adds the listed PNG outputs to `files` (name -> bytes). The folder is removed afterwards.
-/// Throws std::runtime_error (with gnuplot's first log line) if gnuplot fails or a PNG is
-/// missing.
+/// The report file that says which plots gnuplot could not draw and why (render_gnuplot);
+/// write_files_atomically adds its text to every Markdown page of the report.
+inline constexpr const char* kPlotsMissing = "plots-missing.txt";
+
+/// Writes every entry of `files` into a private temporary folder (mkdtemp in TMPDIR when that is
+/// a writable folder, else in /tmp), runs gnuplot there on `script` (fork/exec with an argument
+/// vector, no shell: any character in the paths is fine; stdin /dev/null, its output in a log in
+/// that folder) and adds the listed PNG outputs to `files` (name -> bytes). The folder is removed
+/// afterwards. A failure (no usable temporary folder, gnuplot missing, its exit status or signal
+/// and the first line it printed, a PNG not written) does not throw: the plots are left out, the
+/// reason is appended to files[kPlotsMissing] (the script and its data stay in `files`, so the
+/// plots can be drawn later) and printed on stderr as one "keel: warning: ..." line.
 void render_gnuplot(std::map<std::string, std::string>& files, const std::string& script,
                     const std::vector<std::string>& pngs);
 

@@ -1,14 +1,19 @@
 #include "studies/report.hpp"
 
 #include <fcntl.h>
+#include <limits.h>
 #include <stdio.h>
-#include <sys/file.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/statfs.h>
+#include <sys/un.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -21,6 +26,7 @@
 #include "base/error.hpp"
 #include "base/hash.hpp"
 
+#include "studies/gnuplot.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
@@ -190,8 +196,49 @@ std::string uh60_overview_text(const json& o) {
 
 namespace {
 
-// The file in every report folder keel writes: the names of the other files, one per line.
+// The file in every report folder keel writes: one line per other file, "NAME\tHASH\tSIZE" (HASH
+// the 64-bit FNV-1a of its bytes in hex, SIZE in bytes; markers of keel 0.x list bare names).
 constexpr const char* kReportMarker = ".keel-report";
+
+std::string hex64(std::uint64_t h) {
+  std::ostringstream os;
+  os << std::hex << std::setw(16) << std::setfill('0') << h;
+  return os.str();
+}
+
+std::string content_stamp(const std::string& bytes) {
+  return hex64(fnv1a(bytes.data(), bytes.size())) + "\t" + std::to_string(bytes.size());
+}
+
+// The name of the kernel (pseudo) file system `p` is on (proc, sysfs, ...), or "" for any other.
+std::string kernel_file_system(const std::filesystem::path& p) {
+  struct statfs s;
+  if (::statfs(p.c_str(), &s) != 0) return "";
+  static const std::pair<unsigned long, const char*> kinds[] = {
+      {0x9fa0UL, "proc"},          {0x62656572UL, "sysfs"},      {0x27e0ebUL, "cgroup"},
+      {0x63677270UL, "cgroup2"},   {0x64626720UL, "debugfs"},    {0x73636673UL, "securityfs"},
+      {0x1cd1UL, "devpts"},        {0x74726163UL, "tracefs"},    {0xcafe4a11UL, "bpf"},
+      {0x6165676cUL, "pstore"},    {0x62656570UL, "configfs"},   {0xde5e81e4UL, "efivarfs"},
+      {0xf97cff8cUL, "selinuxfs"}, {0x42494e4dUL, "binfmt_misc"}};
+  for (const auto& [magic, name] : kinds) {
+    if (static_cast<unsigned long>(s.f_type) == magic) return name;
+  }
+  return "";
+}
+
+std::string what_is(const std::filesystem::file_status& st) {
+  namespace fs = std::filesystem;
+  switch (st.type()) {
+    case fs::file_type::directory:
+      return "a folder";
+    case fs::file_type::symlink:
+      return "a symbolic link";
+    case fs::file_type::regular:
+      return "a file";
+    default:
+      return "a special file (device, FIFO or socket)";
+  }
+}
 
 }  // namespace
 
@@ -202,9 +249,26 @@ void require_sample_time(double h) {
   }
 }
 
-void check_report_target(const std::filesystem::path& dir) {
+void check_report_target(const std::filesystem::path& dir, const std::string& field) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();
+  const std::string advice = "; move it away or choose another " + field;
+  // Room for the hidden temporaries and the file names inside them (".NAME.tmp-STAMP/FILE").
+  constexpr std::size_t kMaxPath = PATH_MAX - 256;
+  if (target.string().size() > kMaxPath) {
+    throw InvalidArgument(field + ": the report folder's path has " +
+                          std::to_string(target.string().size()) + " characters, more than " +
+                          std::to_string(kMaxPath) + " (PATH_MAX " + std::to_string(PATH_MAX) +
+                          " less room for the files in it); choose a shorter " + field);
+  }
+  for (const fs::path& part : target.parent_path()) {
+    if (part.string().size() > NAME_MAX) {
+      throw InvalidArgument(
+          field + ": a folder name in " + target.parent_path().string().substr(0, 80) + "... has " +
+          std::to_string(part.string().size()) + " characters, more than NAME_MAX " +
+          std::to_string(NAME_MAX) + "; choose another " + field);
+    }
+  }
   // The hidden temporaries beside it add 26 characters ("." ".tmp-" and a 20-digit stamp).
   if (target.filename().string().size() > 200) {
     throw InvalidArgument(target.string() + ": the folder name has " +
@@ -213,11 +277,18 @@ void check_report_target(const std::filesystem::path& dir) {
   }
   std::error_code ec;
   // The folder it goes into must be creatable and writable: its nearest existing ancestor is a
-  // directory keel may write in. Nothing is created for the test (creating and removing missing
-  // folders raced with a concurrent run's test of the same ones).
+  // directory keel may write in, not on a kernel file system (/proc, /sys: root may "write"
+  // there, and what it writes is not a file). Nothing is created for the test (creating and
+  // removing missing folders raced with a concurrent run's test of the same ones).
   {
     fs::path p = target.parent_path();
     while (p != p.parent_path() && !fs::exists(fs::symlink_status(p, ec))) p = p.parent_path();
+    const std::string kernel = kernel_file_system(p);
+    if (!kernel.empty()) {
+      throw InvalidArgument(field + ": " + target.parent_path().string() + " is on the kernel's " +
+                            kernel + " file system, not a place for reports; choose another " +
+                            field);
+    }
     std::string problem;
     if (!fs::is_directory(p, ec)) {
       problem = std::strerror(ENOTDIR);
@@ -226,61 +297,136 @@ void check_report_target(const std::filesystem::path& dir) {
     }
     if (!problem.empty()) {
       throw InvalidArgument(target.parent_path().string() + ": cannot write a report there (" +
-                            problem + "); choose another --out");
+                            problem + "); choose another " + field);
     }
   }
   const fs::file_status st = fs::symlink_status(target, ec);
   if (ec || st.type() == fs::file_type::not_found) return;
-  const std::string advice = "; move it away or choose another --out";
   if (st.type() != fs::file_type::directory) {
-    throw InvalidArgument(target.string() + ": exists and is a " +
-                          (st.type() == fs::file_type::symlink ? "symbolic link" : "file") +
+    throw InvalidArgument(target.string() + ": exists and is " + what_is(st) +
                           ", not a report folder keel wrote" + advice);
   }
-  std::set<std::string> listed;
-  const bool marked = fs::is_regular_file(target / kReportMarker, ec);
+  // What keel wrote: name -> "HASH\tSIZE" (empty for a marker line without them).
+  std::map<std::string, std::string> listed;
+  const fs::file_status marker_status = fs::symlink_status(target / kReportMarker, ec);
+  const bool marked = marker_status.type() == fs::file_type::regular;
   if (marked) {
     std::ifstream in(target / kReportMarker);
-    for (std::string line; std::getline(in, line);) listed.insert(line);
+    for (std::string line; std::getline(in, line);) {
+      const std::size_t tab = line.find('\t');
+      listed[line.substr(0, tab)] = tab == std::string::npos ? "" : line.substr(tab + 1);
+    }
   }
   for (const fs::directory_entry& e : fs::directory_iterator(target, ec)) {
     const std::string name = e.path().filename().string();
-    if (name == kReportMarker || listed.count(name) > 0) continue;
-    throw InvalidArgument(
-        target.string() + ": holds " + name +
-        (marked ? ", which keel did not write" : " and is not a report folder keel wrote") +
-        advice);
+    const fs::file_status est = fs::symlink_status(e.path(), ec);
+    if (name == kReportMarker && marked) continue;
+    const auto it = listed.find(name);
+    if (it == listed.end()) {
+      throw InvalidArgument(
+          target.string() + ": holds " + name +
+          (marked ? ", which keel did not write" : " and is not a report folder keel wrote") +
+          advice);
+    }
+    // Under the name of a file keel wrote: only that file, unchanged. A folder, a link or a
+    // file with other bytes there is someone else's (replacing the report would delete it).
+    if (est.type() != fs::file_type::regular) {
+      throw InvalidArgument(target.string() + ": holds " + name + ", which is " + what_is(est) +
+                            " where keel wrote a file" + advice);
+    }
+    if (!it->second.empty()) {
+      std::ifstream in(e.path(), std::ios::binary);
+      std::ostringstream bytes;
+      bytes << in.rdbuf();
+      if (!in || content_stamp(bytes.str()) != it->second) {
+        throw InvalidArgument(target.string() + ": holds " + name +
+                              ", which changed since keel wrote it" + advice);
+      }
+    }
   }
   if (ec) throw InvalidArgument(target.string() + ": cannot read the folder: " + ec.message());
 }
 
+void check_own_file(const std::filesystem::path& path, const std::string& signature,
+                    const std::string& what, const std::string& field) {
+  struct stat st;
+  const std::string advice = "; move it away or choose another " + field;
+  if (::lstat(path.c_str(), &st) != 0) {
+    if (errno == ENOENT) return;
+    throw InvalidArgument(field + ": " + path.string() + ": cannot check " + what + " (" +
+                          std::strerror(errno) + "); choose another " + field);
+  }
+  const std::string head = field + ": " + path.string() + " is ";
+  if (S_ISLNK(st.st_mode)) {
+    throw InvalidArgument(head + "a symbolic link, not " + what +
+                          " keel wrote (keel does not follow it)" + advice);
+  }
+  if (!S_ISREG(st.st_mode)) {
+    throw InvalidArgument(head + (S_ISDIR(st.st_mode) ? "a folder" : "a special file") + ", not " +
+                          what + " keel wrote" + advice);
+  }
+  if (st.st_nlink > 1) {
+    throw InvalidArgument(head + "a file with " + std::to_string(st.st_nlink) +
+                          " hard links, not " + what + " keel wrote" + advice);
+  }
+  if (st.st_size == 0) return;  // nothing in it to lose (keel leaves one when killed at once)
+  std::string start(signature.size(), '\0');
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
+  const ssize_t n = fd < 0 ? -1 : ::read(fd, start.data(), start.size());
+  if (fd >= 0) ::close(fd);
+  if (n != static_cast<ssize_t>(signature.size()) || start != signature) {
+    throw InvalidArgument(head + "not " + what + " keel wrote (it does not start as one)" + advice);
+  }
+}
+
+// The lock is an abstract Unix socket (Linux): a name bound in the kernel, not a file, so it
+// leaves nothing behind in any folder, even when the process is killed, and needs no TMPDIR.
 ReportLock::ReportLock(const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
-  const std::string target = fs::absolute(dir).lexically_normal().string();
-  const std::uint64_t h = fnv1a(target.data(), target.size());  // a stable name for this target
-  std::ostringstream name;
-  name << "keel-" << std::hex << std::setw(16) << std::setfill('0') << h << ".lock";
   std::error_code ec;
-  const fs::path lock = fs::temp_directory_path(ec) / name.str();
-  fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
-  if (fd_ < 0) return;  // no lock possible (a read-only temp folder): run unguarded
-  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+  // Symbolic links resolved, so that two spellings of one folder share the lock.
+  fs::path key = fs::weakly_canonical(fs::absolute(dir), ec);
+  if (ec) key = fs::absolute(dir).lexically_normal();
+  const std::string target = key.string();
+  const std::string name = "keel-report-lock-" + hex64(fnv1a(target.data(), target.size()));
+  fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd_ < 0) return;  // no lock possible: run unguarded
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::memcpy(address.sun_path + 1, name.data(), name.size());  // sun_path[0] = 0: abstract
+  const auto length = static_cast<socklen_t>(offsetof(sockaddr_un, sun_path) + 1 + name.size());
+  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&address), length) != 0) {
+    const int error = errno;
     ::close(fd_);
     fd_ = -1;
-    throw InvalidArgument(target + ": another keel run is writing this report now (lock " +
-                          lock.string() + "); wait for it or choose another --out");
+    if (error == EADDRINUSE) {
+      throw InvalidArgument(target + ": another keel run is writing this report now; wait for " +
+                            "it or choose another --out");
+    }
   }
 }
 
 ReportLock::~ReportLock() {
-  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+  if (fd_ >= 0) ::close(fd_);  // closing releases the name
 }
 
 void write_files_atomically(const std::filesystem::path& dir,
-                            const std::map<std::string, std::string>& files) {
+                            const std::map<std::string, std::string>& given) {
   namespace fs = std::filesystem;
   const fs::path target = fs::absolute(dir).lexically_normal();
   check_report_target(target);
+  // Plots that could not be drawn (render_gnuplot): every Markdown page says so and why.
+  std::map<std::string, std::string> noted;
+  const auto missing = given.find(kPlotsMissing);
+  if (missing != given.end()) {
+    noted = given;
+    for (auto& [name, contents] : noted) {
+      if (name.size() > 3 && name.compare(name.size() - 3, 3, ".md") == 0) {
+        contents += "\n> **Plots not drawn.** " + missing->second + "\n";
+      }
+    }
+  }
+  const std::map<std::string, std::string>& files = missing != given.end() ? noted : given;
   const fs::path parent = target.parent_path();
   std::error_code ec;
   fs::create_directories(parent, ec);
@@ -304,11 +450,13 @@ void write_files_atomically(const std::filesystem::path& dir,
     }
     {
       std::ofstream marker(tmp / kReportMarker, std::ios::binary);
-      for (const auto& entry : files) marker << entry.first << "\n";
+      for (const auto& [name, contents] : files) {
+        marker << name << "\t" << content_stamp(contents) << "\n";
+      }
       marker.close();
       if (!marker) throw std::runtime_error((tmp / kReportMarker).string() + ": write failed");
     }
-    const bool had_old = fs::exists(target);
+    const bool had_old = fs::exists(fs::symlink_status(target, ec));
     // Linux: swap the two folders in one step, so that `dir` always holds a complete report
     // (the old or the new one), even if the process is killed right here.
     if (had_old &&

@@ -45,16 +45,30 @@ std::string uh60_overview_text(const nlohmann::json& overview);
 void require_sample_time(double h);
 
 /// Throws InvalidArgument (one line, with the path) unless `dir` is absent, an empty folder, or a
-/// report folder keel wrote (its `.keel-report` file lists every other entry): keel never
-/// replaces a file or a folder it did not write, nor a report folder someone added files to;
-/// also when the folder cannot be created there (its nearest existing ancestor is not a directory
-/// keel may write in). Creates nothing. Folder names have at most 200 characters.
-void check_report_target(const std::filesystem::path& dir);
+/// report folder keel wrote (its `.keel-report` file lists every other entry with the hash and
+/// size of the bytes keel wrote there): keel never replaces a file or a folder it did not write,
+/// nor a report folder someone added files to, nor one where a listed name is now a folder, a
+/// symbolic link or a file with other bytes. Also refused: a path too long for the files in it
+/// (longer than PATH_MAX - 256 characters, or a folder name longer than NAME_MAX), a folder on a
+/// kernel file system (/proc, /sys, ...), and a folder that cannot be created there (its nearest
+/// existing ancestor is not a directory keel may write in). `field` names the input in the
+/// messages ("--out" for the command, "out" for Python). Creates nothing. Folder names have at
+/// most 200 characters.
+void check_report_target(const std::filesystem::path& dir, const std::string& field = "--out");
+
+/// Throws InvalidArgument (one line: "FIELD: PATH is ..., not WHAT keel wrote; move it away or
+/// choose another FIELD") unless `path` is absent, empty, or a regular file with one hard link
+/// whose first bytes are `signature`: the test before keel appends to or deletes a file of its
+/// own in --out (the bench results cache). A symbolic link is refused, never followed.
+void check_own_file(const std::filesystem::path& path, const std::string& signature,
+                    const std::string& what, const std::string& field = "--out");
 
 /// An exclusive lock on a report target for the lifetime of the object, so that two runs on one
-/// machine never write the same report folder (or its bench cache) at once: flock on
-/// TMPDIR/keel-<hash of the absolute path>.lock, released when the object or the process goes.
-/// Throws InvalidArgument (one line, with the path) when another process holds it.
+/// machine never write the same report folder (or its bench cache) at once: an abstract Unix
+/// socket (Linux) named keel-report-lock-<hash of the path, symbolic links resolved>, released
+/// when the object or the process goes. It is no file: nothing is left in --out, TMPDIR or the
+/// working directory, also after a kill. Throws InvalidArgument (one line, with the path) when
+/// another process holds it.
 class ReportLock {
  public:
   explicit ReportLock(const std::filesystem::path& dir);
@@ -71,7 +85,8 @@ class ReportLock {
 /// fresh hidden sibling directory, which then replaces `dir` (an atomic exchange by
 /// renameat2(RENAME_EXCHANGE) when `dir` exists, else a rename), so an interrupted, killed or
 /// failed run never leaves a partial report: `dir` holds the old report or the new one. Throws
-/// std::runtime_error with the path on I/O failure.
+/// std::runtime_error with the path on I/O failure. When `files` holds kPlotsMissing
+/// (studies/gnuplot.hpp: plots gnuplot could not draw), its text is added to every *.md page.
 void write_files_atomically(const std::filesystem::path& dir,
                             const std::map<std::string, std::string>& files);
 
