@@ -114,14 +114,17 @@ std::string render_in(const char* base, std::map<std::string, std::string>& file
 
 void render_gnuplot(std::map<std::string, std::string>& files, const std::string& script,
                     const std::vector<std::string>& pngs) {
+  // TMPDIR when it is a folder keel can make a private folder in, else /tmp.
   const char* tmpdir = std::getenv("TMPDIR");
-  const char* base = writable_folder(tmpdir) ? tmpdir : writable_folder("/tmp") ? "/tmp" : nullptr;
-  const std::string why =
-      base == nullptr
-          ? std::string("no writable temporary folder (TMPDIR ") +
-                (tmpdir == nullptr ? "unset" : "'" + std::string(tmpdir) + "' is not one") +
-                ", nor /tmp)"
-          : render_in(base, files, script, pngs);
+  std::string why;
+  if (writable_folder(tmpdir)) why = render_in(tmpdir, files, script, pngs);
+  if (!writable_folder(tmpdir) || why.rfind("cannot create a temporary folder", 0) == 0) {
+    why = writable_folder("/tmp")
+              ? render_in("/tmp", files, script, pngs)
+              : std::string("no writable temporary folder (TMPDIR ") +
+                    (tmpdir == nullptr ? "unset" : "'" + std::string(tmpdir) + "' is not one") +
+                    ", nor /tmp)";
+  }
   if (why.empty()) return;
   std::string list;
   for (const std::string& png : pngs) list += (list.empty() ? "" : ", ") + png;

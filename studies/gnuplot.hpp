@@ -15,13 +15,14 @@ namespace keel::studies {
 inline constexpr const char* kPlotsMissing = "plots-missing.txt";
 
 /// Writes every entry of `files` into a private temporary folder (mkdtemp in TMPDIR when that is
-/// a writable folder, else in /tmp), runs gnuplot there on `script` (fork/exec with an argument
-/// vector, no shell: any character in the paths is fine; stdin /dev/null, its output in a log in
-/// that folder) and adds the listed PNG outputs to `files` (name -> bytes). The folder is removed
-/// afterwards. A failure (no usable temporary folder, gnuplot missing, its exit status or signal
-/// and the first line it printed, a PNG not written) does not throw: the plots are left out, the
-/// reason is appended to files[kPlotsMissing] (the script and its data stay in `files`, so the
-/// plots can be drawn later) and printed on stderr as one "keel: warning: ..." line.
+/// a writable folder where one can be made, else in /tmp), runs gnuplot there on `script`
+/// (posix_spawnp with an argument vector, no shell: any character in the paths is fine; stdin
+/// /dev/null, its output in a log in that folder) and adds the listed PNG outputs to `files` (name
+/// -> bytes). The folder is removed afterwards. A failure (no usable temporary folder, gnuplot
+/// missing, its exit status or signal and the first line it printed, a PNG not written) does not
+/// throw: the plots are left out, the reason is appended to files[kPlotsMissing] (the script and
+/// its data stay in `files`, so the plots can be drawn later) and printed on stderr as one "keel:
+/// warning: ..." line.
 void render_gnuplot(std::map<std::string, std::string>& files, const std::string& script,
                     const std::vector<std::string>& pngs);
 

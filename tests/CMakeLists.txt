@@ -89,6 +89,12 @@ if(KEEL_ALL_BACKENDS)
   # (scripts/doc-outputs.py regenerates them).
   add_test(NAME docs.outputs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/doc-outputs.py
            --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
+  # Hostile paths (issue 37): nothing written outside --out, nothing of the user's followed,
+  # appended to or deleted; the bench cache, report file names, --out, TMPDIR and gnuplot.
+  foreach(part cache reports-1 reports-2 out tmp)
+    add_test(NAME cli.hostile_paths.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_paths.sh $<TARGET_FILE:keel> ${part})
+  endforeach()
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}
