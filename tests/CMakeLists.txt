@@ -91,7 +91,7 @@ if(KEEL_ALL_BACKENDS)
            --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
   # Hostile paths (issue 37): nothing written outside --out, nothing of the user's followed,
   # appended to or deleted; the bench cache, report file names, --out, TMPDIR and gnuplot.
-  foreach(part cache reports-1 reports-2 out tmp)
+  foreach(part cache reports-1 reports-2 reports-3 out tmp)
     add_test(NAME cli.hostile_paths.${part}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_paths.sh $<TARGET_FILE:keel> ${part})
   endforeach()

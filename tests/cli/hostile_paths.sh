@@ -8,16 +8,17 @@
 # Usage: hostile_paths.sh KEEL_BINARY PART, PART one of
 #   cache     the bench results cache: link out of --out, a user's file, a folder, a hard link,
 #             /dev/zero, a FIFO (with and without --fresh); a real keel cache still resumes
-#   reports-1 / reports-2   a folder, a symbolic link or a changed file under a report file's
-#             name, for every report command (two halves)
+#   reports-1 / reports-2 / reports-3   a folder, a symbolic link or a changed file under a
+#             report file's name, for every report command (three parts of 4-8 s)
 #   out       --out too long, under /proc or /sys, a file, under a file; odd characters work
 #   tmp       TMPDIR unset, missing, a file, with odd characters; gnuplot failing, missing,
 #             killed; a second run while the first holds the report
 set -euo pipefail
 keel=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")  # absolute: runs in another folder
 part=${2:-}
-case "$part" in cache | reports-1 | reports-2 | out | tmp) ;; *)
-  echo "hostile_paths.sh: PART must be cache, reports-1, reports-2, out or tmp, got '$part'" >&2
+case "$part" in cache | reports-1 | reports-2 | reports-3 | out | tmp) ;; *)
+  echo "hostile_paths.sh: PART must be cache, reports-1, reports-2, reports-3, out or tmp," \
+    "got '$part'" >&2
   exit 2
   ;;
 esac
@@ -96,11 +97,12 @@ cp "$tmp/victim.txt" "$log/victim.txt"
 victim_ok() { cmp -s "$tmp/victim.txt" "$log/victim.txt" || fail "$1: the victim file changed"; }
 
 if [ "$part" = cache ]; then
-  name=bench-uh60-nlopt-lbfgs
+  name="bench-uh60-nlopt-lbfgs"
   bench=(bench uh60 --solvers nlopt:lbfgs --quiet)
   # A real keel cache: written, then resumed from (6 of 6 entries).
   ran "${bench[@]}" --out "$tmp/real"
-  [ -s "$tmp/real/$name.cache.jsonl" ] && [ -f "$tmp/real/$name/report.md" ] || fail "no cache"
+  [ -s "$tmp/real/$name.cache.jsonl" ] || fail "no cache"
+  [ -f "$tmp/real/$name/report.md" ] || fail "no report"
   ran "${bench[@]}" --out "$tmp/real"
   grep -q "^keel bench: 6 of 6 entries from the results cache" "$log/err" || fail "no resume"
   cp "$tmp/real/$name.cache.jsonl" "$log/real.cache"
@@ -157,7 +159,7 @@ if [ "$part" = cache ]; then
   victim_ok cache
 fi
 
-if [ "$part" = reports-1 ] || [ "$part" = reports-2 ]; then
+if [ "$part" = reports-1 ] || [ "$part" = reports-2 ] || [ "$part" = reports-3 ]; then
   # One real report per command, then under the name of one of its files (the first *.md its
   # .keel-report lists): a folder holding a user's file, a symbolic link to the victim, a file
   # with other bytes. Each rerun is refused and changes nothing.
@@ -165,16 +167,19 @@ if [ "$part" = reports-1 ] || [ "$part" = reports-2 ]; then
     commands=("uh60" "analyze uh60" "fwl uh60" "finite-precision" "certify uh60"
       "realize uh60 --objective psi --solver nlopt:lbfgs")
     [ "$instrumented" = 1 ] || commands+=("bench uh60 --solvers nlopt:lbfgs --quiet")
-  else
+  elif [ "$part" = reports-2 ]; then
     commands=("quadrotor simulate --t-end 1" "fwl uh60 --h 0.01")
-    [ "$instrumented" = 1 ] || commands+=("nyquist --t-end 2" "delay --delays 0" "simulate")
+    [ "$instrumented" = 1 ] || commands+=("nyquist --t-end 2")
+  else  # the slowest two: their real runs take 2-4 s (one of them in sanitizer builds)
+    commands=("delay --delays 0")
+    [ "$instrumented" = 1 ] || commands+=("simulate")
   fi
   for c in "${commands[@]}"; do
     o="$tmp/out-${c// /_}"
     # shellcheck disable=SC2086  # the command's words
     ran $c --out "$o"
     dir=$(find "$o" -mindepth 1 -maxdepth 1 -type d)
-    [ -n "$dir" ] && [ -f "$dir/.keel-report" ] || fail "$c: no report folder in $o"
+    [ -f "$dir/.keel-report" ] || fail "$c: no report folder in $o"
     file=$(cut -f1 "$dir/.keel-report" | grep '\.md$' | head -1)
     [ -n "$file" ] || fail "$c: no Markdown page listed in $dir/.keel-report"
     cp "$dir/$file" "$log/page"
@@ -246,6 +251,7 @@ if [ "$part" = tmp ]; then
   # plots), with the reason on stderr and in the report.
   fake="$tmp/fake-bin"
   mkdir -p "$fake"
+  # shellcheck disable=SC2016  # $1 is the fake's argument
   printf '#!/bin/sh\necho "fake gnuplot: cannot draw $1" >&2\nexit 3\n' > "$fake/gnuplot"
   chmod +x "$fake/gnuplot"
   o="$tmp/out-fail"
@@ -256,7 +262,8 @@ if [ "$part" = tmp ]; then
     "$log/err" || fail "gnuplot failure: $(cat "$log/err")"
   grep -q "gnuplot exited with status 3: fake gnuplot: cannot draw plots.gp" "$page/plots-missing.txt"
   grep -q "^> \*\*Plots not drawn.\*\* .*status 3" "$page/report.md" || fail "no note in report.md"
-  [ -s "$page/nonlinear.csv" ] && [ -s "$page/plots.gp" ] || fail "the work was thrown away"
+  [ -s "$page/nonlinear.csv" ] || fail "the work was thrown away"
+  [ -s "$page/plots.gp" ] || fail "the plot script was thrown away"
   [ ! -e "$page/attitudes.png" ] || fail "a plot from a failed gnuplot"
   kenv=("TMPDIR=$tmp/tmpdir" "PATH=$tmp/no-bin")
   ran "${plotting[@]}" --out "$tmp/out-none"
