@@ -164,11 +164,11 @@ if [ "$part" = reports-1 ] || [ "$part" = reports-2 ] || [ "$part" = reports-3 ]
   # .keel-report lists): a folder holding a user's file, a symbolic link to the victim, a file
   # with other bytes. Each rerun is refused and changes nothing.
   if [ "$part" = reports-1 ]; then
-    commands=("uh60" "analyze uh60" "fwl uh60" "finite-precision" "certify uh60"
-      "realize uh60 --objective psi --solver nlopt:lbfgs")
-    [ "$instrumented" = 1 ] || commands+=("bench uh60 --solvers nlopt:lbfgs --quiet")
+    commands=("uh60" "analyze uh60" "certify uh60" "realize uh60 --objective psi --solver nlopt:lbfgs")
+    [ "$instrumented" = 1 ] || commands+=("fwl uh60" "finite-precision")
   elif [ "$part" = reports-2 ]; then
     commands=("quadrotor simulate --t-end 1" "fwl uh60 --h 0.01")
+    [ "$instrumented" = 1 ] || commands+=("bench uh60 --solvers nlopt:lbfgs --quiet")
     [ "$instrumented" = 1 ] || commands+=("nyquist --t-end 2")
   else  # the slowest two: their real runs take 2-4 s (one of them in sanitizer builds)
     commands=("delay --delays 0")
