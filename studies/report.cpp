@@ -335,10 +335,19 @@ void check_report_target(const std::filesystem::path& dir, const std::string& fi
                             " where keel wrote a file" + advice);
     }
     if (!it->second.empty()) {
-      std::ifstream in(e.path(), std::ios::binary);
-      std::ostringstream bytes;
-      bytes << in.rdbuf();
-      if (!in || content_stamp(bytes.str()) != it->second) {
+      // The size first (a file grown to gigabytes is not read), then the hash, in blocks.
+      const std::string size = it->second.substr(it->second.find('\t') + 1);
+      std::string stamp;
+      if (std::to_string(fs::file_size(e.path(), ec)) == size) {
+        std::ifstream in(e.path(), std::ios::binary);
+        std::uint64_t h = kFnv1aOffset;
+        char block[65536];
+        while (in.read(block, sizeof block) || in.gcount() > 0) {
+          h = fnv1a(block, static_cast<std::size_t>(in.gcount()), h);
+        }
+        stamp = hex64(h) + "\t" + size;
+      }
+      if (stamp != it->second) {
         throw InvalidArgument(target.string() + ": holds " + name +
                               ", which changed since keel wrote it" + advice);
       }

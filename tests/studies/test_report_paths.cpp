@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -111,6 +112,16 @@ TEST(ReportPaths, FolderLinkOrChangedFileUnderAReportNameIsRefusedAndKept) {
   why = refusal([&] { write_files_atomically(dir, report); });
   EXPECT_NE(why.find("holds fwl.md, which changed since keel wrote it"), std::string::npos) << why;
   EXPECT_EQ(read(dir / "fwl.md"), "my notes");
+  // The same size, one byte changed.
+  write(dir / "fwl.md", "tablE");
+  EXPECT_NE(refusal([&] { check_report_target(dir); }).find("which changed since keel wrote it"),
+            std::string::npos);
+  // Grown to 4 GiB (sparse): refused by its size at once, not read.
+  ASSERT_EQ(::truncate((dir / "fwl.md").c_str(), 4LL << 30), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_NE(refusal([&] { check_report_target(dir); }).find("which changed since keel wrote it"),
+            std::string::npos);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
   // The same bytes as keel wrote: keel's again.
   write(dir / "fwl.md", "table");
   EXPECT_NO_THROW(write_files_atomically(dir, report));
