@@ -225,9 +225,8 @@ TEST(ReportPaths, OwnFileCheckNeverFollowsALinkNorTakesAUsersFile) {
 
 TEST(ReportPaths, LockIsExclusiveSharedBySpellingsAndNoFile) {
   const Scratch s;
-  const fs::path before_tmp = fs::temp_directory_path();
-  std::size_t tmp_entries = 0;
-  for (const auto& e : fs::directory_iterator(before_tmp)) tmp_entries += !e.path().empty();
+  fs::create_directory(s.path / "tmp");
+  const ScopedEnv env("TMPDIR", (s.path / "tmp").c_str());  // a private TMPDIR, checked below
   const fs::path dir = s.path / "analyze-uh60";
   fs::create_directory_symlink(s.path, s.path / "alias");
   {
@@ -241,13 +240,14 @@ TEST(ReportPaths, LockIsExclusiveSharedBySpellingsAndNoFile) {
     EXPECT_EQ(refusal([&] { ReportLock other(s.path / "fwl-uh60"); }), "");
   }
   EXPECT_EQ(refusal([&] { ReportLock again(dir); }), "");  // released with the object
-  // No file: the scratch folder holds only the alias, the temporary folder as many entries.
+  // No file: the scratch folder holds only the alias and the empty TMPDIR.
   int entries = 0;
-  for (const auto& e : fs::directory_iterator(s.path)) entries += e.path().filename() != "alias";
+  for (const auto& e : fs::directory_iterator(s.path)) {
+    const std::string name = e.path().filename().string();
+    entries += name != "alias" && name != "tmp";
+  }
   EXPECT_EQ(entries, 0);
-  std::size_t after = 0;
-  for (const auto& e : fs::directory_iterator(before_tmp)) after += !e.path().empty();
-  EXPECT_EQ(after, tmp_entries);
+  EXPECT_TRUE(fs::is_empty(s.path / "tmp"));
 }
 
 bool have_gnuplot() {
