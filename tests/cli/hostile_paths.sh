@@ -168,7 +168,8 @@ if [ "$part" = reports-1 ] || [ "$part" = reports-2 ] || [ "$part" = reports-3 ]
     [ "$instrumented" = 1 ] || commands+=("fwl uh60" "finite-precision")
   elif [ "$part" = reports-2 ]; then
     commands=("quadrotor simulate --t-end 1" "fwl uh60 --h 0.01")
-    [ "$instrumented" = 1 ] || commands+=("bench uh60 --solvers nlopt:lbfgs --quiet")
+    [ "$instrumented" = 1 ] ||
+      commands+=("bench uh60 --solvers nlopt:lbfgs --quiet" "quadrotor tune --solvers nlopt:slsqp --starts 0")
     [ "$instrumented" = 1 ] || commands+=("nyquist --t-end 2")
   else  # the slowest two: their real runs take 2-4 s (one of them in sanitizer builds)
     commands=("delay --delays 0")
