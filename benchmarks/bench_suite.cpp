@@ -298,11 +298,21 @@ std::unordered_map<std::string, json> read_cache(const std::string& path) {
 void check_results_cache(const std::string& path) {
   if (path.empty()) return;
   studies::check_own_file(path, kCacheSignature, "a results cache");
+  // Read whole at the start of a run: bounded (a record is about 1.3 kB, a cache of the whole
+  // "all" suite a few MB).
+  constexpr std::uintmax_t kMaxCacheBytes = std::uintmax_t{256} << 20;
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > kMaxCacheBytes) {
+    throw InvalidArgument("--out: results cache " + path + " has " + std::to_string(bytes) +
+                          " bytes, more than 256 MiB (not a cache keel wrote); move it away, "
+                          "rerun with --fresh or choose another --out");
+  }
 }
 
 void prepare_results_cache(const std::string& path, bool fresh) {
-  check_results_cache(path);
-  if (!fresh || path.empty()) return;
+  if (!fresh || path.empty()) return check_results_cache(path);
+  studies::check_own_file(path, kCacheSignature, "a results cache");  // of any size
   std::error_code ec;
   std::filesystem::remove(path, ec);
   if (ec) {

@@ -164,8 +164,9 @@ nlohmann::json run_bench(const std::vector<BenchCase>& cases, const BenchRunOpti
 
 /// Throws InvalidArgument (one line naming the path and why) unless the results cache at `path`
 /// is absent, empty or a cache keel wrote: a regular file of one hard link (not a symbolic link,
-/// a folder or a device) whose first line starts as keel's records do. run_bench checks it before
-/// any solve, so a user's file (or a link out of --out) at that path is never appended to.
+/// a folder or a device) whose first line starts as keel's records do, of at most 256 MiB (it is
+/// read whole when the run starts; --fresh removes one that grew larger). run_bench checks it
+/// before any solve, so a user's file (or a link out of --out) at that path is never appended to.
 void check_results_cache(const std::string& path);
 
 /// check_results_cache, then (when `fresh`) removes the cache: --fresh deletes only keel's own.

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -122,6 +124,22 @@ TEST(BenchCachePaths, FreshRemovesOnlyKeelsOwnCache) {
   EXPECT_NO_THROW(prepare_results_cache(cache.string(), true));
   EXPECT_FALSE(fs::exists(cache));
   EXPECT_NO_THROW(prepare_results_cache(cache.string(), true));  // absent: nothing to do
+  // Grown past 256 MiB (sparse, after keel's first bytes): refused at once, not read; --fresh
+  // removes it.
+  std::ofstream(cache) << "{\"key\":{\"case\":\"uh60\"";
+  ASSERT_EQ(::truncate(cache.c_str(), std::int64_t{300} << 20), 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string why;
+  try {
+    check_results_cache(cache.string());
+  } catch (const InvalidArgument& e) {
+    why = e.what();
+  }
+  EXPECT_NE(why.find("has 314572800 bytes, more than 256 MiB"), std::string::npos) << why;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+  EXPECT_THROW(prepare_results_cache(cache.string(), false), InvalidArgument);
+  EXPECT_NO_THROW(prepare_results_cache(cache.string(), true));
+  EXPECT_FALSE(fs::exists(cache));
 }
 
 }  // namespace

@@ -151,8 +151,16 @@ if [ "$part" = cache ]; then
   cp "$tmp/victim.txt" "$cache/mine.txt"
   refused "$why a folder, not a results cache keel wrote" "${bench[@]}" --fresh --out "$o"
   cmp -s "$cache/mine.txt" "$log/victim.txt" || fail "the user's file in the folder changed"
-  # --out itself a symbolic link to a folder is the user's choice: keel's cache there resumes.
+  # keel's first bytes, then grown to 300 MiB (sparse): refused by size before it is read;
+  # --fresh removes it (it starts as keel's) and runs.
   rm -r "$cache"
+  printf '{"key":{"case":"uh60"' > "$cache"
+  truncate -s 300M "$cache"
+  refused "$cache has 314572800 bytes, more than 256 MiB" "${bench[@]}" --out "$o"
+  ran "${bench[@]}" --fresh --out "$o"
+  [ "$(stat -c %s "$cache")" -lt 100000 ] || fail "--fresh kept the oversized cache"
+  rm -r "$o"
+  # --out itself a symbolic link to a folder is the user's choice: keel's cache there resumes.
   ln -s "$tmp/real" "$tmp/real-link"
   ran "${bench[@]}" --out "$tmp/real-link"
   grep -q "^keel bench: 6 of 6 entries from the results cache" "$log/err" || fail "no resume"
