@@ -1,5 +1,7 @@
 #include "benchmarks/bench_suite.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -38,6 +40,7 @@
 #include "studies/json_util.hpp"
 #include "studies/quadrotor_realize.hpp"
 #include "studies/realize.hpp"
+#include "studies/report.hpp"
 #include "studies/tune.hpp"
 #include "synthesis/blas_runtime.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -215,6 +218,10 @@ double start_objective(const Problem& problem, const StartingPoint& s) {
   }
 }
 
+// How every line keel appends to a results cache starts (compact JSON, keys sorted): a file at
+// the cache's path that starts otherwise is not keel's.
+constexpr const char* kCacheSignature = "{\"key\":{\"case\":";
+
 // The appending side of the results cache: one JSON line per finished entry, flushed at once so
 // that a killed process loses at most the entry being written.
 class CacheWriter {
@@ -224,15 +231,25 @@ class CacheWriter {
     const std::filesystem::path p(path);
     std::error_code ec;
     if (p.has_parent_path()) std::filesystem::create_directories(p.parent_path(), ec);
-    // A line cut short by a kill would swallow the next record: start on a fresh line.
-    bool needs_newline = false;
-    if (std::FILE* in = std::fopen(path.c_str(), "rb")) {
-      if (std::fseek(in, -1, SEEK_END) == 0) needs_newline = std::fgetc(in) != '\n';
-      std::fclose(in);
+    check_results_cache(path);
+    // Never through a symbolic link (O_NOFOLLOW), and only into a regular file of one link: one
+    // swapped in since the check is refused here.
+    const int fd = ::open(path.c_str(),
+                          O_RDWR | O_APPEND | O_CREAT | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK, 0644);
+    struct stat st;
+    if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode) || st.st_nlink != 1) {
+      const std::string why = fd < 0 ? std::strerror(errno) : "not a regular file of its own";
+      if (fd >= 0) ::close(fd);
+      throw InvalidArgument("--out: results cache " + path + ": cannot open for appending: " + why);
     }
-    f_ = std::fopen(path.c_str(), "ab");
+    // A line cut short by a kill would swallow the next record: start on a fresh line.
+    char last = '\n';
+    const bool needs_newline =
+        st.st_size > 0 && ::pread(fd, &last, 1, st.st_size - 1) == 1 && last != '\n';
+    f_ = ::fdopen(fd, "ab");
     if (!f_) {
-      throw InvalidArgument("bench: results cache " + path +
+      ::close(fd);
+      throw InvalidArgument("--out: results cache " + path +
                             ": cannot open for appending: " + std::strerror(errno));
     }
     if (needs_newline) std::fputc('\n', f_);
@@ -276,6 +293,35 @@ std::unordered_map<std::string, json> read_cache(const std::string& path) {
   }
   return out;
 }
+
+}  // namespace
+
+void check_results_cache(const std::string& path) {
+  if (path.empty()) return;
+  studies::check_own_file(path, kCacheSignature, "a results cache");
+  // Read whole at the start of a run: bounded (a record is about 1.3 kB, a cache of the whole
+  // "all" suite a few MB).
+  constexpr std::uintmax_t kMaxCacheBytes = std::uintmax_t{256} << 20;
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  if (!ec && bytes > kMaxCacheBytes) {
+    throw InvalidArgument("--out: results cache " + path + " has " + std::to_string(bytes) +
+                          " bytes, more than 256 MiB (not a cache keel wrote); move it away, "
+                          "rerun with --fresh or choose another --out");
+  }
+}
+
+void prepare_results_cache(const std::string& path, bool fresh) {
+  if (!fresh || path.empty()) return check_results_cache(path);
+  studies::check_own_file(path, kCacheSignature, "a results cache");  // of any size
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  if (ec) {
+    throw InvalidArgument("--fresh: cannot remove the results cache " + path + ": " + ec.message());
+  }
+}
+
+namespace {
 
 // Held while a solver that is not thread-safe (SolverInfo::thread_safe) runs an entry.
 std::mutex& serial_solver_mutex() {
@@ -532,6 +578,7 @@ json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   if (o.repetitions < 1) {
     throw InvalidArgument("--repetitions: " + std::to_string(o.repetitions) + ", expected >= 1");
   }
+  check_results_cache(o.cache_path);  // before any solve: never append to what keel did not write
   const auto t0 = std::chrono::steady_clock::now();
   // The entries run in parallel (o.jobs threads): one BLAS thread each, not one per core each.
   const ScopedBlasThreads blas_threads(o.jobs > 1 ? 1 : 0);

@@ -647,6 +647,7 @@ void bind_studies(py::module_& m) {
   m.def(
       "_write_report",
       [](const std::string& dir, const std::map<std::string, std::string>& files) {
+        studies::check_report_target(dir, "out");
         const studies::ReportLock lock(dir);
         studies::write_files_atomically(dir, files);
       },
@@ -765,7 +766,7 @@ void bind_studies(py::module_& m) {
         // The report folder checked and locked before the work, as `keel bench` does.
         std::optional<studies::ReportLock> lock;
         if (!out_dir.empty()) {
-          studies::check_report_target(out_dir);
+          studies::check_report_target(out_dir, "out");
           lock.emplace(out_dir);
         }
         Interruption stop;

@@ -104,6 +104,12 @@ if(KEEL_ALL_BACKENDS)
                        ${CMAKE_BINARY_DIR}/python ${PROJECT_SOURCE_DIR} ${part})
     endforeach()
   endif()
+  # Hostile paths (issue 37): nothing written outside --out, nothing of the user's followed,
+  # appended to or deleted; the bench cache, report file names, --out, TMPDIR and gnuplot.
+  foreach(part cache reports-1 reports-2 reports-3 out tmp)
+    add_test(NAME cli.hostile_paths.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_paths.sh $<TARGET_FILE:keel> ${part})
+  endforeach()
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}
