@@ -30,6 +30,7 @@
 #include "models/random_loops.hpp"
 #include "models/uh60.hpp"
 #include "problems/case_file.hpp"
+#include "problems/input_file.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/bounds.hpp"
@@ -259,11 +260,19 @@ class CacheWriter {
   std::FILE* f_ = nullptr;
 };
 
+// The largest results cache read_cache reads (a record is about 2 KB: room for 10^5 entries).
+constexpr std::uintmax_t kMaxCacheFileBytes = 256u << 20;
+
 // The readable records of a results cache, by key (a later line wins).
 std::unordered_map<std::string, json> read_cache(const std::string& path) {
   std::unordered_map<std::string, json> out;
-  if (path.empty()) return out;
-  std::ifstream in(path);
+  std::error_code ec;
+  if (path.empty() || !std::filesystem::exists(path, ec)) return out;
+  // A device, FIFO or directory at the cache's path is refused by type, an oversized file by
+  // size, before anything is read (problems/input_file.hpp).
+  const std::string text =
+      read_input_file(path, kMaxCacheFileBytes, "bench: results cache", "a results cache");
+  std::istringstream in(text);
   std::string line;
   while (std::getline(in, line)) {
     const json j = json::parse(line, nullptr, false);

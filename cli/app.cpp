@@ -369,6 +369,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
   }
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
   const keel::RealizationSearch search = keel::studies::uh60_realization_search(*variant, h, o);
+  keel::studies::require_fitting_solver(solver_name, search, "--solver");
   const keel::SolverOptions so =
       keel::studies::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
@@ -877,8 +878,7 @@ int run_certify(const std::string& case_name, double h, bool h_given, int bits,
   keel::studies::CertifyCase c = load();
   const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   if (!realization_file.empty()) {
-    c.forms = {
-        {"file " + realization_file, keel::studies::read_realization_file(realization_file), 0.0}};
+    c.forms = {keel::studies::realization_form(c, realization_file)};
   }
   const nlohmann::json report = keel::studies::certify_report(c, h, bits);
   const std::string md = keel::studies::certify_markdown(report);

@@ -18,6 +18,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "problems/input_file.hpp"
 #include "solvers/registry.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
@@ -163,74 +164,115 @@ std::string location(const std::string& text, std::size_t pos) {
 // Deepest nesting of arrays and objects a case file may have (docs/case-format.md).
 constexpr std::size_t kMaxNesting = 32;
 
-// JSON text to a document; syntax errors and duplicate keys as CaseFileError.
-json parse_document(const std::string& text, const std::string& source) {
-  struct Frame {
-    bool array = false;
-    std::string path;
-    Index next = 0;
-    std::set<std::string> keys;
-    std::string key;
-  };
-  std::vector<Frame> stack;
-  auto next_path = [&stack]() -> std::string {
-    if (stack.empty()) return "";
-    Frame& f = stack.back();
-    return f.array ? index_path(f.path, f.next++) : key_path(f.path, f.key);
-  };
-  const json::parser_callback_t callback = [&](int, json::parse_event_t event, json& parsed) {
-    switch (event) {
-      case json::parse_event_t::object_start:
-      case json::parse_event_t::array_start: {
-        // Each level keeps its JSON path, so that errors can name it: depth d costs O(d^2)
-        // memory. A case file needs 5 levels; deeper text is refused before it grows.
-        if (stack.size() >= kMaxNesting) {
-          throw CaseFileError(source, next_path(),
-                              "nested deeper than " + std::to_string(kMaxNesting) +
-                                  " levels of arrays and objects");
-        }
-        Frame f;
-        f.array = event == json::parse_event_t::array_start;
-        f.path = next_path();
-        stack.push_back(std::move(f));
-        break;
-      }
-      case json::parse_event_t::object_end:
-      case json::parse_event_t::array_end:
-        stack.pop_back();
-        break;
-      case json::parse_event_t::key: {
-        Frame& f = stack.back();
-        const std::string key = parsed.get<std::string>();
-        if (!f.keys.insert(key).second) {
-          throw CaseFileError(source, key_path(f.path, key),
-                              "duplicate key (an object may name each key once)");
-        }
-        f.key = key;
-        break;
-      }
-      case json::parse_event_t::value:
-        if (!stack.empty() && stack.back().array) ++stack.back().next;
-        break;
+// True when `token` (a JSON number as written) has a nonzero digit before its exponent: a
+// value that reads as 0 then underflowed.
+bool nonzero_mantissa(const std::string& token) {
+  for (char c : token) {
+    if (c == 'e' || c == 'E') break;
+    if (c >= '1' && c <= '9') return true;
+  }
+  return false;
+}
+
+// A number token as written, its middle cut when it is long: "1000000000000000...0000 (321
+// characters)".
+std::string shortened(const std::string& token) {
+  if (token.size() <= 32) return token;
+  return token.substr(0, 16) + "..." + token.substr(token.size() - 4) + " (" +
+         std::to_string(token.size()) + " characters)";
+}
+
+// The non-finite literal ("NaN", "Infinity", "-inf", ...) that starts at text[pos], or "".
+std::string non_finite_literal(const std::string& text, std::size_t pos) {
+  std::size_t end = pos;
+  if (end < text.size() && (text[end] == '-' || text[end] == '+')) ++end;
+  while (end < text.size() && std::isalpha(static_cast<unsigned char>(text[end]))) ++end;
+  std::string word = text.substr(pos, end - pos), lower;
+  for (char c : word) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::size_t sign = !lower.empty() && (lower[0] == '-' || lower[0] == '+') ? 1 : 0;
+  const std::string bare = lower.substr(sign);
+  return bare == "nan" || bare == "inf" || bare == "infinity" ? word : "";
+}
+
+// Builds the document of JSON text event by event (nlohmann's SAX interface), keeping the JSON
+// path of the value being read, so that every error names it: a duplicate key, nesting deeper
+// than kMaxNesting, a number that overflows or underflows double precision, a NaN or Infinity
+// literal. Other syntax errors are located by line and column.
+class DocumentBuilder {
+ public:
+  DocumentBuilder(const std::string& text, const std::string& source)
+      : text_(text), source_(source) {}
+
+  json& root() { return root_; }
+
+  bool null() { return value(nullptr); }
+  bool boolean(bool v) { return value(v); }
+  bool number_integer(json::number_integer_t v) { return value(v); }
+  bool number_unsigned(json::number_unsigned_t v) { return value(v); }
+  bool number_float(json::number_float_t v, const std::string& token) {
+    if (v == 0.0 && nonzero_mantissa(token)) {
+      throw CaseFileError(source_, value_path(),
+                          shortened(token) +
+                              " underflows to 0 in double precision (the smallest positive "
+                              "double is about 4.9e-324; write 0 if 0 is meant)");
     }
+    return value(v);
+  }
+  bool string(std::string& v) { return value(std::move(v)); }
+  bool binary(json::binary_t&) { return false; }  // not produced by the JSON reader
+
+  bool start_object(std::size_t) { return start(json::object()); }
+  bool start_array(std::size_t) { return start(json::array()); }
+  bool end_object() { return end(); }
+  bool end_array() { return end(); }
+  bool key(std::string& k) {
+    Frame& f = stack_.back();
+    if (!f.keys.insert(k).second) {
+      throw CaseFileError(source_, key_path(f.path, k),
+                          "duplicate key (an object may name each key once)");
+    }
+    f.key = k;
+    slot_ = &(*refs_.back())[k];
     return true;
-  };
-  try {
-    return json::parse(text, callback);
-  } catch (const json::parse_error& e) {
-    // e.byte counts the characters read, up to the last one of the offending token: the location
-    // is that character, or the opening quote when the token is a whole string (a key after a
-    // missing comma).
-    std::string what = e.what();
-    std::size_t pos = e.byte == 0 ? 0 : e.byte - 1;
-    if (what.find("unexpected string literal") != std::string::npos && pos < text.size() &&
-        text[pos] == '"') {
+  }
+
+  bool parse_error(std::size_t position, const std::string& last_token,
+                   const nlohmann::detail::exception& ex) {
+    const std::string path = value_path();
+    if (ex.id == 406) {  // out_of_range: "number overflow parsing '1e400'"
+      throw CaseFileError(source_, path.empty() ? "(top level)" : path,
+                          shortened(last_token) +
+                              " overflows double precision (the largest double is "
+                              "about 1.8e308)");
+    }
+    // position counts the characters read, up to the last one of the offending token: the
+    // location is that character, or the opening quote when the token is a whole string (a key
+    // after a missing comma).
+    std::string what = ex.what();
+    std::size_t pos = position == 0 ? 0 : position - 1;
+    // The word that holds the offending character ("N" of NaN, "a" of nan), with its sign.
+    std::size_t token_start = std::min(pos, text_.size());
+    while (token_start > 0 && std::isalpha(static_cast<unsigned char>(text_[token_start - 1]))) {
+      --token_start;
+    }
+    if (token_start > 0 && (text_[token_start - 1] == '-' || text_[token_start - 1] == '+')) {
+      --token_start;
+    }
+    if (const std::string literal = non_finite_literal(text_, token_start); !literal.empty()) {
+      throw CaseFileError(source_, path.empty() ? location(text_, token_start) : path,
+                          literal +
+                              " is not a number in JSON (infinite and NaN values are not "
+                              "allowed; " +
+                              location(text_, token_start) + ")");
+    }
+    if (what.find("unexpected string literal") != std::string::npos && pos < text_.size() &&
+        text_[pos] == '"') {
       // pos is the closing quote: back to the opening one (a quote not escaped by an odd number
       // of backslashes).
       for (std::size_t i = pos; i-- > 0;) {
         std::size_t slashes = 0;
-        while (slashes < i && text[i - 1 - slashes] == '\\') ++slashes;
-        if (text[i] == '"' && slashes % 2 == 0) {
+        while (slashes < i && text_[i - 1 - slashes] == '\\') ++slashes;
+        if (text_[i] == '"' && slashes % 2 == 0) {
           pos = i;
           break;
         }
@@ -239,21 +281,87 @@ json parse_document(const std::string& text, const std::string& source) {
     const std::size_t colon = what.find(": ", what.find("parse error"));
     if (colon != std::string::npos) what = what.substr(colon + 2);
     throw CaseFileError(
-        source, location(text, pos),
+        source_, location(text_, pos),
         what.rfind("syntax error ", 0) == 0 ? "JSON " + what : "JSON syntax error: " + what);
-  } catch (const json::out_of_range& e) {
-    // A number beyond the range of double ("number overflow parsing '1e400'").
-    std::string what = e.what();
-    const std::size_t a = what.find('\''), b = what.rfind('\'');
-    if (a != std::string::npos && b > a) {
-      const std::string token = what.substr(a + 1, b - a - 1);
-      const std::size_t pos = text.find(token);
-      throw CaseFileError(source, pos == std::string::npos ? "" : location(text, pos),
-                          "number " + token + " is not finite in double precision");
-    }
-    throw CaseFileError(source, "", "JSON number out of range: " + what);
   }
+
+ private:
+  struct Frame {
+    bool array = false;
+    std::string path;
+    Index next = 0;
+    std::set<std::string> keys;
+    std::string key;
+  };
+
+  // The JSON path of the value that comes next ("" at the top level).
+  std::string value_path() const {
+    if (stack_.empty()) return "";
+    const Frame& f = stack_.back();
+    return f.array ? index_path(f.path, f.next) : key_path(f.path, f.key);
+  }
+  template <class V>
+  json* place(V&& v) {
+    if (refs_.empty()) {
+      root_ = json(std::forward<V>(v));
+      return &root_;
+    }
+    json* parent = refs_.back();
+    if (parent->is_array()) {
+      parent->emplace_back(std::forward<V>(v));
+      return &parent->back();
+    }
+    *slot_ = json(std::forward<V>(v));
+    return slot_;
+  }
+  void advance() {
+    if (!stack_.empty() && stack_.back().array) ++stack_.back().next;
+  }
+  template <class V>
+  bool value(V&& v) {
+    place(std::forward<V>(v));
+    advance();
+    return true;
+  }
+  bool start(json container) {
+    // Each level keeps its JSON path, so that errors can name it: depth d costs O(d^2) memory.
+    // A case file needs 5 levels; deeper text is refused before it grows.
+    if (stack_.size() >= kMaxNesting) {
+      throw CaseFileError(
+          source_, value_path(),
+          "nested deeper than " + std::to_string(kMaxNesting) + " levels of arrays and objects");
+    }
+    Frame f;
+    f.array = container.is_array();
+    f.path = value_path();
+    refs_.push_back(place(std::move(container)));
+    stack_.push_back(std::move(f));
+    return true;
+  }
+  bool end() {
+    refs_.pop_back();
+    stack_.pop_back();
+    advance();
+    return true;
+  }
+
+  const std::string& text_;
+  const std::string& source_;
+  json root_;
+  std::vector<json*> refs_;
+  std::vector<Frame> stack_;
+  json* slot_ = nullptr;
+};
+
+}  // namespace
+
+json parse_json_document(const std::string& text, const std::string& source) {
+  DocumentBuilder builder(text, source);
+  json::sax_parse(text, &builder);
+  return std::move(builder.root());
 }
+
+namespace {
 
 struct Model {
   // For a sparse plant: a gain with the plant's D and sample time (inputs, outputs, D, h), the
@@ -1297,7 +1405,7 @@ CaseFile Parser::parse(const json& root) const {
 
 CaseFile parse_case_json(const std::string& text, const std::string& source_name,
                          const CaseFileOptions& options) {
-  const json root = parse_document(text, source_name);
+  const json root = parse_json_document(text, source_name);
   try {
     return Parser(source_name, options).parse(root);
   } catch (const CaseFileError&) {
@@ -1309,32 +1417,13 @@ CaseFile parse_case_json(const std::string& text, const std::string& source_name
 }
 
 CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) {
-    // exists() is false on any error: say which (a loop of symbolic links, no permission, ...).
-    throw CaseFileError(path, "", ec ? ec.message() : std::string("no such file"));
-  }
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    throw CaseFileError(path, "", "not a regular file");
-  }
-  // The size is checked before anything is read: parsing costs about 11 bytes of memory and
-  // 0.1 us per byte of text (a 228 MB file of 10^7 sparse entries: 2.4 GB, 22 s).
-  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
-  if (ec) throw CaseFileError(path, "", "cannot read its size: " + ec.message());
-  if (bytes > kMaxCaseFileBytes) {
-    throw CaseFileError(path, "",
-                        "a file of " + std::to_string(bytes) + " bytes, more than the " +
-                            std::to_string(kMaxCaseFileBytes) + " (256 MiB) a case file may have");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CaseFileError(path, "", std::string("cannot open: ") + std::strerror(errno));
-  std::string text(static_cast<std::size_t>(bytes), '\0');
-  in.read(text.data(), static_cast<std::streamsize>(bytes));
-  // A file that changed size meanwhile: read what is there now.
-  text.resize(static_cast<std::size_t>(in.gcount()));
-  if (in.bad()) throw CaseFileError(path, "", "read error");
-  if (in.peek() != std::char_traits<char>::eof()) {
-    throw CaseFileError(path, "", "the file grew while it was read");
+  // The type and size are checked before anything is read: parsing costs about 11 bytes of
+  // memory and 0.1 us per byte of text (a 228 MB file of 10^7 sparse entries: 2.4 GB, 22 s).
+  std::string text;
+  try {
+    text = read_input_file(path, kMaxCaseFileBytes, "", "a case file");
+  } catch (const InputFileError& e) {
+    throw CaseFileError(path, "", e.reason());
   }
   return parse_case_json(text, path, options);
 }

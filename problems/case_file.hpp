@@ -14,6 +14,8 @@
 #include <variant>
 #include <vector>
 
+#include <nlohmann/json_fwd.hpp>
+
 #include "synthesis/eigen.hpp"
 
 #include "base/error.hpp"
@@ -168,13 +170,21 @@ void require_runnable_tasks(const CaseFile& c);
 inline constexpr std::uintmax_t kMaxCaseFileBytes = 256u << 20;
 
 /// Reads and validates the case file at `path`. Throws CaseFileError (source = path) for an
-/// unreadable, invalid or too large file (over kMaxCaseFileBytes, refused before reading);
-/// never returns a partly valid case.
+/// unreadable, invalid or too large file (over kMaxCaseFileBytes) and for anything but a regular
+/// file (a directory, FIFO or device: read_input_file), refused before reading; never returns a
+/// partly valid case.
 CaseFile parse_case_file(const std::string& path, const CaseFileOptions& options = {});
 
 /// The same for JSON text; `source_name` starts every error message.
 CaseFile parse_case_json(const std::string& text, const std::string& source_name,
                          const CaseFileOptions& options = {});
+
+/// JSON text to a document, as every keel reader of JSON input takes it (case files,
+/// `keel certify --realization`): CaseFileError "<source>: <where>: <what>" for a syntax error
+/// (where = "line L column C"), a NaN or Infinity literal, a duplicate key, nesting deeper than
+/// 32 levels, and a number that overflows (1e400) or underflows to 0 (1e-400) in double
+/// precision (where = the JSON path of the value, e.g. "sample_time"), instead of a silent 0.
+nlohmann::json parse_json_document(const std::string& text, const std::string& source);
 
 /// The case's plant and controller as the file gives them (connected and signed): the continuous
 /// models before any discretization (continuous_plant, continuous_controller) when the file

@@ -1,14 +1,19 @@
 #include "studies/certify.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <complex>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "base/error.hpp"
 #include "models/quadrotor_lqg.hpp"
 #include "models/uh60.hpp"
+#include "problems/case_file.hpp"
+#include "problems/input_file.hpp"
 #include "studies/json_util.hpp"
 #include "studies/quadrotor_realize.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -70,13 +75,12 @@ CertifyCase builtin_certify_case(const std::string& name) {
 }
 
 StateSpace read_realization_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InvalidArgument("--realization: " + path + ": cannot be read");
-  std::stringstream buf;
-  buf << in.rdbuf();
-  const json j = json::parse(buf.str(), nullptr, false);
-  if (j.is_discarded() || !j.is_object()) {
-    throw InvalidArgument("--realization: " + path + ": not a JSON object");
+  const std::string text =
+      read_input_file(path, kMaxRealizationFileBytes, "--realization", "a realization file");
+  const json j = parse_json_document(text, "--realization: " + path);
+  if (!j.is_object()) {
+    throw InvalidArgument("--realization: " + path + ": not a JSON object (got " +
+                          std::string(j.type_name()) + ")");
   }
   const bool report = j.contains("best");
   if (report && !j["best"].is_object()) {
@@ -118,6 +122,115 @@ StateSpace read_realization_file(const std::string& path) {
                           std::to_string(C.rows()) + " x " + std::to_string(B.cols()));
   }
   return StateSpace(A, B, C, D, h);
+}
+
+namespace {
+
+// The largest entry of M in magnitude, 0 for an empty M.
+double max_abs(const Eigen::MatrixXcd& M) {
+  return M.size() == 0 ? 0.0 : M.cwiseAbs().maxCoeff();
+}
+
+// s (continuous) or z (discrete) points at which two realizations of `reference` are compared:
+// radii at the scale of the reference's poles (their magnitudes, or their distances to z = 1),
+// at two angles off the real axis and off the stability boundary.
+std::vector<std::complex<double>> comparison_points(const StateSpace& reference) {
+  const std::complex<double> centre = reference.is_discrete() ? 1.0 : 0.0;
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  if (reference.order() > 0) {
+    const Eigen::VectorXcd p = reference.poles();
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      const double r = std::abs(p[i] - centre);
+      if (r > 0.0 && std::isfinite(r)) {
+        lo = std::min(lo, r);
+        hi = std::max(hi, r);
+      }
+    }
+  }
+  std::vector<double> radii{1.0};
+  if (hi > 0.0) radii = {lo, std::sqrt(lo * hi), hi, 1.0};
+  std::vector<std::complex<double>> points;
+  for (double r : radii) {
+    for (double angle : {1.1, 2.3}) points.push_back(centre + std::polar(r, angle));
+  }
+  return points;
+}
+
+}  // namespace
+
+void require_realization_of(const StateSpace& realization, const StateSpace& controller,
+                            const std::string& where) {
+  auto mismatch = [&](const std::string& what, Eigen::Index got, Eigen::Index want) {
+    throw InvalidArgument(where + ": " + std::to_string(got) + " " +
+                          (got == 1 ? what.substr(0, what.size() - 1) : what) +
+                          ", the controller has " + std::to_string(want) +
+                          " (a realization of the controller has its inputs, outputs and order)");
+  };
+  if (realization.inputs() != controller.inputs()) {
+    mismatch("inputs", realization.inputs(), controller.inputs());
+  }
+  if (realization.outputs() != controller.outputs()) {
+    mismatch("outputs", realization.outputs(), controller.outputs());
+  }
+  if (realization.order() != controller.order()) {
+    mismatch("states", realization.order(), controller.order());
+  }
+  // Both in one domain: a continuous model is taken to the other's sample time by Tustin, as
+  // certify_report does; two discrete models at different sample times are refused there.
+  StateSpace a = realization, b = controller;
+  if (a.is_discrete() != b.is_discrete()) {
+    if (a.is_discrete()) {
+      b = discretize(b, a.sample_time(), Discretization::Tustin);
+    } else {
+      a = discretize(a, b.sample_time(), Discretization::Tustin);
+    }
+  } else if (a.is_discrete() && std::abs(a.sample_time() - b.sample_time()) >
+                                    1e-12 * std::max(a.sample_time(), b.sample_time())) {
+    return;
+  }
+  // The difference at each point relative to the larger of the two responses there (0 when
+  // both are 0): a mode of the controller that the realization lacks shows where it dominates.
+  double relative = 0.0;
+  std::complex<double> at = 0.0;
+  int compared = 0;
+  const std::vector<std::complex<double>> points = comparison_points(b);
+  for (const std::complex<double>& p : points) {
+    Eigen::MatrixXcd ga, gb;
+    try {
+      ga = a.evaluate(p);
+      gb = b.evaluate(p);
+    } catch (const NumericalError&) {
+      continue;  // (numerically) a pole of one of them: the other points decide
+    }
+    ++compared;
+    const double local = std::max(max_abs(ga), max_abs(gb)), d = max_abs(ga - gb);
+    const double r = d == 0.0 ? 0.0 : d / local;
+    if (!(r <= relative)) {
+      relative = r;
+      at = p;
+    }
+  }
+  if (compared == 0 || !(relative <= kRealizationTolerance)) {
+    std::ostringstream os;
+    os << std::setprecision(3);
+    os << where << ": not a realization of the controller: its transfer function differs";
+    if (compared == 0) {
+      os << " (no comparison point is clear of the poles)";
+    } else {
+      os << " by " << relative << " relative to the larger response (at "
+         << (a.is_discrete() ? "z = " : "s = ") << at.real() << (at.imag() < 0 ? " - " : " + ")
+         << std::abs(at.imag()) << "j; compared at " << compared
+         << " points with relative tolerance " << kRealizationTolerance << ")";
+    }
+    throw InvalidArgument(os.str());
+  }
+}
+
+ControllerForm realization_form(const CertifyCase& c, const std::string& path) {
+  ControllerForm f{"file " + path, read_realization_file(path), 0.0};
+  if (!c.forms.empty())
+    require_realization_of(f.system, c.forms.front().system, "--realization: " + path);
+  return f;
 }
 
 json certify_report(const CertifyCase& c, double h, int bits) {

@@ -7,6 +7,7 @@
 // the closed-loop eigenvalues to the stability boundary.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,29 @@ CertifyCase builtin_certify_case(const std::string& name);
 /// and the field for anything else (unreadable, not JSON, missing or ragged matrices, sizes that
 /// do not form a state-space model).
 StateSpace read_realization_file(const std::string& path);
+
+/// The largest file read_realization_file reads (64 MiB; a realize report.json of the UH-60
+/// search is about 30 KB). Larger files, and anything but a regular file (/dev/zero, a FIFO),
+/// are refused before reading.
+inline constexpr std::uintmax_t kMaxRealizationFileBytes = 64u << 20;
+
+/// Relative tolerance of require_realization_of: at each comparison point, the largest entry (in
+/// magnitude) of the difference of the two transfer matrices over the largest entry of either.
+inline constexpr double kRealizationTolerance = 1e-6;
+
+/// Throws InvalidArgument "<where>: ..." unless `realization` realizes `controller`: the same
+/// number of inputs, outputs and states, and the same transfer function, compared at 8 points
+/// (s, or z for discrete models, at radii of the scale of the controller's poles, off the real
+/// axis) to the relative tolerance kRealizationTolerance. A continuous model is compared with a
+/// discrete one after Tustin discretization at the discrete one's sample time; two discrete
+/// models at different sample times are left to certify_report, which refuses them.
+void require_realization_of(const StateSpace& realization, const StateSpace& controller,
+                            const std::string& where);
+
+/// The realization of `--realization FILE` as the one form to certify of `c`:
+/// read_realization_file(path), checked with require_realization_of against c's first form (the
+/// controller), where = "--realization: <path>".
+ControllerForm realization_form(const CertifyCase& c, const std::string& path);
 
 /// Certifies every realization of `c` at sample time h (> 0: discrete loop, plant by ZOH and a
 /// continuous realization by Tustin; a discrete plant or realization must already have sample

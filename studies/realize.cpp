@@ -283,6 +283,33 @@ RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sa
   return RealizationSearch(plant, ctrl, options);
 }
 
+std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search) {
+  const SolverRequirements& req = solver_info(solver).requirements;
+  // A gradient solver on max-r_R runs the epigraph exchange (solve_all), not the search itself.
+  if (search.options().objective == RealizationObjective::RealRadius && req.needs_gradient) {
+    return "";
+  }
+  if (req.needs_gradient && !search.capabilities().gradient) {
+    return "needs gradients, which the " + to_string(search.options().objective) +
+           " objective does not have";
+  }
+  return unsupported_reason(req, search);
+}
+
+void require_fitting_solver(const std::string& solver, const RealizationSearch& search,
+                            const std::string& option) {
+  const std::string why = solver_unfit_reason(solver, search);
+  if (why.empty()) return;
+  std::string fitting;
+  for (const std::string& name : solver_names()) {
+    if (solver_unfit_reason(name, search).empty()) fitting += (fitting.empty() ? "" : ", ") + name;
+  }
+  throw InvalidArgument(option + ": " + solver + " cannot run the " +
+                        to_string(search.options().objective) + " search: " + why + "; " +
+                        (fitting.empty() ? std::string("no solver of this build can")
+                                         : "solvers that can: " + fitting));
+}
+
 SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
                                          double tolerance) {
   SolverOptions so;

@@ -22,6 +22,17 @@ namespace keel::studies {
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options);
 
+/// Why the registered solver `solver` cannot run `search` (from what the registry says it needs:
+/// solvers/registry.hpp), e.g. "needs gradients, which the delta-psi objective does not have";
+/// empty when it can. A gradient solver fits the max-r_R search (it runs the epigraph exchange).
+std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search);
+
+/// Throws InvalidArgument "<option>: <solver> cannot run the <objective> search: <why>; solvers
+/// that can: <every registered solver that fits>" when solver_unfit_reason is not empty: before
+/// any work, instead of a search whose every start is refused.
+void require_fitting_solver(const std::string& solver, const RealizationSearch& search,
+                            const std::string& option);
+
 /// Solver options used by realize and bench: `tolerance` and the backend options the solver
 /// recommends for the search (solvers/registry.hpp; NLopt: the search's initial_step).
 SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,
