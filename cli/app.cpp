@@ -1384,6 +1384,7 @@ std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
       ->capture_default_str();
   tune->add_option("--cost-margin", t->cost_margin,
                    "allowed cost increase over the nominal LQR from the seed state (fraction)")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   tune->add_flag("--json", t->json, "print the JSON report on stdout");
   tune->add_flag("--quiet", t->quiet, "no progress lines on stderr");

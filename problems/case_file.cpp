@@ -93,6 +93,17 @@ std::string case_name_of(EigenvalueWeighting weighting) {
 
 namespace {
 
+// Why a discretization failed, without the kernel's class names: "A(0,0) is not finite (the
+// model is too fast or too large for this sample time)".
+std::string discretize_failure(const std::exception& e) {
+  std::string what = e.what();
+  if (what.rfind("StateSpace: ", 0) == 0) what = what.substr(12);
+  if (what.find("not finite") != std::string::npos) {
+    what += " in the sampled model (the model is too fast or too large for this sample time)";
+  }
+  return what;
+}
+
 // Shortest decimal that reads back as v.
 std::string num(double v) {
   char buf[64];
@@ -1089,8 +1100,8 @@ CaseFile Parser::parse(const json& root) const {
       try {
         return discretize(s, h, method);
       } catch (const std::exception& e) {
-        fail(key_path("discretization", path),
-             case_name_of(method) + " discretization at " + num(h) + " s failed: " + e.what());
+        fail(key_path("discretization", path), case_name_of(method) + " discretization at " +
+                                                   num(h) + " s failed: " + discretize_failure(e));
       }
     };
     eff_plant = sampled(eff_plant, "plant", plant_method, continuous_plant);
@@ -1472,22 +1483,32 @@ double study_sample_time(const CaseFile& c, std::optional<double> h, double fall
   return h.value_or(fallback);
 }
 
+std::string study_sample_time_field(const CaseFile& c, const std::string& option) {
+  return c.sample_time > 0.0 ? c.source + ": sample_time" : option;
+}
+
 std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h) {
-  if (!c.controller) throw InvalidArgument("case_models_at: case " + c.name + " has no controller");
+  if (!c.controller) throw InvalidArgument(c.source + ": the case defines no controller");
   if (!(h >= 0.0) || !std::isfinite(h)) {
-    throw InvalidArgument("case_models_at: sample time " + num(h) + " s, expected >= 0");
+    throw InvalidArgument("--h: sample time " + num(h) + " s, expected >= 0");
   }
   if (same_sample_time(h, c.sample_time)) {
-    return {dense_case_plant(c, "case_models_at"), *c.controller};
+    return {dense_case_plant(c, "this study"), *c.controller};
   }
-  const auto [plant, controller] = case_models_as_given(c, "case_models_at");
+  const auto [plant, controller] = case_models_as_given(c, "this study");
   auto at = [&](const StateSpace& s, Discretization method, const char* what) {
     if (s.is_discrete()) {
-      throw InvalidArgument(std::string("case_models_at: the ") + what + " of case " + c.name +
-                            " is discrete (" + num(s.sample_time()) + " s), cannot use " + num(h) +
-                            " s");
+      throw InvalidArgument(c.source + ": " + what + ": discrete (" + num(s.sample_time()) +
+                            " s), cannot be studied at --h " + num(h) + " s");
     }
-    return h > 0.0 ? discretize(s, h, method) : s;
+    if (h == 0.0) return s;
+    try {
+      return discretize(s, h, method);
+    } catch (const std::exception& e) {
+      throw InvalidArgument(c.source + ": " + what + ": its " + case_name_of(method) +
+                            " discretization at --h " + num(h) +
+                            " s failed: " + discretize_failure(e));
+    }
   };
   return {at(plant, c.plant_discretization, "plant"),
           at(controller, c.controller_discretization, "controller")};

@@ -208,6 +208,10 @@ std::pair<StateSpace, StateSpace> case_models_at(const CaseFile& c, double h);
 double study_sample_time(const CaseFile& c, std::optional<double> h, double fallback,
                          const std::string& option);
 
+/// The input that set the sample time of a study of case c, for messages: "<source>:
+/// sample_time" for a discrete case (its own), else `option` (the caller's name for h, "--h").
+std::string study_sample_time_field(const CaseFile& c, const std::string& option);
+
 /// Names used in case files: "zoh"/"tustin", "additive"/"multiplicative", "eigenvalue"/
 /// "stability_distance", "all"/"skip_trivial", "unit"/"stability_margin"/"user".
 std::string case_name_of(Discretization method);

@@ -80,24 +80,30 @@ LqrWeightTuning::LqrWeightTuning(const StateSpace& plant, const VectorXd& q0, co
     throw InvalidArgument("LqrWeightTuning: x0 must be finite and nonzero");
   }
   if (!(options.log_range > 0.0) || !std::isfinite(options.log_range)) {
-    throw InvalidArgument("LqrTuningOptions.log_range must be finite and > 0");
+    throw InvalidArgument("log_range: " + std::to_string(options.log_range) +
+                          ", expected a finite number > 0");
   }
   if (!(options.decay_fraction > 0.0 && options.decay_fraction <= 1.0)) {
-    throw InvalidArgument("LqrTuningOptions.decay_fraction must be in (0, 1]");
+    throw InvalidArgument("decay_fraction: " + std::to_string(options.decay_fraction) +
+                          ", expected a number in (0, 1]");
   }
   if (!(options.cost_margin >= 0.0) || !std::isfinite(options.cost_margin)) {
-    throw InvalidArgument("LqrTuningOptions.cost_margin must be finite and >= 0");
+    throw InvalidArgument("cost_margin: " + std::to_string(options.cost_margin) +
+                          ", expected a finite number >= 0 (the allowed cost increase, a "
+                          "fraction)");
   }
   if (!std::isnan(options.sigma_min) &&
       (!(options.sigma_min > 0.0) || !std::isfinite(options.sigma_min))) {
-    throw InvalidArgument("LqrTuningOptions.sigma_min must be NaN (derived) or finite and > 0");
+    throw InvalidArgument("sigma_min: " + std::to_string(options.sigma_min) +
+                          ", expected a finite number > 0 (or none: derived)");
   }
   if (options.fragility.eigenvalue_weighting == EigenvalueWeighting::User) {
     throw InvalidArgument(
-        "LqrTuningOptions.fragility.eigenvalue_weighting: user weights are not supported");
+        "fragility.eigenvalue_weighting: user weights are not supported by LQR tuning");
   }
   if (options.random_starts < 0) {
-    throw InvalidArgument("LqrTuningOptions.random_starts must be >= 0");
+    throw InvalidArgument("starts: " + std::to_string(options.random_starts) +
+                          ", expected >= 0 random starts");
   }
   cost0_ = 1.0;  // so that design() reports J itself as cost_ratio until J_0 is known
   nominal_ = design(nominal_point());

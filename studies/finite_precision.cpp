@@ -193,8 +193,10 @@ json case_finite_precision(const CaseFile& c, double h, const std::string& solve
                 case_name_of(c.plant_discretization) +
                 ", controller: " + case_name_of(c.controller_discretization) +
                 "); the forms are realizations of the discrete controller";
-  return finite_precision_report(c.name, plant, forms, RealizationSearch(plant, controller, ro),
-                                 solver_name, note);
+  return finite_precision_report(
+      c.name, plant, forms,
+      sampled_loop_search(plant, controller, ro, study_sample_time_field(c, "--h")), solver_name,
+      note);
 }
 
 std::string finite_precision_markdown(const json& r) {

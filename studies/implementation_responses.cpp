@@ -124,10 +124,25 @@ double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k,
   return std::abs(y - step) <= 1e-12 * std::abs(step) ? step : y;
 }
 
+namespace {
+
+// The chirp band within 0.8 x the Nyquist frequency of sample time h (the report says the band
+// used): the defaults (0.1 to 10 Hz) at h = 0.1 s become 0.1 to 4 Hz, at h = 20 s 0.01 to 0.02 Hz.
+ImplementationResponseOptions chirp_below_nyquist(ImplementationResponseOptions o, double h) {
+  if (h > 0.0) {
+    o.chirp_f1 = std::min(o.chirp_f1, 0.8 * 0.5 / h);
+    o.chirp_f0 = std::min(o.chirp_f0, 0.5 * o.chirp_f1);
+  }
+  return o;
+}
+
+}  // namespace
+
 json implementation_responses(const StateSpace& plant, const std::vector<NamedRealization>& forms,
-                              const ImplementationResponseOptions& o) {
+                              const ImplementationResponseOptions& options) {
   if (forms.empty()) throw InvalidArgument("implementation_responses: no realizations");
   const double h = forms.front().controller.sample_time();
+  const ImplementationResponseOptions o = chirp_below_nyquist(options, h);
   for (const NamedRealization& f : forms) {
     if (!f.controller.is_discrete() || f.controller.sample_time() != h) {
       throw InvalidArgument("implementation_responses: realization '" + f.name +
@@ -269,8 +284,11 @@ std::string implementation_responses_markdown(const json& report) {
 
 std::map<std::string, std::string> implementation_responses_report(
     const StateSpace& plant, const std::vector<NamedRealization>& forms,
-    const ImplementationResponseOptions& o) {
-  const json report = implementation_responses(plant, forms, o);
+    const ImplementationResponseOptions& options) {
+  const json report = implementation_responses(plant, forms, options);
+  const ImplementationResponseOptions o =
+      forms.empty() ? options
+                    : chirp_below_nyquist(options, forms.front().controller.sample_time());
   std::map<std::string, std::string> files;
   files["responses.json"] = report.dump(2) + "\n";
   std::ostringstream csv;

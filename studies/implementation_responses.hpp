@@ -41,9 +41,11 @@ std::vector<NamedRealization> uh60_implementation_forms(
 struct ImplementationResponseOptions {
   std::vector<int> word_lengths{10, 12, 16};  ///< fixed-point W (bits, sign included)
   std::vector<int> mantissa_bits{8, 12, 16};  ///< floating-point p (stored fraction bits)
-  double chirp_f0 = 0.1, chirp_f1 = 10.0;     ///< Hz, linear chirp
-  double chirp_duration = 10.0;               ///< s
-  long random_samples = 1000;                 ///< uniform random excitation
+  double chirp_f0 = 0.1,
+         chirp_f1 =
+             10.0;  ///< Hz, linear chirp; the studies cap f1 at 0.8 x Nyquist and f0 at f1 / 2
+  double chirp_duration = 10.0;  ///< s
+  long random_samples = 1000;    ///< uniform random excitation
   unsigned seed = 1;
   /// Amplitude of the open-loop excitations (every controller input; rad of pitch error for the
   /// UH-60).

@@ -14,8 +14,10 @@
 #include "studies/bounds.hpp"
 #include "studies/json_util.hpp"
 #include "studies/report.hpp"
+#include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
+#include "synthesis/stability_radius.hpp"
 
 namespace keel::studies {
 
@@ -198,6 +200,18 @@ MultiStartResult solve_all(const RealizationSearch& search, const Solver& solver
   return out;
 }
 
+// Shortest text that reads back as v ("0.5", "1e-05").
+std::string num_text(double v) {
+  for (int p = 1; p < 17; ++p) {
+    std::ostringstream t;
+    t << std::setprecision(p) << v;
+    if (std::stod(t.str()) == v) return t.str();
+  }
+  std::ostringstream t;
+  t << std::setprecision(17) << v;
+  return t.str();
+}
+
 std::string sci(const json& v, int prec = 4) {
   if (!v.is_number()) return "undef";
   std::ostringstream os;
@@ -268,6 +282,32 @@ json realization_record(const RealizationSearch& search, const Solver& solver,
   return r;
 }
 
+RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
+                                      const RealizationSearchOptions& options,
+                                      const std::string& field) {
+  // The test the search applies (boundary_clearance), worded for the input that set h.
+  const ClosedLoop loop = form_closed_loop(plant, controller);
+  const BoundaryClearance c = boundary_clearance(loop.A_cl(), loop.sample_time);
+  if (!c.clear) {
+    std::ostringstream os;
+    os << std::setprecision(6) << field << ": "
+       << (loop.sample_time > 0.0
+               ? "at sample time " + num_text(loop.sample_time) + " s the sampled loop"
+               : std::string("the continuous loop"))
+       << " is not stable: its eigenvalue " << c.eigenvalue.real()
+       << (c.eigenvalue.imag() < 0 ? " - " : " + ") << std::abs(c.eigenvalue.imag()) << "j";
+    if (c.unstable) {
+      os << " is " << (loop.sample_time > 0.0 ? "outside the unit circle" : "not in Re s < 0");
+    } else {
+      os << " is " << c.distance << " from the stability boundary, within its rounding bound "
+         << c.bound;
+    }
+    os << " (this study searches realizations of a stable loop)";
+    throw InvalidArgument(os.str());
+  }
+  return RealizationSearch(plant, controller, options);
+}
+
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options) {
   if (!(sample_time >= 0.0) || !std::isfinite(sample_time)) {
@@ -280,14 +320,18 @@ RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sa
     plant = discretize(plant, sample_time);
     ctrl = discretize(ctrl, sample_time, Discretization::Tustin);
   }
-  return RealizationSearch(plant, ctrl, options);
+  return sampled_loop_search(plant, ctrl, options, "--h");
 }
 
 std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search) {
   const SolverRequirements& req = solver_info(solver).requirements;
-  // A gradient solver on max-r_R runs the epigraph exchange (solve_all), not the search itself.
+  // A gradient solver on max-r_R runs the epigraph exchange (solve_all), not the search itself:
+  // a problem with inequality constraints.
   if (search.options().objective == RealizationObjective::RealRadius && req.needs_gradient) {
-    return "";
+    return req.supports_inequality_constraints
+               ? ""
+               : "needs gradients, and the rs objective has them only as the epigraph exchange, "
+                 "whose inequality constraints this solver does not support";
   }
   if (req.needs_gradient && !search.capabilities().gradient) {
     return "needs gradients, which the " + to_string(search.options().objective) +

@@ -16,15 +16,26 @@
 
 namespace keel::studies {
 
+/// RealizationSearch(plant, controller, options) for a study of the loop at the sample time the
+/// input `field` set ("--h", "<case file>: sample_time"): a loop that is not stable, or not
+/// certifiably so (boundary_clearance, the search's own test), is refused with InvalidArgument
+/// "<field>: at sample time H s the sampled loop is not stable: its eigenvalue ... (this study
+/// searches realizations of a stable loop)" before the search is built.
+RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
+                                      const RealizationSearchOptions& options,
+                                      const std::string& field);
+
 /// The UH-60 pitch-hold loop as a realization search: plant `variant`, the TF-form (controllable
 /// companion) controller as the given realization; continuous when sample_time == 0, else
-/// plant by ZOH and controller by Tustin at sample_time seconds.
+/// plant by ZOH and controller by Tustin at sample_time seconds. A loop that is not stable at
+/// sample_time is refused naming --h (sampled_loop_search).
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options);
 
 /// Why the registered solver `solver` cannot run `search` (from what the registry says it needs:
 /// solvers/registry.hpp), e.g. "needs gradients, which the delta-psi objective does not have";
-/// empty when it can. A gradient solver fits the max-r_R search (it runs the epigraph exchange).
+/// empty when it can. A gradient solver fits the max-r_R search when it supports inequality
+/// constraints (it runs the epigraph exchange).
 std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search);
 
 /// Throws InvalidArgument "<option>: <solver> cannot run the <objective> search: <why>; solvers

@@ -542,8 +542,9 @@ DelayLoop case_delay_loop(const CaseFile& c, double h, const std::string& solver
   DelayLoop loop{c.name, plant, controller.is_discrete() ? std::nullopt : std::optional(controller),
                  case_named_realizations(controller_h)};
   loop.forms.push_back(
-      {"optimal (d = 0)",
-       best_realization(RealizationSearch(plant_h, controller_h, {}), solver, c.name)});
+      {"optimal (d = 0)", best_realization(sampled_loop_search(plant_h, controller_h, {},
+                                                               study_sample_time_field(c, "--h")),
+                                           solver, c.name)});
   return loop;
 }
 

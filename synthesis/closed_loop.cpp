@@ -30,22 +30,23 @@ MatrixXd controller_matrix(const StateSpace& c) {
 
 ClosedLoop form_closed_loop(const StateSpace& plant, const StateSpace& controller) {
   if (!plant.D().isZero(0.0)) {
-    throw InvalidArgument("form_closed_loop: plant D must be zero (strictly proper plant)");
+    throw InvalidArgument(
+        "the closed loop needs a strictly proper plant, but the plant's D is not zero");
   }
   if (controller.inputs() != plant.outputs()) {
-    throw InvalidArgument("form_closed_loop: controller has " +
-                          std::to_string(controller.inputs()) + " inputs, expected " +
-                          std::to_string(plant.outputs()) + " (plant outputs)");
+    throw InvalidArgument("the controller has " + std::to_string(controller.inputs()) +
+                          " inputs, expected " + std::to_string(plant.outputs()) +
+                          " (one per plant output)");
   }
   if (controller.outputs() != plant.inputs()) {
-    throw InvalidArgument("form_closed_loop: controller has " +
-                          std::to_string(controller.outputs()) + " outputs, expected " +
-                          std::to_string(plant.inputs()) + " (plant inputs)");
+    throw InvalidArgument("the controller has " + std::to_string(controller.outputs()) +
+                          " outputs, expected " + std::to_string(plant.inputs()) +
+                          " (one per plant input)");
   }
   if (controller.sample_time() != plant.sample_time()) {
-    throw InvalidArgument("form_closed_loop: controller sample_time " +
-                          std::to_string(controller.sample_time()) + " differs from plant's " +
-                          std::to_string(plant.sample_time()));
+    throw InvalidArgument(
+        "the controller's sample time " + std::to_string(controller.sample_time()) +
+        " s differs from the plant's " + std::to_string(plant.sample_time()) + " s");
   }
   const Eigen::Index np = plant.order(), nc = controller.order();
   const Eigen::Index m = plant.inputs(), p = plant.outputs();

@@ -164,7 +164,9 @@ void validate_format(const FixedPointFormat& f, const std::string& what) {
   }
   if (std::abs(f.fractional_bits) > 62) {
     throw InvalidArgument(what + ": fractional bits " + std::to_string(f.fractional_bits) +
-                          ", expected -62..62");
+                          ", expected -62..62 (the values it holds are too " +
+                          (f.fractional_bits < 0 ? "large" : "small") + " for " +
+                          std::to_string(f.word_length) + "-bit fixed point)");
   }
 }
 

@@ -90,7 +90,8 @@ ImplicitFormats implicit_formats(const ImplicitForm& form, int word_length, doub
     // Integer bits i with 2^i > bound (at least one value bit), the rest fractional.
     const int msb = bound > 0.0 ? ifp_ceil_log2(bound * (1.0 + 1e-12)) : 0;
     FixedPointFormat f{word_length, word_length - 1 - msb - guard_bits};
-    validate_format(f, "implicit_formats");
+    validate_format(f, "the fixed-point format of a signal of the implicit form (bound " +
+                           std::to_string(bound) + ")");
     return f;
   };
   ImplicitFormats f;
