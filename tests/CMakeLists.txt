@@ -94,6 +94,13 @@ if(KEEL_ALL_BACKENDS)
     add_test(NAME cli.sparse_verdict.${part}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh $<TARGET_FILE:keel> ${part})
   endforeach()
+  # Hostile input files, JSON numbers, realizations and options: each refused in one line naming
+  # the input, under timeout 10 and a 500 MB cap (issue 37; 51 invocations in three parts).
+  foreach(part files json options)
+    add_test(NAME cli.hostile_inputs.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:keel>
+                     ${PROJECT_SOURCE_DIR} ${part})
+  endforeach()
 endif()
 # A solver registered by one line outside keel, through a case file, keel realize and keel bench:
 # keel_toy (tests/toy/, outside the globbed test folders) is the keel command (cli/app.hpp) with
