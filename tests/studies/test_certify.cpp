@@ -153,5 +153,61 @@ TEST(Certify, RealizationFileRoundTripAndErrors) {
   std::filesystem::remove_all(dir);
 }
 
+// certify --realization (issue 37): a realization must have the controller's sizes, order and
+// transfer function. An integer similarity T (det 1, so T^-1 is integer too) gives the same
+// transfer function exactly in real arithmetic; scaling C and D by 2 doubles it (a difference of
+// 1/2 of the larger response at every point); another order or input
+// count is refused by the count.
+TEST(Certify, RealizationMustRealizeTheController) {
+  const CertifyCase c = builtin_certify_case("uh60");
+  const StateSpace& k = c.forms.front().system;
+  ASSERT_EQ(k.order(), 3);
+  Eigen::Matrix3d T;
+  T << 1, 2, 0, 0, 1, 0, 1, 0, 1;
+  ASSERT_DOUBLE_EQ(T.determinant(), 1.0);
+  const Eigen::Matrix3d Ti = T.inverse();
+  const StateSpace similar(Ti * k.A() * T, Ti * k.B(), k.C() * T, k.D(), 0.0);
+  EXPECT_NO_THROW(require_realization_of(similar, k, "--realization: f"));
+  // Every standard form of the controller realizes it, and so does its Tustin discretization
+  // (compared with the controller discretized the same way).
+  for (const ControllerForm& f : c.forms) {
+    EXPECT_NO_THROW(require_realization_of(f.system, k, "--realization: f")) << f.name;
+  }
+  EXPECT_NO_THROW(
+      require_realization_of(discretize(similar, 0.01, Discretization::Tustin), k, "w"));
+  auto message = [&](const StateSpace& r) {
+    try {
+      require_realization_of(r, k, "--realization: f");
+    } catch (const InvalidArgument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const StateSpace doubled(similar.A(), similar.B(), 2.0 * similar.C(), 2.0 * similar.D(), 0.0);
+  const std::string m = message(doubled);
+  EXPECT_EQ(m.rfind("--realization: f: not a realization of the controller: its transfer "
+                    "function differs by 0.5 relative to the larger response",
+                    0),
+            0u)
+      << m;
+  EXPECT_NE(m.find("relative tolerance 1e-06)"), std::string::npos) << m;
+  // A tiny change of one entry beyond the tolerance is seen; rounding-size changes are not.
+  Eigen::MatrixXd A = similar.A();
+  A(0, 0) *= 1.0 + 1e-3;
+  EXPECT_NE(message(StateSpace(A, similar.B(), similar.C(), similar.D(), 0.0)), "accepted");
+  A = similar.A();
+  A(0, 0) *= 1.0 + 1e-15;
+  EXPECT_EQ(message(StateSpace(A, similar.B(), similar.C(), similar.D(), 0.0)), "accepted");
+  const StateSpace one(Eigen::MatrixXd::Constant(1, 1, -1.0), Eigen::MatrixXd::Ones(1, 1),
+                       Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1), 0.0);
+  EXPECT_EQ(message(one).rfind("--realization: f: 1 state, the controller has 3 ", 0), 0u);
+  const StateSpace gain(Eigen::MatrixXd(0, 0), Eigen::MatrixXd(0, 1), Eigen::MatrixXd(1, 0),
+                        Eigen::MatrixXd::Constant(1, 1, 0.5), 0.0);
+  EXPECT_EQ(message(gain).rfind("--realization: f: 0 states, the controller has 3 ", 0), 0u);
+  const StateSpace two_in(similar.A(), Eigen::MatrixXd::Ones(3, 2), similar.C(),
+                          Eigen::MatrixXd::Zero(1, 2), 0.0);
+  EXPECT_EQ(message(two_in).rfind("--realization: f: 2 inputs, the controller has 1 ", 0), 0u);
+}
+
 }  // namespace
 }  // namespace keel::studies
