@@ -437,9 +437,9 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
   // equation, 3 timed runs per large-suite measurement and per side of a reference row.
   const int repetitions = repetitions_option.value_or(1);
-  if (repetitions < 1) {
+  if (repetitions < 1 || repetitions > 1000) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
-                                ", expected >= 1");
+                                ", expected 1 to 1000 (each entry is timed that many times)");
   }
   std::vector<keel::bench::BenchCase> cases = is_case_file(target)
                                                   ? keel::bench::case_file_cases(target)

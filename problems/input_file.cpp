@@ -65,7 +65,7 @@ std::string read_input_file(const std::string& path, std::uintmax_t max_bytes,
   if (d.fd < 0) {
     const int e = errno;
     if (e == ENOENT) throw fail("no such file");
-    throw fail(std::string("cannot open: ") + std::strerror(e));
+    throw fail(std::strerror(e));  // "Too many levels of symbolic links", "Permission denied"
   }
   struct stat st {};
   if (::fstat(d.fd, &st) != 0) throw fail(std::string("cannot stat: ") + std::strerror(errno));

@@ -35,7 +35,8 @@ std::string byte_count_text(std::uintmax_t bytes);
 /// not know in advance (/proc) is read up to max_bytes + 1 bytes and refused when it has more.
 /// Throws InputFileError naming `field` (the option or key that gave the path, may be empty):
 /// "no such file", "a directory, not a regular file", "a file of N bytes, more than the
-/// max_bytes (X MiB) <what> may have", the system's reason for an open or read failure.
+/// max_bytes (X MiB) <what> may have", the system's reason for an open failure ("Too many levels
+/// of symbolic links") or "read error: <reason>".
 /// `what` names the kind of file in the size message ("a case file").
 std::string read_input_file(const std::string& path, std::uintmax_t max_bytes,
                             const std::string& field, const std::string& what);

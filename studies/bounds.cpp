@@ -28,7 +28,11 @@ json certified_gaps_json(const json& bounds, const json& psi, const json& real_r
   const json& pb = bounds.at("psi_lower_bound");
   const json& rb = bounds.at("real_radius_upper_bound");
   if (pb.is_number() && psi.is_number() && pb.get<double>() > 0.0) {
-    out["psi_certified_gap"] = number_or_null(psi.get<double>() / pb.get<double>() - 1.0);
+    // Psi_total >= the bound; a computed gap below 0 by no more than rounding (-4.4e-16 when
+    // Psi_total attains the bound) is 0. A larger negative gap is kept: it would show an error.
+    double gap = psi.get<double>() / pb.get<double>() - 1.0;
+    if (gap < 0.0 && gap >= -1e-12) gap = 0.0;
+    out["psi_certified_gap"] = number_or_null(gap);
   }
   if (rb.is_number() && real_radius.is_number() && rb.get<double>() > 0.0) {
     out["real_radius_certified_ratio"] =

@@ -25,6 +25,7 @@ nlohmann::json realization_bounds_json(const PsiLowerBound& psi, const RadiusUpp
 
 /// {"psi_certified_gap": Psi / bound - 1 | null, "real_radius_certified_ratio": r_R / bound |
 /// null} for the figures `psi` and `real_radius` (numbers or null) against `bounds` (as above).
+/// A gap in [-1e-12, 0) (Psi at the bound, to rounding: -4.4e-16) is reported as 0.
 nlohmann::json certified_gaps_json(const nlohmann::json& bounds, const nlohmann::json& psi,
                                    const nlohmann::json& real_radius);
 

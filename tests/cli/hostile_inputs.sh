@@ -71,7 +71,7 @@ expect_refused "^keel: --realization: .*/big-realization.json: a file of 6710886
   "$tmp/o" certify uh60 $r "$tmp/big-realization.json"
 expect_refused "^keel: --realization: .*/nowhere.json: no such file$" \
   "$tmp/o" certify uh60 $r "$tmp/nowhere.json"
-expect_refused "^keel: --realization: .*/loop-a.json: cannot open: Too many levels of symbolic links$" \
+expect_refused "^keel: --realization: .*/loop-a.json: Too many levels of symbolic links$" \
   "$tmp/o" certify uh60 $r "$tmp/loop-a.json"
 expect_refused "^keel: --realization: .*/empty.json: line 1 column 1: JSON syntax error" \
   "$tmp/o" certify uh60 $r "$tmp/empty.json"
@@ -201,6 +201,11 @@ for cmd in analyze certify simulate; do
     "$tmp/o" "$cmd" "$tmp/huge.json"
 done
 expect_refused "^keel: --cost-margin: " "$tmp/o" quadrotor tune --cost-margin -1
+# --repetitions is bounded (2000000000 used to be accepted).
+for reps in 2000000000 1001 0 -3; do
+  expect_refused "^keel: --repetitions: $reps, expected 1 to 1000" \
+    "$tmp/o" bench uh60 --solvers nlopt:lbfgs --repetitions $reps
+done
 fi
 # No message of them all names a kernel type or function.
 test "$(wc -l < "$tmp/all.err")" -eq "$n"

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "base/error.hpp"
+#include "studies/bounds.hpp"
 #include "studies/certify.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/closed_loop.hpp"
@@ -207,6 +208,17 @@ TEST(Certify, RealizationMustRealizeTheController) {
   const StateSpace two_in(similar.A(), Eigen::MatrixXd::Ones(3, 2), similar.C(),
                           Eigen::MatrixXd::Zero(1, 2), 0.0);
   EXPECT_EQ(message(two_in).rfind("--realization: f: 2 inputs, the controller has 1 ", 0), 0u);
+}
+
+// The certified gap Psi_total / bound - 1 (studies/bounds.hpp) is never negative by rounding
+// alone: Psi at the bound times (1 - 2^-52) gives 0, not -2.2e-16; a gap that is negative
+// beyond rounding (Psi at half the bound, -0.5) is kept, as it would show an error.
+TEST(Certify, CertifiedGapIsNotNegativeByRounding) {
+  const json bounds = {{"psi_lower_bound", 3.0}, {"real_radius_upper_bound", nullptr}};
+  EXPECT_EQ(certified_gaps_json(bounds, 3.0 * (1.0 - 0x1p-52), nullptr)["psi_certified_gap"], 0.0);
+  EXPECT_EQ(certified_gaps_json(bounds, 3.0, nullptr)["psi_certified_gap"], 0.0);
+  EXPECT_EQ(certified_gaps_json(bounds, 6.0, nullptr)["psi_certified_gap"], 1.0);
+  EXPECT_EQ(certified_gaps_json(bounds, 1.5, nullptr)["psi_certified_gap"], -0.5);
 }
 
 }  // namespace
