@@ -317,6 +317,7 @@ FwlParetoResult uh60_fwl_pareto(models::Uh60Variant variant, double h, FwlPareto
   const StateSpace ctrl = discretize(controllable_companion(models::uh60_pitch_controller()), h,
                                      Discretization::Tustin);
   std::vector<NamedRealization> refs;
+  require_stable_loop(plant, ctrl, "--h");
   for (NamedRealization& f : uh60_discrete_standard_forms(h)) refs.push_back(std::move(f));
   options.responses.step_duration = step_run_length(plant, ctrl, options.responses.step_duration);
   options.responses.chirp_f1 = std::min(options.responses.chirp_f1, 0.8 * 0.5 / h);
@@ -331,6 +332,7 @@ FwlParetoResult case_fwl_pareto(const CaseFile& c, double h, FwlParetoOptions op
   }
   const auto [plant, ctrl] = case_models_at(c, h);
   std::vector<NamedRealization> refs;
+  require_stable_loop(plant, ctrl, study_sample_time_field(c, "--h"));
   for (NamedRealization& f : case_named_realizations(ctrl)) refs.push_back(std::move(f));
   options.responses.step_duration = step_run_length(plant, ctrl, options.responses.step_duration);
   options.responses.chirp_f1 = std::min(options.responses.chirp_f1, 0.8 * 0.5 / h);

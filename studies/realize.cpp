@@ -282,9 +282,8 @@ json realization_record(const RealizationSearch& search, const Solver& solver,
   return r;
 }
 
-RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
-                                      const RealizationSearchOptions& options,
-                                      const std::string& field) {
+void require_stable_loop(const StateSpace& plant, const StateSpace& controller,
+                         const std::string& field) {
   // The test the search applies (boundary_clearance), worded for the input that set h.
   const ClosedLoop loop = form_closed_loop(plant, controller);
   const BoundaryClearance c = boundary_clearance(loop.A_cl(), loop.sample_time);
@@ -305,6 +304,12 @@ RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace&
     os << " (this study searches realizations of a stable loop)";
     throw InvalidArgument(os.str());
   }
+}
+
+RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
+                                      const RealizationSearchOptions& options,
+                                      const std::string& field) {
+  require_stable_loop(plant, controller, field);
   return RealizationSearch(plant, controller, options);
 }
 

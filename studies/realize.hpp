@@ -16,6 +16,13 @@
 
 namespace keel::studies {
 
+/// Throws InvalidArgument "<field>: at sample time H s the sampled loop is not stable: its
+/// eigenvalue ... (this study searches realizations of a stable loop)" unless the loop of plant
+/// and controller is stable clear of its rounding bound (boundary_clearance, the test of
+/// RealizationSearch); `field` is the input that set the sample time ("--h").
+void require_stable_loop(const StateSpace& plant, const StateSpace& controller,
+                         const std::string& field);
+
 /// RealizationSearch(plant, controller, options) for a study of the loop at the sample time the
 /// input `field` set ("--h", "<case file>: sample_time"): a loop that is not stable, or not
 /// certifiably so (boundary_clearance, the search's own test), is refused with InvalidArgument
