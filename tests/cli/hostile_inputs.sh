@@ -180,6 +180,8 @@ expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable:
   "$tmp/o" simulate uh60 --h 0.5
 expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable" \
   "$tmp/o" realize uh60 --h 0.5
+expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable" \
+  "$tmp/o" realize uh60 --objective pareto --h 0.5 --grid-steps 1
 expect_refused "^keel: --h: at sample time 2 s the sampled loop is not stable" \
   "$tmp/o" finite-precision "$example" --h 2
 expect_refused "^keel: --h: at sample time 2 s the sampled loop is not stable" \
