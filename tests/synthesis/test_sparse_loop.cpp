@@ -359,7 +359,8 @@ TEST(SparseLoop, FormRejectsMismatchedSizes) {
     form_sparse_closed_loop(with_d, c);
     ADD_FAILURE() << "D_p != 0 accepted";
   } catch (const InvalidArgument& e) {
-    EXPECT_NE(std::string(e.what()).find("the plant's D is not zero"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("the plant's D is not zero"), std::string::npos)
+        << e.what();
   }
 }
 
