@@ -94,5 +94,61 @@ TEST(RealizeReport, NoAcceptedRunSaysWhy) {
             "no start to run");
 }
 
+// A solver the registry says cannot run the search is refused before the work (issue 37): the
+// delta-psi objective has no gradient (RealizationSearch::capabilities), so every solver whose
+// requirements include a gradient is unfit and every derivative-free one without global bounds
+// fits; the message names the option and the fitting solvers.
+TEST(RealizeSolvers, GradientSolversCannotRunTheDeltaPsiSearch) {
+  KEEL_REQUIRE_SOLVERS("nlopt:lbfgs", "nlopt:sbplx");
+  RealizationSearchOptions o;
+  o.objective = RealizationObjective::DeltaPsi;
+  const RealizationSearch s =
+      uh60_realization_search(models::Uh60Variant::RadianConsistent, 0.01, o);
+  ASSERT_FALSE(s.capabilities().gradient);
+  for (const std::string& name : solver_names()) {
+    const SolverRequirements& req = solver_info(name).requirements;
+    if (req.needs_gradient) {
+      EXPECT_EQ(solver_unfit_reason(name, s),
+                "needs gradients, which the delta-psi objective does not have")
+          << name;
+    } else if (!req.global) {
+      EXPECT_EQ(solver_unfit_reason(name, s), "") << name;
+    }
+  }
+  try {
+    require_fitting_solver("nlopt:lbfgs", s, "--solver");
+    ADD_FAILURE() << "accepted";
+  } catch (const InvalidArgument& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("--solver: nlopt:lbfgs cannot run the delta-psi search: needs gradients", 0),
+              0u)
+        << m;
+    EXPECT_NE(m.find("solvers that can: "), std::string::npos) << m;
+    EXPECT_NE(m.find("nlopt:sbplx"), std::string::npos) << m;
+    EXPECT_EQ(m.find("nlopt:lbfgs,"), std::string::npos) << m;
+  }
+  EXPECT_NO_THROW(require_fitting_solver("nlopt:sbplx", s, "--solver"));
+}
+
+// A loop that is not stable is refused naming the input that set its sample time: plant
+// x+ = 2 x + u, y = x with a zero controller has the closed-loop eigenvalues 2 and 0 exactly.
+TEST(RealizeSolvers, UnstableSampledLoopIsRefusedNamingTheInput) {
+  const StateSpace plant(Eigen::MatrixXd::Constant(1, 1, 2.0), Eigen::MatrixXd::Ones(1, 1),
+                         Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1), 0.1);
+  const StateSpace zero(Eigen::MatrixXd::Zero(1, 1), Eigen::MatrixXd::Zero(1, 1),
+                        Eigen::MatrixXd::Zero(1, 1), Eigen::MatrixXd::Zero(1, 1), 0.1);
+  try {
+    sampled_loop_search(plant, zero, {}, "--h");
+    ADD_FAILURE() << "accepted";
+  } catch (const InvalidArgument& e) {
+    EXPECT_STREQ(e.what(),
+                 "--h: at sample time 0.1 s the sampled loop is not stable: its eigenvalue 2 + 0j "
+                 "is outside the unit circle (this study searches realizations of a stable loop)");
+  }
+  const StateSpace half(Eigen::MatrixXd::Constant(1, 1, 0.5), Eigen::MatrixXd::Ones(1, 1),
+                        Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1), 0.1);
+  EXPECT_NO_THROW(require_stable_loop(half, zero, "--h"));
+}
+
 }  // namespace
 }  // namespace keel::studies
