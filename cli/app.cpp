@@ -357,7 +357,6 @@ int run_realize(const std::string& case_name, const std::string& objective,
     std::cerr << "keel: realize: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  const std::filesystem::path dir = report_dir(out_dir, "realize-" + case_name + "-" + objective);
   if (!starts_ok(random_starts)) return 2;
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
@@ -370,6 +369,7 @@ int run_realize(const std::string& case_name, const std::string& objective,
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
   const keel::RealizationSearch search = keel::studies::uh60_realization_search(*variant, h, o);
   keel::studies::require_fitting_solver(solver_name, search, "--solver");
+  const std::filesystem::path dir = report_dir(out_dir, "realize-" + case_name + "-" + objective);
   const keel::SolverOptions so =
       keel::studies::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
@@ -876,10 +876,10 @@ int run_certify(const std::string& case_name, double h, bool h_given, int bits,
     return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
   keel::studies::CertifyCase c = load();
-  const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   if (!realization_file.empty()) {
     c.forms = {keel::studies::realization_form(c, realization_file)};
   }
+  const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   const nlohmann::json report = keel::studies::certify_report(c, h, bits);
   const std::string md = keel::studies::certify_markdown(report);
   write_report(dir, md, report, json_stdout);
