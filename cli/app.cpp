@@ -212,8 +212,6 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   std::string folder = "realize-" + c.name;
   if (objective) folder += "-" + *objective;
   if (solver) folder += "-" + in_name(*solver);
-  const std::filesystem::path dir = report_dir(out_dir, folder);
-  announce_sparse_work(c, "realize");
   if (objective || solver) {
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
@@ -231,6 +229,9 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
       });
     }
   }
+  keel::studies::require_fitting_case_solvers(c, objective.has_value(), solver.has_value());
+  const std::filesystem::path dir = report_dir(out_dir, folder);
+  announce_sparse_work(c, "realize");
   const nlohmann::json report = keel::studies::realize_case(
       c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
   const std::string text = keel::studies::realize_case_text(report);

@@ -7,8 +7,10 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <variant>
 
 #include "base/error.hpp"
+#include "problems/case_file.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/bounds.hpp"
@@ -357,6 +359,45 @@ void require_fitting_solver(const std::string& solver, const RealizationSearch& 
                         to_string(search.options().objective) + " search: " + why + "; " +
                         (fitting.empty() ? std::string("no solver of this build can")
                                          : "solvers that can: " + fitting));
+}
+
+void require_fitting_case_solvers(const CaseFile& c, bool objective_given, bool solver_given) {
+  if (!c.controller || c.sparse_plant) return;
+  for (std::size_t i = 0; i < c.tasks.size(); ++i) {
+    const auto* task = std::get_if<RealizeTask>(&c.tasks[i]);
+    if (task == nullptr) continue;
+    const std::string run = c.source + ": run[" + std::to_string(i) + "].";
+    for (const RealizationObjective objective : task->objectives) {
+      if (needs_discrete_loop(objective) && !(c.sample_time > 0.0)) {
+        throw InvalidArgument((objective_given ? "--objective: " : run + "objectives: ") +
+                              "objective " + to_string(objective) + " needs a discrete loop, and " +
+                              c.source + " is continuous (give it a sample_time)");
+      }
+      RealizationSearchOptions o = task->options;
+      o.objective = objective;
+      const RealizationSearch search(c.plant, *c.controller, o);
+      std::string names;
+      bool any = false;
+      for (const std::string& solver : task->solvers) {
+        any = any || solver_unfit_reason(solver, search).rfind("needs gradients", 0) != 0;
+        names += (names.empty() ? "" : ", ") + solver;
+      }
+      if (any || task->solvers.empty()) continue;
+      std::string fitting;
+      for (const std::string& name : solver_names()) {
+        if (solver_unfit_reason(name, search).empty()) {
+          fitting += (fitting.empty() ? "" : ", ") + name;
+        }
+      }
+      throw InvalidArgument((solver_given      ? std::string("--solver: ")
+                             : objective_given ? "--objective: "
+                                               : run + "solvers: ") +
+                            "none of " + names + " (run[" + std::to_string(i) +
+                            "].solvers) can run the " + to_string(objective) +
+                            " search: " + solver_unfit_reason(task->solvers.front(), search) +
+                            "; give --solver with one that can: " + fitting);
+    }
+  }
 }
 
 SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,

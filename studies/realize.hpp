@@ -14,6 +14,10 @@
 #include "solvers/solver.hpp"
 #include "studies/report.hpp"
 
+namespace keel {
+struct CaseFile;
+}
+
 namespace keel::studies {
 
 /// Throws InvalidArgument "<field>: at sample time H s the sampled loop is not stable: its
@@ -50,6 +54,16 @@ std::string solver_unfit_reason(const std::string& solver, const RealizationSear
 /// any work, instead of a search whose every start is refused.
 void require_fitting_solver(const std::string& solver, const RealizationSearch& search,
                             const std::string& option);
+
+/// For `keel realize FILE` (after --objective / --solver, when given, replaced the file's lists):
+/// throws InvalidArgument before the work when a realize task of the dense case `c` asks for an
+/// objective that needs a discrete loop of a continuous case ("--objective: objective delta-psi
+/// needs a discrete loop, and FILE is continuous ...", or "FILE: run[k].objectives: ..." for the
+/// file's own), or when none of a task's solvers can run one of its objectives for want of a
+/// gradient ("--solver: none of nlopt:lbfgs (run[1].solvers) can run the delta-psi search: ...;
+/// give --solver with one that can: ...", naming --objective, or FILE: run[k].solvers, when that
+/// is where the pair came from). A sparse case is left to its search.
+void require_fitting_case_solvers(const CaseFile& c, bool objective_given, bool solver_given);
 
 /// Solver options used by realize and bench: `tolerance` and the backend options the solver
 /// recommends for the search (solvers/registry.hpp; NLopt: the search's initial_step).

@@ -95,7 +95,7 @@ if(KEEL_ALL_BACKENDS)
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/sparse_verdict.sh $<TARGET_FILE:keel> ${part})
   endforeach()
   # Hostile input files, JSON numbers, realizations and options: each refused in one line naming
-  # the input, under timeout 10 and a 500 MB cap (issue 37; 56 invocations in three parts).
+  # the input, under timeout 10 and a 500 MB cap (issue 37; 61 invocations in three parts).
   foreach(part files json options)
     add_test(NAME cli.hostile_inputs.${part}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.sh $<TARGET_FILE:keel>

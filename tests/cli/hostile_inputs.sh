@@ -174,6 +174,27 @@ expect_refused "^keel: --solver: nlopt:slsqp cannot run the mix search: needs gr
 expect_refused "^keel: --solver: nlopt:lbfgs cannot run the rs search: .*inequality constraints.*solvers that can: ipopt, nlopt:slsqp" \
   "$tmp/o" realize uh60 --objective rs
 
+# The same for a case file whose solvers --objective / --solver replace (they used to write a
+# report of refused starts): discrete_mimo.json's tasks name nlopt:lbfgs and nlopt:slsqp.
+mimo="$src/problems/cases/discrete_mimo.json"
+expect_refused "^keel: --objective: none of nlopt:lbfgs, nlopt:slsqp \(run\[1\].solvers\) can run the delta-psi search: needs gradients.*give --solver with one that can: nlopt:bobyqa" \
+  "$tmp/o" realize "$mimo" --objective delta-psi
+expect_refused "^keel: --solver: none of nlopt:slsqp \(run\[1\].solvers\) can run the mix search" \
+  "$tmp/o" realize "$mimo" --objective mix --solver nlopt:slsqp
+expect_refused "^keel: --objective: objective delta-psi needs a discrete loop, and .*example_lead_lag.json is continuous" \
+  "$tmp/o" realize "$src/problems/cases/example_lead_lag.json" --objective delta-psi
+expect_refused "^keel: --objective: objective l2 needs a discrete loop" \
+  "$tmp/o" realize "$src/problems/cases/example_lead_lag.json" --objective l2 --solver nlopt:lbfgs
+# A continuous file whose own realize task asks for l2 (it reached RealizationSearch's message).
+cat > "$tmp/l2c.json" << 'EOF_CASE'
+{"name": "l2c", "plant": {"type": "state_space", "A": [[0, 1], [1, 0]], "B": [[0], [1]],
+ "C": [[1, 0]]}, "controller": {"type": "transfer_function", "num": [50, 30, 2.5],
+ "den": [1, 10.01, 0.1]}, "interconnection": {"feedback_sign": -1},
+ "run": [{"task": "realize", "objectives": ["l2"], "solvers": ["nlopt:bobyqa"]}]}
+EOF_CASE
+expect_refused "^keel: .*/l2c.json: run\[0\].objectives: objective l2 needs a discrete loop, and .*l2c.json is continuous" \
+  "$tmp/o" realize "$tmp/l2c.json"
+
 # --- Options that break the loop: named, not the kernel's class or function names.
 example="$src/problems/cases/example_lead_lag.json"
 expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable: its eigenvalue .* is outside the unit circle" \
