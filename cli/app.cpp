@@ -212,8 +212,6 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
   std::string folder = "realize-" + c.name;
   if (objective) folder += "-" + *objective;
   if (solver) folder += "-" + in_name(*solver);
-  const std::filesystem::path dir = report_dir(out_dir, folder);
-  announce_sparse_work(c, "realize");
   if (objective || solver) {
     for (keel::CaseTask& t : c.tasks) {
       if (auto* r = std::get_if<keel::RealizeTask>(&t)) {
@@ -231,6 +229,9 @@ int run_realize_file(const std::string& path, const std::optional<std::string>& 
       });
     }
   }
+  keel::studies::require_fitting_case_solvers(c, objective.has_value(), solver.has_value());
+  const std::filesystem::path dir = report_dir(out_dir, folder);
+  announce_sparse_work(c, "realize");
   const nlohmann::json report = keel::studies::realize_case(
       c, [](const std::string& line) { std::cerr << "realize: " << line << "\n"; });
   const std::string text = keel::studies::realize_case_text(report);
@@ -357,7 +358,6 @@ int run_realize(const std::string& case_name, const std::string& objective,
     std::cerr << "keel: realize: unknown case '" << case_name << "', expected uh60 or uh60-deg\n";
     return 2;
   }
-  const std::filesystem::path dir = report_dir(out_dir, "realize-" + case_name + "-" + objective);
   if (!starts_ok(random_starts)) return 2;
   keel::RealizationSearchOptions o;
   o.objective = keel::parse_realization_objective(objective);
@@ -369,6 +369,8 @@ int run_realize(const std::string& case_name, const std::string& objective,
   }
   const std::unique_ptr<keel::Solver> solver = keel::make_solver(solver_name);
   const keel::RealizationSearch search = keel::studies::uh60_realization_search(*variant, h, o);
+  keel::studies::require_fitting_solver(solver_name, search, "--solver");
+  const std::filesystem::path dir = report_dir(out_dir, "realize-" + case_name + "-" + objective);
   const keel::SolverOptions so =
       keel::studies::realization_solver_options(solver_name, search, 1e-10);
   const nlohmann::json report = keel::studies::realize(case_name, search, *solver, so);
@@ -436,9 +438,9 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
   // equation, 3 timed runs per large-suite measurement and per side of a reference row.
   const int repetitions = repetitions_option.value_or(1);
-  if (repetitions < 1) {
+  if (repetitions < 1 || repetitions > 1000) {
     throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
-                                ", expected >= 1");
+                                ", expected 1 to 1000 (each entry is timed that many times)");
   }
   std::vector<keel::bench::BenchCase> cases = is_case_file(target)
                                                   ? keel::bench::case_file_cases(target)
@@ -875,11 +877,10 @@ int run_certify(const std::string& case_name, double h, bool h_given, int bits,
     return {f.name, plant, keel::studies::case_controller_forms(controller)};
   };
   keel::studies::CertifyCase c = load();
-  const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   if (!realization_file.empty()) {
-    c.forms = {
-        {"file " + realization_file, keel::studies::read_realization_file(realization_file), 0.0}};
+    c.forms = {keel::studies::realization_form(c, realization_file)};
   }
+  const std::filesystem::path dir = report_dir(out_dir, "certify-" + c.name);
   const nlohmann::json report = keel::studies::certify_report(c, h, bits);
   const std::string md = keel::studies::certify_markdown(report);
   write_report(dir, md, report, json_stdout);
@@ -1384,6 +1385,7 @@ std::vector<Command> add_quadrotor(CLI::App& app, const Context& ctx) {
       ->capture_default_str();
   tune->add_option("--cost-margin", t->cost_margin,
                    "allowed cost increase over the nominal LQR from the seed state (fraction)")
+      ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();
   tune->add_flag("--json", t->json, "print the JSON report on stdout");
   tune->add_flag("--quiet", t->quiet, "no progress lines on stderr");

@@ -7,15 +7,19 @@
 #include <map>
 #include <sstream>
 #include <string>
+#include <variant>
 
 #include "base/error.hpp"
+#include "problems/case_file.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
 #include "studies/bounds.hpp"
 #include "studies/json_util.hpp"
 #include "studies/report.hpp"
+#include "synthesis/closed_loop.hpp"
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
+#include "synthesis/stability_radius.hpp"
 
 namespace keel::studies {
 
@@ -198,6 +202,18 @@ MultiStartResult solve_all(const RealizationSearch& search, const Solver& solver
   return out;
 }
 
+// Shortest text that reads back as v ("0.5", "1e-05").
+std::string num_text(double v) {
+  for (int p = 1; p < 17; ++p) {
+    std::ostringstream t;
+    t << std::setprecision(p) << v;
+    if (std::stod(t.str()) == v) return t.str();
+  }
+  std::ostringstream t;
+  t << std::setprecision(17) << v;
+  return t.str();
+}
+
 std::string sci(const json& v, int prec = 4) {
   if (!v.is_number()) return "undef";
   std::ostringstream os;
@@ -268,6 +284,37 @@ json realization_record(const RealizationSearch& search, const Solver& solver,
   return r;
 }
 
+void require_stable_loop(const StateSpace& plant, const StateSpace& controller,
+                         const std::string& field) {
+  // The test the search applies (boundary_clearance), worded for the input that set h.
+  const ClosedLoop loop = form_closed_loop(plant, controller);
+  const BoundaryClearance c = boundary_clearance(loop.A_cl(), loop.sample_time);
+  if (!c.clear) {
+    std::ostringstream os;
+    os << std::setprecision(6) << field << ": "
+       << (loop.sample_time > 0.0
+               ? "at sample time " + num_text(loop.sample_time) + " s the sampled loop"
+               : std::string("the continuous loop"))
+       << " is not stable: its eigenvalue " << c.eigenvalue.real()
+       << (c.eigenvalue.imag() < 0 ? " - " : " + ") << std::abs(c.eigenvalue.imag()) << "j";
+    if (c.unstable) {
+      os << " is " << (loop.sample_time > 0.0 ? "outside the unit circle" : "not in Re s < 0");
+    } else {
+      os << " is " << c.distance << " from the stability boundary, within its rounding bound "
+         << c.bound;
+    }
+    os << " (this study searches realizations of a stable loop)";
+    throw InvalidArgument(os.str());
+  }
+}
+
+RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
+                                      const RealizationSearchOptions& options,
+                                      const std::string& field) {
+  require_stable_loop(plant, controller, field);
+  return RealizationSearch(plant, controller, options);
+}
+
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options) {
   if (!(sample_time >= 0.0) || !std::isfinite(sample_time)) {
@@ -280,7 +327,77 @@ RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sa
     plant = discretize(plant, sample_time);
     ctrl = discretize(ctrl, sample_time, Discretization::Tustin);
   }
-  return RealizationSearch(plant, ctrl, options);
+  return sampled_loop_search(plant, ctrl, options, "--h");
+}
+
+std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search) {
+  const SolverRequirements& req = solver_info(solver).requirements;
+  // A gradient solver on max-r_R runs the epigraph exchange (solve_all), not the search itself:
+  // a problem with inequality constraints.
+  if (search.options().objective == RealizationObjective::RealRadius && req.needs_gradient) {
+    return req.supports_inequality_constraints
+               ? ""
+               : "needs gradients, and the rs objective has them only as the epigraph exchange, "
+                 "whose inequality constraints this solver does not support";
+  }
+  if (req.needs_gradient && !search.capabilities().gradient) {
+    return "needs gradients, which the " + to_string(search.options().objective) +
+           " objective does not have";
+  }
+  return unsupported_reason(req, search);
+}
+
+void require_fitting_solver(const std::string& solver, const RealizationSearch& search,
+                            const std::string& option) {
+  const std::string why = solver_unfit_reason(solver, search);
+  if (why.empty()) return;
+  std::string fitting;
+  for (const std::string& name : solver_names()) {
+    if (solver_unfit_reason(name, search).empty()) fitting += (fitting.empty() ? "" : ", ") + name;
+  }
+  throw InvalidArgument(option + ": " + solver + " cannot run the " +
+                        to_string(search.options().objective) + " search: " + why + "; " +
+                        (fitting.empty() ? std::string("no solver of this build can")
+                                         : "solvers that can: " + fitting));
+}
+
+void require_fitting_case_solvers(const CaseFile& c, bool objective_given, bool solver_given) {
+  if (!c.controller || c.sparse_plant) return;
+  for (std::size_t i = 0; i < c.tasks.size(); ++i) {
+    const auto* task = std::get_if<RealizeTask>(&c.tasks[i]);
+    if (task == nullptr) continue;
+    const std::string run = c.source + ": run[" + std::to_string(i) + "].";
+    for (const RealizationObjective objective : task->objectives) {
+      if (needs_discrete_loop(objective) && !(c.sample_time > 0.0)) {
+        throw InvalidArgument((objective_given ? "--objective: " : run + "objectives: ") +
+                              "objective " + to_string(objective) + " needs a discrete loop, and " +
+                              c.source + " is continuous (give it a sample_time)");
+      }
+      RealizationSearchOptions o = task->options;
+      o.objective = objective;
+      const RealizationSearch search(c.plant, *c.controller, o);
+      std::string names;
+      bool any = false;
+      for (const std::string& solver : task->solvers) {
+        any = any || solver_unfit_reason(solver, search).rfind("needs gradients", 0) != 0;
+        names += (names.empty() ? "" : ", ") + solver;
+      }
+      if (any || task->solvers.empty()) continue;
+      std::string fitting;
+      for (const std::string& name : solver_names()) {
+        if (solver_unfit_reason(name, search).empty()) {
+          fitting += (fitting.empty() ? "" : ", ") + name;
+        }
+      }
+      throw InvalidArgument((solver_given      ? std::string("--solver: ")
+                             : objective_given ? "--objective: "
+                                               : run + "solvers: ") +
+                            "none of " + names + " (run[" + std::to_string(i) +
+                            "].solvers) can run the " + to_string(objective) +
+                            " search: " + solver_unfit_reason(task->solvers.front(), search) +
+                            "; give --solver with one that can: " + fitting);
+    }
+  }
 }
 
 SolverOptions realization_solver_options(const std::string& solver, const RealizationSearch& search,

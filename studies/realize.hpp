@@ -14,13 +14,56 @@
 #include "solvers/solver.hpp"
 #include "studies/report.hpp"
 
+namespace keel {
+struct CaseFile;
+}
+
 namespace keel::studies {
+
+/// Throws InvalidArgument "<field>: at sample time H s the sampled loop is not stable: its
+/// eigenvalue ... (this study searches realizations of a stable loop)" unless the loop of plant
+/// and controller is stable clear of its rounding bound (boundary_clearance, the test of
+/// RealizationSearch); `field` is the input that set the sample time ("--h").
+void require_stable_loop(const StateSpace& plant, const StateSpace& controller,
+                         const std::string& field);
+
+/// RealizationSearch(plant, controller, options) for a study of the loop at the sample time the
+/// input `field` set ("--h", "<case file>: sample_time"): a loop that is not stable, or not
+/// certifiably so (boundary_clearance, the search's own test), is refused with InvalidArgument
+/// "<field>: at sample time H s the sampled loop is not stable: its eigenvalue ... (this study
+/// searches realizations of a stable loop)" before the search is built.
+RealizationSearch sampled_loop_search(const StateSpace& plant, const StateSpace& controller,
+                                      const RealizationSearchOptions& options,
+                                      const std::string& field);
 
 /// The UH-60 pitch-hold loop as a realization search: plant `variant`, the TF-form (controllable
 /// companion) controller as the given realization; continuous when sample_time == 0, else
-/// plant by ZOH and controller by Tustin at sample_time seconds.
+/// plant by ZOH and controller by Tustin at sample_time seconds. A loop that is not stable at
+/// sample_time is refused naming --h (sampled_loop_search).
 RealizationSearch uh60_realization_search(models::Uh60Variant variant, double sample_time,
                                           const RealizationSearchOptions& options);
+
+/// Why the registered solver `solver` cannot run `search` (from what the registry says it needs:
+/// solvers/registry.hpp), e.g. "needs gradients, which the delta-psi objective does not have";
+/// empty when it can. A gradient solver fits the max-r_R search when it supports inequality
+/// constraints (it runs the epigraph exchange).
+std::string solver_unfit_reason(const std::string& solver, const RealizationSearch& search);
+
+/// Throws InvalidArgument "<option>: <solver> cannot run the <objective> search: <why>; solvers
+/// that can: <every registered solver that fits>" when solver_unfit_reason is not empty: before
+/// any work, instead of a search whose every start is refused.
+void require_fitting_solver(const std::string& solver, const RealizationSearch& search,
+                            const std::string& option);
+
+/// For `keel realize FILE` (after --objective / --solver, when given, replaced the file's lists):
+/// throws InvalidArgument before the work when a realize task of the dense case `c` asks for an
+/// objective that needs a discrete loop of a continuous case ("--objective: objective delta-psi
+/// needs a discrete loop, and FILE is continuous ...", or "FILE: run[k].objectives: ..." for the
+/// file's own), or when none of a task's solvers can run one of its objectives for want of a
+/// gradient ("--solver: none of nlopt:lbfgs (run[1].solvers) can run the delta-psi search: ...;
+/// give --solver with one that can: ...", naming --objective, or FILE: run[k].solvers, when that
+/// is where the pair came from). A sparse case is left to its search.
+void require_fitting_case_solvers(const CaseFile& c, bool objective_given, bool solver_given);
 
 /// Solver options used by realize and bench: `tolerance` and the backend options the solver
 /// recommends for the search (solvers/registry.hpp; NLopt: the search's initial_step).
