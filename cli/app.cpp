@@ -724,6 +724,7 @@ int run_simulate(const std::string& case_name, double h, bool h_given,
     loop.options.mantissa_bits = o.mantissa_bits;
     files = keel::studies::implementation_responses_report(loop.plant, loop.forms, loop.options);
   } else {
+    keel::studies::check_response_runs(o, h, true);  // before the min-Psi search
     files = keel::studies::implementation_responses_report(
         keel::models::uh60_plant(), keel::studies::uh60_implementation_forms(h), o);
   }
@@ -796,6 +797,7 @@ int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
   if (is_case_file(case_name)) {
     const keel::CaseFile c = load_case_file(case_name);
     o.sample_time = case_sample_time(c, o.sample_time, h_given);
+    keel::studies::check_delay_options(o);  // before the min-Psi search
     dir = report_dir(out_dir, "delay-" + c.name);
     const keel::studies::DelayLoop loop =
         keel::studies::case_delay_loop(c, o.sample_time, o.solver);

@@ -88,6 +88,7 @@ FormImplementationCheck check_form_implementation(const StateSpace& plant_d,
                           "options.amplitude = " + std::to_string(o.amplitude) + ", expected > 0");
   }
 
+  check_response_runs(o, h, false);             // the run lengths, before any work
   const StateSpace exact = form.state_space();  // the double-precision controller
   const Index p = plant_d.outputs();
 

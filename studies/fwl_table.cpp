@@ -213,6 +213,8 @@ FwlTableResult fwl_table(const std::string& case_name, const StateSpace& plant_d
                             " is not discrete at the plant's sample time");
     }
   }
+  // Every cell simulates these runs: refused once here rather than in every cell.
+  check_response_runs(options.responses, h, false);
   FwlTableResult out;
   out.case_name = case_name;
   out.sample_time = h;

@@ -95,10 +95,27 @@ std::vector<NamedRealization> uh60_implementation_forms(double h, const std::str
   return out;
 }
 
-double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least) {
+double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least,
+                       long points_per_sample) {
   const double rho = closed_loop_spectral_radius(plant_d, k);
   if (!(rho > 0.0 && rho < 1.0)) return at_least;
-  return std::clamp(-10.0 * plant_d.sample_time() / std::log(rho), at_least, 1e4);
+  const double h = plant_d.sample_time();
+  const double longest =
+      (static_cast<double>(kMaxSimulationPoints / std::max(1L, points_per_sample)) - 1.0) * h;
+  return std::clamp(-10.0 * h / std::log(rho), at_least,
+                    std::max(at_least, std::min(1e4, longest)));
+}
+
+void check_response_runs(const ImplementationResponseOptions& o, double h, bool continuous_plant) {
+  (void)simulation_samples(o.chirp_duration, h, "the open-loop chirp",
+                           sample_time_remedy(o.chirp_duration));
+  if (o.random_samples < 1 || o.random_samples > kMaxSimulationPoints) {
+    throw InvalidArgument("the random excitation: " + std::to_string(o.random_samples) +
+                          " samples, expected 1 to " + std::to_string(kMaxSimulationPoints));
+  }
+  const long per = continuous_plant ? std::max(1, o.substeps) : 1;
+  (void)simulation_samples(o.step_duration, h, "the closed-loop step run",
+                           sample_time_remedy(o.step_duration, per), per);
 }
 
 double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step) {
@@ -148,6 +165,7 @@ json implementation_responses(const StateSpace& plant, const std::vector<NamedRe
                           " outputs; the plant has " + std::to_string(p) + " outputs and " +
                           std::to_string(plant.inputs()) + " inputs");
   }
+  check_response_runs(o, h, !plant.is_discrete());
   const StateSpace plant_d = plant.is_discrete() ? plant : discretize(plant, h);
   const MatrixXd chirp =
       on_every_channel(o.amplitude * linear_chirp(o.chirp_f0, o.chirp_f1, o.chirp_duration, h), p);
@@ -227,7 +245,9 @@ CaseResponsesLoop case_responses_loop(const CaseFile& c, double h) {
   CaseResponsesLoop loop{
       case_models_as_given(c, "simulate").first, case_named_realizations(controller_h), {}};
   loop.options.chirp_f1 = std::min(loop.options.chirp_f1, 0.8 * 0.5 / h);
-  loop.options.step_duration = step_run_length(plant_h, controller_h, loop.options.step_duration);
+  loop.options.step_duration =
+      step_run_length(plant_h, controller_h, loop.options.step_duration,
+                      loop.plant.is_discrete() ? 1 : loop.options.substeps);
   return loop;
 }
 

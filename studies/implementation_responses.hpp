@@ -54,6 +54,13 @@ struct ImplementationResponseOptions {
                       ///< has its samples)
 };
 
+/// Checks, before any work, that the runs of `o` at the sample time h seconds fit the simulation
+/// bound (synthesis/simulation.hpp, kMaxSimulationPoints): the chirp (chirp_duration / h
+/// samples), the random excitation (random_samples) and the step run (step_duration / h samples,
+/// times o.substeps points for a continuous plant). InvalidArgument, one line naming the run,
+/// its length, the bound and the option to change, otherwise.
+void check_response_runs(const ImplementationResponseOptions& o, double h, bool continuous_plant);
+
 /// For every realization x implementation (fixed W, float p): the open-loop mean absolute error
 /// of the controller output against the exact double-precision realization for the chirp (the
 /// same on every controller input) and the random input (independent per input); whether the
@@ -96,8 +103,11 @@ double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k,
 
 /// A step run long enough for the slowest closed-loop pole of the discrete loop (plant_d, k) to
 /// decay ten time constants (spectral radius rho: -10 h / ln rho seconds), at least `at_least`
-/// and at most 10^4 s; `at_least` for a loop that is not stable.
-double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least);
+/// and at most 10^4 s and at most the simulation bound (kMaxSimulationPoints /
+/// points_per_sample - 1 samples of h, unless `at_least` is longer: check_response_runs refuses
+/// that); `at_least` for a loop that is not stable.
+double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at_least,
+                       long points_per_sample = 1);
 
 /// Markdown tables (open loop, closed loop) of implementation_responses.
 std::string implementation_responses_markdown(const nlohmann::json& report);

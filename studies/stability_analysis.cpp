@@ -204,6 +204,9 @@ json stability_analysis(const StabilityLoop& c, const StabilityAnalysisOptions& 
         "stability_analysis: x0 has " + std::to_string(c.x0.size()) + " entries, expected the " +
         std::to_string(c.plant.order() + c.controller.order()) + " plant and controller states");
   }
+  // The simulations' length, before any work: t_end / h steps of the discrete or sampled loop.
+  check_nonlinear_run_length(options.t_end,
+                             c.plant.is_discrete() ? c.plant.sample_time() : options.sample_time);
   json out;
   out["case"] = c.name;
   out["convention"] =

@@ -127,7 +127,7 @@ std::string delay_num(const json& v, int digits = 4) {
 
 }  // namespace
 
-json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
+void check_delay_options(const DelayReportOptions& o) {
   const double h = o.sample_time;
   require_sample_time(h);
   for (int d : o.delays) {
@@ -145,7 +145,14 @@ json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
     throw InvalidArgument("delay: process noise must be finite and > 0");
   }
   solver_info(o.solver);  // an unknown name fails before any work
+  // The step runs: step_duration / h samples each (with_step_run_for lengthens them only within
+  // the bound).
+  (void)simulation_samples(o.step_duration, h, "the step run", sample_time_remedy(o.step_duration));
+}
 
+json delay_report(const DelayLoop& loop, const DelayReportOptions& o) {
+  check_delay_options(o);
+  const double h = o.sample_time;
   const StateSpace& P = loop.plant;
   if (P.D().norm() != 0.0 || (P.is_discrete() && P.sample_time() != h)) {
     throw InvalidArgument("delay: the plant of " + loop.name +
@@ -554,10 +561,12 @@ DelayReportOptions with_step_run_for(const DelayLoop& loop, DelayReportOptions o
 }
 
 json delay_report(const DelayReportOptions& o) {
+  check_delay_options(o);  // before the search
   return delay_report(uh60_delay_loop(o.sample_time, o.solver), o);
 }
 
 std::map<std::string, std::string> delay_report_files(const DelayReportOptions& o) {
+  check_delay_options(o);
   return delay_report_files(uh60_delay_loop(o.sample_time, o.solver), o);
 }
 

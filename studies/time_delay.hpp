@@ -94,6 +94,12 @@ struct DelayReportOptions {
 /// extra_delay_margin_samples is an integer count.
 nlohmann::json delay_report(const DelayLoop& loop, const DelayReportOptions& options);
 
+/// The checks of delay_report's options alone, before any loop is built or searched: h, the
+/// delays, step_duration in (0, 1e4] s and within the simulation bound (step_duration / h
+/// samples, synthesis/simulation.hpp), the process noise and the solver name. InvalidArgument,
+/// one line naming the option, otherwise.
+void check_delay_options(const DelayReportOptions& options);
+
 /// `options` with step_duration lengthened to step_run_length of the loop (ten time constants of
 /// its slowest closed-loop pole; at least the given duration), as `keel delay FILE` runs a case.
 DelayReportOptions with_step_run_for(const DelayLoop& loop, DelayReportOptions options);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "base/error.hpp"
 #include "synthesis/closed_loop.hpp"
 #include "synthesis/nyquist.hpp"
+#include "synthesis/simulation.hpp"
 #include "synthesis/stability_radius.hpp"
 
 namespace keel {
@@ -23,19 +25,31 @@ using Eigen::MatrixXd;
 
 namespace {
 
+// The remedy of a discrete nonlinear-loop run too long for the simulation bound: the longest
+// t_end at the period h that fits, rounded down to 3 digits.
+std::string nonlinear_run_remedy(double h) {
+  const double longest = h * static_cast<double>(kMaxSimulationPoints - 1);
+  const double scale = std::pow(10.0, std::floor(std::log10(longest)) - 2.0);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", std::floor(longest / scale * (1.0 + 1e-12)) * scale);
+  return std::string("give --t-end of at most ") + buf +
+         " s, or a larger sample time (--h, or the case file's sample_time)";
+}
+
 StateSpace scaled_controller(const StateSpace& K, double k) {
   return StateSpace(K.A(), K.B(), k * K.C(), k * K.D(), K.sample_time());
 }
 
-bool spectrum_stable(const Eigen::VectorXcd& ev, double h) {
-  for (Index k = 0; k < ev.size(); ++k) {
-    if (!is_stable_eigenvalue(ev[k], h)) return false;
-  }
-  return true;
+// Stability established beyond the eigenvalues' rounding bounds (assess_stability): a pole that
+// double precision puts just inside the boundary (an integrator at z = 1 computed at
+// 1 - 1e-16, a double one at 1 +- 1e-8) is not stable, and the frequency sweeps below never
+// evaluate a model at its pole on the boundary.
+bool established_stable(const MatrixXd& A, double h) {
+  return A.rows() == 0 || assess_stability(A, h).verdict == StabilityVerdict::Stable;
 }
 
 bool strictly_stable(const StateSpace& s) {
-  return s.order() == 0 || spectrum_stable(s.poles(), s.sample_time());
+  return s.order() == 0 || established_stable(s.A(), s.sample_time());
 }
 
 void check_sector(const Sector& s, const char* who) {
@@ -76,7 +90,7 @@ CircleTestResult circle_test(const StateSpace& plant, const StateSpace& controll
   const ClosedLoop cl = form_closed_loop(plant, scaled_controller(controller, k1));
   const MatrixXd A = cl.A_cl();
   const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(A).eigenvalues();
-  out.lower_gain_stable = spectrum_stable(ev, h);
+  out.lower_gain_stable = established_stable(A, h);
   if (!out.lower_gain_stable) return out;
   // Z = I + delta G_T, G_T: e -> -v with u = e + k1 v (see the header).
   const Index np = plant.order(), nc = controller.order(), m = plant.inputs();
@@ -140,8 +154,7 @@ CircleTestResult circle_test_siso(const StateSpace& plant, const StateSpace& con
   CircleTestResult out;
   const double k1 = sector.lower, k2 = sector.upper;
   const ClosedLoop cl1 = form_closed_loop(plant, scaled_controller(controller, k1));
-  out.lower_gain_stable =
-      spectrum_stable(Eigen::EigenSolver<MatrixXd>(cl1.A_cl()).eigenvalues(), cl1.sample_time);
+  out.lower_gain_stable = established_stable(cl1.A_cl(), cl1.sample_time);
   const double h = plant.sample_time();
   auto L_at = [&](double w) {
     const cd x = h > 0.0 ? std::exp(cd(0.0, w * h)) : cd(0.0, w);
@@ -230,6 +243,16 @@ LargestSector largest_certified_sector(const StateSpace& plant, const StateSpace
   return out;
 }
 
+void check_nonlinear_run_length(double t_end, double sample_time) {
+  if (!(t_end > 0.0) || !std::isfinite(t_end)) {
+    throw InvalidArgument("--t-end: " + std::to_string(t_end) + ", expected a finite time > 0 s");
+  }
+  if (sample_time > 0.0) {  // t_end / h steps of the recurrence, bounded before the first
+    (void)simulation_samples(t_end, sample_time, "--t-end: the simulation",
+                             nonlinear_run_remedy(sample_time));
+  }
+}
+
 NonlinearLoopSimulation simulate_nonlinear_loop(const StateSpace& plant,
                                                 const StateSpace& controller,
                                                 const InputNonlinearity& phi,
@@ -244,6 +267,12 @@ NonlinearLoopSimulation simulate_nonlinear_loop(const StateSpace& plant,
   if (!(t_end > 0.0) || !std::isfinite(t_end) || points < 2 || !phi) {
     throw InvalidArgument("simulate_nonlinear_loop: need t_end > 0, points >= 2 and a phi");
   }
+  if (points > kMaxSimulationPoints) {
+    throw InvalidArgument("simulate_nonlinear_loop: " + std::to_string(points) +
+                          " output points, above the bound of " +
+                          std::to_string(kMaxSimulationPoints));
+  }
+  check_nonlinear_run_length(t_end, plant.sample_time());
   const MatrixXd DcCp = controller.D() * plant.C(), BcCp = controller.B() * plant.C();
   auto step_map = [&](const Eigen::VectorXd& x, double t, Eigen::VectorXd& dx) {
     const Eigen::VectorXd xp = x.head(np), xc = x.tail(nc);
@@ -274,23 +303,35 @@ NonlinearLoopSimulation simulate_nonlinear_loop(const StateSpace& plant,
       if (out.diverged) break;
     }
   } else {
+    // Integrated in the scaled time tau = t / t_end in [0, 1], dx/dtau = t_end f(x, tau t_end):
+    // the same ODE and, the step control being invariant under the scaling (its error norm has
+    // dt |dx/dt| = dtau |dx/dtau|), the same steps. Odeint's integrate_times compares times with
+    // an absolute tolerance of machine epsilon, so output times closer than 2.2e-16 s (t_end
+    // below about 1e-13 s) were all "reached" right after initialize and interpolated from the
+    // dense-output stepper's still empty buffers: SIGSEGV. In tau they are 1 / (points - 1)
+    // apart.
     namespace ode = boost::numeric::odeint;
     using State = std::vector<double>;
-    auto rhs = [&](const State& s, State& ds, double t) {
+    auto rhs = [&](const State& s, State& ds, double tau) {
       const Eigen::VectorXd x = Eigen::Map<const Eigen::VectorXd>(s.data(), n);
       Eigen::VectorXd dx;
-      step_map(x, t, dx);
+      step_map(x, tau * t_end, dx);
+      dx *= t_end;
       ds.assign(dx.data(), dx.data() + n);
     };
+    std::vector<double> taus(static_cast<std::size_t>(points));
+    for (int i = 0; i < points; ++i) {
+      taus[static_cast<std::size_t>(i)] = static_cast<double>(i) / (points - 1);
+    }
     State s(x0.data(), x0.data() + n);
     auto stepper = ode::make_dense_output(1e-10, 1e-10, ode::runge_kutta_dopri5<State>());
     struct Diverged {};
     try {
-      ode::integrate_times(stepper, rhs, s, times.begin(), times.end(), t_end / (points - 1),
-                           [&](const State& st, double t) {
+      ode::integrate_times(stepper, rhs, s, taus.begin(), taus.end(), 1.0 / (points - 1),
+                           [&](const State& st, double tau) {
                              const double nr =
                                  Eigen::Map<const Eigen::VectorXd>(st.data(), n).norm();
-                             out.t.push_back(t);
+                             out.t.push_back(tau * t_end);
                              out.state_norm.push_back(nr);
                              if (!(nr <= limit)) throw Diverged{};
                            });

@@ -33,7 +33,7 @@ struct Sector {
 
 struct CircleTestResult {
   bool certified = false;          ///< (a) and (b) hold
-  bool lower_gain_stable = false;  ///< (a): the loop with phi = k1 I is stable
+  bool lower_gain_stable = false;  ///< (a): the loop with phi = k1 I is stable (assess_stability)
   /// min over the frequency sweep of lambda_min(Z(jw) + Z(jw)^H) / 2 (MIMO test), or of the
   /// distance of the Nyquist plot of L to the disk minus its radius / of Re L + 1/k2 (SISO
   /// test). Positive when (b) holds on the grid.
@@ -96,10 +96,19 @@ struct NonlinearLoopSimulation {
   bool diverged = false;  ///< the norm exceeded 1e6 x the initial one (simulation stopped there)
 };
 
+/// The run-length checks of simulate_nonlinear_loop alone, before any work: t_end finite and
+/// > 0, and for a discrete loop (sample_time > 0 s) at most kMaxSimulationPoints steps t_end / h
+/// (synthesis/simulation.hpp). InvalidArgument, one line naming --t-end, the count, the bound and
+/// the longest t_end that fits, otherwise.
+void check_nonlinear_run_length(double t_end, double sample_time);
+
 /// Simulates x_p' = A_p x_p + B_p phi(v, t), x_c' = A_c x_c + B_c C_p x_p, v = C_c x_c + D_c C_p
 /// x_p from x0 = [x_p0; x_c0] over [0, t_end]: continuous loops by Dormand-Prince 5(4)
 /// (Boost.Odeint, absolute and relative tolerance 1e-10), discrete ones by the recurrence. `points`
-/// samples of the state norm, evenly spaced. InvalidArgument for bad sizes or t_end <= 0.
+/// samples of the state norm, evenly spaced (continuous loops are integrated in t / t_end, so any
+/// t_end > 0 down to the smallest double works). InvalidArgument for bad sizes, t_end <= 0, more
+/// than kMaxSimulationPoints points, or a discrete run beyond the bound
+/// (check_nonlinear_run_length).
 NonlinearLoopSimulation simulate_nonlinear_loop(const StateSpace& plant,
                                                 const StateSpace& controller,
                                                 const InputNonlinearity& phi,

@@ -21,6 +21,10 @@ using Eigen::MatrixXd;
 
 namespace {
 
+// Smallest indentation radius, in s, around a discrete open-loop pole on the unit circle (see
+// make_contour).
+constexpr double kMinDiscreteIndent = 1e-9;
+
 // The Nyquist contour in the variable s of the continuous-time picture: the imaginary axis
 // (discrete loops: the image of the unit circle under s = (z - 1)/(z + 1)), with the open-loop
 // poles on it and the frequency scale w_s.
@@ -90,9 +94,25 @@ Contour make_contour(const StateSpace& plant, const StateSpace& controller,
       continue;
     }
     double r = options.indentation * std::max(std::abs(nu), c.ws);
+    // Discrete loops: the contour point z = (1 + s)/(1 - s) is formed in double precision, and
+    // an indentation of radius r in s keeps z about 2 r / (1 + nu^2) from the pole, so zI - A
+    // has rcond of order r there: below kMinDiscreteIndent the evaluation at the indentation (and
+    // on the axis next to it) has no correct digit left ("numerically a pole"). Such a pole is
+    // indented at that radius, which must then still leave out every other open-loop pole.
+    const double floor_r = c.h > 0.0 ? kMinDiscreteIndent * (1.0 + nu * nu) : 0.0;
+    r = std::max(r, floor_r);
     for (const cd& p : s) {
       const double d = std::abs(p - cd(0.0, nu));
       if (d > 1e-8 * std::max(1.0, std::abs(nu))) r = std::min(r, 0.1 * d);
+    }
+    if (r < floor_r) {
+      const cd zc = c.x_of(cd(0.0, nu));
+      throw NumericalError(
+          "nyquist: the discrete loop has open-loop poles within " +
+          std::to_string(10.0 * floor_r) + " of its pole at z = (" + std::to_string(zc.real()) +
+          ", " + std::to_string(zc.imag()) +
+          ") on the unit circle, too close to indent around in double precision (at a small "
+          "sample time the poles cluster at z = 1: sample the loop at a larger h)");
     }
     c.indents.push_back({nu, r});
   }

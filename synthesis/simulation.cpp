@@ -1,6 +1,8 @@
 #include "synthesis/simulation.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -20,6 +22,13 @@ using Eigen::VectorXd;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// %.3g of v: "2e-05", "1e+06", "20".
+std::string short_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
 // Time where the linear interpolant of v between samples i and i + 1 crosses `level`.
 double crossing(const std::vector<double>& t, const Eigen::RowVectorXd& v, Index i, double level) {
   const double a = v[i], b = v[i + 1];
@@ -30,6 +39,36 @@ double crossing(const std::vector<double>& t, const Eigen::RowVectorXd& v, Index
 }
 
 }  // namespace
+
+long simulation_samples(double duration, double h, const std::string& run,
+                        const std::string& remedy, long points_per_sample) {
+  if (!(duration > 0.0) || !std::isfinite(duration) || !(h > 0.0) || !std::isfinite(h)) {
+    throw InvalidArgument(run + ": duration " + short_number(duration) + " s and period h = " +
+                          short_number(h) + " s, expected both finite and > 0");
+  }
+  const long per = std::max(1L, points_per_sample);
+  // In double first: duration / h can exceed every integer type (1e5 s at h = 1e-320 s).
+  const double samples = std::floor(duration / h + 1e-9) + 1.0;
+  if (!(samples * static_cast<double>(per) <= static_cast<double>(kMaxSimulationPoints))) {
+    char exact[32];  // the count itself while it is an integer a double holds exactly
+    std::snprintf(exact, sizeof exact, samples < 9e15 ? "%.0f" : "%.3g", samples);
+    std::string count = std::string(exact) + " samples";
+    if (per > 1) count += " x " + std::to_string(per) + " points";
+    throw InvalidArgument(run + " of " + short_number(duration) + " s at h = " + short_number(h) +
+                          " s is " + count + " (duration / h), above the bound of " +
+                          std::to_string(kMaxSimulationPoints) + " points per run; " + remedy);
+  }
+  return static_cast<long>(samples);
+}
+
+std::string sample_time_remedy(double duration, long points_per_sample) {
+  const double per = static_cast<double>(std::max(1L, points_per_sample));
+  // The smallest h with (floor(duration / h) + 1) x per <= the bound, rounded up to 3 digits.
+  const double h_min = duration / (static_cast<double>(kMaxSimulationPoints) / per - 1.0);
+  const double scale = std::pow(10.0, std::floor(std::log10(h_min)) - 2.0);
+  return "use a sample time (--h, or the case file's sample_time) of at least " +
+         short_number(std::ceil(h_min / scale * (1.0 - 1e-12)) * scale) + " s";
+}
 
 Eigen::RowVectorXd linear_chirp(double f0_hz, double f1_hz, double duration, double h,
                                 double amplitude) {
