@@ -16,6 +16,7 @@
 #include <Eigen/SVD>
 
 #include "base/error.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "benchmarks/bench_riccati.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "benchmarks/slicot.hpp"
@@ -312,10 +313,7 @@ double loop_gain_at(const ClosedLoop& loop, double w) {
 
 json reference_benchmark(const ReferenceOptions& o) {
   if (!slicot_built_in()) throw SlicotNotBuilt();
-  if (o.repetitions < 1) {
-    throw InvalidArgument("reference_benchmark: repetitions " + std::to_string(o.repetitions) +
-                          ", expected >= 1");
-  }
+  check_repetitions(o.repetitions);
   if (!(o.time_budget > 0)) {
     throw InvalidArgument("reference_benchmark: time_budget must be > 0 s");
   }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "studies/json_util.hpp"
 #include "synthesis/riccati.hpp"
 
@@ -54,10 +55,7 @@ MatrixXd riccati_fixture_matrix(const json& j) {
 }
 
 json riccati_benchmark(int repetitions) {
-  if (repetitions < 1) {
-    throw InvalidArgument("riccati_benchmark: repetitions " + std::to_string(repetitions) +
-                          ", expected >= 1");
-  }
+  check_repetitions(repetitions);
   const json fixture = json::parse(riccati_fixture_json());
   json rows = json::array();
   for (const char* equation : {"care", "dare"}) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "base/error.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "models/large_plants.hpp"
 #include "studies/gnuplot.hpp"
 #include "synthesis/nyquist.hpp"
@@ -56,7 +57,7 @@ json scaling_benchmark(const ScalingOptions& o) {
     }
   }
   if (o.frequencies < 2) throw InvalidArgument("large suite: frequencies must be >= 2");
-  if (o.repetitions < 1) throw InvalidArgument("large suite: repetitions must be >= 1");
+  check_repetitions(o.repetitions);
   std::vector<double> w(static_cast<std::size_t>(o.frequencies));
   for (int i = 0; i < o.frequencies; ++i) {
     w[static_cast<std::size_t>(i)] = 1e-3 * std::pow(10.0, 5.0 * i / (o.frequencies - 1));

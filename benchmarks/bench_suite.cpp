@@ -24,6 +24,7 @@
 
 #include "base/error.hpp"
 #include "base/hash.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "benchmarks/embedded_data.hpp"
 #include "models/quadrotor.hpp"
 #include "models/quadrotor_control.hpp"
@@ -528,9 +529,7 @@ std::vector<BenchCase> case_file_cases(const std::string& path) {
 
 json run_bench(const std::vector<BenchCase>& cases, const BenchRunOptions& o) {
   if (o.jobs < 1) throw InvalidArgument("--jobs: " + std::to_string(o.jobs) + ", expected >= 1");
-  if (o.repetitions < 1) {
-    throw InvalidArgument("--repetitions: " + std::to_string(o.repetitions) + ", expected >= 1");
-  }
+  check_repetitions(o.repetitions);
   const auto t0 = std::chrono::steady_clock::now();
   // The entries run in parallel (o.jobs threads): one BLAS thread each, not one per core each.
   const ScopedBlasThreads blas_threads(o.jobs > 1 ? 1 : 0);

@@ -28,6 +28,7 @@
 
 #include "base/error.hpp"
 #include "base/hash.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "benchmarks/bench_mpi.hpp"
 #include "benchmarks/bench_reference.hpp"
 #include "benchmarks/bench_report.hpp"
@@ -436,10 +437,7 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
   // equation, 3 timed runs per large-suite measurement and per side of a reference row.
   const int repetitions = repetitions_option.value_or(1);
-  if (repetitions < 1) {
-    throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
-                                ", expected >= 1");
-  }
+  keel::bench::check_repetitions(repetitions);
   std::vector<keel::bench::BenchCase> cases = is_case_file(target)
                                                   ? keel::bench::case_file_cases(target)
                                                   : keel::bench::suite_cases(target, seed);

@@ -96,8 +96,9 @@ LqrWeightTuning::LqrWeightTuning(const StateSpace& plant, const VectorXd& q0, co
     throw InvalidArgument(
         "LqrTuningOptions.fragility.eigenvalue_weighting: user weights are not supported");
   }
-  if (options.random_starts < 0) {
-    throw InvalidArgument("LqrTuningOptions.random_starts must be >= 0");
+  if (options.random_starts < 0 || options.random_starts > kMaxTuningStarts) {
+    throw InvalidArgument("starts (--starts): " + std::to_string(options.random_starts) +
+                          ", expected 0 to " + std::to_string(kMaxTuningStarts) + " random starts");
   }
   cost0_ = 1.0;  // so that design() reports J itself as cost_ratio until J_0 is known
   nominal_ = design(nominal_point());

@@ -38,6 +38,9 @@
 
 namespace keel {
 
+/// The most random starts an LQR weight tuning takes (LqrTuningOptions::random_starts, --starts).
+inline constexpr int kMaxTuningStarts = 100000;
+
 /// What the tuning optimizes.
 enum class LqrTuningObjective {
   Psi,         ///< min log Psi_total of the closed loop with respect to the entries of K
@@ -68,7 +71,8 @@ struct LqrTuningOptions {
   double decay_fraction = 0.8;  ///< used when sigma_min is NaN; in (0, 1]
   /// eps of c_1: the tuned cost from x0 may exceed the optimal nominal cost by this fraction.
   double cost_margin = 0.1;
-  /// Seeded random starts "random-0", ... uniform in the bounds (besides "nominal").
+  /// Seeded random starts "random-0", ... uniform in the bounds (besides "nominal"); 0 to
+  /// kMaxTuningStarts.
   int random_starts = 0;
   unsigned random_seed = 1;
 };

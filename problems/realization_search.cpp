@@ -120,8 +120,9 @@ void RealizationSearch::check_options() const {
   if (!(options.variable_bound >= 0.0)) {
     throw InvalidArgument("RealizationSearchOptions.variable_bound must be >= 0 (0 = none)");
   }
-  if (options.random_starts < 0) {
-    throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
+  if (options.random_starts < 0 || options.random_starts > kMaxRandomStarts) {
+    throw InvalidArgument("starts (--starts): " + std::to_string(options.random_starts) +
+                          ", expected 0 to " + std::to_string(kMaxRandomStarts) + " random starts");
   }
   if (options.objective == RealizationObjective::Weighted) {
     const auto& w = options.weights;

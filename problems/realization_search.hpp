@@ -28,6 +28,10 @@
 
 namespace keel {
 
+/// The most random starts a realization search takes (RealizationSearchOptions::random_starts;
+/// each start is a local solve, and the starting points are built up front).
+inline constexpr int kMaxRandomStarts = 100000;
+
 /// What the search optimizes over x = vec(U), T = T_ref U (see RealizationSearch).
 enum class RealizationObjective {
   /// f = log Psi_total(T) (smooth, analytic gradient). The log makes the scale of f independent
@@ -94,7 +98,8 @@ struct RealizationSearchOptions {
   /// outside the box are projected onto it by the solvers). 0 = unbounded.
   double variable_bound = 0.0;
   /// Seeded random starts (named "random-0", "random-1", ...): I + 0.3 N(0,1)/sqrt(n_c), with
-  /// columns scaled by factors in [0.5, 2], relative to the Schur/QR start.
+  /// columns scaled by factors in [0.5, 2], relative to the Schur/QR start. 0 to
+  /// kMaxRandomStarts (the range of --starts and of a case file's "starts").
   int random_starts = 0;
   unsigned random_seed = 1;
   SensitivityBalancingOptions schur_qr;  ///< options of the Schur/QR start
