@@ -179,25 +179,11 @@ int stability_exit_code(const nlohmann::json& stability) {
   return 3;
 }
 
-// A sparse plant of more than 10^5 states: one line up front with the expected memory and time
-// (measured for `keel analyze` on 2 cores, linear in the order: about 0.47 KB and 9 us per state;
-// 10^6 states took 8.3 s and 0.5 GB), and a refusal when the memory exceeds the machine's.
+// A sparse plant of more than 10^5 states: one line up front with the measured costs, and a
+// refusal above the cap (studies/case_run.hpp, sparse_work_check).
 void announce_sparse_work(const keel::CaseFile& c, const std::string& command) {
-  if (!c.sparse_plant || c.sparse_plant->order() <= 100000) return;
-  const double n = static_cast<double>(c.sparse_plant->order());
-  const double gb = 0.47e3 * n / 1e9, seconds = 9e-6 * n;
-  const double physical_gb = static_cast<double>(sysconf(_SC_PHYS_PAGES)) *
-                             static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e9;
-  std::ostringstream line;
-  line << std::setprecision(2) << c.source << ": a sparse plant of " << c.sparse_plant->order()
-       << " states: about " << gb << " GB of memory and " << seconds << " s of " << command
-       << " (0.47 KB and 9 us per state)";
-  if (physical_gb > 0.0 && gb > physical_gb) {
-    throw keel::InvalidArgument(line.str() + ", more than the " +
-                                std::to_string(static_cast<int>(physical_gb)) +
-                                " GB of this machine");
-  }
-  std::cerr << "keel: " << command << ": " << line.str() << "\n";
+  const std::string line = keel::studies::sparse_work_check(c, command);
+  if (!line.empty()) std::cerr << "keel: " << command << ": " << line << "\n";
 }
 
 // `keel realize FILE`: the realize tasks of a case file; --objective / --solver, when given,

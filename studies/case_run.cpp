@@ -1,7 +1,9 @@
 #include "studies/case_run.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <cstdlib>
 #include <iomanip>
 #include <memory>
 #include <sstream>
@@ -23,6 +25,14 @@
 #include "synthesis/stability_radius.hpp"
 
 namespace keel::studies {
+
+namespace {
+
+// The measured costs of keel analyze on large sparse chains (docs/large-plants.md, "Cost").
+constexpr const char* kSparseMeasured =
+    "keel analyze measured on 2 cores: 35 CPU-s and 0.16 GB at 10^5 states";
+
+}  // namespace
 
 using json = nlohmann::json;
 
@@ -297,7 +307,37 @@ AnalyzeOptions analyze_options(const CaseFile& c, std::optional<double> h,
   return o;
 }
 
+long max_sparse_states() {
+  const char* v = std::getenv("KEEL_MAX_SPARSE_STATES");
+  if (v == nullptr) return kDefaultMaxSparseStates;
+  const std::string text(v);
+  long cap = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), cap);
+  if (ec != std::errc() || end != text.data() + text.size() || cap < 1) {
+    throw InvalidArgument("KEEL_MAX_SPARSE_STATES: '" + text +
+                          "', expected a whole number of states >= 1");
+  }
+  return cap;
+}
+
+std::string sparse_work_check(const CaseFile& c, const std::string& command) {
+  if (!c.sparse_plant) return "";
+  const long n = c.sparse_plant->order();
+  // keel analyze of scripts/make-chain-case.sh N (order-3 controller), one run each on the 2-core
+  // test machine (docs/large-plants.md, "Cost").
+  const std::string measured = kSparseMeasured;
+  const long cap = max_sparse_states();
+  if (n > cap) {
+    throw InvalidArgument(c.source + ": a sparse plant of " + std::to_string(n) +
+                          " states, above the cap of " + std::to_string(cap) + " states for " +
+                          command + " (" + measured + "); KEEL_MAX_SPARSE_STATES=N raises the cap");
+  }
+  if (n <= 100000) return "";
+  return c.source + ": a sparse plant of " + std::to_string(n) + " states (" + measured + ")";
+}
+
 json analyze_case(const CaseFile& c, const AnalyzeOptions& options) {
+  (void)sparse_work_check(c, "analyze");  // before any work
   const StateSpace& k = require_controller(c);
   const double h = options.sample_time;
   if (!(h >= 0.0) || !std::isfinite(h)) {
@@ -447,6 +487,7 @@ std::string analyze_case_markdown(const json& a) {
 }
 
 json realize_case(const CaseFile& c, const std::function<void(const std::string&)>& progress) {
+  (void)sparse_work_check(c, "realize");  // before any work
   const StateSpace& k = require_controller(c);
   require_runnable_tasks(c);
   const std::vector<ControllerForm> forms = case_controller_forms(k);

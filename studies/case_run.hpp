@@ -30,6 +30,24 @@ std::vector<ControllerForm> case_controller_forms(const StateSpace& controller,
 std::vector<ControllerForm> analyze_controller_forms(const StateSpace& controller,
                                                      std::vector<std::string>* skipped = nullptr);
 
+/// The largest sparse plant (states) analyze_case and realize_case take, unless the environment
+/// variable KEEL_MAX_SPARSE_STATES gives another cap (a whole number >= 1). The largest size
+/// measured (docs/large-plants.md, "Cost"): above it the run time is not known well enough to
+/// announce.
+inline constexpr long kDefaultMaxSparseStates = 1000000;
+
+/// The cap in force: KEEL_MAX_SPARSE_STATES when set (InvalidArgument naming it when it is not a
+/// whole number >= 1), else kDefaultMaxSparseStates.
+long max_sparse_states();
+
+/// The work check of `command` ("analyze" or "realize") on a case with a sparse_state_space plant,
+/// before any work: InvalidArgument, one line with the size, the cap, the measured costs and how
+/// to raise the cap, for a plant above max_sparse_states(). Returns "" for a dense plant or one
+/// of at most 10^5 states, else a line for the user with the measured costs of keel analyze at
+/// 10^5 and 10^6 states (no estimate is printed: the cost is not linear enough in the order to
+/// extrapolate within a factor 2).
+std::string sparse_work_check(const CaseFile& c, const std::string& command);
+
 /// Options of analyze_case.
 struct AnalyzeOptions {
   /// For a case whose models are continuous and that gives no sample_time: also analyze the loop
@@ -73,7 +91,8 @@ AnalyzeOptions analyze_options(const CaseFile& c, std::optional<double> h,
 /// established"; closed_loop_stable is true only for "stable". Where it is "not established"
 /// the radii are null and their notes say why; a radius that the level-set certificate did not
 /// cover has certified = false and the reason in its note. "published" repeats the case file's
-/// figures. InvalidArgument when the case has no controller or the sample time does not apply.
+/// figures. InvalidArgument when the case has no controller, the sample time does not apply or
+/// the sparse plant is above the cap (sparse_work_check).
 nlohmann::json analyze_case(const CaseFile& c, const AnalyzeOptions& options = {});
 
 /// Markdown rendering of analyze_case (also what `keel analyze` prints).
@@ -85,7 +104,8 @@ std::string analyze_case_markdown(const nlohmann::json& analysis);
 ///    {"task": k}]}: the search runs on a loop whose stability is proved or, for a sparse loop
 ///    above the dense certificate limit, not established (RealizationSearch::stability).
 /// `progress` (may be empty) gets one line per objective x solver.
-/// InvalidArgument when the case has no realize task.
+/// InvalidArgument when the case has no realize task or its sparse plant is above the cap
+/// (sparse_work_check).
 nlohmann::json realize_case(const CaseFile& c,
                             const std::function<void(const std::string&)>& progress = {});
 

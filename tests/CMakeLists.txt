@@ -89,6 +89,13 @@ if(KEEL_ALL_BACKENDS)
   # (scripts/doc-outputs.py regenerates them).
   add_test(NAME docs.outputs COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/doc-outputs.py
            --keel $<TARGET_FILE:keel> --check README.md docs/add-a-problem.md)
+  # Bounded work (issue 37): hostile --t-end, --h, sweep sizes and discrete PI loops, each keel
+  # run under timeout 10 and ulimit -v 500000.
+  foreach(part tend tend-files length sweeps pi-1 pi-2)
+    add_test(NAME cli.hostile_bounds.${part}
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_bounds.sh $<TARGET_FILE:keel>
+                     ${PROJECT_SOURCE_DIR} ${part})
+  endforeach()
   # The sparse path's stability verdict: UNSTABLE, refused, or not established (exit 3).
   foreach(part dense zero stable)
     add_test(NAME cli.sparse_verdict.${part}
