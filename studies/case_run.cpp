@@ -30,7 +30,8 @@ namespace {
 
 // The measured costs of keel analyze on large sparse chains (docs/large-plants.md, "Cost").
 constexpr const char* kSparseMeasured =
-    "keel analyze measured on 2 cores: 35 CPU-s and 0.16 GB at 10^5 states";
+    "keel analyze measured on 2 cores: 35 CPU-s and 0.16 GB at 10^5 states, 492 CPU-s and "
+    "1.26 GB at 10^6";
 
 }  // namespace
 
