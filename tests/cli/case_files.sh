@@ -274,7 +274,7 @@ if [ "${KEEL_TEST_INSTRUMENTED:-0}" != 1 ]; then
   test "$rc_first" -eq 0
   test -s "$tmp/wide/analyze-wide/report.md"
 fi
-grep -q "^keel: analyze: .*wide.json: a sparse plant of 100001 states: about 0.047 GB of memory and 0.9 s of analyze" "$tmp/wide.err"
+grep -q "^keel: analyze: .*wide.json: a sparse plant of 100001 states (keel analyze measured on 2 cores: " "$tmp/wide.err"
 # A search with no accepted run says why (here every start refused: nlopt:lbfgs takes no
 # constraints, the task asks for cond(T) <= 100); exit 1.
 cat > "$tmp/refused.json" << 'EOF_CASE'
