@@ -14,8 +14,12 @@
 namespace keel::studies {
 
 std::map<std::string, std::string> quadrotor_simulation_report(double t_end, double max_omega) {
-  if (!(t_end > 0.0) || !std::isfinite(t_end) || t_end > 1e4) {
-    throw InvalidArgument("--t-end: " + std::to_string(t_end) + " s, expected 0 < t_end <= 1e4");
+  // At least one output step of the simulation (QuadrotorSimulationOptions::output_step).
+  const double step = models::QuadrotorSimulationOptions{}.output_step;
+  if (!(t_end >= step) || !std::isfinite(t_end) || t_end > 1e4) {
+    std::ostringstream msg;
+    msg << "--t-end: " << t_end << " s, expected " << step << " <= t_end <= 1e4";
+    throw InvalidArgument(msg.str());
   }
   if (!(max_omega >= 0.0) || !std::isfinite(max_omega)) {
     throw InvalidArgument("--max-omega: " + std::to_string(max_omega) +

@@ -135,6 +135,11 @@ if [ "$part" = sweeps ] || [ "$part" = all ]; then
   refuse "^keel: --starts: 10000000, expected 0 to 100000 random starts$" "$tmp/st-r" realize uh60 --starts 10000000
   refuse "^keel: --starts: 10000000, expected 0 to 100000 random starts$" "$tmp/st-t" quadrotor tune --starts 10000000
   refuse "^keel: --grid-steps: 1000000, expected 1..20$" "$tmp/gs" realize uh60 --objective pareto --grid-steps 1000000
+  # keel quadrotor simulate: at least one output step (0.01 s), at most 1e4 s; below 0.01 s it
+  # said "QuadrotorSimulationOptions: need t_end > 0 ...".
+  for t in 1e-300:1e-300 0.001:0.001 1e9:1e\\+09; do
+    refuse "^keel: --t-end: ${t#*:} s, expected 0.01 <= t_end <= 1e4$" "$tmp/qs" quadrotor simulate --t-end "${t%%:*}"
+  done
   # The sparse cap (10^6 states by default; the 10^7-state file announced 4.7 GB and 90 s and
   # had no result after 300 s): refused up front with the size, the cap, the measured costs and
   # how to raise it; here with the cap lowered below the 1000-state chain.
