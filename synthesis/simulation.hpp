@@ -18,15 +18,16 @@ namespace keel {
 /// The largest number of points keel simulates in one run (an excitation signal, a step run, a
 /// nonlinear-loop run): samples times the points per sample. A run stores or steps at most this
 /// many points, so the time and memory of every study are bounded from its inputs before it
-/// starts (docs/hardening.md, "Bounded work").
-inline constexpr long kMaxSimulationPoints = 1000000;
+/// starts (docs/hardening.md, "Bounded work"; the longest accepted keel simulate of the UH-60
+/// loop peaked at 0.29 GB).
+inline constexpr long kMaxSimulationPoints = 500000;
 
 /// The number of samples floor(duration / h + 1e-9) + 1 of a run of `duration` seconds at the
 /// period h seconds, checked before any work: InvalidArgument, one line, unless duration and h are
 /// finite and > 0 and samples x points_per_sample <= kMaxSimulationPoints. The message starts
 /// with `run` (which run, and the input field that sets it), gives the count and the bound, and
 /// ends with `remedy` (which option to change), e.g. "--h: the 20 s step run at h = 1e-05 s is
-/// 2000001 samples (duration / h), above the bound of 1000000 points per run; give ...".
+/// 2000001 samples (duration / h), above the bound of 500000 points per run; give ...".
 long simulation_samples(double duration, double h, const std::string& run,
                         const std::string& remedy, long points_per_sample = 1);
 

@@ -57,7 +57,7 @@ FAST_DISCRETE = (
     ("json.loads('" + FAST_DISCRETE + "')", "None", "600000001 samples"),
 ])
 def test_stability_analysis_simulation_length(case, h, samples):
-    # 600 s of simulation at h: t_end / h steps, above the 10^6 bound (keel nyquist --h 1e-9
+    # 600 s of simulation at h: t_end / h steps, above the 5 10^5 bound (keel nyquist --h 1e-9
     # had no result after 60 s).
     refused(f"keel.stability_analysis({case}, h={h})",
             "--t-end: the simulation of 600 s at h = ")
@@ -94,9 +94,9 @@ def test_sparse_cap(function):
 
 
 def test_stability_analysis_within_bound_finishes():
-    # Within the bound the same call finishes: uh60 sampled at 1e-3 s, 6e5 steps per simulation.
+    # Within the bound the same call finishes: uh60 sampled at 2e-3 s, 3e5 steps per simulation.
     out, err, rc = run_capped(
-        "a = keel.stability_analysis('uh60', h=1e-3)\n"
+        "a = keel.stability_analysis('uh60', h=2e-3)\n"
         "print(len(a['loops']), a['loops'][1]['loop'], a['loops'][1]['sample_time'])\n")
     assert rc == 0, err
-    assert out.split() == ["2", "discrete", "0.001"]
+    assert out.split() == ["2", "discrete", "0.002"]

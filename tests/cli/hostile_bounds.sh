@@ -94,7 +94,7 @@ fi
 if [ "$part" = length ] || [ "$part" = all ]; then
   # Simulation length steps = t_end / h refused before the work (each took GBs or minutes, or
   # every fwl cell said std::bad_alloc), with the count, the bound and the option to change.
-  bound="above the bound of 1000000 points per run"
+  bound="above the bound of 500000 points per run"
   for h in 1e-5 1e-6 1e-12 1e-300; do
     refuse "samples \(duration / h\), $bound; use a sample time \(--h, or the case file's sample_time\) of at least" \
       "$tmp/sim-$h" simulate uh60 --h "$h"
@@ -110,20 +110,20 @@ if [ "$part" = length ] || [ "$part" = all ]; then
   done
   refuse "^keel: the step run of 20 s at h = 1e-06 s is 20000001 samples" "$tmp/delay-f" delay "$tmp/fast.json"
   # nyquist / circle: the simulations of the sampled loop, 600 s by default.
-  refuse "^keel: --t-end: the simulation of 600 s at h = 1e-09 s is 600000000001 samples.*give --t-end of at most 0.000999 s" \
+  refuse "^keel: --t-end: the simulation of 600 s at h = 1e-09 s is 600000000001 samples.*give --t-end of at most 0.000499 s" \
     "$tmp/ny-h9" nyquist uh60 --h 1e-9
-  refuse "^keel: --t-end: .*$bound; give --t-end of at most 0.999 s" "$tmp/ny-h6" nyquist uh60 --h 1e-6
+  refuse "^keel: --t-end: .*$bound; give --t-end of at most 0.499 s" "$tmp/ny-h6" nyquist uh60 --h 1e-6
   refuse "^keel: --t-end: .*$bound" "$tmp/ci-h9" circle uh60 --h 1e-9
   refuse "^keel: --t-end: .*$bound" "$tmp/ny-q8" nyquist quadrotor --h 1e-8
   refuse "^keel: --t-end: .*$bound" "$tmp/ny-f" nyquist "$tmp/fast.json"
   refuse "^keel: --t-end: .*$bound" "$tmp/ci-f" circle "$tmp/fast.json"
   # --t-end 1e5 at h = 0.01 s took 55 s; now refused with the longest that fits.
-  refuse "^keel: --t-end: the simulation of 1e\+05 s at h = 0.01 s is 10000001 samples.*at most 9.99e\+03 s" \
+  refuse "^keel: --t-end: the simulation of 1e\+05 s at h = 0.01 s is 10000001 samples.*at most 4.99e\+03 s" \
     "$tmp/ny-long" nyquist uh60 --t-end 1e5
   # Within the bound the same loops finish: h = 1e-9 s with a 1e-4 s simulation, and the
-  # discrete file with a 0.5 s one (5e5 steps).
+  # discrete file with a 0.4 s one (4e5 steps).
   finishes "$tmp/ny-ok" nyquist uh60 --h 1e-9 --t-end 1e-4
-  finishes "$tmp/ny-fok" nyquist "$tmp/fast.json" --t-end 0.5 --json
+  finishes "$tmp/ny-fok" nyquist "$tmp/fast.json" --t-end 0.4 --json
   grep -q '"loop": "discrete"' "$tmp/run.out"
 fi
 

@@ -44,7 +44,7 @@ TEST(WorkBounds, ResponseRuns) {
             }).rfind("the open-loop chirp of 10 s at h = 1e-05 s is 1000001 samples", 0),
             0u);
   // h = 1e-4 s: chirp 100001 and step 200001 samples; a continuous plant's step run has 10
-  // points per sample (2000010 > 10^6), a discrete plant's one.
+  // points per sample (2000010 > 5 10^5), a discrete plant's one.
   EXPECT_NO_THROW(check_response_runs(o, 1e-4, false));
   const std::string msg = message_of([&] { check_response_runs(o, 1e-4, true); });
   EXPECT_EQ(msg.rfind("the closed-loop step run of 20 s at h = 0.0001 s is 200001 samples x 10 "
@@ -66,9 +66,9 @@ TEST(WorkBounds, DelayOptionsBeforeTheSearch) {
             0u);
   // delay_report_files(options) checks before building the UH-60 loop (a min-Psi search).
   EXPECT_THROW((void)delay_report_files(o), InvalidArgument);
-  o.sample_time = 2e-5;  // 20 / 2e-5 + 1 = 1000001
+  o.sample_time = 4e-5;  // 20 / 4e-5 + 1 = 500001
   EXPECT_THROW(check_delay_options(o), InvalidArgument);
-  o.sample_time = 2.1e-5;  // 952382 samples
+  o.sample_time = 4.1e-5;  // 487806 samples
   EXPECT_NO_THROW(check_delay_options(o));
 }
 
@@ -80,10 +80,10 @@ TEST(WorkBounds, LengthenedStepRunStaysWithinTheBound) {
                          MatrixXd::Constant(1, 1, 1.0), MatrixXd::Zero(1, 1), h);
   const StateSpace gain(MatrixXd(0, 0), MatrixXd(0, 1), MatrixXd(1, 0),
                         MatrixXd::Constant(1, 1, -1e-7), h);
-  // One point per sample: (10^6 - 1) samples of h = 9999.99 s (below the 10^4 s cap); ten
-  // points: (10^5 - 1) h = 999.99 s.
-  EXPECT_NEAR(step_run_length(plant, gain, 20.0), 9999.99, 1e-9);
-  EXPECT_NEAR(step_run_length(plant, gain, 20.0, 10), 999.99, 1e-9);
+  // One point per sample: (5 10^5 - 1) samples of h = 4999.99 s (below the 10^4 s cap); ten
+  // points: (5 10^4 - 1) h = 499.99 s.
+  EXPECT_NEAR(step_run_length(plant, gain, 20.0), 4999.99, 1e-9);
+  EXPECT_NEAR(step_run_length(plant, gain, 20.0, 10), 499.99, 1e-9);
   EXPECT_NO_THROW(
       (void)simulation_samples(step_run_length(plant, gain, 20.0, 10), h, "run", "r", 10));
   // A fast loop keeps its ten time constants; a too long at_least is kept (and then refused).

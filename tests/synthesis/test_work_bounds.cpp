@@ -37,18 +37,19 @@ std::string message_of(const std::function<void()>& f) {
 TEST(SimulationSamples, CountsAndBound) {
   EXPECT_EQ(simulation_samples(20.0, 0.01, "run", "remedy"), 2001);
   EXPECT_EQ(simulation_samples(1.0, 1.0, "run", "remedy"), 2);
-  // The bound itself: 999999 periods are 10^6 samples (accepted), 10^6 periods one more.
-  EXPECT_EQ(simulation_samples(999999.0, 1.0, "run", "remedy"), kMaxSimulationPoints);
+  // The bound itself: 499999 periods are 5 10^5 samples (accepted), 5 10^5 periods one more.
+  EXPECT_EQ(kMaxSimulationPoints, 500000);
+  EXPECT_EQ(simulation_samples(499999.0, 1.0, "run", "remedy"), kMaxSimulationPoints);
   const std::string msg =
-      message_of([] { (void)simulation_samples(1e6, 1.0, "--h: the step run", "use X"); });
+      message_of([] { (void)simulation_samples(5e5, 1.0, "--h: the step run", "use X"); });
   EXPECT_EQ(msg,
-            "--h: the step run of 1e+06 s at h = 1 s is 1000001 samples (duration / h), above "
-            "the bound of 1000000 points per run; use X");
-  // Points per sample count against the same bound: 10^5 samples x 10 fit, 10^5 + 1 do not.
-  EXPECT_EQ(simulation_samples(99999.0, 1.0, "run", "remedy", 10), 100000);
+            "--h: the step run of 5e+05 s at h = 1 s is 500001 samples (duration / h), above "
+            "the bound of 500000 points per run; use X");
+  // Points per sample count against the same bound: 5 10^4 samples x 10 fit, one more not.
+  EXPECT_EQ(simulation_samples(49999.0, 1.0, "run", "remedy", 10), 50000);
   EXPECT_NE(message_of([] {
-              (void)simulation_samples(100000.0, 1.0, "run", "r", 10);
-            }).find("100001 samples x 10 points"),
+              (void)simulation_samples(50000.0, 1.0, "run", "r", 10);
+            }).find("50001 samples x 10 points"),
             std::string::npos);
   // Counts that no integer type holds, and inputs that are not finite and > 0.
   EXPECT_NE(message_of([] { (void)simulation_samples(1e5, 1e-320, "run", "r"); }).find("inf"),
@@ -105,9 +106,9 @@ TEST(NonlinearLoop, DiscreteRunLengthRefusedBeforeTheWork) {
   EXPECT_EQ(msg.rfind("--t-end: the simulation of 600 s at h = 1e-09 s is 600000000001 samples", 0),
             0u)
       << msg;
-  EXPECT_NE(msg.find("give --t-end of at most 0.000999 s"), std::string::npos) << msg;
-  EXPECT_THROW(check_nonlinear_run_length(1e-3, 1e-9), InvalidArgument);  // 10^6 + 1 samples
-  EXPECT_NO_THROW(check_nonlinear_run_length(0.000999, 1e-9));
+  EXPECT_NE(msg.find("give --t-end of at most 0.000499 s"), std::string::npos) << msg;
+  EXPECT_THROW(check_nonlinear_run_length(5e-4, 1e-9), InvalidArgument);  // 5 10^5 + 1 samples
+  EXPECT_NO_THROW(check_nonlinear_run_length(0.000499, 1e-9));
   EXPECT_NO_THROW(check_nonlinear_run_length(1e5, 0.0));  // continuous: adaptive steps
   // Within the bound: x[k] = 0.4^k, at t = 1e-7 s (100 steps) 0.4^100.
   const NonlinearLoopSimulation s = simulate_nonlinear_loop(plant, gain, identity, x0, 1e-7, 101);
