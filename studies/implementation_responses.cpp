@@ -107,15 +107,18 @@ double step_run_length(const StateSpace& plant_d, const StateSpace& k, double at
 }
 
 void check_response_runs(const ImplementationResponseOptions& o, double h, bool continuous_plant) {
-  (void)simulation_samples(o.chirp_duration, h, "the open-loop chirp",
-                           sample_time_remedy(o.chirp_duration));
+  const long per = continuous_plant ? std::max(1, o.substeps) : 1;
+  // One remedy for both runs: the sample time at which the longer of them fits (the chirp's
+  // alone would send the user to an h that the step run refuses next).
+  const bool step_longer = o.step_duration * static_cast<double>(per) >= o.chirp_duration;
+  const std::string remedy =
+      step_longer ? sample_time_remedy(o.step_duration, per) : sample_time_remedy(o.chirp_duration);
+  (void)simulation_samples(o.chirp_duration, h, "the open-loop chirp", remedy);
   if (o.random_samples < 1 || o.random_samples > kMaxSimulationPoints) {
     throw InvalidArgument("the random excitation: " + std::to_string(o.random_samples) +
                           " samples, expected 1 to " + std::to_string(kMaxSimulationPoints));
   }
-  const long per = continuous_plant ? std::max(1, o.substeps) : 1;
-  (void)simulation_samples(o.step_duration, h, "the closed-loop step run",
-                           sample_time_remedy(o.step_duration, per), per);
+  (void)simulation_samples(o.step_duration, h, "the closed-loop step run", remedy, per);
 }
 
 double first_output_steady_state(const StateSpace& plant_d, const StateSpace& k, double step) {

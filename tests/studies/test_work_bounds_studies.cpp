@@ -52,6 +52,15 @@ TEST(WorkBounds, ResponseRuns) {
                       0),
             0u)
       << msg;
+  // The remedy names a sample time at which every run fits, not only the one refused first.
+  for (const bool continuous : {true, false}) {
+    const std::string m = message_of([&] { check_response_runs(o, 1e-5, continuous); });
+    const std::size_t at = m.find("of at least ");
+    ASSERT_NE(at, std::string::npos) << m;
+    const double h_ok = std::stod(m.substr(at + 12));
+    EXPECT_NO_THROW(check_response_runs(o, h_ok, continuous)) << m;
+    EXPECT_THROW(check_response_runs(o, 0.99 * h_ok, continuous), InvalidArgument) << m;
+  }
   ImplementationResponseOptions big = o;
   big.random_samples = kMaxSimulationPoints + 1;
   EXPECT_THROW(check_response_runs(big, 0.01, false), InvalidArgument);
