@@ -28,6 +28,7 @@
 
 #include "base/error.hpp"
 #include "base/hash.hpp"
+#include "benchmarks/bench_limits.hpp"
 #include "benchmarks/bench_mpi.hpp"
 #include "benchmarks/bench_reference.hpp"
 #include "benchmarks/bench_report.hpp"
@@ -178,25 +179,11 @@ int stability_exit_code(const nlohmann::json& stability) {
   return 3;
 }
 
-// A sparse plant of more than 10^5 states: one line up front with the expected memory and time
-// (measured for `keel analyze` on 2 cores, linear in the order: about 0.47 KB and 9 us per state;
-// 10^6 states took 8.3 s and 0.5 GB), and a refusal when the memory exceeds the machine's.
+// A sparse plant of more than 10^5 states: one line up front with the measured costs, and a
+// refusal above the cap (studies/case_run.hpp, sparse_work_check).
 void announce_sparse_work(const keel::CaseFile& c, const std::string& command) {
-  if (!c.sparse_plant || c.sparse_plant->order() <= 100000) return;
-  const double n = static_cast<double>(c.sparse_plant->order());
-  const double gb = 0.47e3 * n / 1e9, seconds = 9e-6 * n;
-  const double physical_gb = static_cast<double>(sysconf(_SC_PHYS_PAGES)) *
-                             static_cast<double>(sysconf(_SC_PAGESIZE)) / 1e9;
-  std::ostringstream line;
-  line << std::setprecision(2) << c.source << ": a sparse plant of " << c.sparse_plant->order()
-       << " states: about " << gb << " GB of memory and " << seconds << " s of " << command
-       << " (0.47 KB and 9 us per state)";
-  if (physical_gb > 0.0 && gb > physical_gb) {
-    throw keel::InvalidArgument(line.str() + ", more than the " +
-                                std::to_string(static_cast<int>(physical_gb)) +
-                                " GB of this machine");
-  }
-  std::cerr << "keel: " << command << ": " << line.str() << "\n";
+  const std::string line = keel::studies::sparse_work_check(c, command);
+  if (!line.empty()) std::cerr << "keel: " << command << ": " << line << "\n";
 }
 
 // `keel realize FILE`: the realize tasks of a case file; --objective / --solver, when given,
@@ -438,10 +425,7 @@ int run_bench(const keel::bench::BenchMpi& mpi, const std::string& target,
   // --repetitions applies to every part; when not given: 1 solve per entry, 5 per CAREX/DAREX
   // equation, 3 timed runs per large-suite measurement and per side of a reference row.
   const int repetitions = repetitions_option.value_or(1);
-  if (repetitions < 1 || repetitions > 1000) {
-    throw keel::InvalidArgument("--repetitions: " + std::to_string(repetitions) +
-                                ", expected 1 to 1000 (each entry is timed that many times)");
-  }
+  keel::bench::check_repetitions(repetitions);
   std::vector<keel::bench::BenchCase> cases = is_case_file(target)
                                                   ? keel::bench::case_file_cases(target)
                                                   : keel::bench::suite_cases(target, seed);
@@ -726,6 +710,7 @@ int run_simulate(const std::string& case_name, double h, bool h_given,
     loop.options.mantissa_bits = o.mantissa_bits;
     files = keel::studies::implementation_responses_report(loop.plant, loop.forms, loop.options);
   } else {
+    keel::studies::check_response_runs(o, h, true);  // before the min-Psi search
     files = keel::studies::implementation_responses_report(
         keel::models::uh60_plant(), keel::studies::uh60_implementation_forms(h), o);
   }
@@ -798,6 +783,7 @@ int run_delay(const std::string& case_name, keel::studies::DelayReportOptions o,
   if (is_case_file(case_name)) {
     const keel::CaseFile c = load_case_file(case_name);
     o.sample_time = case_sample_time(c, o.sample_time, h_given);
+    keel::studies::check_delay_options(o);  // before the min-Psi search
     dir = report_dir(out_dir, "delay-" + c.name);
     const keel::studies::DelayLoop loop =
         keel::studies::case_delay_loop(c, o.sample_time, o.solver);

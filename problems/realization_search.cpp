@@ -13,6 +13,7 @@
 #include "synthesis/implicit_form.hpp"
 #include "synthesis/lyapunov.hpp"
 #include "synthesis/realization.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel {
 
@@ -120,8 +121,9 @@ void RealizationSearch::check_options() const {
   if (!(options.variable_bound >= 0.0)) {
     throw InvalidArgument("RealizationSearchOptions.variable_bound must be >= 0 (0 = none)");
   }
-  if (options.random_starts < 0) {
-    throw InvalidArgument("RealizationSearchOptions.random_starts must be >= 0");
+  if (options.random_starts < 0 || options.random_starts > kMaxRandomStarts) {
+    throw InvalidArgument("starts (--starts): " + std::to_string(options.random_starts) +
+                          ", expected 0 to " + std::to_string(kMaxRandomStarts) + " random starts");
   }
   if (options.objective == RealizationObjective::Weighted) {
     const auto& w = options.weights;
@@ -145,25 +147,17 @@ RealizationSearch::RealizationSearch(const StateSpace& plant, const StateSpace& 
       nc_(controller.order()),
       loop_(form_closed_loop(plant, controller)) {
   check_options();
-  {
-    // Stable, and certifiably so (boundary_clearance: each eigenvalue farther from the boundary
-    // than its rounding error bound).
-    const BoundaryClearance c = boundary_clearance(loop_->A_cl(), loop_->sample_time);
-    if (!c.clear) {
-      const std::string lambda = std::to_string(c.eigenvalue.real()) +
-                                 (c.eigenvalue.imag() < 0 ? "" : "+") +
-                                 std::to_string(c.eigenvalue.imag()) + "j";
-      if (c.unstable) {
-        throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
-                              lambda + ")");
-      }
-      throw InvalidArgument("RealizationSearch: the closed loop is not stable (eigenvalue " +
-                            lambda + " is " + sci(c.distance) +
-                            " from the stability boundary, within its rounding error bound " +
-                            sci(c.bound) + ")");
-    }
+  // Stable, and provably so (keel's verdict, stability_verdict: rounding bounds, then the exact
+  // test).
+  stability_ = stability_verdict(*loop_);
+  if (stability_.verdict != StabilityVerdict::Stable) {
+    throw InvalidArgument(std::string("the closed loop is ") +
+                          (stability_.verdict == StabilityVerdict::Unstable
+                               ? "not stable: "
+                               : "not proved stable: ") +
+                          stability_.reason + " (a realization search needs a stable loop)");
   }
-  stability_ = assess_stability(loop_->A_cl(), loop_->sample_time);
+
   psi_ = std::make_unique<PsiOfTransform>(*loop_, options.fragility);
   radii_ = std::make_unique<StabilityRadiiOfTransform>(*loop_, options.radius);
   if (needs_discrete_loop(options.objective)) {

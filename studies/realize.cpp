@@ -20,6 +20,7 @@
 #include "synthesis/conversions.hpp"
 #include "synthesis/discretize.hpp"
 #include "synthesis/stability_radius.hpp"
+#include "synthesis/stability_verdict.hpp"
 
 namespace keel::studies {
 
@@ -286,25 +287,18 @@ json realization_record(const RealizationSearch& search, const Solver& solver,
 
 void require_stable_loop(const StateSpace& plant, const StateSpace& controller,
                          const std::string& field) {
-  // The test the search applies (boundary_clearance), worded for the input that set h.
+  // The test the search applies (keel's verdict, stability_verdict), worded for the input that
+  // set h.
   const ClosedLoop loop = form_closed_loop(plant, controller);
-  const BoundaryClearance c = boundary_clearance(loop.A_cl(), loop.sample_time);
-  if (!c.clear) {
-    std::ostringstream os;
-    os << std::setprecision(6) << field << ": "
-       << (loop.sample_time > 0.0
-               ? "at sample time " + num_text(loop.sample_time) + " s the sampled loop"
-               : std::string("the continuous loop"))
-       << " is not stable: its eigenvalue " << c.eigenvalue.real()
-       << (c.eigenvalue.imag() < 0 ? " - " : " + ") << std::abs(c.eigenvalue.imag()) << "j";
-    if (c.unstable) {
-      os << " is " << (loop.sample_time > 0.0 ? "outside the unit circle" : "not in Re s < 0");
-    } else {
-      os << " is " << c.distance << " from the stability boundary, within its rounding bound "
-         << c.bound;
-    }
-    os << " (this study searches realizations of a stable loop)";
-    throw InvalidArgument(os.str());
+  const StabilityAssessment v = stability_verdict(loop);
+  if (v.verdict != StabilityVerdict::Stable) {
+    throw InvalidArgument(
+        field + ": " +
+        (loop.sample_time > 0.0
+             ? "at sample time " + num_text(loop.sample_time) + " s the sampled loop"
+             : std::string("the continuous loop")) +
+        (v.verdict == StabilityVerdict::Unstable ? " is not stable: " : " is not proved stable: ") +
+        v.reason + " (this study searches realizations of a stable loop)");
   }
 }
 

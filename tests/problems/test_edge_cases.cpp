@@ -343,8 +343,7 @@ TEST(EdgeCases, UnstableLoopIntoMeasuresAndSearch) {
       RealizationSearch search(plant, ctrl);
       ADD_FAILURE() << "search accepted an unstable loop";
     } catch (const InvalidArgument& e) {
-      EXPECT_TRUE(contains(e.what(), "RealizationSearch: the closed loop is not stable"))
-          << e.what();
+      EXPECT_TRUE(contains(e.what(), "the closed loop is not stable")) << e.what();
     }
   }
 }

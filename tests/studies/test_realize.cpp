@@ -9,6 +9,7 @@
 #include <map>
 #include <string>
 
+#include "base/error.hpp"
 #include "require_solvers.hpp"
 #include "solvers/multistart.hpp"
 #include "solvers/registry.hpp"
