@@ -647,13 +647,18 @@ def test_python_m_keel_refuses_an_out_folder_it_did_not_write(tmp_path):
 
 
 def test_python_m_keel_ctrl_c_exits_130_in_one_line(tmp_path):
-    # analyze of the 1000-state sparse chain: about 6 s of work, interrupted after 2 s.
-    case = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(
-        os.path.abspath(__file__)))), "problems", "cases", "chain-1000.json")
-    child = subprocess.Popen([sys.executable, "-m", "keel", "analyze", case, "--out",
+    # analyze of a 1460-state sparse chain under an order-30 controller (below the dense
+    # certificate limit, so every form is analyzed): about 2.3 s of work on an idle machine,
+    # interrupted 1 s after the start (the import takes about 0.4 s).
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    case = tmp_path / "chain.json"
+    with open(case, "w") as f:
+        subprocess.run([os.path.join(root, "scripts", "make-chain-case.sh"), "1460", "30"],
+                       stdout=f, check=True)
+    child = subprocess.Popen([sys.executable, "-m", "keel", "analyze", str(case), "--out",
                               str(tmp_path / "o")], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, cwd=str(tmp_path))
-    time.sleep(2.0 * SLOW)
+    time.sleep(1.0 * SLOW)
     assert child.poll() is None, "analyze ended before the interrupt"
     sent = time.monotonic()
     child.send_signal(signal.SIGINT)

@@ -70,14 +70,14 @@ def test_realize_starts(starts):
     refused(f"""
         p = keel.load_case('uh60')
         keel.realize(p.plant, p.controller, starts={starts})""",
-            f"starts (--starts): {starts}, expected 0 to 100000 random starts")
+            f"starts: {starts}, expected 0 to 100000")
 
 
 def test_tune_lqr_starts():
     refused("""
         p = keel.load_case('uh60').plant
         keel.tune_lqr(p, [1, 1, 1], [1], [0.1, 0, 0], starts=10**7)""",
-            "starts (--starts): 10000000, expected 0 to 100000 random starts")
+            "starts: 10000000, expected 0 to 100000")
 
 
 @pytest.mark.parametrize("function", ["analyze", "realize_case"])

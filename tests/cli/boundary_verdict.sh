@@ -14,6 +14,8 @@ trap 'rm -rf "$tmp"' EXIT
 python3 "$src/python/tests/boundary_family.py" "$tmp/cases" 1
 n=0
 while read -r label kind truth; do
+  # Under the sanitizers (KEEL_TEST_INSTRUMENTED=1, 5-20x slower) the SISO loops only.
+  if [ -n "${KEEL_TEST_INSTRUMENTED:-}" ] && [[ "$label" == *-mimo-* ]]; then continue; fi
   case "$part" in
     discrete-*) [ "$kind" = d ] && [[ "$label" == *"-${part#discrete-}-"* ]] || continue ;;
   esac

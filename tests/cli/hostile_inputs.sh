@@ -98,7 +98,7 @@ for victim in fifo zero; do
   set -e
   test "$rc" -eq 2 || { echo "bench with a $victim cache: exit $rc: $(cat "$tmp/b.err")"; exit 1; }
   test "$(wc -l < "$tmp/b.err")" -eq 1
-  grep -qE "^keel: bench: results cache: .*cache.jsonl: a (FIFO|character device)" "$tmp/b.err"
+  grep -qE "^keel: --out: .*cache.jsonl is a (special file|symbolic link), not a results cache keel wrote" "$tmp/b.err"
   test "$(ls "$tmp/bench-$victim")" = bench-uh60-nlopt-lbfgs.cache.jsonl
   if [ $victim = fifo ]; then test -p "$cache"; else test "$(readlink "$cache")" = /dev/zero; fi
   cat "$tmp/b.err" >> "$tmp/all.err"
@@ -197,7 +197,7 @@ expect_refused "^keel: .*/l2c.json: run\[0\].objectives: objective l2 needs a di
 
 # --- Options that break the loop: named, not the kernel's class or function names.
 example="$src/problems/cases/example_lead_lag.json"
-expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable: its eigenvalue .* is outside the unit circle" \
+expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable: eigenvalue .* is not inside the unit circle" \
   "$tmp/o" simulate uh60 --h 0.5
 expect_refused "^keel: --h: at sample time 0.5 s the sampled loop is not stable" \
   "$tmp/o" realize uh60 --h 0.5

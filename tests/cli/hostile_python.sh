@@ -58,7 +58,7 @@ elif [ "$part" = options-2 ]; then
   printf '{"name": "x", "plant": ' > "$tmp/cut.json"
   expect "cut.json: line 1 column 24: JSON syntax error" "$out" analyze "$tmp/cut.json"
   printf '{"name": "x", "plant": NaN}' > "$tmp/nan.json"
-  expect "nan.json: line 1 column 2[0-9]: JSON syntax error" "$out" analyze "$tmp/nan.json"
+  expect "nan.json: plant: NaN is not a number in JSON" "$out" analyze "$tmp/nan.json"
   printf '[1, 2]' > "$tmp/array.json"
   expect "array.json: \(top level\): expected a JSON object" "$out" analyze "$tmp/array.json"
   # --out where no folder can be made: under a regular file, and a user's report folder.

@@ -22,6 +22,7 @@
 #include "solvers/nlp_test_problems.hpp"
 #include "solvers/registry.hpp"
 #include "solvers/solver.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
@@ -181,6 +182,38 @@ TEST(SerializedSolvers, ASolverRegisteredAsNotThreadSafeRunsOneSolveAtATime) {
         std::exit(ok && serial == 1 && parallel > 1 ? 0 : 1);
       },
       ::testing::ExitedWithCode(0), "most at once: serial 1, parallel [2-6]");
+}
+
+}  // namespace
+}  // namespace keel
+
+namespace keel {
+namespace {
+
+// Issue 37: 8 threads solving with Ipopt at once (MUMPS inside it is not thread-safe: 5 of 5
+// runs of 8 Python threads crashed before the serialization) all reach Rosenbrock's minimizer,
+// 20 rounds in a row (5 under ASan + UBSan in CI, where one round takes about 10 x longer).
+TEST(SerializedSolvers, EightThreadsOnIpoptTwentyTimesInARow) {
+  const std::vector<std::string> names = solver_names();
+  if (std::find(names.begin(), names.end(), "ipopt") == names.end())
+    GTEST_SKIP() << "no Ipopt backend in this build";
+  EXPECT_FALSE(solver_is_thread_safe("ipopt"));
+  const int rounds = test::kInstrumented ? 5 : 20;
+  for (int round = 0; round < rounds; ++round) {
+    std::vector<std::thread> threads;
+    std::vector<SolverResult> results(8);
+    for (std::size_t t = 0; t < results.size(); ++t) {
+      threads.emplace_back([&results, t] {
+        results[t] = make_solver("ipopt")->solve(Rosenbrock(), Eigen::Vector2d(-1.2, 1.0), {});
+      });
+    }
+    for (std::thread& th : threads) th.join();
+    for (const SolverResult& r : results) {
+      ASSERT_EQ(r.status, SolverStatus::Converged) << "round " << round << ": " << r.message;
+      EXPECT_NEAR(r.x[0], 1.0, 1e-6);
+      EXPECT_NEAR(r.x[1], 1.0, 1e-6);
+    }
+  }
 }
 
 }  // namespace

@@ -143,8 +143,9 @@ TEST(RealizeSolvers, UnstableSampledLoopIsRefusedNamingTheInput) {
     ADD_FAILURE() << "accepted";
   } catch (const InvalidArgument& e) {
     EXPECT_STREQ(e.what(),
-                 "--h: at sample time 0.1 s the sampled loop is not stable: its eigenvalue 2 + 0j "
-                 "is outside the unit circle (this study searches realizations of a stable loop)");
+                 "--h: at sample time 0.1 s the sampled loop is not stable: eigenvalue 2+0j is not "
+                 "inside the unit circle (by 1, beyond 8 times its rounding bound 8.88e-16) (this "
+                 "study searches realizations of a stable loop)");
   }
   const StateSpace half(Eigen::MatrixXd::Constant(1, 1, 0.5), Eigen::MatrixXd::Ones(1, 1),
                         Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1), 0.1);
