@@ -6,7 +6,8 @@ set(KEEL_PYTHON "/usr/bin/python3" CACHE FILEPATH "Python interpreter the module
 set(Python_EXECUTABLE ${KEEL_PYTHON} CACHE FILEPATH "" FORCE)
 set(PYBIND11_FINDPYTHON ON)
 find_package(pybind11 2.10 CONFIG REQUIRED)  # Debian pybind11-dev
-pybind11_add_module(keel_python MODULE module.cpp bind_lti.cpp bind_studies.cpp)
+pybind11_add_module(keel_python MODULE module.cpp bind_lti.cpp bind_studies.cpp
+                    bind_solve.cpp)
 set_target_properties(keel_python PROPERTIES OUTPUT_NAME _keel
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python/keel)
 target_include_directories(keel_python PRIVATE ${PROJECT_SOURCE_DIR})

@@ -30,5 +30,6 @@ py::object to_python(const nlohmann::json& j);
 
 void bind_lti(py::module_& m);      // python/bind_lti.cpp
 void bind_studies(py::module_& m);  // python/bind_studies.cpp
+void bind_solve(py::module_& m);    // python/bind_solve.cpp
 
 }  // namespace keel::python

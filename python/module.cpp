@@ -26,4 +26,5 @@ PYBIND11_MODULE(_keel, m) {
   });
   keel::python::bind_lti(m);
   keel::python::bind_studies(m);
+  keel::python::bind_solve(m);
 }
