@@ -101,41 +101,7 @@ def test_a_malformed_objective_is_refused(solver, value, got):
         keel.solve(_objective_returning(value), solver)
 
 
-class Hs71(keel.Problem):
-    """Hock-Schittkowski 71: 4 variables, 2 constraints."""
-    x0 = [1.0, 5.0, 5.0, 1.0]
-
-    def dimension(self):
-        return 4
-
-    def lower_bounds(self):
-        return [1.0] * 4
-
-    def upper_bounds(self):
-        return [5.0] * 4
-
-    def objective(self, x):
-        return x[0] * x[3] * (x[0] + x[1] + x[2]) + x[2]
-
-    def gradient(self, x):
-        return [x[3] * (2 * x[0] + x[1] + x[2]), x[0] * x[3], x[0] * x[3] + 1,
-                x[0] * (x[0] + x[1] + x[2])]
-
-    def constraint_count(self):
-        return 2
-
-    def constraints(self, x):
-        return [x[0] * x[1] * x[2] * x[3], float(np.dot(x, x))]
-
-    def constraint_lower_bounds(self):
-        return [25.0, 40.0]
-
-    def constraint_upper_bounds(self):
-        return [np.inf, 40.0]
-
-    def jacobian(self, x):
-        return [[x[1] * x[2] * x[3], x[0] * x[2] * x[3], x[0] * x[1] * x[3], x[0] * x[1] * x[2]],
-                [2 * x[0], 2 * x[1], 2 * x[2], 2 * x[3]]]
+from test_problems import Hs71  # noqa: E402 (Hock-Schittkowski 71, 2 constraints)
 
 
 @pytest.mark.parametrize("solver", CONSTRAINED_SOLVERS)

@@ -16,29 +16,17 @@
 #include "base/error.hpp"
 #include "benchmarks/bench_suite.hpp"
 #include "require_solvers.hpp"
+#include "test_util.hpp"
 
 namespace keel::bench {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_text_file;
 
-struct Scratch {
-  fs::path path;
-  Scratch() {
-    path = fs::temp_directory_path() /
-           ("keel-cache-paths-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path / "out");
-  }
-  ~Scratch() { fs::remove_all(path); }
+struct Scratch : test::ScratchDir {
+  Scratch() : ScratchDir("keel-cache-paths") { fs::create_directories(path / "out"); }
 };
 
 std::vector<BenchCase> one_solver() {
@@ -75,7 +63,7 @@ TEST(BenchCachePaths, LinkOrUsersFileAtTheCachePathIsRefusedBeforeAnySolve) {
                      " is a symbolic link, not a results cache keel wrote (keel does not follow "
                      "it); move it away or choose another --out");
   EXPECT_THROW(prepare_results_cache(cache.string(), true), InvalidArgument);  // --fresh
-  EXPECT_EQ(read(s.path / "victim.txt"), victim_text);
+  EXPECT_EQ(read_text_file(s.path / "victim.txt"), victim_text);
   EXPECT_TRUE(fs::is_symlink(cache));
   fs::remove(cache);
   // A link to /dev/zero and a dangling one: refused by what they are, nothing read or created.
@@ -93,12 +81,12 @@ TEST(BenchCachePaths, LinkOrUsersFileAtTheCachePathIsRefusedBeforeAnySolve) {
             std::string::npos)
       << why;
   EXPECT_THROW(prepare_results_cache(cache.string(), true), InvalidArgument);
-  EXPECT_EQ(read(cache), victim_text);
+  EXPECT_EQ(read_text_file(cache), victim_text);
   fs::remove(cache);
   // A hard link to the user's file.
   fs::create_hard_link(s.path / "victim.txt", cache);
   EXPECT_NE(refused_run(cache).find("2 hard links"), std::string::npos);
-  EXPECT_EQ(read(s.path / "victim.txt"), victim_text);
+  EXPECT_EQ(read_text_file(s.path / "victim.txt"), victim_text);
   // Nothing but the cases above was ever in --out.
   fs::remove(cache);
   EXPECT_TRUE(fs::is_empty(s.path / "out"));
@@ -117,7 +105,8 @@ TEST(BenchCachePaths, FreshRemovesOnlyKeelsOwnCache) {
   };
   EXPECT_THROW(run_bench(one_solver(), o), BenchInterrupted);
   ASSERT_TRUE(fs::is_regular_file(cache));
-  EXPECT_EQ(read(cache).rfind("{\"key\":{\"case\":\"uh60\"", 0), 0u);  // keel's record line
+  EXPECT_EQ(read_text_file(cache).rfind("{\"key\":{\"case\":\"uh60\"", 0),
+            0u);  // keel's record line
   EXPECT_NO_THROW(check_results_cache(cache.string()));
   EXPECT_NO_THROW(prepare_results_cache(cache.string(), false));
   EXPECT_TRUE(fs::exists(cache));

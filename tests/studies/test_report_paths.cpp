@@ -19,18 +19,18 @@
 #include "base/error.hpp"
 #include "studies/gnuplot.hpp"
 #include "studies/report.hpp"
+#include "test_util.hpp"
 
 namespace keel::studies {
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string read(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+using test::read_text_file;
+
+struct Scratch : test::ScratchDir {
+  Scratch() : ScratchDir("keel-paths") {}
+};
 
 void write(const fs::path& p, const std::string& text) {
   std::ofstream f(p, std::ios::binary);
@@ -38,18 +38,6 @@ void write(const fs::path& p, const std::string& text) {
 }
 
 // A fresh scratch folder per test, removed afterwards.
-struct Scratch {
-  fs::path path;
-  Scratch() {
-    path = fs::temp_directory_path() /
-           ("keel-paths-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(path);
-    fs::create_directories(path);
-  }
-  ~Scratch() { fs::remove_all(path); }
-};
-
 // The message of the InvalidArgument `f` throws ("" when it throws none).
 template <class F>
 std::string refusal(F f) {
@@ -97,21 +85,21 @@ TEST(ReportPaths, FolderLinkOrChangedFileUnderAReportNameIsRefusedAndKept) {
   EXPECT_NE(why.find("holds fwl.md, which is a folder where keel wrote a file"), std::string::npos)
       << why;
   EXPECT_NE(why.find("choose another --out"), std::string::npos) << why;
-  EXPECT_EQ(read(dir / "fwl.md" / "mine.txt"), "precious");
+  EXPECT_EQ(read_text_file(dir / "fwl.md" / "mine.txt"), "precious");
   fs::remove_all(dir / "fwl.md");
   // fwl.md a symbolic link to a user's file outside the report.
   write(s.path / "victim.txt", "victim");
   fs::create_symlink(s.path / "victim.txt", dir / "fwl.md");
   why = refusal([&] { write_files_atomically(dir, report); });
   EXPECT_NE(why.find("holds fwl.md, which is a symbolic link"), std::string::npos) << why;
-  EXPECT_EQ(read(s.path / "victim.txt"), "victim");
+  EXPECT_EQ(read_text_file(s.path / "victim.txt"), "victim");
   EXPECT_TRUE(fs::is_symlink(dir / "fwl.md"));
   fs::remove(dir / "fwl.md");
   // fwl.md a file with other bytes than keel wrote (the user's edits).
   write(dir / "fwl.md", "my notes");
   why = refusal([&] { write_files_atomically(dir, report); });
   EXPECT_NE(why.find("holds fwl.md, which changed since keel wrote it"), std::string::npos) << why;
-  EXPECT_EQ(read(dir / "fwl.md"), "my notes");
+  EXPECT_EQ(read_text_file(dir / "fwl.md"), "my notes");
   // The same size, one byte changed.
   write(dir / "fwl.md", "tablE");
   EXPECT_NE(refusal([&] { check_report_target(dir); }).find("which changed since keel wrote it"),
@@ -131,7 +119,7 @@ TEST(ReportPaths, FolderLinkOrChangedFileUnderAReportNameIsRefusedAndKept) {
   fs::create_symlink(s.path / "marker", dir / ".keel-report");
   why = refusal([&] { check_report_target(dir); });
   EXPECT_NE(why.find("and is not a report folder keel wrote"), std::string::npos) << why;
-  EXPECT_EQ(read(s.path / "marker"), "fwl.md\nfwl.json\n");
+  EXPECT_EQ(read_text_file(s.path / "marker"), "fwl.md\nfwl.json\n");
 }
 
 TEST(ReportPaths, MarkerOfBareNamesStillChecksTheKindOfEachEntry) {
@@ -145,7 +133,7 @@ TEST(ReportPaths, MarkerOfBareNamesStillChecksTheKindOfEachEntry) {
   write(dir / "b.txt" / "mine", "x");
   EXPECT_NE(refusal([&] { check_report_target(dir); }).find("holds b.txt, which is a folder"),
             std::string::npos);
-  EXPECT_EQ(read(dir / "b.txt" / "mine"), "x");
+  EXPECT_EQ(read_text_file(dir / "b.txt" / "mine"), "x");
 }
 
 TEST(ReportPaths, OutOnAKernelFileSystemOrTooLongIsRefusedNamingTheField) {
@@ -170,7 +158,7 @@ TEST(ReportPaths, OutOnAKernelFileSystemOrTooLongIsRefusedNamingTheField) {
   write(s.path / "file", "user");
   why = refusal([&] { check_report_target(s.path / "file" / "fwl-uh60"); });
   EXPECT_NE(why.find("cannot write a report there (Not a directory)"), std::string::npos) << why;
-  EXPECT_EQ(read(s.path / "file"), "user");
+  EXPECT_EQ(read_text_file(s.path / "file"), "user");
   int entries = 0;
   for (const auto& e : fs::directory_iterator(s.path)) entries += e.path().filename() != "file";
   EXPECT_EQ(entries, 0);
@@ -279,7 +267,7 @@ TEST(ReportPaths, GnuplotRunsWithoutAShellInAnyTemporaryFolder) {
     render_gnuplot(again, "plots.gp", {"p.png"});
     EXPECT_EQ(again.count("p.png"), 1u) << t;
   }
-  EXPECT_EQ(read(s.path / "a-file"), "x");
+  EXPECT_EQ(read_text_file(s.path / "a-file"), "x");
 }
 
 TEST(ReportPaths, GnuplotFailureKeepsTheWorkAndSaysWhy) {
@@ -295,9 +283,10 @@ TEST(ReportPaths, GnuplotFailureKeepsTheWorkAndSaysWhy) {
   EXPECT_NE(note.find("Run `gnuplot plots.gp` in this folder"), std::string::npos) << note;
   // The report is written with the note on its page; the script stays for a later run.
   write_files_atomically(s.path / "r", files);
-  EXPECT_NE(read(s.path / "r" / "report.md").find("**Plots not drawn.** p.png: gnuplot exited"),
-            std::string::npos);
-  EXPECT_EQ(read(s.path / "r" / "plots.gp"), "plot 'no-such-file.csv'\n");
+  EXPECT_NE(
+      read_text_file(s.path / "r" / "report.md").find("**Plots not drawn.** p.png: gnuplot exited"),
+      std::string::npos);
+  EXPECT_EQ(read_text_file(s.path / "r" / "plots.gp"), "plot 'no-such-file.csv'\n");
   // No gnuplot on PATH.
   const ScopedEnv path("PATH", (s.path / "empty-bin").c_str());
   std::map<std::string, std::string> none{{"plots.gp", kScript}};

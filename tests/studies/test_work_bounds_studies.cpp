@@ -20,20 +20,13 @@
 #include "synthesis/discretize.hpp"
 #include "synthesis/simulation.hpp"
 #include "test_paths.hpp"
+#include "test_util.hpp"
 
 namespace keel::studies {
 namespace {
 
 using Eigen::MatrixXd;
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "";
-}
+using test::message_of;
 
 TEST(WorkBounds, ResponseRuns) {
   const ImplementationResponseOptions o;  // chirp 10 s, 1000 random samples, step 20 s

@@ -15,23 +15,16 @@
 #include "synthesis/exact_stability.hpp"
 #include "synthesis/nyquist.hpp"
 #include "synthesis/simulation.hpp"
+#include "test_util.hpp"
 
 namespace keel {
 namespace {
 
 using Eigen::MatrixXd;
+using test::message_of;
 
 MatrixXd m1(double v) {
   return MatrixXd::Constant(1, 1, v);
-}
-
-std::string message_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidArgument& e) {
-    return e.what();
-  }
-  return "";
 }
 
 TEST(SimulationSamples, CountsAndBound) {
