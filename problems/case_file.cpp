@@ -219,7 +219,20 @@ class DocumentBuilder {
   bool null() { return value(nullptr); }
   bool boolean(bool v) { return value(v); }
   bool number_integer(json::number_integer_t v) { return value(v); }
-  bool number_unsigned(json::number_unsigned_t v) { return value(v); }
+  bool number_unsigned(json::number_unsigned_t v) {
+    // plant.states above the cap: refused before the plant's entries are read into memory.
+    if (stack_.size() == 2 && !stack_[0].array && !stack_[1].array && stack_[0].key == "plant" &&
+        stack_[1].key == "states" &&
+        v > static_cast<json::number_unsigned_t>(max_sparse_states())) {
+      throw CaseFileError(source_, "plant.states",
+                          std::to_string(v) + " states, above the cap of " +
+                              std::to_string(max_sparse_states()) +
+                              " states of a sparse plant (the largest size whose cost was "
+                              "measured: docs/large-plants.md); KEEL_MAX_SPARSE_STATES=N raises "
+                              "the cap");
+    }
+    return value(v);
+  }
   bool number_float(json::number_float_t v, const std::string& token) {
     if (v == 0.0 && nonzero_mantissa(token)) {
       throw CaseFileError(source_, value_path(),
@@ -365,6 +378,19 @@ class DocumentBuilder {
 };
 
 }  // namespace
+
+long max_sparse_states() {
+  const char* v = std::getenv("KEEL_MAX_SPARSE_STATES");
+  if (v == nullptr) return kDefaultMaxSparseStates;
+  const std::string text(v);
+  long cap = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), cap);
+  if (ec != std::errc() || end != text.data() + text.size() || cap < 1) {
+    throw InvalidArgument("KEEL_MAX_SPARSE_STATES: '" + text +
+                          "', expected a whole number of states >= 1");
+  }
+  return cap;
+}
 
 json parse_json_document(const std::string& text, const std::string& source) {
   DocumentBuilder builder(text, source);

@@ -169,6 +169,17 @@ void require_runnable_tasks(const CaseFile& c);
 /// The largest case file parse_case_file reads, in bytes (256 MiB: room for 10^7 sparse entries).
 inline constexpr std::uintmax_t kMaxCaseFileBytes = 256u << 20;
 
+/// The largest sparse_state_space plant (states) keel takes, unless the environment variable
+/// KEEL_MAX_SPARSE_STATES gives another cap (a whole number >= 1): the largest size whose cost was
+/// measured (docs/large-plants.md, "Cost"). The parser refuses a larger plant as soon as it reads
+/// plant.states, before the rest of the file is built in memory (a 2 * 10^6-state file took 10.8
+/// s and 1.8 GB to be refused after the whole parse).
+inline constexpr long kDefaultMaxSparseStates = 1000000;
+
+/// The cap in force: KEEL_MAX_SPARSE_STATES when set (InvalidArgument naming it when it is not a
+/// whole number >= 1), else kDefaultMaxSparseStates.
+long max_sparse_states();
+
 /// Reads and validates the case file at `path`. Throws CaseFileError (source = path) for an
 /// unreadable, invalid or too large file (over kMaxCaseFileBytes) and for anything but a regular
 /// file (a directory, FIFO or device: read_input_file), refused before reading; never returns a

@@ -312,19 +312,6 @@ AnalyzeOptions analyze_options(const CaseFile& c, std::optional<double> h,
   return o;
 }
 
-long max_sparse_states() {
-  const char* v = std::getenv("KEEL_MAX_SPARSE_STATES");
-  if (v == nullptr) return kDefaultMaxSparseStates;
-  const std::string text(v);
-  long cap = 0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), cap);
-  if (ec != std::errc() || end != text.data() + text.size() || cap < 1) {
-    throw InvalidArgument("KEEL_MAX_SPARSE_STATES: '" + text +
-                          "', expected a whole number of states >= 1");
-  }
-  return cap;
-}
-
 std::string sparse_work_check(const CaseFile& c, const std::string& command) {
   if (!c.sparse_plant) return "";
   const long n = c.sparse_plant->order();

@@ -30,15 +30,8 @@ std::vector<ControllerForm> case_controller_forms(const StateSpace& controller,
 std::vector<ControllerForm> analyze_controller_forms(const StateSpace& controller,
                                                      std::vector<std::string>* skipped = nullptr);
 
-/// The largest sparse plant (states) analyze_case and realize_case take, unless the environment
-/// variable KEEL_MAX_SPARSE_STATES gives another cap (a whole number >= 1). The largest size
-/// measured (docs/large-plants.md, "Cost"): above it the run time is not known well enough to
-/// announce.
-inline constexpr long kDefaultMaxSparseStates = 1000000;
-
-/// The cap in force: KEEL_MAX_SPARSE_STATES when set (InvalidArgument naming it when it is not a
-/// whole number >= 1), else kDefaultMaxSparseStates.
-long max_sparse_states();
+/// The cap on sparse plants is problems/case_file.hpp's max_sparse_states() (the parser refuses a
+/// larger plant as soon as it reads plant.states).
 
 /// The work check of `command` ("analyze" or "realize") on a case with a sparse_state_space plant,
 /// before any work: InvalidArgument, one line with the size, the cap, the measured costs and how

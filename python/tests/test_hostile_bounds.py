@@ -84,9 +84,8 @@ def test_tune_lqr_starts():
 def test_sparse_cap(function):
     # The cap of keel analyze FILE / keel realize FILE, raised or lowered by
     # KEEL_MAX_SPARSE_STATES: here below the 1000-state chain of problems/cases.
-    verb = "analyze" if function == "analyze" else "realize"
     refused(f"keel.{function}('problems/cases/chain-1000.json')",
-            f"a sparse plant of 1000 states, above the cap of 999 states for {verb}",
+            "plant.states: 1000 states, above the cap of 999 states of a sparse plant",
             env={"KEEL_MAX_SPARSE_STATES": "999"})
     refused(f"keel.{function}('problems/cases/chain-1000.json')",
             "KEEL_MAX_SPARSE_STATES: 'many', expected a whole number of states >= 1",

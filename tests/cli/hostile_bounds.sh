@@ -146,9 +146,22 @@ if [ "$part" = sweeps ] || [ "$part" = all ]; then
   chain="$src/problems/cases/chain-1000.json"
   for cmd in analyze realize; do
     count=$((count + 1))
-    KEEL_MAX_SPARSE_STATES=999 refused "^keel: .*chain-1000.json: a sparse plant of 1000 states, above the cap of 999 states for $cmd \(keel analyze measured .*\); KEEL_MAX_SPARSE_STATES=N raises the cap$" \
+    KEEL_MAX_SPARSE_STATES=999 refused "^keel: .*chain-1000.json: plant.states: 1000 states, above the cap of 999 states of a sparse plant .*; KEEL_MAX_SPARSE_STATES=N raises the cap$" \
       "$tmp/cap-$cmd" "$cmd" "$chain"
   done
+  # A 2 * 10^6-state plant followed by 110 MB of entries: refused when the parser reads
+  # plant.states, before the entries are built in memory (after the whole parse it took 10.8 s
+  # and 1.8 GB); the 500 MB cap of `refused` would not hold the document.
+  python3 -c '
+import sys
+with open(sys.argv[1], "w") as f:
+    f.write("{\"name\": \"big\", \"plant\": {\"type\": \"sparse_state_space\", \"states\": 2000000, \"inputs\": 1, \"outputs\": 1, \"A\": [")
+    f.write("[1, 2, 0.5], " * 9000000)
+    f.write("[0, 0, -1]]}}")' "$tmp/big.json"
+  count=$((count + 1))
+  refused "^keel: .*big.json: plant.states: 2000000 states, above the cap of 1000000 states" \
+    "$tmp/cap-big" analyze "$tmp/big.json"
+  rm -f "$tmp/big.json"
   for v in abc 0 -5 1e3; do
     count=$((count + 1))
     KEEL_MAX_SPARSE_STATES=$v refused "^keel: KEEL_MAX_SPARSE_STATES: '$v', expected a whole number of states >= 1$" \
