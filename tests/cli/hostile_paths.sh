@@ -14,6 +14,8 @@
 #   tmp       TMPDIR unset, missing, a file, with odd characters; gnuplot failing, missing,
 #             killed; a second run while the first holds the report
 set -euo pipefail
+limit_seconds=10
+[ -z "${KEEL_TEST_INSTRUMENTED:-}" ] || limit_seconds=100
 keel=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")  # absolute: runs in another folder
 part=${2:-}
 case "$part" in cache | reports-1 | reports-2 | reports-3 | out | tmp) ;; *)
@@ -68,8 +70,10 @@ refused() {
   count=$((count + 1))
   stamp
   set +e
-  (ulimit -v 500000 && cd "$tmp/cwd" && exec timeout 10 env "${kenv[@]}" "$keel" "$@") \
-    > "$log/out" 2> "$log/err"
+  # Sanitizer builds (KEEL_TEST_INSTRUMENTED=1) reserve terabytes of shadow address space: no
+  # ulimit there, and 10x the time.
+  (if [ -z "${KEEL_TEST_INSTRUMENTED:-}" ]; then ulimit -v 500000; fi && cd "$tmp/cwd" &&
+    exec timeout "${limit_seconds}" env "${kenv[@]}" "$keel" "$@") > "$log/out" 2> "$log/err"
   local rc=$?
   set -e
   local err
