@@ -23,18 +23,8 @@ GRADIENT_SOLVERS = ["nlopt:lbfgs", "ipopt", "ceres:lbfgs"]
 CONSTRAINED_SOLVERS = ["ipopt", "nlopt:slsqp"]
 
 
-class Rosenbrock(keel.Problem):
-    """f = 100 (x2 - x1^2)^2 + (1 - x1)^2: minimum 0 at (1, 1); f(-1.2, 1) = 24.2."""
-    x0 = [-1.2, 1.0]
-
-    def dimension(self):
-        return 2
-
-    def objective(self, x):
-        return 100 * (x[1] - x[0] ** 2) ** 2 + (1 - x[0]) ** 2
-
-    def gradient(self, x):
-        return [-400 * x[0] * (x[1] - x[0] ** 2) - 2 * (1 - x[0]), 200 * (x[1] - x[0] ** 2)]
+# Rosenbrock (f(-1.2, 1) = 24.2, minimum 0 at (1, 1)) and Hock-Schittkowski 71.
+from test_problems import Hs71, Rosenbrock  # noqa: E402
 
 
 def _gradient_returning(value):
@@ -101,7 +91,6 @@ def test_a_malformed_objective_is_refused(solver, value, got):
         keel.solve(_objective_returning(value), solver)
 
 
-from test_problems import Hs71  # noqa: E402 (Hock-Schittkowski 71, 2 constraints)
 
 
 @pytest.mark.parametrize("solver", CONSTRAINED_SOLVERS)
